@@ -1,0 +1,20 @@
+# The numerics core: grid, operators, transforms, projection, thermal forcing, kernel, drag exchange and
+# time scheme. Every platform kernel uses it; it knows nothing of OpenMM's plumbing.
+add_library(SELMCore OBJECT
+    src/BandedLDLT.cpp
+    src/ChannelDynamics.cpp
+    src/ChannelParameters.cpp
+    src/ChannelTransforms.cpp
+    src/DragExchange.cpp
+    src/FluidScheme.cpp
+    src/GridFields.cpp
+    src/KernelCoupling.cpp
+    src/ModeStokesSolver.cpp
+    src/PeskinKernel.cpp
+    src/PressureProjection.cpp
+    src/RandomStream.cpp
+    src/SlipResponse.cpp
+    src/StaggeredOperators.cpp
+    src/ThermalForcing.cpp)
+target_include_directories(SELMCore PUBLIC include ${FFTW_INCLUDE_DIR})
+target_link_libraries(SELMCore PUBLIC OpenMM::OpenMM Eigen3::Eigen ${FFTW_THREADS_LIBRARY} ${FFTW_LIBRARY} Threads::Threads)

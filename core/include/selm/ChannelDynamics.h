@@ -1,0 +1,94 @@
+#ifndef SELM_CHANNEL_DYNAMICS_H_
+#define SELM_CHANNEL_DYNAMICS_H_
+
+#include "selm/ChannelParameters.h"
+#include "selm/DragExchange.h"
+#include "selm/FluidScheme.h"
+#include "selm/RandomStream.h"
+#include "selm/ThermalForcing.h"
+#include <cstdint>
+#include <iosfwd>
+#include <memory>
+
+namespace SELM {
+
+/**
+ * The SELM time step in a slit channel: fluid state, particles' coupling and the splitting, independent
+ * of OpenMM's plumbing (a platform kernel hands it positions, velocities and forces).
+ *
+ * One step, with F = F(X^n) the conservative (OpenMM) force, on the coupled particles (mass > 0) only:
+ *   B  v <- v + dt F / m                     the force acts on the particles only; the exchange hands
+ *                                            it on to the fluid (spreading it as well would count it twice)
+ *   A  X <- X + dt/2 v
+ *   O  exchange over dt at these midpoint positions (DragExchange), then the fluid over dt (FluidScheme)
+ *   A  X <- X + dt/2 v
+ * This is BAOAB with the two half kicks of consecutive steps merged (OpenMM's LangevinMiddleIntegrator
+ * layout); the velocity it keeps is the one after O. With an equilibrium-keeping exchange and the
+ * Crank-Nicolson fluid, a harmonic trap has <X^2> = kT/K exactly at every stable dt (omega0 dt < 2), the
+ * fluid kinetic energy is exact, and the kept velocity has <v^2> = kT/m exactly as well (the full-step
+ * velocity of BAOAB would have kT/m (1 - omega0^2 dt^2 / 4)).
+ * Particles of mass 0 are fixed: not coupled and not moved.
+ */
+class ChannelDynamics {
+public:
+    ChannelDynamics(const ChannelParameters& parameters, const std::vector<double>& masses, std::uint64_t seed);
+    ~ChannelDynamics();
+
+    /** Adopts new parameters, rebuilding only the parts that depend on what changed; the grid cannot change. */
+    void setParameters(const ChannelParameters& parameters);
+    const ChannelParameters& parameters() const { return params_; }
+
+    /** Advances one step. positions and velocities hold every particle of the System, forces F(X^n). */
+    void step(std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>& velocities, const std::vector<OpenMM::Vec3>& forces);
+
+    const FaceField& fluidVelocity() const { return fluid_; }
+    /** Replaces the fluid velocity by the divergence-free part (P u) of the given field. */
+    void setFluidVelocity(const FaceField& u);
+    /** Draws the fluid from its equilibrium distribution, u = sqrt(kT / (rho h^3)) P xi. */
+    void sampleFluidEquilibrium();
+    /** sum over faces of rho h^3 u^2 / 2 (kJ/mol). */
+    double fluidKineticEnergy() const;
+    /** sum over coupled particles of m v^2 / 2 (kJ/mol). */
+    double particleKineticEnergy(const std::vector<OpenMM::Vec3>& velocities) const;
+
+    std::uint64_t stepCount() const { return stepCount_; }
+    std::uint64_t seed() const { return random_.seed(); }
+    int lastExchangeIterations() const { return exchange_->lastIterations(); }
+    const std::vector<int>& coupledParticles() const { return coupled_; }
+
+    /** The explicit exchange's limit drag*dt*lambda_max(W) < 2 for these positions of the coupled particles; throws when exceeded. */
+    void checkExplicitExchangeLimit(const std::vector<OpenMM::Vec3>& positions);
+
+    void writeCheckpoint(std::ostream& out) const;
+    void readCheckpoint(std::istream& in);
+
+private:
+    enum Stream : std::uint32_t { FluidForcing = 0, ParticleImpulse = 1, SlipParticle = 2, SlipFluid = 3, InitialFluid = 10 };
+    void buildSchemes();
+    void checkStabilityLimits() const;
+    void gatherMidpoints(const std::vector<OpenMM::Vec3>& positions, const std::vector<OpenMM::Vec3>& velocities);
+    void checkInsideChannel(int particle, const OpenMM::Vec3& r, const char* when) const;
+    void checkFinite(const std::vector<OpenMM::Vec3>& positions, const std::vector<OpenMM::Vec3>& velocities) const;
+
+    ChannelParameters params_;
+    ChannelGrid grid_;
+    std::vector<int> coupled_;
+    std::vector<double> inverseMass_, mass_;
+    ChannelTransforms transforms_;
+    PressureProjection projection_;
+    ThermalForcing forcing_;
+    KernelCoupling coupling_;
+    std::unique_ptr<FluidScheme> fluidScheme_;
+    std::unique_ptr<DragExchange> exchange_;
+    RandomStream random_;
+    std::uint64_t stepCount_ = 0;
+    bool explicitLimitChecked_ = false;
+
+    FaceField fluid_, thermalForcing_;
+    std::vector<double> fluidNormals_, particleNormals_, slipNormals_, slipFluidNormals_;
+    std::vector<OpenMM::Vec3> midpoints_, coupledVelocities_;
+};
+
+} // namespace SELM
+
+#endif

@@ -1,0 +1,64 @@
+#ifndef SELM_CHANNEL_PARAMETERS_H_
+#define SELM_CHANNEL_PARAMETERS_H_
+
+#include "selm/ChannelGrid.h"
+#include "selm/PeskinKernel.h"
+#include <string>
+#include <vector>
+
+namespace SELM {
+
+/** How the fluid is advanced over one step (after the drag exchange). */
+enum class FluidSchemeType {
+    CrankNicolsonStokes,  ///< "crank-nicolson": exact per-mode Stokes solve; equilibrium covariance exact and stable at every dt
+    EulerMaruyama         ///< "euler-maruyama": the paper's explicit step with projection; stable for nu dt/h^2 <= 1/6
+};
+
+/** How the drag, the particle noise and its fluid share are exchanged over one step. */
+enum class ExchangeSchemeType {
+    Implicit,  ///< "implicit": L-stable and equilibrium-exact for any drag (one SPD solve per step)
+    Explicit   ///< "explicit": the paper's Euler-Maruyama; stable for drag*dt*lambda_max(W) < 2
+};
+
+/**
+ * Every physical and numerical parameter of the channel method, in OpenMM units (nm, ps, Da, K).
+ * Defaults are water at room temperature; grid, step and drag have no sensible default and must be set.
+ */
+struct ChannelParameters {
+    ChannelGrid grid;                                           ///< Nx x Ny x Nz cells of spacing h (nm)
+    double timeStep = 0.0;                                      ///< dt (ps)
+    double temperature = 298.15;                                ///< T (K)
+    double fluidDensity = 602.2;                                ///< rho (Da/nm^3): water, 1000 kg/m^3
+    double fluidViscosity = 602.2;                              ///< mu (Da/(nm ps)): water, 1 mPa s
+    double drag = 0.0;                                          ///< Upsilon (Da/ps), one value for every coupled particle
+    FluidSchemeType fluidScheme = FluidSchemeType::CrankNicolsonStokes;
+    ExchangeSchemeType exchangeScheme = ExchangeSchemeType::Implicit;
+    double exchangeTolerance = 1e-8;                            ///< relative residual of the implicit exchange solve
+    PeskinKernel::Type kernel = PeskinKernel::Type::FourPoint;
+
+    /** kT in kJ/mol (= Da nm^2/ps^2). */
+    double kT() const;
+    /** Kinematic viscosity nu = mu / rho (nm^2/ps). */
+    double kinematicViscosity() const { return fluidViscosity / fluidDensity; }
+    /** Throws OpenMMException naming the first parameter out of range, its value and the allowed range. */
+    void validate() const;
+
+    static std::string name(FluidSchemeType t);
+    static std::string name(ExchangeSchemeType t);
+    static FluidSchemeType parseFluidScheme(const std::string& s);
+    static ExchangeSchemeType parseExchangeScheme(const std::string& s);
+    static std::vector<std::string> fluidSchemeNames();
+    static std::vector<std::string> exchangeSchemeNames();
+};
+
+/** Checks shared by the integrator's setters and validate(); each throws OpenMMException with name, value, unit and range. */
+namespace ParameterChecks {
+void positive(const std::string& name, double value, const std::string& unit);
+void nonNegative(const std::string& name, double value, const std::string& unit);
+/** Nx, Ny at least minXY (the kernel's support, 4 for the 4-point kernel), Nz >= 2. */
+void gridSize(int nx, int ny, int nz, int minXY = 4);
+} // namespace ParameterChecks
+
+} // namespace SELM
+
+#endif

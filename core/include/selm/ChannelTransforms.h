@@ -1,0 +1,60 @@
+#ifndef SELM_CHANNEL_TRANSFORMS_H_
+#define SELM_CHANNEL_TRANSFORMS_H_
+
+#include "selm/GridFields.h"
+#include <complex>
+#include <vector>
+
+namespace SELM {
+
+using Complex = std::complex<double>;
+/** A stack of xy spectra: mode (kx, ky) of level l at [(kx * (Ny/2+1) + ky) * columnLength + l]. */
+using SpectralArray = std::vector<Complex, SimdAllocator<Complex>>;
+
+/**
+ * Every FFTW transform the channel needs (Appendix A), planned once for the grid:
+ *  - DFT in x and y of a stack of z-columns (r2c / c2r, unnormalised), for column lengths Nz and Nz-1;
+ *  - along z: DCT-II / DCT-III (REDFT10 / REDFT01) of cell columns, for the pressure with Neumann walls;
+ *    DST-III (RODFT01, the inverse of DST-II) of u, v columns and DST-I (RODFT00) of w columns, to
+ *    synthesise fields that are odd about the walls.
+ * Plans are executed on the caller's arrays (FFTW new-array execute), so every array passed in must
+ * come from SimdAllocator and have the size of the grid component it stands for.
+ */
+class ChannelTransforms {
+public:
+    /**
+     * Deterministic planning (FFTW_ESTIMATE) gives the same algorithm in every process, hence bit-identical
+     * trajectories; measured planning (FFTW_MEASURE) picks faster plans by timing them.
+     */
+    enum class Planning { Deterministic, Measured };
+    explicit ChannelTransforms(const ChannelGrid& grid, Planning planning = Planning::Deterministic, int numThreads = 1);
+    ~ChannelTransforms();
+    ChannelTransforms(const ChannelTransforms&) = delete;
+    ChannelTransforms& operator=(const ChannelTransforms&) = delete;
+
+    const ChannelGrid& grid() const { return grid_; }
+    /** A correctly sized spectral buffer for columns of the given length. */
+    SpectralArray makeSpectrum(int columnLength) const;
+
+    void forwardXY(int columnLength, const double* in, Complex* out) const;
+    /** Destroys its input, as FFTW's multi-dimensional c2r does. */
+    void inverseXY(int columnLength, Complex* in, double* out) const;
+    void cosineForwardZ(double* cells) const;
+    void cosineInverseZ(double* cells) const;
+    /** Component 0, 1: DST-III of length Nz; component 2: DST-I of length Nz-1. In place. */
+    void sineSynthesisZ(int component, double* data) const;
+
+private:
+    int slot(int columnLength) const;
+    ChannelGrid grid_;
+    void* r2c_[2];
+    void* c2r_[2];
+    void* dct2_;
+    void* dct3_;
+    void* dst3_;
+    void* dst1_;
+};
+
+} // namespace SELM
+
+#endif

@@ -1,0 +1,66 @@
+#ifndef SELM_FLUID_SCHEME_H_
+#define SELM_FLUID_SCHEME_H_
+
+#include "selm/ChannelParameters.h"
+#include "selm/ModeStokesSolver.h"
+#include "selm/PressureProjection.h"
+#include <memory>
+
+namespace SELM {
+
+/**
+ * One step of the fluid on its own, rho du/dt = P (mu Lf u + g), Eq. (25) without the particles (the drag
+ * exchange has already moved momentum between particles and fluid). g is the thermal forcing of the step,
+ * with covariance 2 kT mu (-Lf) / (h^3 dt), or null at zero temperature.
+ */
+class FluidScheme {
+public:
+    virtual ~FluidScheme() = default;
+    virtual void advance(FaceField& u, const FaceField* forcing) = 0;
+    /** Largest stable nu dt / h^2, or infinity for an unconditionally stable scheme. */
+    virtual double stabilityLimit() const = 0;
+
+    static std::unique_ptr<FluidScheme> create(const ChannelParameters& p, const ChannelTransforms& transforms, PressureProjection& projection);
+};
+
+/**
+ * The paper's Euler-Maruyama step with exact projection, u' = u + dt/rho P (mu Lf u + g). Its stationary
+ * covariance is kT/(rho h^3) (1 - dt lambda / 2)^-1 per mode (lambda the eigenvalues of -nu P Lf): the fluid
+ * kinetic energy is too high by about 3.3 nu dt / h^2. Stable for nu dt / h^2 <= 1/6.
+ */
+class EulerMaruyamaFluid : public FluidScheme {
+public:
+    EulerMaruyamaFluid(const ChannelParameters& p, PressureProjection& projection);
+    void advance(FaceField& u, const FaceField* forcing) override;
+    double stabilityLimit() const override { return 1.0 / 6.0; }
+
+private:
+    ChannelGrid grid_;
+    double dtOverRho_, viscosity_;
+    PressureProjection& projection_;
+    FaceField work_;
+};
+
+/**
+ * Crank-Nicolson with an exact Stokes solve: (rho/dt - mu/2 Lf) u' + G p = (rho/dt + mu/2 Lf) u + g, D u' = 0,
+ * solved mode by mode (ModeStokesSolver). On the divergence-free subspace this is the Cayley transform of
+ * nu P Lf P, so the equilibrium covariance kT/(rho h^3) P is preserved exactly at every dt and every mode is
+ * damped (|amplification| < 1): stable for any step.
+ */
+class CrankNicolsonStokesFluid : public FluidScheme {
+public:
+    CrankNicolsonStokesFluid(const ChannelParameters& p, const ChannelTransforms& transforms);
+    void advance(FaceField& u, const FaceField* forcing) override;
+    double stabilityLimit() const override;
+
+private:
+    const ChannelTransforms& transforms_;
+    double rhoOverDt_, halfViscosity_;
+    ModeStokesSolver solver_;
+    FaceField rhs_;
+    SpectralArray spectrum_[3];
+};
+
+} // namespace SELM
+
+#endif

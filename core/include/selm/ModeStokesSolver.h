@@ -1,0 +1,50 @@
+#ifndef SELM_MODE_STOKES_SOLVER_H_
+#define SELM_MODE_STOKES_SOLVER_H_
+
+#include "selm/BandedLDLT.h"
+#include "selm/ChannelTransforms.h"
+#include <vector>
+
+namespace SELM {
+
+/**
+ * Exact solution of the (unsteady or steady) Stokes saddle-point problem
+ *     (alpha - beta Lf) u + G p = r,    D u = 0,
+ * on the channel grid, one horizontal Fourier mode (kx, ky) at a time.
+ *
+ * With walls, P and Lf do not commute, so "Helmholtz solve, then project" is not exact. But x and y are
+ * periodic, so the system splits into Nx * Ny independent problems in z. For each mode, with
+ * a = (e^{i theta_x} - 1)/h, b = (e^{i theta_y} - 1)/h and kappa^2 = |a|^2 + |b|^2 (the horizontal
+ * symbol of -L), write the horizontal velocity as the divergence part s = a u + b v and the transverse
+ * part t = -conj(b) u + conj(a) v. Then t decouples, A t = r_t with A = alpha + beta (kappa^2 - Lz)
+ * tridiagonal, and eliminating p and s = -Dz w leaves one pentadiagonal SPD system for w,
+ *     (kappa^2 A_w + Dz^T A Dz) w = kappa^2 r_w - Dz^T (a r_u + b r_v).
+ * Both are factored once in configure(); a solve is O(Nz) per mode and D u = 0 holds to round-off.
+ * The mean mode (kappa = 0) has w = 0 and A u = r_u, A v = r_v.
+ */
+class ModeStokesSolver {
+public:
+    explicit ModeStokesSolver(const ChannelGrid& grid);
+    /** Factors every mode for (alpha - beta Lf); alpha = rho/dt, beta = mu/2 for Crank-Nicolson, alpha = 0, beta = mu for steady Stokes. */
+    void configure(double alpha, double beta);
+    double alpha() const { return alpha_; }
+    double beta() const { return beta_; }
+    /** In place: the xy spectra of r (stacks of z-columns, as ChannelTransforms produces) become those of u. */
+    void solve(SpectralArray& su, SpectralArray& sv, SpectralArray& sw) const;
+
+private:
+    struct Mode {
+        double kappa2;
+        Complex a, b;
+        BandedLDLT horizontal;  // A, size Nz
+        BandedLDLT vertical;    // kappa^2 A_w + Dz^T A Dz, size Nz-1
+    };
+    ChannelGrid grid_;
+    double alpha_ = 0.0, beta_ = 0.0;
+    std::vector<Mode> modes_;
+    mutable std::vector<Complex> rs_, rt_, rw_;
+};
+
+} // namespace SELM
+
+#endif

@@ -1,0 +1,27 @@
+#ifndef SELM_STAGGERED_OPERATORS_H_
+#define SELM_STAGGERED_OPERATORS_H_
+
+#include "selm/GridFields.h"
+
+namespace SELM {
+
+/**
+ * The discrete operators of the paper's Eqs. (12)-(15) on the channel grid, with the wall rows
+ * built in: w vanishes on the wall faces, and u, v are odd about the walls (ghost value -u), which
+ * is what makes the face Laplacian diagonal in the DST-II basis of Appendix A.
+ */
+namespace StaggeredOperators {
+
+/** (D u)_cell = sum_d (u_{cell+e_d/2} - u_{cell-e_d/2}) / h   (Eq. 12). */
+void divergence(const ChannelGrid& g, const FaceField& u, CellField& div);
+
+/** G = -D^T: (G p)_face = (p_{cell on the + side} - p_{cell on the - side}) / h (Eq. 13); no wall rows (Eq. 23). */
+void gradient(const ChannelGrid& g, const CellField& p, FaceField& grad);
+
+/** out = a * out + b * Lf u, with Lf the face Laplacian of Eq. (14) and its no-slip wall rows. */
+void applyFaceLaplacian(const ChannelGrid& g, const FaceField& u, double b, FaceField& out, double a = 0.0);
+
+} // namespace StaggeredOperators
+} // namespace SELM
+
+#endif

@@ -1,0 +1,272 @@
+#include "selm/ChannelDynamics.h"
+#include <cmath>
+#include <cstring>
+#include <istream>
+#include <limits>
+#include <openmm/OpenMMException.h>
+#include <ostream>
+#include <sstream>
+
+namespace SELM {
+
+using OpenMM::OpenMMException;
+using OpenMM::Vec3;
+
+ChannelDynamics::ChannelDynamics(const ChannelParameters& parameters, const std::vector<double>& masses, std::uint64_t seed)
+    : params_(parameters), grid_(parameters.grid), transforms_((parameters.validate(), parameters.grid)), projection_(transforms_), forcing_(transforms_),
+      coupling_(parameters.grid, PeskinKernel(parameters.kernel)), random_(seed), fluid_(parameters.grid), thermalForcing_(parameters.grid) {
+    for (std::size_t i = 0; i < masses.size(); i++) {
+        if (masses[i] < 0.0 || !std::isfinite(masses[i])) {
+            std::ostringstream m;
+            m << "SELMChannelIntegrator: particle " << i << " has mass " << masses[i] << " Da; masses must be >= 0 (0 marks a fixed particle)";
+            throw OpenMMException(m.str());
+        }
+        if (masses[i] > 0.0) {
+            coupled_.push_back((int) i);
+            mass_.push_back(masses[i]);
+            inverseMass_.push_back(1.0 / masses[i]);
+        }
+    }
+    fluidNormals_.resize(grid_.numFaces());
+    slipFluidNormals_.resize(grid_.numFaces());
+    particleNormals_.resize(3 * coupled_.size());
+    slipNormals_.resize(3 * coupled_.size());
+    buildSchemes();
+    sampleFluidEquilibrium();
+}
+
+ChannelDynamics::~ChannelDynamics() = default;
+
+void ChannelDynamics::buildSchemes() {
+    checkStabilityLimits();
+    fluidScheme_ = FluidScheme::create(params_, transforms_, projection_);
+    exchange_ = DragExchange::create(params_, coupling_, projection_);
+    explicitLimitChecked_ = false;
+}
+
+void ChannelDynamics::setParameters(const ChannelParameters& p) {
+    p.validate();
+    if (p.grid != grid_)
+        throw OpenMMException("SELMChannelIntegrator: gridSize and gridSpacing cannot change once a Context exists; create a new Context");
+    if (p.kernel != params_.kernel)
+        throw OpenMMException("SELMChannelIntegrator: the kernel cannot change once a Context exists; create a new Context");
+    const bool changed = p.timeStep != params_.timeStep || p.temperature != params_.temperature || p.fluidDensity != params_.fluidDensity ||
+                         p.fluidViscosity != params_.fluidViscosity || p.drag != params_.drag || p.fluidScheme != params_.fluidScheme ||
+                         p.exchangeScheme != params_.exchangeScheme || p.exchangeTolerance != params_.exchangeTolerance;
+    params_ = p;
+    if (changed)
+        buildSchemes();
+}
+
+void ChannelDynamics::checkStabilityLimits() const {
+    const ChannelParameters& p = params_;
+    if (p.fluidScheme == FluidSchemeType::EulerMaruyama) {
+        const double limit = 1.0 / 6.0;
+        const double number = p.kinematicViscosity() * p.timeStep / (grid_.h * grid_.h);
+        if (number > limit) {
+            std::ostringstream m;
+            m << "SELMChannelIntegrator: fluid scheme 'euler-maruyama' is unstable at this step: nu*dt/h^2 = " << number
+              << " exceeds its limit 1/6 (stepSize <= h^2/(6 nu) = " << limit * grid_.h * grid_.h / p.kinematicViscosity()
+              << " ps). Use the fluid scheme 'crank-nicolson', which is stable at every step.";
+            throw OpenMMException(m.str());
+        }
+    }
+    if (p.exchangeScheme == ExchangeSchemeType::Explicit && !coupled_.empty()) {
+        // Configuration-independent part: the lightest particle alone, well inside the channel.
+        double maxInverseMass = 0.0;
+        for (double im : inverseMass_)
+            maxInverseMass = std::max(maxInverseMass, im);
+        KernelCoupling single(grid_, PeskinKernel(p.kernel));
+        single.locate({Vec3(0.37 * grid_.h, 0.61 * grid_.h, 0.5 * grid_.lengthZ() + 0.13 * grid_.h)});
+        SlipResponse response(single, const_cast<PressureProjection&>(projection_), p.fluidDensity);
+        const double lambda = response.largestEigenvalue({maxInverseMass});
+        const double number = p.drag * p.timeStep * lambda;
+        if (number >= 2.0) {
+            std::ostringstream m;
+            m << "SELMChannelIntegrator: exchange scheme 'explicit' is unstable at this drag and step: drag*dt*lambda_max(W) = " << number
+              << " for a single particle of the smallest mass must be < 2 (W = 1/m + Gamma P Gamma^T/(rho h^3); here stepSize < "
+              << 2.0 / (p.drag * lambda) << " ps, i.e. drag*dt/m < " << 2.0 / (lambda / maxInverseMass)
+              << "). Use the exchange scheme 'implicit', which is stable for any drag.";
+            throw OpenMMException(m.str());
+        }
+    }
+}
+
+void ChannelDynamics::checkExplicitExchangeLimit(const std::vector<Vec3>& positions) {
+    if (params_.exchangeScheme != ExchangeSchemeType::Explicit || coupled_.empty())
+        return;
+    std::vector<Vec3> coupledPositions(coupled_.size());
+    for (std::size_t p = 0; p < coupled_.size(); p++) {
+        coupledPositions[p] = positions[coupled_[p]];
+        checkInsideChannel(coupled_[p], coupledPositions[p], "before the first step");
+    }
+    coupling_.locate(coupledPositions);
+    SlipResponse response(coupling_, projection_, params_.fluidDensity);
+    const double lambda = response.largestEigenvalue(inverseMass_);
+    const double number = params_.drag * params_.timeStep * lambda;
+    if (number >= 2.0) {
+        std::ostringstream m;
+        m << "SELMChannelIntegrator: exchange scheme 'explicit' is unstable for this configuration: drag*dt*lambda_max(W) = " << number
+          << " must be < 2 (W = 1/m + Gamma P Gamma^T/(rho h^3) with the kernels' overlaps; here stepSize < " << 2.0 / (params_.drag * lambda)
+          << " ps). Use the exchange scheme 'implicit', which is stable for any drag.";
+        throw OpenMMException(m.str());
+    }
+    explicitLimitChecked_ = true;
+}
+
+void ChannelDynamics::checkInsideChannel(int particle, const Vec3& r, const char* when) const {
+    if (!(r[2] > 0.0 && r[2] < grid_.lengthZ())) {
+        std::ostringstream m;
+        m << "SELMChannelIntegrator: particle " << particle << " is outside the channel " << when << " (step " << stepCount_ << "): z = " << r[2]
+          << " nm, but coupled particles must stay within 0 < z < " << grid_.lengthZ()
+          << " nm (walls at z = 0 and z = Nz*h). Keep particles off the walls with a wall repulsion (CustomExternalForce) or use a smaller step.";
+        throw OpenMMException(m.str());
+    }
+}
+
+void ChannelDynamics::checkFinite(const std::vector<Vec3>& positions, const std::vector<Vec3>& velocities) const {
+    for (int i : coupled_)
+        for (int c = 0; c < 3; c++)
+            if (!std::isfinite(positions[i][c]) || !std::isfinite(velocities[i][c])) {
+                std::ostringstream m;
+                m << "SELMChannelIntegrator: the simulation became unstable at step " << stepCount_ << ": particle " << i << " has position ("
+                  << positions[i][0] << ", " << positions[i][1] << ", " << positions[i][2] << ") nm and velocity (" << velocities[i][0] << ", "
+                  << velocities[i][1] << ", " << velocities[i][2] << ") nm/ps. Check the forces and the step size.";
+                throw OpenMMException(m.str());
+            }
+    if (!std::isfinite(fluidKineticEnergy())) {
+        std::ostringstream m;
+        m << "SELMChannelIntegrator: the simulation became unstable at step " << stepCount_ << ": the fluid velocity is not finite";
+        throw OpenMMException(m.str());
+    }
+}
+
+void ChannelDynamics::step(std::vector<Vec3>& positions, std::vector<Vec3>& velocities, const std::vector<Vec3>& forces) {
+    const double dt = params_.timeStep, kT = params_.kT();
+    const std::size_t n = coupled_.size();
+    if (params_.exchangeScheme == ExchangeSchemeType::Explicit && !explicitLimitChecked_)
+        checkExplicitExchangeLimit(positions);
+    // B, then A to the midpoint.
+    midpoints_.resize(n);
+    coupledVelocities_.resize(n);
+    for (std::size_t p = 0; p < n; p++) {
+        const int i = coupled_[p];
+        checkInsideChannel(i, positions[i], "at the start of the step");
+        coupledVelocities_[p] = velocities[i] + forces[i] * (dt * inverseMass_[p]);
+        midpoints_[p] = positions[i] + coupledVelocities_[p] * (0.5 * dt);
+        checkInsideChannel(i, midpoints_[p], "at the midpoint of the step");
+    }
+    coupling_.locate(midpoints_);
+    // O: the exchange, then the fluid with its own forcing.
+    ExchangeNoise noise;
+    const FaceField* forcing = nullptr;
+    if (kT > 0.0) {
+        random_.fillNormals(stepCount_, ParticleImpulse, particleNormals_.size(), particleNormals_.data());
+        noise.particle = particleNormals_.data();
+        if (params_.exchangeScheme == ExchangeSchemeType::Implicit) {
+            random_.fillNormals(stepCount_, SlipParticle, slipNormals_.size(), slipNormals_.data());
+            random_.fillNormals(stepCount_, SlipFluid, slipFluidNormals_.size(), slipFluidNormals_.data());
+            noise.slipParticle = slipNormals_.data();
+            noise.slipFluid = slipFluidNormals_.data();
+        }
+        random_.fillNormals(stepCount_, FluidForcing, fluidNormals_.size(), fluidNormals_.data());
+        forcing_.generate(fluidNormals_.data(), std::sqrt(2.0 * kT * params_.fluidViscosity / (grid_.cellVolume() * dt)), thermalForcing_);
+        forcing = &thermalForcing_;
+    }
+    exchange_->apply(inverseMass_, coupledVelocities_, fluid_, noise);
+    fluidScheme_->advance(fluid_, forcing);
+    // A to the end of the step.
+    for (std::size_t p = 0; p < n; p++) {
+        const int i = coupled_[p];
+        velocities[i] = coupledVelocities_[p];
+        positions[i] = midpoints_[p] + coupledVelocities_[p] * (0.5 * dt);
+    }
+    checkFinite(positions, velocities);
+    for (std::size_t p = 0; p < n; p++)
+        checkInsideChannel(coupled_[p], positions[coupled_[p]], "at the end of the step");
+    stepCount_++;
+}
+
+void ChannelDynamics::setFluidVelocity(const FaceField& u) {
+    for (int c = 0; c < 3; c++)
+        if (u[c].size() != grid_.numComponent(c))
+            throw OpenMMException("SELMChannelIntegrator: setFluidVelocity: component " + std::to_string(c) + " has " + std::to_string(u[c].size()) +
+                                  " values, the grid needs " + std::to_string(grid_.numComponent(c)));
+    fluid_ = u;
+    projection_.project(fluid_);
+}
+
+void ChannelDynamics::sampleFluidEquilibrium() {
+    const double kT = params_.kT();
+    if (kT == 0.0) {
+        fluid_.setZero();
+        return;
+    }
+    random_.fillNormals(0, InitialFluid, fluidNormals_.size(), fluidNormals_.data());
+    unpack(fluidNormals_.data(), fluid_);
+    projection_.project(fluid_);
+    const double amplitude = std::sqrt(kT / (params_.fluidDensity * grid_.cellVolume()));
+    for (int c = 0; c < 3; c++)
+        for (double& x : fluid_[c])
+            x *= amplitude;
+}
+
+double ChannelDynamics::fluidKineticEnergy() const { return 0.5 * params_.fluidDensity * grid_.cellVolume() * dot(fluid_, fluid_); }
+
+double ChannelDynamics::particleKineticEnergy(const std::vector<Vec3>& velocities) const {
+    double sum = 0.0;
+    for (std::size_t p = 0; p < coupled_.size(); p++)
+        sum += 0.5 * mass_[p] * velocities[coupled_[p]].dot(velocities[coupled_[p]]);
+    return sum;
+}
+
+namespace {
+const char CheckpointTag[8] = {'S', 'E', 'L', 'M', 'C', 'K', 'P', '1'};
+template <class T>
+void writeRaw(std::ostream& out, const T& x) {
+    out.write(reinterpret_cast<const char*>(&x), sizeof(T));
+}
+template <class T>
+void readRaw(std::istream& in, T& x) {
+    in.read(reinterpret_cast<char*>(&x), sizeof(T));
+}
+} // namespace
+
+void ChannelDynamics::writeCheckpoint(std::ostream& out) const {
+    out.write(CheckpointTag, sizeof(CheckpointTag));
+    writeRaw(out, grid_.nx);
+    writeRaw(out, grid_.ny);
+    writeRaw(out, grid_.nz);
+    writeRaw(out, grid_.h);
+    writeRaw(out, random_.seed());
+    writeRaw(out, stepCount_);
+    for (int c = 0; c < 3; c++)
+        out.write(reinterpret_cast<const char*>(fluid_[c].data()), sizeof(double) * fluid_[c].size());
+}
+
+void ChannelDynamics::readCheckpoint(std::istream& in) {
+    char tag[sizeof(CheckpointTag)];
+    in.read(tag, sizeof(tag));
+    if (!in || std::memcmp(tag, CheckpointTag, sizeof(tag)) != 0)
+        throw OpenMMException("SELMChannelIntegrator: the checkpoint does not hold SELM channel data");
+    ChannelGrid g;
+    readRaw(in, g.nx);
+    readRaw(in, g.ny);
+    readRaw(in, g.nz);
+    readRaw(in, g.h);
+    if (g != grid_)
+        throw OpenMMException("SELMChannelIntegrator: the checkpoint was written for a different grid");
+    std::uint64_t seed, steps;
+    readRaw(in, seed);
+    readRaw(in, steps);
+    FaceField u(grid_);
+    for (int c = 0; c < 3; c++)
+        in.read(reinterpret_cast<char*>(u[c].data()), sizeof(double) * u[c].size());
+    if (!in)
+        throw OpenMMException("SELMChannelIntegrator: the checkpoint is truncated");
+    random_.setSeed(seed);
+    stepCount_ = steps;
+    fluid_ = u;
+}
+
+} // namespace SELM

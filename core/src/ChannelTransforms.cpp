@@ -1,0 +1,72 @@
+#include "selm/ChannelTransforms.h"
+#include <fftw3.h>
+#include <mutex>
+#include <openmm/OpenMMException.h>
+
+namespace SELM {
+
+namespace {
+// FFTW's planner is not thread-safe; contexts may be created from several threads.
+std::mutex& plannerMutex() {
+    static std::mutex m;
+    return m;
+}
+fftw_plan asPlan(void* p) { return static_cast<fftw_plan>(p); }
+fftw_complex* asFftw(Complex* c) { return reinterpret_cast<fftw_complex*>(c); }
+} // namespace
+
+ChannelTransforms::ChannelTransforms(const ChannelGrid& grid, Planning planning, int numThreads) : grid_(grid) {
+    const unsigned flags = (planning == Planning::Measured ? FFTW_MEASURE : FFTW_ESTIMATE);
+    static_assert(sizeof(Complex) == sizeof(fftw_complex), "std::complex<double> must match fftw_complex");
+    std::lock_guard<std::mutex> lock(plannerMutex());
+    static bool threadsReady = (fftw_init_threads() != 0);
+    if (threadsReady)
+        fftw_plan_with_nthreads(numThreads > 0 ? numThreads : 1);
+    const int n2[2] = {grid.nx, grid.ny};
+    const int howmanyColumns = (int) grid.numColumns();
+    for (int s = 0; s < 2; s++) {
+        const int len = (s == 0 ? grid.nz : grid.nz - 1);
+        GridArray real(grid.numColumns() * len);
+        SpectralArray spec(grid.numModes() * len);
+        r2c_[s] = fftw_plan_many_dft_r2c(2, n2, len, real.data(), nullptr, len, 1, asFftw(spec.data()), nullptr, len, 1, flags);
+        c2r_[s] = fftw_plan_many_dft_c2r(2, n2, len, asFftw(spec.data()), nullptr, len, 1, real.data(), nullptr, len, 1, flags);
+    }
+    GridArray cols(grid.numCells());
+    const int nz = grid.nz, nw = grid.nz - 1;
+    const fftw_r2r_kind redft10 = FFTW_REDFT10, redft01 = FFTW_REDFT01, rodft01 = FFTW_RODFT01, rodft00 = FFTW_RODFT00;
+    dct2_ = fftw_plan_many_r2r(1, &nz, howmanyColumns, cols.data(), nullptr, 1, nz, cols.data(), nullptr, 1, nz, &redft10, flags);
+    dct3_ = fftw_plan_many_r2r(1, &nz, howmanyColumns, cols.data(), nullptr, 1, nz, cols.data(), nullptr, 1, nz, &redft01, flags);
+    dst3_ = fftw_plan_many_r2r(1, &nz, howmanyColumns, cols.data(), nullptr, 1, nz, cols.data(), nullptr, 1, nz, &rodft01, flags);
+    dst1_ = fftw_plan_many_r2r(1, &nw, howmanyColumns, cols.data(), nullptr, 1, nw, cols.data(), nullptr, 1, nw, &rodft00, flags);
+    for (void* p : {r2c_[0], r2c_[1], c2r_[0], c2r_[1], dct2_, dct3_, dst3_, dst1_})
+        if (p == nullptr)
+            throw OpenMM::OpenMMException("SELM: FFTW could not create a plan for this grid");
+}
+
+ChannelTransforms::~ChannelTransforms() {
+    std::lock_guard<std::mutex> lock(plannerMutex());
+    for (void* p : {r2c_[0], r2c_[1], c2r_[0], c2r_[1], dct2_, dct3_, dst3_, dst1_})
+        if (p != nullptr)
+            fftw_destroy_plan(asPlan(p));
+}
+
+int ChannelTransforms::slot(int columnLength) const { return columnLength == grid_.nz ? 0 : 1; }
+
+SpectralArray ChannelTransforms::makeSpectrum(int columnLength) const { return SpectralArray(grid_.numModes() * columnLength); }
+
+void ChannelTransforms::forwardXY(int columnLength, const double* in, Complex* out) const {
+    fftw_execute_dft_r2c(asPlan(r2c_[slot(columnLength)]), const_cast<double*>(in), asFftw(out));
+}
+
+void ChannelTransforms::inverseXY(int columnLength, Complex* in, double* out) const {
+    fftw_execute_dft_c2r(asPlan(c2r_[slot(columnLength)]), asFftw(in), out);
+}
+
+void ChannelTransforms::cosineForwardZ(double* cells) const { fftw_execute_r2r(asPlan(dct2_), cells, cells); }
+void ChannelTransforms::cosineInverseZ(double* cells) const { fftw_execute_r2r(asPlan(dct3_), cells, cells); }
+
+void ChannelTransforms::sineSynthesisZ(int component, double* data) const {
+    fftw_execute_r2r(asPlan(component == 2 ? dst1_ : dst3_), data, data);
+}
+
+} // namespace SELM

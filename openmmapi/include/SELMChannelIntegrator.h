@@ -1,0 +1,112 @@
+#ifndef OPENMM_SELM_CHANNEL_INTEGRATOR_H_
+#define OPENMM_SELM_CHANNEL_INTEGRATOR_H_
+
+#include "openmm/Integrator.h"
+#include "openmm/Kernel.h"
+#include <string>
+#include <vector>
+
+namespace SELM {
+
+/**
+ * Fluctuating hydrodynamics of particles in a slit channel: the Stochastic Eulerian-Lagrangian Method of
+ * Wang, Lei & Atzberger (2018). The particles of the System exchange momentum with an incompressible
+ * fluctuating fluid on a staggered grid of Nx x Ny x Nz cells of spacing h, periodic in x and y with no-slip
+ * walls at z = 0 and z = Nz*h, through a Stokes drag and a Peskin kernel. Every conservative force comes
+ * from the System's Forces; the particle mass is the excess mass over the displaced fluid; a particle of
+ * mass 0 is fixed and not coupled.
+ *
+ * The System's periodic box must be Nx*h by Ny*h in x and y; the channel is 0 < z < Nz*h (the box may be
+ * taller so that nonbonded forces do not reach across the walls).
+ *
+ * Units are OpenMM's: nm, ps, Da, K. The defaults of the schemes are the stable ones: the fluid by
+ * Crank-Nicolson with an exact Stokes solve ("crank-nicolson"), the drag by the L-stable equilibrium-exact
+ * exchange ("implicit"). The paper's explicit schemes are "euler-maruyama" and "explicit".
+ */
+class SELMChannelIntegrator : public OpenMM::Integrator {
+public:
+    /**
+     * @param stepSize       the step dt (ps)
+     * @param temperature    T (K)
+     * @param gridSize       (Nx, Ny, Nz), the number of cells along x, y, z
+     * @param gridSpacing    h (nm)
+     * @param fluidDensity   rho (Da/nm^3); water is 602.2
+     * @param fluidViscosity mu (Da/(nm ps)); water is 602.2
+     * @param drag           the Stokes drag Upsilon of every coupled particle (Da/ps)
+     */
+    SELMChannelIntegrator(double stepSize, double temperature, const std::vector<int>& gridSize, double gridSpacing, double fluidDensity,
+                          double fluidViscosity, double drag);
+
+    void setStepSize(double size) override;
+    /** Temperature T (K). */
+    double getTemperature() const { return temperature; }
+    void setTemperature(double temperature);
+    /** Number of cells (Nx, Ny, Nz). */
+    std::vector<int> getGridSize() const { return gridSize; }
+    void setGridSize(const std::vector<int>& gridSize);
+    /** Grid spacing h (nm). */
+    double getGridSpacing() const { return gridSpacing; }
+    void setGridSpacing(double spacing);
+    /** Fluid density rho (Da/nm^3). */
+    double getFluidDensity() const { return fluidDensity; }
+    void setFluidDensity(double density);
+    /** Fluid (dynamic) viscosity mu (Da/(nm ps)). */
+    double getFluidViscosity() const { return fluidViscosity; }
+    void setFluidViscosity(double viscosity);
+    /** Stokes drag Upsilon between each coupled particle and the fluid (Da/ps). */
+    double getDrag() const { return drag; }
+    void setDrag(double drag);
+    /** The fluid scheme: "crank-nicolson" (default) or "euler-maruyama". */
+    const std::string& getFluidScheme() const { return fluidScheme; }
+    void setFluidScheme(const std::string& scheme);
+    /** The drag exchange: "implicit" (default) or "explicit". */
+    const std::string& getExchangeScheme() const { return exchangeScheme; }
+    void setExchangeScheme(const std::string& scheme);
+    /** Relative residual at which the implicit exchange's conjugate-gradient solve stops (default 1e-8). */
+    double getExchangeTolerance() const { return exchangeTolerance; }
+    void setExchangeTolerance(double tolerance);
+    /** Random number seed; 0 (the default) picks a new seed for every Context. */
+    int getRandomNumberSeed() const { return randomNumberSeed; }
+    void setRandomNumberSeed(int seed) { randomNumberSeed = seed; }
+
+    /** Advances the simulation by steps steps. */
+    void step(int steps) override;
+
+    /**
+     * The fluid velocity (nm/ps) on the faces, as three flat arrays in C order [i][j][k] (k fastest):
+     * u and v have Nx*Ny*Nz values, w has Nx*Ny*(Nz-1) (the interior z-faces; w = 0 on the walls).
+     * Requires a Context.
+     */
+    void getFluidVelocity(std::vector<double>& u, std::vector<double>& v, std::vector<double>& w) const;
+    /** Sets the fluid velocity (same layout); the field is projected onto the discretely divergence-free fields. */
+    void setFluidVelocity(const std::vector<double>& u, const std::vector<double>& v, const std::vector<double>& w);
+    /** Kinetic energy of the fluid, sum over faces of rho h^3 u^2 / 2 (kJ/mol). */
+    double getFluidKineticEnergy() const;
+    /** Number of degrees of freedom of the fluid (the dimension of the divergence-free fields): each carries kT/2 at equilibrium. */
+    long long getFluidDegreesOfFreedom() const;
+    /** Conjugate-gradient iterations of the last implicit exchange (0 for the explicit one). */
+    int getLastExchangeIterations() const;
+
+protected:
+    void initialize(OpenMM::ContextImpl& context) override;
+    void cleanup() override;
+    std::vector<std::string> getKernelNames() override;
+    double computeKineticEnergy() override;
+    bool kineticEnergyRequiresForce() const override { return false; }
+    /** The kept velocity is the one after the exchange, half a step behind the positions (as LangevinMiddleIntegrator). */
+    double getVelocityTimeOffset() const override { return getStepSize() / 2; }
+    void createCheckpoint(std::ostream& stream) const override;
+    void loadCheckpoint(std::istream& stream) override;
+
+private:
+    void requireContext(const char* method) const;
+    double temperature, gridSpacing, fluidDensity, fluidViscosity, drag, exchangeTolerance;
+    std::vector<int> gridSize;
+    std::string fluidScheme, exchangeScheme;
+    int randomNumberSeed;
+    OpenMM::Kernel kernel;
+};
+
+} // namespace SELM
+
+#endif

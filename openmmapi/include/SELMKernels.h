@@ -1,0 +1,32 @@
+#ifndef OPENMM_SELM_KERNELS_H_
+#define OPENMM_SELM_KERNELS_H_
+
+#include "SELMChannelIntegrator.h"
+#include "openmm/KernelImpl.h"
+#include "openmm/System.h"
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+namespace SELM {
+
+/** Advances a System with SELMChannelIntegrator by one step; owns the fluid and the random state. */
+class IntegrateSELMChannelStepKernel : public OpenMM::KernelImpl {
+public:
+    static std::string Name() { return "IntegrateSELMChannelStep"; }
+    IntegrateSELMChannelStepKernel(std::string name, const OpenMM::Platform& platform) : KernelImpl(name, platform) {}
+    virtual void initialize(const OpenMM::System& system, const SELMChannelIntegrator& integrator) = 0;
+    /** One step; the forces at the current positions have been computed. */
+    virtual void execute(OpenMM::ContextImpl& context, const SELMChannelIntegrator& integrator) = 0;
+    virtual double computeKineticEnergy(OpenMM::ContextImpl& context, const SELMChannelIntegrator& integrator) = 0;
+    virtual void getFluidVelocity(std::vector<double>& u, std::vector<double>& v, std::vector<double>& w) const = 0;
+    virtual void setFluidVelocity(const std::vector<double>& u, const std::vector<double>& v, const std::vector<double>& w) = 0;
+    virtual double computeFluidKineticEnergy() const = 0;
+    virtual int getLastExchangeIterations() const = 0;
+    virtual void createCheckpoint(OpenMM::ContextImpl& context, std::ostream& stream) const = 0;
+    virtual void loadCheckpoint(OpenMM::ContextImpl& context, std::istream& stream) = 0;
+};
+
+} // namespace SELM
+
+#endif

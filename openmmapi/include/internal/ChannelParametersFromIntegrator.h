@@ -1,0 +1,27 @@
+#ifndef OPENMM_SELM_CHANNEL_PARAMETERS_FROM_INTEGRATOR_H_
+#define OPENMM_SELM_CHANNEL_PARAMETERS_FROM_INTEGRATOR_H_
+
+#include "SELMChannelIntegrator.h"
+#include "selm/ChannelParameters.h"
+
+namespace SELM {
+
+/** The numerics core's view of the integrator's settings (what every platform kernel hands the core). */
+inline ChannelParameters channelParameters(const SELMChannelIntegrator& integrator) {
+    ChannelParameters p;
+    const std::vector<int> n = integrator.getGridSize();
+    p.grid = ChannelGrid(n[0], n[1], n[2], integrator.getGridSpacing());
+    p.timeStep = integrator.getStepSize();
+    p.temperature = integrator.getTemperature();
+    p.fluidDensity = integrator.getFluidDensity();
+    p.fluidViscosity = integrator.getFluidViscosity();
+    p.drag = integrator.getDrag();
+    p.fluidScheme = ChannelParameters::parseFluidScheme(integrator.getFluidScheme());
+    p.exchangeScheme = ChannelParameters::parseExchangeScheme(integrator.getExchangeScheme());
+    p.exchangeTolerance = integrator.getExchangeTolerance();
+    return p;
+}
+
+} // namespace SELM
+
+#endif

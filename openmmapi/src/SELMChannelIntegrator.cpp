@@ -1,0 +1,139 @@
+#include "SELMChannelIntegrator.h"
+#include "SELMKernels.h"
+#include "openmm/Context.h"
+#include "openmm/OpenMMException.h"
+#include "openmm/internal/ContextImpl.h"
+#include "selm/ChannelParameters.h"
+
+using namespace SELM;
+using OpenMM::ContextImpl;
+using OpenMM::OpenMMException;
+
+SELMChannelIntegrator::SELMChannelIntegrator(double stepSize, double temperature, const std::vector<int>& gridSize, double gridSpacing,
+                                             double fluidDensity, double fluidViscosity, double drag)
+    : exchangeTolerance(1e-8), fluidScheme("crank-nicolson"), exchangeScheme("implicit"), randomNumberSeed(0) {
+    setStepSize(stepSize);
+    setTemperature(temperature);
+    setGridSize(gridSize);
+    setGridSpacing(gridSpacing);
+    setFluidDensity(fluidDensity);
+    setFluidViscosity(fluidViscosity);
+    setDrag(drag);
+    setConstraintTolerance(1e-5);
+}
+
+void SELMChannelIntegrator::setStepSize(double size) {
+    ParameterChecks::positive("stepSize", size, "ps");
+    Integrator::setStepSize(size);
+}
+
+void SELMChannelIntegrator::setTemperature(double t) {
+    ParameterChecks::nonNegative("temperature", t, "K");
+    temperature = t;
+}
+
+void SELMChannelIntegrator::setGridSize(const std::vector<int>& n) {
+    if (n.size() != 3)
+        throw OpenMMException("SELMChannelIntegrator: gridSize must have three entries (Nx, Ny, Nz), got " + std::to_string(n.size()));
+    ParameterChecks::gridSize(n[0], n[1], n[2]);
+    gridSize = n;
+}
+
+void SELMChannelIntegrator::setGridSpacing(double h) {
+    ParameterChecks::positive("gridSpacing", h, "nm");
+    gridSpacing = h;
+}
+
+void SELMChannelIntegrator::setFluidDensity(double rho) {
+    ParameterChecks::positive("fluidDensity", rho, "Da/nm^3");
+    fluidDensity = rho;
+}
+
+void SELMChannelIntegrator::setFluidViscosity(double mu) {
+    ParameterChecks::positive("fluidViscosity", mu, "Da/(nm ps)");
+    fluidViscosity = mu;
+}
+
+void SELMChannelIntegrator::setDrag(double upsilon) {
+    ParameterChecks::positive("drag", upsilon, "Da/ps");
+    drag = upsilon;
+}
+
+void SELMChannelIntegrator::setFluidScheme(const std::string& scheme) {
+    ChannelParameters::parseFluidScheme(scheme);
+    fluidScheme = scheme;
+}
+
+void SELMChannelIntegrator::setExchangeScheme(const std::string& scheme) {
+    ChannelParameters::parseExchangeScheme(scheme);
+    exchangeScheme = scheme;
+}
+
+void SELMChannelIntegrator::setExchangeTolerance(double tolerance) {
+    if (!(tolerance > 0.0 && tolerance < 1.0))
+        throw OpenMMException("SELMChannelIntegrator: exchangeTolerance = " + std::to_string(tolerance) + " is not allowed; it must lie in (0, 1)");
+    exchangeTolerance = tolerance;
+}
+
+void SELMChannelIntegrator::initialize(ContextImpl& contextRef) {
+    if (owner != nullptr && &contextRef.getOwner() != owner)
+        throw OpenMMException("This Integrator is already bound to a context");
+    context = &contextRef;
+    owner = &contextRef.getOwner();
+    kernel = context->getPlatform().createKernel(IntegrateSELMChannelStepKernel::Name(), contextRef);
+    kernel.getAs<IntegrateSELMChannelStepKernel>().initialize(contextRef.getSystem(), *this);
+}
+
+void SELMChannelIntegrator::cleanup() { kernel = OpenMM::Kernel(); }
+
+std::vector<std::string> SELMChannelIntegrator::getKernelNames() { return {IntegrateSELMChannelStepKernel::Name()}; }
+
+double SELMChannelIntegrator::computeKineticEnergy() {
+    return kernel.getAs<IntegrateSELMChannelStepKernel>().computeKineticEnergy(*context, *this);
+}
+
+void SELMChannelIntegrator::requireContext(const char* method) const {
+    if (context == nullptr)
+        throw OpenMMException(std::string("SELMChannelIntegrator.") + method + ": the integrator is not bound to a Context yet");
+}
+
+void SELMChannelIntegrator::step(int steps) {
+    requireContext("step");
+    for (int i = 0; i < steps; ++i) {
+        context->updateContextState();
+        context->calcForcesAndEnergy(true, false, getIntegrationForceGroups());
+        kernel.getAs<IntegrateSELMChannelStepKernel>().execute(*context, *this);
+    }
+}
+
+void SELMChannelIntegrator::getFluidVelocity(std::vector<double>& u, std::vector<double>& v, std::vector<double>& w) const {
+    requireContext("getFluidVelocity");
+    kernel.getAs<const IntegrateSELMChannelStepKernel>().getFluidVelocity(u, v, w);
+}
+
+void SELMChannelIntegrator::setFluidVelocity(const std::vector<double>& u, const std::vector<double>& v, const std::vector<double>& w) {
+    requireContext("setFluidVelocity");
+    kernel.getAs<IntegrateSELMChannelStepKernel>().setFluidVelocity(u, v, w);
+}
+
+double SELMChannelIntegrator::getFluidKineticEnergy() const {
+    requireContext("getFluidKineticEnergy");
+    return kernel.getAs<const IntegrateSELMChannelStepKernel>().computeFluidKineticEnergy();
+}
+
+long long SELMChannelIntegrator::getFluidDegreesOfFreedom() const {
+    return ChannelGrid(gridSize[0], gridSize[1], gridSize[2], gridSpacing).numDivergenceFreeModes();
+}
+
+int SELMChannelIntegrator::getLastExchangeIterations() const {
+    requireContext("getLastExchangeIterations");
+    return kernel.getAs<const IntegrateSELMChannelStepKernel>().getLastExchangeIterations();
+}
+
+void SELMChannelIntegrator::createCheckpoint(std::ostream& stream) const {
+    kernel.getAs<const IntegrateSELMChannelStepKernel>().createCheckpoint(*context, stream);
+}
+
+void SELMChannelIntegrator::loadCheckpoint(std::istream& stream) {
+    kernel.getAs<IntegrateSELMChannelStepKernel>().loadCheckpoint(*context, stream);
+}

@@ -1,0 +1,37 @@
+#ifndef REFERENCE_SELM_KERNELS_H_
+#define REFERENCE_SELM_KERNELS_H_
+
+#include "SELMKernels.h"
+#include "selm/ChannelDynamics.h"
+#include <memory>
+
+namespace SELM {
+
+/**
+ * The Reference platform's step: pulls positions, velocities and forces from the platform data and hands
+ * them to the numerics core (ChannelDynamics). Registered on every platform derived from Reference (CPU
+ * included) until a platform has a kernel of its own.
+ */
+class ReferenceIntegrateSELMChannelStepKernel : public IntegrateSELMChannelStepKernel {
+public:
+    ReferenceIntegrateSELMChannelStepKernel(std::string name, const OpenMM::Platform& platform) : IntegrateSELMChannelStepKernel(name, platform) {}
+    void initialize(const OpenMM::System& system, const SELMChannelIntegrator& integrator) override;
+    void execute(OpenMM::ContextImpl& context, const SELMChannelIntegrator& integrator) override;
+    double computeKineticEnergy(OpenMM::ContextImpl& context, const SELMChannelIntegrator& integrator) override;
+    void getFluidVelocity(std::vector<double>& u, std::vector<double>& v, std::vector<double>& w) const override;
+    void setFluidVelocity(const std::vector<double>& u, const std::vector<double>& v, const std::vector<double>& w) override;
+    double computeFluidKineticEnergy() const override;
+    int getLastExchangeIterations() const override;
+    void createCheckpoint(OpenMM::ContextImpl& context, std::ostream& stream) const override;
+    void loadCheckpoint(OpenMM::ContextImpl& context, std::istream& stream) override;
+
+private:
+    std::unique_ptr<ChannelDynamics> dynamics;
+};
+
+/** Checks that the periodic box is Nx*h by Ny*h in x and y, rectangular, and at least Nz*h tall. */
+void checkBoxMatchesGrid(const OpenMM::Vec3* box, const ChannelGrid& grid);
+
+} // namespace SELM
+
+#endif

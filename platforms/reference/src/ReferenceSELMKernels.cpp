@@ -1,0 +1,92 @@
+#include "ReferenceSELMKernels.h"
+#include "ReferencePlatform.h"
+#include "internal/ChannelParametersFromIntegrator.h"
+#include "openmm/OpenMMException.h"
+#include "openmm/internal/ContextImpl.h"
+#include "openmm/internal/OSRngSeed.h"
+#include <cmath>
+#include <sstream>
+
+using namespace SELM;
+using OpenMM::ContextImpl;
+using OpenMM::OpenMMException;
+using OpenMM::Vec3;
+
+namespace {
+OpenMM::ReferencePlatform::PlatformData& platformData(ContextImpl& context) {
+    return *static_cast<OpenMM::ReferencePlatform::PlatformData*>(context.getPlatformData());
+}
+} // namespace
+
+void SELM::checkBoxMatchesGrid(const Vec3* box, const ChannelGrid& g) {
+    const double tol = 1e-6;
+    auto mismatch = [&](double value, double expected) { return std::abs(value - expected) > tol * expected; };
+    std::ostringstream m;
+    m << "SELMChannelIntegrator: the periodic box (" << box[0] << ", " << box[1] << ", " << box[2] << ") nm does not match the grid: ";
+    if (box[0][1] != 0 || box[0][2] != 0 || box[1][0] != 0 || box[1][2] != 0 || box[2][0] != 0 || box[2][1] != 0) {
+        m << "the box must be rectangular";
+        throw OpenMMException(m.str());
+    }
+    if (mismatch(box[0][0], g.lengthX()) || mismatch(box[1][1], g.lengthY())) {
+        m << "its x and y sides must equal Nx*h = " << g.lengthX() << " nm and Ny*h = " << g.lengthY() << " nm";
+        throw OpenMMException(m.str());
+    }
+    if (box[2][2] < g.lengthZ() * (1 - tol)) {
+        m << "its z side must be at least the channel height Nz*h = " << g.lengthZ() << " nm";
+        throw OpenMMException(m.str());
+    }
+}
+
+void ReferenceIntegrateSELMChannelStepKernel::initialize(const OpenMM::System& system, const SELMChannelIntegrator& integrator) {
+    if (system.getNumConstraints() > 0)
+        throw OpenMMException("SELMChannelIntegrator: the System has " + std::to_string(system.getNumConstraints()) +
+                              " constraints; constraints are not supported (use a stiff HarmonicBondForce instead)");
+    std::vector<double> masses(system.getNumParticles());
+    for (int i = 0; i < system.getNumParticles(); i++) {
+        if (system.isVirtualSite(i))
+            throw OpenMMException("SELMChannelIntegrator: particle " + std::to_string(i) + " is a virtual site; virtual sites are not supported");
+        masses[i] = system.getParticleMass(i);
+    }
+    const ChannelParameters params = channelParameters(integrator);
+    Vec3 box[3];
+    system.getDefaultPeriodicBoxVectors(box[0], box[1], box[2]);
+    checkBoxMatchesGrid(box, params.grid);
+    const int seed = (integrator.getRandomNumberSeed() == 0 ? osrngseed() : integrator.getRandomNumberSeed());
+    dynamics = std::make_unique<ChannelDynamics>(params, masses, (std::uint64_t) (std::uint32_t) seed);
+}
+
+void ReferenceIntegrateSELMChannelStepKernel::execute(ContextImpl& context, const SELMChannelIntegrator& integrator) {
+    OpenMM::ReferencePlatform::PlatformData& data = platformData(context);
+    dynamics->setParameters(channelParameters(integrator));
+    checkBoxMatchesGrid(data.periodicBoxVectors, dynamics->parameters().grid);
+    dynamics->step(*data.positions, *data.velocities, *data.forces);
+    data.time += integrator.getStepSize();
+    data.stepCount++;
+}
+
+double ReferenceIntegrateSELMChannelStepKernel::computeKineticEnergy(ContextImpl& context, const SELMChannelIntegrator& integrator) {
+    return dynamics->particleKineticEnergy(*platformData(context).velocities);
+}
+
+void ReferenceIntegrateSELMChannelStepKernel::getFluidVelocity(std::vector<double>& u, std::vector<double>& v, std::vector<double>& w) const {
+    const FaceField& f = dynamics->fluidVelocity();
+    u.assign(f[0].begin(), f[0].end());
+    v.assign(f[1].begin(), f[1].end());
+    w.assign(f[2].begin(), f[2].end());
+}
+
+void ReferenceIntegrateSELMChannelStepKernel::setFluidVelocity(const std::vector<double>& u, const std::vector<double>& v, const std::vector<double>& w) {
+    FaceField f;
+    f[0].assign(u.begin(), u.end());
+    f[1].assign(v.begin(), v.end());
+    f[2].assign(w.begin(), w.end());
+    dynamics->setFluidVelocity(f);
+}
+
+double ReferenceIntegrateSELMChannelStepKernel::computeFluidKineticEnergy() const { return dynamics->fluidKineticEnergy(); }
+
+int ReferenceIntegrateSELMChannelStepKernel::getLastExchangeIterations() const { return dynamics->lastExchangeIterations(); }
+
+void ReferenceIntegrateSELMChannelStepKernel::createCheckpoint(ContextImpl& context, std::ostream& stream) const { dynamics->writeCheckpoint(stream); }
+
+void ReferenceIntegrateSELMChannelStepKernel::loadCheckpoint(ContextImpl& context, std::istream& stream) { dynamics->readCheckpoint(stream); }

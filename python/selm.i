@@ -1,0 +1,228 @@
+// Python bindings of SELMChannelIntegrator (module openmmselm.selm; users import openmmselm).
+%module(package="openmmselm") selm
+
+%include "std_string.i"
+%include "std_vector.i"
+namespace std {
+%template(vectori) vector<int>;
+%template(vectord) vector<double>;
+}
+
+%import "openmm_stub.i"
+
+%{
+#include "SELMChannelIntegrator.h"
+#include "openmm/OpenMMException.h"
+#include <cstring>
+
+// OpenMMException becomes openmmselm.SELMError, a subclass of both openmm.OpenMMException and ValueError.
+static void raiseSELMError(const char* message) {
+    PyObject* module = PyImport_ImportModule("openmmselm._errors");
+    PyObject* type = (module != nullptr ? PyObject_GetAttrString(module, "SELMError") : nullptr);
+    if (type != nullptr) {
+        PyErr_SetString(type, message);
+        Py_DECREF(type);
+    } else {
+        PyErr_Clear();
+        PyErr_SetString(PyExc_ValueError, message);
+    }
+    Py_XDECREF(module);
+}
+%}
+
+%exception {
+    try {
+        $action
+    } catch (const OpenMM::OpenMMException& e) {
+        raiseSELMError(e.what());
+        SWIG_fail;
+    } catch (const std::exception& e) {
+        PyErr_SetString(PyExc_RuntimeError, e.what());
+        SWIG_fail;
+    }
+}
+
+%pythoncode %{
+import openmm.unit as _unit
+
+def _inUnit(value, u):
+    """A plain number in OpenMM units from a Quantity or a number."""
+    if _unit.is_quantity(value):
+        return value.value_in_unit(u)
+    return value
+
+_picosecond = _unit.picosecond
+_kelvin = _unit.kelvin
+_nanometer = _unit.nanometer
+_density = _unit.dalton / _unit.nanometer**3
+_viscosity = _unit.dalton / (_unit.nanometer * _unit.picosecond)
+_drag = _unit.dalton / _unit.picosecond
+%}
+
+%pythonprepend SELM::SELMChannelIntegrator::SELMChannelIntegrator %{
+    stepSize = _inUnit(stepSize, _picosecond)
+    temperature = _inUnit(temperature, _kelvin)
+    gridSize = tuple(int(n) for n in gridSize)
+    gridSpacing = _inUnit(gridSpacing, _nanometer)
+    fluidDensity = _inUnit(fluidDensity, _density)
+    fluidViscosity = _inUnit(fluidViscosity, _viscosity)
+    drag = _inUnit(drag, _drag)
+%}
+%pythonprepend SELM::SELMChannelIntegrator::setStepSize %{
+    size = _inUnit(size, _picosecond)
+%}
+%pythonprepend SELM::SELMChannelIntegrator::setTemperature %{
+    temperature = _inUnit(temperature, _kelvin)
+%}
+%pythonprepend SELM::SELMChannelIntegrator::setGridSize %{
+    gridSize = tuple(int(n) for n in gridSize)
+%}
+%pythonprepend SELM::SELMChannelIntegrator::setGridSpacing %{
+    spacing = _inUnit(spacing, _nanometer)
+%}
+%pythonprepend SELM::SELMChannelIntegrator::setFluidDensity %{
+    density = _inUnit(density, _density)
+%}
+%pythonprepend SELM::SELMChannelIntegrator::setFluidViscosity %{
+    viscosity = _inUnit(viscosity, _viscosity)
+%}
+%pythonprepend SELM::SELMChannelIntegrator::setDrag %{
+    drag = _inUnit(drag, _drag)
+%}
+%pythonappend SELM::SELMChannelIntegrator::getTemperature %{
+    val = _unit.Quantity(val, _kelvin)
+%}
+%pythonappend SELM::SELMChannelIntegrator::getGridSpacing %{
+    val = _unit.Quantity(val, _nanometer)
+%}
+%pythonappend SELM::SELMChannelIntegrator::getFluidDensity %{
+    val = _unit.Quantity(val, _density)
+%}
+%pythonappend SELM::SELMChannelIntegrator::getFluidViscosity %{
+    val = _unit.Quantity(val, _viscosity)
+%}
+%pythonappend SELM::SELMChannelIntegrator::getDrag %{
+    val = _unit.Quantity(val, _drag)
+%}
+%pythonappend SELM::SELMChannelIntegrator::getFluidKineticEnergy %{
+    val = _unit.Quantity(val, _unit.kilojoule_per_mole)
+%}
+
+namespace SELM {
+
+class SELMChannelIntegrator : public OpenMM::Integrator {
+public:
+    SELMChannelIntegrator(double stepSize, double temperature, const std::vector<int>& gridSize, double gridSpacing, double fluidDensity,
+                          double fluidViscosity, double drag);
+    virtual void setStepSize(double size);
+    double getTemperature() const;
+    void setTemperature(double temperature);
+    std::vector<int> getGridSize() const;
+    void setGridSize(const std::vector<int>& gridSize);
+    double getGridSpacing() const;
+    void setGridSpacing(double spacing);
+    double getFluidDensity() const;
+    void setFluidDensity(double density);
+    double getFluidViscosity() const;
+    void setFluidViscosity(double viscosity);
+    double getDrag() const;
+    void setDrag(double drag);
+    const std::string& getFluidScheme() const;
+    void setFluidScheme(const std::string& scheme);
+    const std::string& getExchangeScheme() const;
+    void setExchangeScheme(const std::string& scheme);
+    double getExchangeTolerance() const;
+    void setExchangeTolerance(double tolerance);
+    int getRandomNumberSeed() const;
+    void setRandomNumberSeed(int seed);
+    virtual void step(int steps);
+    double getFluidKineticEnergy() const;
+    long long getFluidDegreesOfFreedom() const;
+    int getLastExchangeIterations() const;
+};
+
+}
+
+%extend SELM::SELMChannelIntegrator {
+    /** The C++ object behind a plain openmm.Integrator proxy, or None (used by deserialization and copies). */
+    static SELM::SELMChannelIntegrator* _cast(OpenMM::Integrator* integrator) {
+        return dynamic_cast<SELM::SELMChannelIntegrator*>(integrator);
+    }
+
+    /** u, v, w as raw bytes of doubles (one copy; numpy views them without parsing). */
+    PyObject* _fluidVelocityBytes() const {
+        std::vector<double> u, v, w;
+        $self->getFluidVelocity(u, v, w);
+        PyObject* parts = PyTuple_New(3);
+        const std::vector<double>* all[3] = {&u, &v, &w};
+        for (int c = 0; c < 3; c++)
+            PyTuple_SET_ITEM(parts, c, PyBytes_FromStringAndSize(reinterpret_cast<const char*>(all[c]->data()), sizeof(double) * all[c]->size()));
+        return parts;
+    }
+
+    void _setFluidVelocityBytes(PyObject* u, PyObject* v, PyObject* w) {
+        std::vector<double> parts[3];
+        PyObject* objects[3] = {u, v, w};
+        for (int c = 0; c < 3; c++) {
+            Py_buffer view;
+            if (PyObject_GetBuffer(objects[c], &view, PyBUF_C_CONTIGUOUS) != 0)
+                throw OpenMM::OpenMMException("SELMChannelIntegrator.setFluidVelocity: the arrays must be contiguous float64");
+            parts[c].resize(view.len / sizeof(double));
+            std::memcpy(parts[c].data(), view.buf, sizeof(double) * parts[c].size());
+            PyBuffer_Release(&view);
+        }
+        $self->setFluidVelocity(parts[0], parts[1], parts[2]);
+    }
+
+    %pythoncode %{
+    def getFluidVelocity(self):
+        """The fluid velocity (nm/ps) as numpy arrays (u, v, w) of shapes (Nx, Ny, Nz), (Nx, Ny, Nz), (Nx, Ny, Nz-1),
+        indexed [i, j, k] with i along x. u[i, j, k] sits on the x-face at (i h, (j+1/2) h, (k+1/2) h), v on the y-face
+        at ((i+1/2) h, j h, (k+1/2) h), w on the z-face at ((i+1/2) h, (j+1/2) h, (k+1) h); w = 0 on the walls."""
+        import numpy
+        nx, ny, nz = self.getGridSize()
+        shapes = ((nx, ny, nz), (nx, ny, nz), (nx, ny, nz - 1))
+        return tuple(numpy.frombuffer(b, dtype=numpy.float64).reshape(s).copy() for b, s in zip(self._fluidVelocityBytes(), shapes))
+
+    def setFluidVelocity(self, u, v, w):
+        """Sets the fluid velocity (nm/ps) from arrays shaped as getFluidVelocity() returns them; the field is
+        projected onto the discretely divergence-free fields."""
+        import numpy
+        nx, ny, nz = self.getGridSize()
+        shapes = ((nx, ny, nz), (nx, ny, nz), (nx, ny, nz - 1))
+        arrays = []
+        for name, a, s in zip('uvw', (u, v, w), shapes):
+            a = numpy.ascontiguousarray(_inUnit(a, _nanometer / _picosecond), dtype=numpy.float64)
+            if a.shape != s:
+                from ._errors import SELMError
+                raise SELMError('SELMChannelIntegrator.setFluidVelocity: %s has shape %s, the grid needs %s' % (name, a.shape, s))
+            arrays.append(a)
+        self._setFluidVelocityBytes(*arrays)
+
+    def __getstate__(self):
+        from openmm import XmlSerializer
+        return XmlSerializer.serialize(self)
+
+    def __setstate__(self, serializationString):
+        from openmm import XmlSerializer
+        other = SELMChannelIntegrator._adopt(XmlSerializer._deserializeIntegrator(serializationString))
+        self.this = other.this
+
+    def __copy__(self):
+        from openmm import XmlSerializer
+        return SELMChannelIntegrator._adopt(XmlSerializer._cloneIntegrator(self))
+
+    def __deepcopy__(self, memo):
+        return self.__copy__()
+
+    @staticmethod
+    def _adopt(integrator):
+        """Takes ownership of the C++ object behind a plain openmm.Integrator and returns it as this class."""
+        real = SELMChannelIntegrator._cast(integrator)
+        if real is None:
+            return integrator
+        integrator.thisown = False
+        real.thisown = True
+        return real
+    %}
+}

@@ -1,0 +1,206 @@
+// Exact (Lyapunov) checks that the schemes keep the Gibbs-Boltzmann covariance: for a linear step
+// x' = T x + B xi the stationary covariance C satisfies T C T^T + B B^T = C. Every map is built as a
+// dense matrix from unit vectors on a small grid, so these hold to round-off, for any dt.
+#include "LinearMaps.h"
+#include "selm/DragExchange.h"
+#include "selm/FluidScheme.h"
+#include "selm/StaggeredOperators.h"
+#include "selm/ThermalForcing.h"
+#include <gtest/gtest.h>
+
+using namespace SELM;
+using namespace SELM::Test;
+using OpenMM::Vec3;
+
+namespace {
+
+ChannelParameters waterChannel(const ChannelGrid& g, double dt) {
+    ChannelParameters p;
+    p.grid = g;
+    p.timeStep = dt;
+    p.temperature = 298.15;
+    p.drag = 1e4;
+    return p;
+}
+
+Eigen::MatrixXd projectionMatrix(const ChannelGrid& g, PressureProjection& projection) {
+    return faceMatrix(g, [&](FaceField& f) { projection.project(f); });
+}
+
+struct FluidOnlyMaps {
+    Eigen::MatrixXd T, B;
+};
+
+FluidOnlyMaps fluidMaps(const ChannelParameters& p, FluidScheme& scheme, ThermalForcing& forcing) {
+    const ChannelGrid& g = p.grid;
+    const int nf = (int) g.numFaces();
+    const double scale = std::sqrt(2.0 * p.kT() * p.fluidViscosity / (g.cellVolume() * p.timeStep));
+    FluidOnlyMaps m;
+    m.T = faceMatrix(g, [&](FaceField& u) { scheme.advance(u, nullptr); });
+    m.B = matrixOf(nf, nf, [&](const double* xi, double* out) {
+        FaceField force(g), u(g);
+        forcing.generate(xi, scale, force);
+        scheme.advance(u, &force);
+        pack(u, out);
+    });
+    return m;
+}
+
+} // namespace
+
+TEST(EquilibriumExactness, CrankNicolsonStokesKeepsTheFluidCovarianceAtEveryStep) {
+    const ChannelGrid g(4, 5, 3, 1.0);
+    ChannelTransforms transforms(g);
+    PressureProjection projection(transforms);
+    ThermalForcing forcing(transforms);
+    const Eigen::MatrixXd P = projectionMatrix(g, projection);
+    for (double nuDtOverH2 : {1e-3, 0.15, 10.0, 1e4}) {
+        ChannelParameters p = waterChannel(g, nuDtOverH2 * g.h * g.h / (602.2 / 602.2));
+        CrankNicolsonStokesFluid scheme(p, transforms);
+        const FluidOnlyMaps m = fluidMaps(p, scheme, forcing);
+        const Eigen::MatrixXd C = p.kT() / (p.fluidDensity * g.cellVolume()) * P;
+        EXPECT_LT(relativeError(m.T * C * m.T.transpose() + m.B * m.B.transpose(), C), 1e-12) << "nu dt/h^2 = " << nuDtOverH2;
+        // Stable at every step: no amplification above 1 (the divergence-free part is a Cayley transform).
+        Eigen::EigenSolver<Eigen::MatrixXd> eig(m.T * P);
+        EXPECT_LT(eig.eigenvalues().cwiseAbs().maxCoeff(), 1.0);
+    }
+}
+
+TEST(EquilibriumExactness, EulerMaruyamaStationaryCovarianceIsThePredictedOne) {
+    // The explicit step is x' = (I - dt Lambda) x + noise on each eigenmode of -nu P Lf P, with noise
+    // variance 2 c dt lambda; its stationary variance is c / (1 - dt lambda / 2), not c.
+    const ChannelGrid g(4, 4, 3, 1.0);
+    ChannelTransforms transforms(g);
+    PressureProjection projection(transforms);
+    ThermalForcing forcing(transforms);
+    const Eigen::MatrixXd P = projectionMatrix(g, projection);
+    const Eigen::MatrixXd L = faceMatrix(g, [&](FaceField& f) {
+        FaceField out(g);
+        StaggeredOperators::applyFaceLaplacian(g, f, 1.0, out);
+        f = out;
+    });
+    ChannelParameters p = waterChannel(g, 0.15);
+    p.fluidScheme = FluidSchemeType::EulerMaruyama;
+    EulerMaruyamaFluid scheme(p, projection);
+    const FluidOnlyMaps m = fluidMaps(p, scheme, forcing);
+    const double c = p.kT() / (p.fluidDensity * g.cellVolume());
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(-p.kinematicViscosity() * P * L * P);
+    Eigen::MatrixXd predicted = Eigen::MatrixXd::Zero(P.rows(), P.cols());
+    for (int k = 0; k < eig.eigenvalues().size(); k++) {
+        const Eigen::VectorXd q = eig.eigenvectors().col(k);
+        if ((P * q).norm() > 0.5)  // a divergence-free eigenvector
+            predicted += c / (1.0 - 0.5 * p.timeStep * eig.eigenvalues()[k]) * q * q.transpose();
+    }
+    EXPECT_LT(relativeError(m.T * predicted * m.T.transpose() + m.B * m.B.transpose(), predicted), 1e-12);
+    // ... and it is not the Gibbs-Boltzmann covariance c P: this test could fail.
+    const Eigen::MatrixXd C = c * P;
+    EXPECT_GT(relativeError(m.T * C * m.T.transpose() + m.B * m.B.transpose(), C), 0.01);
+}
+
+namespace {
+
+// The O sub-step of ChannelDynamics at fixed positions: drag exchange, then the fluid. State (u, v),
+// noise (particle impulse, slip sample particle part, slip sample fluid part, fluid forcing).
+struct ExchangeCase {
+    ChannelParameters params;
+    std::vector<Vec3> positions;
+    std::vector<double> masses;
+};
+
+struct LinearStep {
+    Eigen::MatrixXd T, B, C;
+};
+
+LinearStep exchangeAndFluidMaps(const ExchangeCase& ec) {
+    const ChannelParameters& p = ec.params;
+    const ChannelGrid& g = p.grid;
+    ChannelTransforms transforms(g);
+    PressureProjection projection(transforms);
+    ThermalForcing forcing(transforms);
+    KernelCoupling coupling(g, PeskinKernel());
+    coupling.locate(ec.positions);
+    auto exchange = DragExchange::create(p, coupling, projection);
+    auto fluid = FluidScheme::create(p, transforms, projection);
+    const int nf = (int) g.numFaces(), n3 = 3 * (int) ec.positions.size();
+    std::vector<double> inverseMass;
+    for (double m : ec.masses)
+        inverseMass.push_back(1.0 / m);
+    const double scale = std::sqrt(2.0 * p.kT() * p.fluidViscosity / (g.cellVolume() * p.timeStep));
+    auto step = [&](const double* state, const double* noise, double* out) {
+        FaceField u(g), force(g);
+        unpack(state, u);
+        std::vector<Vec3> v(ec.positions.size());
+        for (int i = 0; i < n3; i++)
+            v[i / 3][i % 3] = state[nf + i];
+        ExchangeNoise xi;
+        if (noise != nullptr) {
+            xi.particle = noise;
+            xi.slipParticle = noise + n3;
+            xi.slipFluid = noise + 2 * n3;
+            forcing.generate(noise + 2 * n3 + nf, scale, force);
+        }
+        exchange->apply(inverseMass, v, u, xi);
+        fluid->advance(u, noise != nullptr ? &force : nullptr);
+        pack(u, out);
+        for (int i = 0; i < n3; i++)
+            out[nf + i] = v[i / 3][i % 3];
+    };
+    LinearStep m;
+    std::vector<double> zeroState(nf + n3, 0.0), zeroNoise(2 * n3 + 2 * nf, 0.0);
+    m.T = matrixOf(nf + n3, nf + n3, [&](const double* x, double* out) { step(x, nullptr, out); });
+    m.B = matrixOf(2 * n3 + 2 * nf, nf + n3, [&](const double* xi, double* out) { step(zeroState.data(), xi, out); });
+    m.C = Eigen::MatrixXd::Zero(nf + n3, nf + n3);
+    m.C.topLeftCorner(nf, nf) = p.kT() / (p.fluidDensity * g.cellVolume()) * projectionMatrix(g, projection);
+    for (int i = 0; i < n3; i++)
+        m.C(nf + i, nf + i) = p.kT() / ec.masses[i / 3];
+    return m;
+}
+
+ExchangeCase overlappingBeads(double dragTimesDtOverMass, ExchangeSchemeType scheme) {
+    ExchangeCase ec;
+    ec.params = waterChannel(ChannelGrid(6, 6, 4, 1.0), 0.5);
+    ec.params.exchangeScheme = scheme;
+    ec.params.exchangeTolerance = 1e-14;
+    // Three beads with overlapping kernels, one of them 0.1 h from the wall, of different masses.
+    ec.positions = {Vec3(2.2, 2.9, 2.1), Vec3(2.9, 3.4, 2.6), Vec3(4.1, 1.3, 0.1)};
+    ec.masses = {602.2, 6022.0, 200.0};
+    ec.params.drag = dragTimesDtOverMass * 602.2 / ec.params.timeStep;
+    return ec;
+}
+
+} // namespace
+
+TEST(EquilibriumExactness, ImplicitExchangeKeepsGibbsBoltzmannForAnyDrag) {
+    for (double x : {1e-3, 1.0, 100.0, 1e6}) {
+        const LinearStep m = exchangeAndFluidMaps(overlappingBeads(x, ExchangeSchemeType::Implicit));
+        EXPECT_LT(relativeError(m.T * m.C * m.T.transpose() + m.B * m.B.transpose(), m.C), 1e-10) << "drag dt/m = " << x;
+        Eigen::EigenSolver<Eigen::MatrixXd> eig(m.T);
+        EXPECT_LT(eig.eigenvalues().cwiseAbs().maxCoeff(), 1.0 + 1e-9) << "drag dt/m = " << x;
+    }
+}
+
+TEST(EquilibriumExactness, ExplicitExchangeIsOffByAboutHalfTheCouplingNumber) {
+    const double x = 0.1;
+    const LinearStep m = exchangeAndFluidMaps(overlappingBeads(x, ExchangeSchemeType::Explicit));
+    const Eigen::MatrixXd residual = m.T * m.C * m.T.transpose() + m.B * m.B.transpose() - m.C;
+    // The particle block is off at first order in drag dt W, the scale of its temperature error.
+    const int nf = (int) m.C.rows() - 9;
+    const double particleError = residual.bottomRightCorner(9, 9).norm() / m.C.bottomRightCorner(9, 9).norm();
+    EXPECT_GT(particleError, 0.1 * x * x);
+    EXPECT_LT(particleError, 10 * x);
+    (void) nf;
+}
+
+TEST(EquilibriumExactness, ImplicitExchangeTendsToEulerMaruyamaAsDragVanishes) {
+    // Same noise, same state: the two exchanges differ at second order in x = drag dt.
+    double previous = 0.0;
+    for (double x : {1e-2, 1e-3}) {
+        const LinearStep a = exchangeAndFluidMaps(overlappingBeads(x, ExchangeSchemeType::Implicit));
+        const LinearStep b = exchangeAndFluidMaps(overlappingBeads(x, ExchangeSchemeType::Explicit));
+        const double diffT = (a.T - b.T).norm();
+        if (previous > 0.0) {
+            EXPECT_LT(diffT, previous / 50.0);  // a tenth of x: about a hundredth of the difference
+        }
+        previous = diffT;
+    }
+}

@@ -1,0 +1,49 @@
+// The exact projection P = I - G Lc^+ D (Eq. 28) by FFT in x, y and DCT-II in z.
+#include "LinearMaps.h"
+#include "selm/PressureProjection.h"
+#include "selm/StaggeredOperators.h"
+#include <gtest/gtest.h>
+#include <random>
+
+using namespace SELM;
+using namespace SELM::Test;
+
+TEST(PressureProjection, IsSymmetricIdempotentAndDivergenceFree) {
+    for (const ChannelGrid& g : {ChannelGrid(4, 5, 3, 0.8), ChannelGrid(6, 4, 2, 1.0), ChannelGrid(5, 5, 4, 1.0)}) {
+        ChannelTransforms transforms(g);
+        PressureProjection projection(transforms);
+        const Eigen::MatrixXd P = faceMatrix(g, [&](FaceField& f) { projection.project(f); });
+        EXPECT_LT(relativeError(P, P.transpose()), 1e-13);
+        EXPECT_LT(relativeError(P * P, P), 1e-13);
+        // Its rank is the number of divergence-free modes: every face minus the rank Nx Ny Nz - 1 of D.
+        EXPECT_NEAR(P.trace(), (double) g.numDivergenceFreeModes(), 1e-10);
+        std::mt19937 rng(3);
+        std::normal_distribution<double> normal;
+        FaceField u(g);
+        for (int c = 0; c < 3; c++)
+            for (double& x : u[c])
+                x = normal(rng);
+        projection.project(u);
+        CellField div;
+        StaggeredOperators::divergence(g, u, div);
+        double maxDiv = 0;
+        for (double d : div)
+            maxDiv = std::max(maxDiv, std::abs(d));
+        EXPECT_LT(maxDiv, 1e-13);
+    }
+}
+
+TEST(PressureProjection, RemovesGradientsAndKeepsDivergenceFreeFields) {
+    const ChannelGrid g(6, 5, 4, 1.0);
+    ChannelTransforms transforms(g);
+    PressureProjection projection(transforms);
+    std::mt19937 rng(5);
+    std::normal_distribution<double> normal;
+    CellField p(g.numCells());
+    for (double& x : p)
+        x = normal(rng);
+    FaceField grad;
+    StaggeredOperators::gradient(g, p, grad);
+    projection.project(grad);
+    EXPECT_LT(maxAbs(grad), 1e-13);
+}

@@ -11,6 +11,11 @@ endif()
 set(CMAKE_CXX_FLAGS_RELEASE "-O2")
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
+# OpenMM's Python bindings exist for Debian's interpreter only (a python3 earlier on PATH cannot import openmm).
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "The Python that can import openmm")
+endif()
+
 option(SELM_BUILD_TESTS "Build the C++ tests" ON)
 option(SELM_BUILD_PYTHON "Build the Python module openmmselm" ON)
 option(SELM_BUILD_BENCHMARKS "Build the C++ benchmarks" OFF)

@@ -23,6 +23,7 @@ add_custom_target(openmmselm_python ALL
     DEPENDS ${PACKAGE_SOURCES}
     COMMENT "Copying the pure-Python modules of openmmselm")
 
-# Installed next to Debian's openmm module by default, so /usr/bin/python3 finds it without PYTHONPATH.
-set(SELM_PYTHON_INSTALL_DIR "lib/python3/dist-packages" CACHE STRING "Where cmake --install puts the openmmselm package")
+# With the default prefix /usr/local this is on /usr/bin/python3's path, so no PYTHONPATH is needed.
+set(SELM_PYTHON_INSTALL_DIR "lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages" CACHE STRING
+    "Where cmake --install puts the openmmselm package, relative to the prefix")
 install(DIRECTORY "${SELM_PACKAGE_DIR}" DESTINATION "${SELM_PYTHON_INSTALL_DIR}" USE_SOURCE_PERMISSIONS PATTERN "__pycache__" EXCLUDE)

@@ -1,0 +1,17 @@
+"""Runs a scene from its System, Integrator and State XML files (as written by write_channel_xml.py).
+
+    PYTHONPATH=build/python /usr/bin/python3 examples/run_from_xml.py system.xml integrator.xml state.xml --steps 2000
+
+The integrator comes back from XML as a SELMChannelIntegrator (importing openmmselm loads the plugin and
+teaches XmlSerializer the class); the run reports progress and writes the final state.
+"""
+import sys
+
+import openmmselm
+import openmmselm.run
+
+if __name__ == '__main__':
+    simulation = openmmselm.run.main(sys.argv[1:])
+    integrator = simulation.integrator
+    print('ran %s on a %s grid; fluid kinetic energy %s over %d fluid modes' % (
+        type(integrator).__name__, integrator.getGridSize(), integrator.getFluidKineticEnergy(), integrator.getFluidDegreesOfFreedom()))

@@ -1,0 +1,185 @@
+"""SELMChannelIntegrator from Python: names, units, OpenMM integration, reproducibility, serialization, errors."""
+import copy
+import io
+import pickle
+
+import numpy as np
+import openmm as mm
+import openmm.app as app
+import openmm.unit as unit
+import pytest
+
+import openmmselm
+from conftest import trappedSystem, waterIntegrator
+
+
+def test_constructor_takes_keywords_quantities_and_plain_numbers():
+    a = openmmselm.SELMChannelIntegrator(stepSize=35 * unit.femtoseconds, temperature=298.15 * unit.kelvin, gridSize=(8, 9, 6),
+                                         gridSpacing=1.0 * unit.nanometer, fluidDensity=602.2 * unit.dalton / unit.nanometer**3,
+                                         fluidViscosity=602.2 * unit.dalton / (unit.nanometer * unit.picosecond),
+                                         drag=5.676e4 * unit.dalton / unit.picosecond)
+    b = openmmselm.SELMChannelIntegrator(0.035, 298.15, (8, 9, 6), 1.0, 602.2, 602.2, 5.676e4)
+    assert isinstance(a, mm.Integrator)
+    assert a.getStepSize() == b.getStepSize() == 0.035 * unit.picoseconds
+    assert a.getGridSize() == (8, 9, 6)
+    assert a.getTemperature() == 298.15 * unit.kelvin
+    assert a.getGridSpacing().value_in_unit(unit.nanometer) == 1.0
+    assert a.getFluidDensity().value_in_unit(unit.dalton / unit.nanometer**3) == pytest.approx(602.2)
+    assert a.getFluidViscosity().value_in_unit(unit.dalton / (unit.nanometer * unit.picosecond)) == pytest.approx(602.2)
+    assert a.getDrag().value_in_unit(unit.dalton / unit.picosecond) == pytest.approx(5.676e4)
+    assert a.getFluidScheme() == 'crank-nicolson' and a.getExchangeScheme() == 'implicit'
+    assert set(openmmselm.FLUID_SCHEMES) == {'crank-nicolson', 'euler-maruyama'}
+    assert set(openmmselm.EXCHANGE_SCHEMES) == {'implicit', 'explicit'}
+    a.setStepSize(2 * unit.femtoseconds)
+    assert a.getStepSize() == 0.002 * unit.picoseconds
+
+
+def test_runs_in_a_context_and_reports_particle_and_fluid_energies(platform):
+    system, positions = trappedSystem()
+    integrator = waterIntegrator()
+    integrator.setRandomNumberSeed(3)
+    context = mm.Context(system, integrator, platform)
+    context.setPositions(positions)
+    context.setVelocitiesToTemperature(298.15, 2)
+    integrator.step(10)
+    state = context.getState(getPositions=True, getVelocities=True, getEnergy=True)
+    v = state.getVelocities(asNumpy=True).value_in_unit(unit.nanometer / unit.picosecond)
+    kinetic = 0.5 * 2000.0 * (v**2).sum()
+    assert state.getKineticEnergy().value_in_unit(unit.kilojoule_per_mole) == pytest.approx(kinetic, rel=1e-12)
+    fluid = integrator.getFluidKineticEnergy()
+    assert unit.is_quantity(fluid) and fluid.value_in_unit(unit.kilojoule_per_mole) > 0
+    assert integrator.getFluidDegreesOfFreedom() == 3 * 8 * 8 * 6 - 8 * 8 - (8 * 8 * 6 - 1)
+    assert integrator.getLastExchangeIterations() > 0
+    assert state.getTime() == 5.0 * unit.picoseconds
+
+
+def test_fluid_velocity_arrays_are_indexed_i_j_k_along_x_y_z():
+    system, positions = trappedSystem()
+    integrator = waterIntegrator(temperature=0.0)
+    context = mm.Context(system, integrator, mm.Platform.getPlatformByName('Reference'))
+    context.setPositions(positions)
+    u, v, w = integrator.getFluidVelocity()
+    assert u.shape == (8, 8, 6) and v.shape == (8, 8, 6) and w.shape == (8, 8, 5)
+    # Divergence-free fields that depend on one axis only: u(y, z) and v(x). The projection must leave
+    # them unchanged, which it only does if i, j, k really are x, y, z.
+    i, j, k = np.meshgrid(np.arange(8), np.arange(8), np.arange(6), indexing='ij')
+    u0 = np.cos(2 * np.pi * j / 8) * np.sin(np.pi * (k + 0.5) / 6)
+    v0 = np.sin(2 * np.pi * i / 8) * np.ones_like(k)
+    w0 = np.zeros((8, 8, 5))
+    integrator.setFluidVelocity(u0, v0, w0)
+    u1, v1, w1 = integrator.getFluidVelocity()
+    assert np.abs(u1 - u0).max() < 1e-12 and np.abs(v1 - v0).max() < 1e-12 and np.abs(w1).max() < 1e-12
+    # The same profile along the wrong axis is not divergence-free and is changed.
+    integrator.setFluidVelocity(np.cos(2 * np.pi * i / 8) * 1.0, 0 * v0, w0)
+    assert np.abs(integrator.getFluidVelocity()[0]).max() < 1e-12
+    with pytest.raises(openmmselm.SELMError, match='shape'):
+        integrator.setFluidVelocity(u0[:, :, :5], v0, w0)
+
+
+def test_works_with_simulation_and_state_data_reporter(platform, tmp_path):
+    system, positions = trappedSystem()
+    integrator = waterIntegrator()
+    topology = app.Topology()
+    chain = topology.addChain()
+    for _ in positions:
+        topology.addAtom('B', app.element.carbon, topology.addResidue('BED', chain))
+    simulation = app.Simulation(topology, system, integrator, platform)
+    simulation.context.setPositions(positions)
+    log = io.StringIO()
+    simulation.reporters.append(app.StateDataReporter(log, 5, step=True, time=True, kineticEnergy=True, temperature=True, progress=True,
+                                                      speed=True, remainingTime=True, totalSteps=20))
+    simulation.step(20)
+    lines = log.getvalue().strip().splitlines()
+    assert len(lines) == 5 and 'Speed' in lines[0] and 'Progress' in lines[0]
+    assert lines[-1].startswith('100.0%')
+
+
+def test_same_seed_same_trajectory_bit_for_bit():
+    def run(seed):
+        system, positions = trappedSystem()
+        integrator = waterIntegrator()
+        integrator.setRandomNumberSeed(seed)
+        context = mm.Context(system, integrator, mm.Platform.getPlatformByName('CPU'))
+        context.setPositions(positions)
+        integrator.step(15)
+        x = context.getState(getPositions=True).getPositions(asNumpy=True)._value
+        return x, integrator.getFluidVelocity()[0]
+    a, b, c = run(11), run(11), run(12)
+    assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+    assert not np.array_equal(a[0], c[0])
+
+
+def test_simulation_checkpoint_carries_the_fluid_and_the_random_state(tmp_path):
+    def simulation(seed):
+        system, positions = trappedSystem()
+        integrator = waterIntegrator()
+        integrator.setRandomNumberSeed(seed)
+        topology = app.Topology()
+        chain = topology.addChain()
+        for _ in positions:
+            topology.addAtom('B', app.element.carbon, topology.addResidue('BED', chain))
+        sim = app.Simulation(topology, system, integrator, mm.Platform.getPlatformByName('Reference'))
+        sim.context.setPositions(positions)
+        return sim
+    straight = simulation(5)
+    straight.step(30)
+    interrupted = simulation(5)
+    interrupted.step(12)
+    path = str(tmp_path / 'selm.chk')
+    interrupted.saveCheckpoint(path)
+    resumed = simulation(77)
+    resumed.loadCheckpoint(path)
+    resumed.step(18)
+    for sim in (straight, resumed):
+        sim.state = sim.context.getState(getPositions=True, getVelocities=True)
+    assert np.array_equal(straight.state.getPositions(asNumpy=True)._value, resumed.state.getPositions(asNumpy=True)._value)
+    assert np.array_equal(straight.state.getVelocities(asNumpy=True)._value, resumed.state.getVelocities(asNumpy=True)._value)
+    for a, b in zip(straight.integrator.getFluidVelocity(), resumed.integrator.getFluidVelocity()):
+        assert np.array_equal(a, b)
+
+
+def test_xml_serializer_copy_and_pickle_give_back_the_integrator():
+    integrator = waterIntegrator(dt=0.1)
+    integrator.setFluidScheme('euler-maruyama')
+    integrator.setExchangeScheme('explicit')
+    integrator.setRandomNumberSeed(42)
+    xml = mm.XmlSerializer.serialize(integrator)
+    for other in (mm.XmlSerializer.deserialize(xml), copy.copy(integrator), copy.deepcopy(integrator), pickle.loads(pickle.dumps(integrator)),
+                  mm.XmlSerializer.clone(integrator)):
+        assert type(other) is openmmselm.SELMChannelIntegrator
+        assert other.getFluidScheme() == 'euler-maruyama' and other.getExchangeScheme() == 'explicit'
+        assert other.getRandomNumberSeed() == 42 and other.getGridSize() == (8, 8, 6)
+        assert mm.XmlSerializer.serialize(other) == xml
+
+
+@pytest.mark.parametrize('name, value, fragment', [
+    ('stepSize', -1.0, 'stepSize = -1'), ('temperature', -5.0, 'temperature = -5'), ('gridSpacing', 0.0, 'gridSpacing = 0'),
+    ('fluidDensity', -1.0, 'fluidDensity = -1'), ('fluidViscosity', 0.0, 'fluidViscosity = 0'), ('drag', -2.0, 'drag = -2'),
+    ('gridSize', (8, 8, 1), 'gridSize = (8, 8, 1)')])
+def test_bad_parameters_raise_a_value_error_that_names_them(name, value, fragment):
+    arguments = dict(stepSize=0.5, temperature=300.0, gridSize=(8, 8, 6), gridSpacing=1.0, fluidDensity=602.2, fluidViscosity=602.2, drag=1e4)
+    arguments[name] = value
+    with pytest.raises(ValueError, match=fragment.replace('(', r'\(').replace(')', r'\)')) as error:
+        openmmselm.SELMChannelIntegrator(**arguments)
+    assert isinstance(error.value, mm.OpenMMException)
+
+
+def test_bad_schemes_box_and_particles_raise(platform):
+    integrator = waterIntegrator()
+    with pytest.raises(openmmselm.SELMError, match="'crank-nicolson', 'euler-maruyama'"):
+        integrator.setFluidScheme('leapfrog')
+    with pytest.raises(openmmselm.SELMError, match="'implicit', 'explicit'"):
+        integrator.setExchangeScheme('none')
+    system, positions = trappedSystem()
+    system.setDefaultPeriodicBoxVectors(mm.Vec3(7, 0, 0), mm.Vec3(0, 8, 0), mm.Vec3(0, 0, 6))
+    # Raised inside openmm's own Context constructor, so it arrives as openmm.OpenMMException.
+    with pytest.raises(mm.OpenMMException, match='periodic box'):
+        mm.Context(system, integrator, platform)
+    system, positions = trappedSystem()
+    integrator = waterIntegrator()
+    context = mm.Context(system, integrator, platform)
+    context.setPositions([positions[0], mm.Vec3(1, 1, -0.5)])
+    with pytest.raises(openmmselm.SELMError, match='particle 1 is outside the channel'):
+        integrator.step(1)
+    with pytest.raises(openmmselm.SELMError, match='not bound to a Context'):
+        waterIntegrator().getFluidVelocity()

@@ -1,0 +1,6 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+add_executable(TestSerializeSELMChannelIntegrator TestSerializeSELMChannelIntegrator.cpp)
+target_link_libraries(TestSerializeSELMChannelIntegrator PRIVATE OpenMMSELM OpenMM::OpenMM GTest::gtest_main)
+set_target_properties(TestSerializeSELMChannelIntegrator PROPERTIES BUILD_RPATH "${SELM_PACKAGE_DIR}")
+gtest_discover_tests(TestSerializeSELMChannelIntegrator PROPERTIES LABELS serialization)

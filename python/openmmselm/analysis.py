@@ -1,0 +1,902 @@
+"""Analysis of rod (trimer) trajectories in a slit channel: the measurements behind Figs. 12-16 of
+Section 5.5 ("Collective drift-diffusion of rods") of the SELM channel paper.
+
+Conventions
+    Lengths in nm, times in ps, velocities in nm/ps.  The channel is periodic in x and y with no-slip
+    walls at z = 0 and z = Lz; z is measured from the wall at 0 (the paper plots z from the channel
+    centre, so its z0 = 0 is our Lz/2 and its z0 = -9.5 nm is our 0.5 nm for Lz = 20 nm).
+    positions: (frames, beads, 3), unwrapped in x and y (no periodic jumps).
+    times:     (frames,), in ps.
+    trimers:   (n_trimers, 3) bead indices ordered start, middle, end along each rod.
+
+Errors
+    Frames of a trajectory are correlated in time, so every standard error here is a batch-means
+    error: the frames (or time origins) are split into n_blocks contiguous blocks, the estimate is
+    formed in each block, and the spread of the block estimates gives the error.  The blocks must be
+    much longer than the correlation time of the quantity averaged for the error to be right.
+
+Every measurement returns a dataclass of numpy arrays with a columns() method, which save_csv
+writes, and has a plot_* companion writing a PNG.  Figures are drawn on matplotlib's Agg canvas
+without pyplot, so nothing here touches a display or global matplotlib state.  The module imports
+only numpy, scipy and matplotlib, so it loads without OpenMM or the compiled plugin.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from scipy import stats
+
+__all__ = [
+    'trimer_centres', 'trimer_axes', 'unit_vectors', 'block_labels', 'ratio_batch_mean',
+    'Histogram', 'VelocityProfile', 'PoiseuilleFit', 'FlatnessTest', 'IsotropyTest', 'LagCurve',
+    'SlopeFit', 'LinearityCheck', 'Autocorrelation', 'DisplacementCorrelation',
+    'x_velocities', 'velocity_profile', 'velocity_profile_from_trajectory', 'fit_poiseuille',
+    'flatness_test', 'centre_of_mass_density', 'pair_angles', 'isotropic_pair_angle_density',
+    'pair_angle_distribution', 'isotropy_test', 'log_spaced_lags', 'translational_msd',
+    'angular_msd', 'fit_linear_growth', 'diffusion_coefficient', 'rotational_diffusion_coefficient',
+    'linearity_check', 'autocovariance_fft', 'velocity_autocorrelation', 'correlation_time',
+    'slab_labels', 'displacement_correlation', 'save_csv', 'plot_velocity_profile',
+    'plot_com_density', 'plot_pair_angle_distribution', 'plot_msd', 'plot_velocity_autocorrelation',
+    'plot_displacement_correlation',
+]
+
+
+# ----------------------------------------------------------------------------------------------
+# Input checks and rod geometry
+# ----------------------------------------------------------------------------------------------
+
+def _trajectory(positions):
+    X = np.asarray(positions, dtype=float)
+    if X.ndim != 3 or X.shape[2] != 3:
+        raise ValueError('positions must have shape (frames, particles, 3), got %s' % (X.shape,))
+    return X
+
+
+def _uniform_times(times, n_frames):
+    """Frame interval (ps) of a uniformly sampled trajectory; lag estimators average over time
+    origins, which only makes sense when every origin sees the same lag time."""
+    t = np.asarray(times, dtype=float)
+    if t.shape != (n_frames,):
+        raise ValueError('times must have shape (%d,), got %s' % (n_frames, t.shape))
+    dt = np.diff(t)
+    if n_frames < 2 or not np.allclose(dt, dt[0], rtol=1e-6, atol=0) or dt[0] <= 0:
+        raise ValueError('times must be uniformly spaced and increasing')
+    return dt[0]
+
+
+def _trimer_indices(trimers, n_beads):
+    T = np.asarray(trimers, dtype=int)
+    if T.ndim != 2 or T.shape[1] != 3:
+        raise ValueError('trimers must have shape (n_trimers, 3), got %s' % (T.shape,))
+    if T.min() < 0 or T.max() >= n_beads:
+        raise ValueError('trimer bead index out of range 0..%d' % (n_beads - 1))
+    return T
+
+
+def trimer_centres(positions, trimers):
+    """Centres of mass (frames, n_trimers, 3), nm, of equal-mass three-bead rods."""
+    X = _trajectory(positions)
+    return X[:, _trimer_indices(trimers, X.shape[1]), :].mean(axis=2)
+
+
+def trimer_axes(positions, trimers):
+    """Rod axes a = X_end - X_start (frames, n_trimers, 3), nm (not normalised)."""
+    X = _trajectory(positions)
+    T = _trimer_indices(trimers, X.shape[1])
+    return X[:, T[:, 2], :] - X[:, T[:, 0], :]
+
+
+def unit_vectors(vectors):
+    """Vectors divided by their length along the last axis."""
+    v = np.asarray(vectors, dtype=float)
+    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+# ----------------------------------------------------------------------------------------------
+# Batch means
+# ----------------------------------------------------------------------------------------------
+
+def block_labels(n_frames, n_blocks):
+    """Index 0..n_blocks-1 of the contiguous time block that holds each of n_frames frames."""
+    if not 2 <= n_blocks <= n_frames:
+        raise ValueError('need 2 <= n_blocks <= %d frames, got n_blocks = %d' % (n_frames, n_blocks))
+    return np.arange(n_frames) * n_blocks // n_frames
+
+
+def ratio_batch_mean(block_sums, block_counts):
+    """Pooled mean sum(s_b)/sum(n_b) over blocks b (axis 0) and its batch-means standard error.
+
+    The error is the linearised variance of a ratio estimator, k/(k-1) sum_b (s_b - m n_b)^2 /
+    (sum_b n_b)^2 over the k blocks with data: each block contributes the excess of its sum over
+    what the pooled mean predicts, so blocks holding more samples weigh more.  For equal counts it is
+    the textbook std(block means)/sqrt(k).  Entries with data in fewer than 2 blocks get NaN.
+    """
+    s = np.asarray(block_sums, dtype=float)
+    n = np.broadcast_to(np.asarray(block_counts, dtype=float), s.shape)
+    total = n.sum(axis=0)
+    k = (n > 0).sum(axis=0)
+    with np.errstate(invalid='ignore', divide='ignore'):
+        mean = s.sum(axis=0) / total
+        var = k / (k - 1.0) * ((s - mean * n) ** 2).sum(axis=0) / total ** 2
+    var = np.where(k >= 2, var, np.nan)
+    return mean, np.sqrt(var)
+
+
+def _block_bin_sums(values, bins, blocks, nbins, n_blocks):
+    """Per-(block, bin) sums of values and sample counts; entries with bin outside 0..nbins-1 are
+    dropped."""
+    inside = (bins >= 0) & (bins < nbins)
+    index = (blocks * nbins + bins)[inside]
+    size = n_blocks * nbins
+    sums = np.bincount(index, weights=values[inside], minlength=size).reshape(n_blocks, nbins)
+    counts = np.bincount(index, minlength=size).reshape(n_blocks, nbins).astype(float)
+    return sums, counts
+
+
+def _z_bins(z, Lz, nbins):
+    """Bin index of each z for nbins equal slabs of [0, Lz]; z == Lz goes in the top slab."""
+    bins = np.floor(np.asarray(z, dtype=float) / Lz * nbins).astype(int)
+    return np.where(np.asarray(z) == Lz, nbins - 1, bins)
+
+
+@dataclass
+class Histogram:
+    """A probability density over bins with batch-means errors.
+
+    edges: (nbins+1,) bin edges; density, sem: (nbins,) in 1/(unit of edges); n_samples: samples in range."""
+    edges: np.ndarray
+    density: np.ndarray
+    sem: np.ndarray
+    n_samples: int
+    name: str = 'x'
+
+    @property
+    def centres(self):
+        return 0.5 * (self.edges[1:] + self.edges[:-1])
+
+    def columns(self):
+        return {self.name: self.centres, 'density': self.density, 'density_sem': self.sem}
+
+
+def _blocked_density(block_counts, edges, name):
+    """Histogram from per-block counts (n_blocks, nbins): counts/(total in range x width)."""
+    width = np.diff(edges)
+    per_block_total = block_counts.sum(axis=1, keepdims=True)
+    density, sem = ratio_batch_mean(block_counts / width, per_block_total)
+    return Histogram(edges, density, sem, int(per_block_total.sum()), name)
+
+
+# ----------------------------------------------------------------------------------------------
+# Fig. 12: velocity profile across the channel, Poiseuille fit, flatness
+# ----------------------------------------------------------------------------------------------
+
+@dataclass
+class VelocityProfile:
+    """Mean x-velocity of particles binned by z.
+
+    z: bin centres (nm); edges: (nbins+1,) nm; vx, sem: mean and batch-means error (nm/ps);
+    count: samples per bin; vx0: the bin mean of largest magnitude (nm/ps), the normalisation of Fig. 12."""
+    z: np.ndarray
+    edges: np.ndarray
+    vx: np.ndarray
+    sem: np.ndarray
+    count: np.ndarray
+    vx0: float
+    Lz: float
+
+    @property
+    def normalised(self):
+        return self.vx / self.vx0
+
+    @property
+    def normalised_sem(self):
+        # The error of vx0 itself is left out: it rescales the whole curve and not its shape.
+        return self.sem / abs(self.vx0)
+
+    def columns(self):
+        return {'z_nm': self.z, 'count': self.count, 'vx_nm_per_ps': self.vx,
+                'vx_sem_nm_per_ps': self.sem, 'vx_over_vx0': self.normalised,
+                'vx_over_vx0_sem': self.normalised_sem}
+
+
+def x_velocities(positions, times, lag=1):
+    """Finite-displacement x-velocities (nm/ps) over `lag` frames, and the z (nm) where each
+    interval starts; each (frames - lag, particles).
+
+    The velocity is attributed to where the particle was when the interval began, so for a lag short
+    compared with the time to diffuse across a bin it is the local drift velocity at that z.
+    """
+    X = _trajectory(positions)
+    t = np.asarray(times, dtype=float)
+    if not 1 <= lag < len(X):
+        raise ValueError('lag must be in 1..%d frames' % (len(X) - 1))
+    dt = t[lag:] - t[:-lag]
+    vx = (X[lag:, :, 0] - X[:-lag, :, 0]) / dt[:, None]
+    return X[:-lag, :, 2], vx
+
+
+def velocity_profile(z, vx, Lz, nbins=20, n_blocks=10):
+    """Profile Vx(z) from samples z, vx of shape (frames, particles) (nm, nm/ps), e.g. from
+    x_velocities or from given velocities; frames are blocked in time for the errors."""
+    z = np.asarray(z, dtype=float)
+    vx = np.asarray(vx, dtype=float)
+    if z.shape != vx.shape or z.ndim != 2:
+        raise ValueError('z and vx must both have shape (frames, particles)')
+    blocks = np.broadcast_to(block_labels(len(z), n_blocks)[:, None], z.shape)
+    sums, counts = _block_bin_sums(vx.ravel(), _z_bins(z, Lz, nbins).ravel(), blocks.ravel(),
+                                   nbins, n_blocks)
+    mean, sem = ratio_batch_mean(sums, counts)
+    edges = np.linspace(0.0, Lz, nbins + 1)
+    finite = np.isfinite(mean)
+    if not finite.any():
+        raise ValueError('no samples inside [0, Lz]')
+    vx0 = mean[finite][np.argmax(np.abs(mean[finite]))]
+    return VelocityProfile(0.5 * (edges[1:] + edges[:-1]), edges, mean, sem, counts.sum(axis=0),
+                           float(vx0), float(Lz))
+
+
+def velocity_profile_from_trajectory(positions, times, Lz, nbins=20, lag=1, n_blocks=10):
+    """Vx(z) of the particles in positions (beads, or trimer_centres for the rods' centres)."""
+    z, vx = x_velocities(positions, times, lag)
+    return velocity_profile(z, vx, Lz, nbins, n_blocks)
+
+
+@dataclass
+class PoiseuilleFit:
+    """Weighted least-squares fit V(z) = a z (Lz - z) + s.
+
+    a: curvature (1/(nm ps)); s: slip velocity at the walls (nm/ps); *_err: 1-sigma errors from the
+    bin errors; cov_as: their covariance; chi2, dof, p_value: goodness of fit."""
+    a: float
+    a_err: float
+    s: float
+    s_err: float
+    cov_as: float
+    chi2: float
+    dof: int
+    p_value: float
+    Lz: float
+
+    @property
+    def centre_velocity(self):
+        """V at the channel centre, a Lz^2/4 + s (nm/ps)."""
+        return self.a * self.Lz ** 2 / 4 + self.s
+
+    def __call__(self, z):
+        z = np.asarray(z, dtype=float)
+        return self.a * z * (self.Lz - z) + self.s
+
+    def summary(self):
+        return {'a_per_nm_ps': self.a, 'a_err': self.a_err, 's_nm_per_ps': self.s,
+                's_err': self.s_err, 'centre_velocity_nm_per_ps': self.centre_velocity,
+                'slip_fraction': self.s / self.centre_velocity, 'chi2': self.chi2, 'dof': self.dof,
+                'p_value': self.p_value}
+
+    def columns(self):
+        return {k: np.atleast_1d(v) for k, v in self.summary().items()}
+
+
+def fit_poiseuille(profile):
+    """Fit a Poiseuille profile with wall slip to a VelocityProfile, weighting bins by 1/sem^2.
+    Bins without a finite positive error are left out."""
+    use = np.isfinite(profile.vx) & np.isfinite(profile.sem) & (profile.sem > 0)
+    if use.sum() < 3:
+        raise ValueError('need at least 3 bins with errors to fit 2 parameters')
+    z, v, w = profile.z[use], profile.vx[use], profile.sem[use] ** -2.0
+    design = np.column_stack([z * (profile.Lz - z), np.ones_like(z)])
+    cov = np.linalg.inv(design.T @ (w[:, None] * design))
+    a, s = cov @ design.T @ (w * v)
+    chi2 = float(np.sum(w * (v - design @ np.array([a, s])) ** 2))
+    dof = int(use.sum() - 2)
+    return PoiseuilleFit(float(a), float(np.sqrt(cov[0, 0])), float(s), float(np.sqrt(cov[1, 1])),
+                         float(cov[0, 1]), chi2, dof, float(stats.chi2.sf(chi2, dof)), profile.Lz)
+
+
+@dataclass
+class FlatnessTest:
+    """Is the Poiseuille curvature a zero within its error?  z_score = a/a_err; p_value two-sided."""
+    a: float
+    a_err: float
+    z_score: float
+    p_value: float
+    n_sigma: float
+    is_flat: bool
+
+    def summary(self):
+        return {'a_per_nm_ps': self.a, 'a_err': self.a_err, 'z_score': self.z_score,
+                'p_value': self.p_value, 'n_sigma': self.n_sigma, 'is_flat': self.is_flat}
+
+
+def flatness_test(fit, n_sigma=3.0):
+    """Flat (no hydrodynamic shear, as for Langevin dynamics) when |a| < n_sigma a_err."""
+    z = fit.a / fit.a_err
+    return FlatnessTest(fit.a, fit.a_err, float(z), float(2 * stats.norm.sf(abs(z))), n_sigma,
+                        bool(abs(z) < n_sigma))
+
+
+# ----------------------------------------------------------------------------------------------
+# Fig. 13: centre-of-mass density and pair-angle distribution
+# ----------------------------------------------------------------------------------------------
+
+def centre_of_mass_density(z_com, Lz, nbins=40, n_blocks=10):
+    """Probability density (1/nm) of rod centres over [0, Lz]; z_com (frames, n_trimers), nm.
+    It integrates to 1 over the channel; a uniform suspension gives 1/Lz."""
+    z = np.asarray(z_com, dtype=float)
+    if z.ndim != 2:
+        raise ValueError('z_com must have shape (frames, n_trimers)')
+    blocks = np.broadcast_to(block_labels(len(z), n_blocks)[:, None], z.shape)
+    _, counts = _block_bin_sums(np.zeros(z.size), _z_bins(z, Lz, nbins).ravel(), blocks.ravel(),
+                                nbins, n_blocks)
+    return _blocked_density(counts, np.linspace(0.0, Lz, nbins + 1), 'z_nm')
+
+
+def pair_angles(axes):
+    """Angles theta_ij = arccos(a_i.a_j/|a_i||a_j|) in [0, pi] for all pairs i < j of the rods of
+    one frame; axes (n_trimers, 3)."""
+    u = unit_vectors(axes)
+    i, j = np.triu_indices(len(u), 1)
+    return np.arccos(np.clip(np.einsum('pk,pk->p', u[i], u[j]), -1.0, 1.0))
+
+
+def isotropic_pair_angle_density(theta):
+    """Density (1/rad) of the angle between two independent isotropic axes: (1/2) sin(theta),
+    normalised on [0, pi].  The paper's (pi/2) sin(theta) is the same law for theta/pi on [0, 1]."""
+    return 0.5 * np.sin(theta)
+
+
+def pair_angle_distribution(axes, nbins=36, n_blocks=10, frame_stride=1):
+    """Density (1/rad) of the angle between the axes of all pairs of rods, per frame pooled over
+    frames; axes (frames, n_trimers, 3).  Errors by batch means over frame blocks, which accounts
+    for pairs sharing a rod and for time correlation."""
+    a = np.asarray(axes, dtype=float)[::frame_stride]
+    edges = np.linspace(0.0, np.pi, nbins + 1)
+    blocks = block_labels(len(a), n_blocks)
+    counts = np.zeros((n_blocks, nbins))
+    for frame, block in zip(a, blocks):
+        counts[block] += np.histogram(pair_angles(frame), edges)[0]
+    return _blocked_density(counts, edges, 'theta_rad')
+
+
+@dataclass
+class IsotropyTest:
+    """Pearson chi-square test of pair angles against (1/2) sin(theta) on independent pairs.
+
+    observed, expected: counts per bin (edges in rad); n_pairs: pairs used; is_isotropic: p_value > alpha."""
+    chi2: float
+    dof: int
+    p_value: float
+    n_pairs: int
+    alpha: float
+    is_isotropic: bool
+    edges: np.ndarray
+    observed: np.ndarray
+    expected: np.ndarray
+
+    def summary(self):
+        return {'chi2': self.chi2, 'dof': self.dof, 'p_value': self.p_value,
+                'n_pairs': self.n_pairs, 'alpha': self.alpha, 'is_isotropic': self.is_isotropic}
+
+
+def _disjoint_pair_angles(frame_axes, rng):
+    """Angles of n//2 pairs of rods that share no rod, paired at random; under isotropy these are
+    independent samples, unlike all n(n-1)/2 pairs of a frame."""
+    order = rng.permutation(len(frame_axes))
+    half = len(order) // 2
+    u = unit_vectors(frame_axes)
+    first, second = u[order[:half]], u[order[half:2 * half]]
+    return np.arccos(np.clip(np.einsum('pk,pk->p', first, second), -1.0, 1.0))
+
+
+def isotropy_test(axes, nbins=18, frame_stride=1, alpha=0.01, seed=0):
+    """Chi-square goodness of fit of pair angles to (1/2) sin(theta), dof = nbins - 1.
+
+    Only one independent subset of pairs is used: in each frame the rods are split into disjoint
+    pairs, and frames are taken every frame_stride frames, which must exceed the orientational
+    correlation time (about 1/(2 D_r), from angular_msd) for the frames to be independent too.
+    """
+    a = np.asarray(axes, dtype=float)[::frame_stride]
+    rng = np.random.default_rng(seed)
+    theta = np.concatenate([_disjoint_pair_angles(frame, rng) for frame in a])
+    edges = np.linspace(0.0, np.pi, nbins + 1)
+    observed = np.histogram(theta, edges)[0].astype(float)
+    # Probability of a bin under (1/2) sin(theta): (cos(lo) - cos(hi)) / 2.
+    expected = len(theta) * 0.5 * (np.cos(edges[:-1]) - np.cos(edges[1:]))
+    if expected.min() < 5:
+        raise ValueError('too few pairs (%d) for %d bins: expected counts must be >= 5'
+                         % (len(theta), nbins))
+    chi2 = float(np.sum((observed - expected) ** 2 / expected))
+    p = float(stats.chi2.sf(chi2, nbins - 1))
+    return IsotropyTest(chi2, nbins - 1, p, len(theta), alpha, p > alpha, edges, observed, expected)
+
+
+# ----------------------------------------------------------------------------------------------
+# Fig. 14: translational MSD and rotational mean-squared angle
+# ----------------------------------------------------------------------------------------------
+
+@dataclass
+class LagCurve:
+    """A mean-squared displacement against lag time.
+
+    lags: frames; lag_times: ps; mean, sem: (n_lags,); blocks: (n_blocks, n_lags) per-block values,
+    kept so that fits can take their errors from the spread of block fits (values at different lags
+    are strongly correlated, so per-lag errors alone would understate a slope's error)."""
+    lags: np.ndarray
+    lag_times: np.ndarray
+    mean: np.ndarray
+    sem: np.ndarray
+    blocks: np.ndarray
+    quantity: str
+
+    def columns(self):
+        return {'lag_ps': self.lag_times, self.quantity: self.mean, self.quantity + '_sem': self.sem}
+
+
+def log_spaced_lags(n_frames, n_lags=30, max_lag=None):
+    """Distinct integer lags (frames) from 1 to max_lag (default n_frames // 4), log-spaced."""
+    max_lag = n_frames // 4 if max_lag is None else max_lag
+    if not 1 <= max_lag < n_frames:
+        raise ValueError('max_lag must be in 1..%d' % (n_frames - 1))
+    return np.unique(np.round(np.geomspace(1, max_lag, n_lags)).astype(int))
+
+
+def _lag_curve(per_origin_mean, n_frames, dt, lags, n_blocks, quantity):
+    """Block the time origins 0..n_frames - max(lags) - 1, common to all lags so that each block is
+    the same stretch of trajectory at every lag; per_origin_mean(lag, n_origins) gives the mean over
+    particles for each origin."""
+    lags = np.asarray(lags, dtype=int)
+    if lags.min() < 1 or lags.max() >= n_frames:
+        raise ValueError('lags must be in 1..%d frames' % (n_frames - 1))
+    n_origins = n_frames - lags.max()
+    labels = block_labels(n_origins, n_blocks)
+    counts = np.bincount(labels, minlength=n_blocks).astype(float)
+    sums = np.stack([np.bincount(labels, weights=per_origin_mean(lag, n_origins),
+                                 minlength=n_blocks) for lag in lags], axis=1)
+    mean, sem = ratio_batch_mean(sums, counts[:, None])
+    return LagCurve(lags, lags * dt, mean, sem, sums / counts[:, None], quantity)
+
+
+def translational_msd(centres, times, lags, axis=0, n_blocks=10, remove_drift=False):
+    """MSD <(x_axis(t + tau) - x_axis(t))^2> (nm^2) of one Cartesian component (0 = x along the
+    channel, 2 = z across it) of unwrapped rod centres (frames, n_trimers, 3).
+
+    remove_drift subtracts, at each lag, the mean displacement over all rods and origins, giving the
+    displacement variance; use it for driven runs, where the drift V tau would otherwise add V^2 tau^2.
+    """
+    X = _trajectory(centres)[:, :, axis]
+    dt = _uniform_times(times, len(X))
+
+    def per_origin(lag, n_origins):
+        d = X[lag:lag + n_origins] - X[:n_origins]
+        if remove_drift:
+            d = d - d.mean()
+        return (d ** 2).mean(axis=1)
+
+    return _lag_curve(per_origin, len(X), dt, lags, n_blocks, 'msd_%s_nm2' % 'xyz'[axis])
+
+
+def angular_msd(axes, times, lags, n_blocks=10):
+    """Mean-squared angle <theta(tau)^2> (rad^2) swept by each rod's unit axis, theta =
+    arccos(u(t).u(t + tau)); axes (frames, n_trimers, 3).  For rotational diffusion on the sphere it
+    is 4 D_r tau at short times."""
+    u = unit_vectors(_trajectory(axes))
+    dt = _uniform_times(times, len(u))
+
+    def per_origin(lag, n_origins):
+        a, b = u[:n_origins], u[lag:lag + n_origins]
+        # atan2(|a x b|, a.b) is the same angle as arccos(a.b) but keeps full precision for the
+        # small angles of short lags, where arccos of a number near 1 loses half its digits.
+        theta = np.arctan2(np.linalg.norm(np.cross(a, b), axis=-1), np.einsum('tpk,tpk->tp', a, b))
+        return (theta ** 2).mean(axis=1)
+
+    return _lag_curve(per_origin, len(u), dt, lags, n_blocks, 'msa_rad2')
+
+
+@dataclass
+class SlopeFit:
+    """Straight-line fit curve = slope tau + intercept over t_min <= tau <= t_max (ps).
+
+    Errors are batch-means errors of the same fit made in each time block (block_slopes)."""
+    slope: float
+    slope_err: float
+    intercept: float
+    intercept_err: float
+    t_min: float
+    t_max: float
+    block_slopes: np.ndarray
+
+    def summary(self):
+        return {'slope': self.slope, 'slope_err': self.slope_err, 'intercept': self.intercept,
+                'intercept_err': self.intercept_err, 't_min_ps': self.t_min, 't_max_ps': self.t_max}
+
+
+def _window(curve, t_min, t_max):
+    use = (curve.lag_times >= t_min) & (curve.lag_times <= t_max)
+    if use.sum() < 2:
+        raise ValueError('need at least 2 lags in [%g, %g] ps' % (t_min, t_max))
+    return use
+
+
+def _line_fits(tau, values):
+    """Least-squares (slope, intercept) of each row of values (n_rows, n_lags) against tau."""
+    return np.polyfit(tau, np.asarray(values).T, 1)
+
+
+def fit_linear_growth(curve, t_min=None, t_max=None):
+    """Fit curve.mean = slope tau + intercept over lags in [t_min, t_max]; by default the long-time
+    window [max lag/4, max lag].  For an MSD along one axis slope = 2 D; for the MSA slope = 4 D_r."""
+    t_max = curve.lag_times.max() if t_max is None else t_max
+    t_min = t_max / 4 if t_min is None else t_min
+    use = _window(curve, t_min, t_max)
+    tau = curve.lag_times[use]
+    slope, intercept = _line_fits(tau, curve.mean[use][None, :])[:, 0]
+    block_slope, block_intercept = _line_fits(tau, curve.blocks[:, use])
+    k = len(block_slope)
+    return SlopeFit(float(slope), float(np.std(block_slope, ddof=1) / np.sqrt(k)),
+                    float(intercept), float(np.std(block_intercept, ddof=1) / np.sqrt(k)),
+                    float(t_min), float(t_max), block_slope)
+
+
+def diffusion_coefficient(fit):
+    """(D, error) in nm^2/ps from a fit to a one-component MSD: MSD = 2 D tau + c."""
+    return fit.slope / 2, fit.slope_err / 2
+
+
+def rotational_diffusion_coefficient(fit):
+    """(D_r, error) in 1/ps from a fit to the mean-squared angle: MSA = 4 D_r tau + c."""
+    return fit.slope / 4, fit.slope_err / 4
+
+
+@dataclass
+class LinearityCheck:
+    """Do the early and late halves of a fit window have the same slope?
+
+    early_slope, late_slope: per-half fits; difference = late - early and its batch-means error."""
+    early_slope: float
+    late_slope: float
+    difference: float
+    difference_err: float
+    z_score: float
+    n_sigma: float
+    is_linear: bool
+
+    def summary(self):
+        return {'early_slope': self.early_slope, 'late_slope': self.late_slope,
+                'difference': self.difference, 'difference_err': self.difference_err,
+                'z_score': self.z_score, 'is_linear': self.is_linear}
+
+
+def linearity_check(curve, fit, n_sigma=3.0):
+    """Compare the local slope at the longest lags (upper half of the fit window, in log tau) with
+    that of the lower half.  The difference is formed block by block so that its error includes the
+    correlation between the two halves; linear when |difference| < n_sigma error."""
+    split = np.sqrt(fit.t_min * fit.t_max)
+    slopes = []
+    for lo, hi in ((fit.t_min, split), (split, fit.t_max)):
+        use = _window(curve, lo, hi)
+        slopes.append(_line_fits(curve.lag_times[use], curve.blocks[:, use])[0])
+    early, late = slopes
+    diff = late - early
+    err = np.std(diff, ddof=1) / np.sqrt(len(diff))
+    z = diff.mean() / err
+    return LinearityCheck(float(early.mean()), float(late.mean()), float(diff.mean()), float(err),
+                          float(z), n_sigma, bool(abs(z) < n_sigma))
+
+
+# ----------------------------------------------------------------------------------------------
+# Fig. 15: temporal autocorrelation of slab-averaged fluid velocity
+# ----------------------------------------------------------------------------------------------
+
+def autocovariance_fft(series, max_lag):
+    """Autocovariance C(k) = <(u_t - mean)(u_{t+k} - mean)>, averaged over the N - k available
+    pairs, for k = 0..max_lag, of each column of series (frames, n); computed by FFT in O(N log N).
+    """
+    u = np.asarray(series, dtype=float)
+    u = u[:, None] if u.ndim == 1 else u
+    n = len(u)
+    if not 0 <= max_lag < n:
+        raise ValueError('max_lag must be in 0..%d' % (n - 1))
+    d = u - u.mean(axis=0)
+    # Zero-padding to >= 2N turns the FFT's circular correlation into the ordinary one.
+    size = 1 << int(np.ceil(np.log2(2 * n)))
+    f = np.fft.rfft(d, size, axis=0)
+    acov = np.fft.irfft(f * np.conj(f), size, axis=0)[:max_lag + 1]
+    return acov / (n - np.arange(max_lag + 1))[:, None]
+
+
+@dataclass
+class Autocorrelation:
+    """Normalised autocorrelation C(tau)/C(0) of slab-averaged velocity.
+
+    lag_times: (n_lags,) ps; z: (n_slabs,) slab centres (nm); c0, c0_sem: C(0) per slab (nm^2/ps^2);
+    normalised, sem: (n_lags, n_slabs)."""
+    lag_times: np.ndarray
+    z: np.ndarray
+    c0: np.ndarray
+    c0_sem: np.ndarray
+    normalised: np.ndarray
+    sem: np.ndarray
+
+    def columns(self):
+        cols = {'lag_ps': self.lag_times}
+        for j, z in enumerate(self.z):
+            cols['C_over_C0_z%.3g' % z] = self.normalised[:, j]
+            cols['sem_z%.3g' % z] = self.sem[:, j]
+        return cols
+
+
+def velocity_autocorrelation(u, times, z_slabs, max_lag, n_blocks=10):
+    """C(tau)/C(0) of each column of u (frames, n_slabs), the slab-averaged u_x (nm/ps) at slab
+    centres z_slabs (nm).  Values from the whole series; errors from the spread of the same
+    estimator applied to n_blocks contiguous blocks, each of which must be much longer than max_lag."""
+    u = np.asarray(u, dtype=float)
+    u = u[:, None] if u.ndim == 1 else u
+    dt = _uniform_times(times, len(u))
+    whole = autocovariance_fft(u, max_lag)
+    labels = block_labels(len(u), n_blocks)
+    per_block = np.stack([autocovariance_fft(u[labels == b], max_lag) for b in range(n_blocks)])
+    norm_blocks = per_block / per_block[:, :1]
+    sem = np.std(norm_blocks, axis=0, ddof=1) / np.sqrt(n_blocks)
+    c0_sem = np.std(per_block[:, 0], axis=0, ddof=1) / np.sqrt(n_blocks)
+    return Autocorrelation(np.arange(max_lag + 1) * dt, np.asarray(z_slabs, dtype=float),
+                           whole[0], c0_sem, whole / whole[:1], sem)
+
+
+def correlation_time(acf):
+    """Integrated correlation time (ps) per slab: trapezoid integral of C(tau)/C(0) from 0 up to its
+    first zero crossing (or the last lag), past which the estimate is noise."""
+    times = []
+    for c in acf.normalised.T:
+        below = np.nonzero(c <= 0)[0]
+        end = below[0] + 1 if len(below) else len(c)
+        c, t = c[:end], acf.lag_times[:end]
+        times.append(np.sum(0.5 * (c[1:] + c[:-1]) * np.diff(t)))
+    return np.array(times)
+
+
+# ----------------------------------------------------------------------------------------------
+# Fig. 16: spatial correlation of rod displacements across the channel
+# ----------------------------------------------------------------------------------------------
+
+@dataclass
+class DisplacementCorrelation:
+    """Phi(z; z0) = <dX_a dX_b^T> (nm^2) over pairs of rods a in slab z0, b in slab z at time 0.
+
+    z: (n_slabs,) slab centres (nm); phi, sem: (n_slabs, n_slabs, 3, 3) indexed [z0, z, i, j];
+    pairs: (n_slabs, n_slabs) pair samples; lag_time: ps."""
+    z: np.ndarray
+    phi: np.ndarray
+    sem: np.ndarray
+    pairs: np.ndarray
+    lag_time: float
+
+    @property
+    def xx(self):
+        """e1^T Phi e1: the along-channel component of Fig. 16, (n_slabs, n_slabs) [z0, z]."""
+        return self.phi[:, :, 0, 0]
+
+    def columns(self):
+        z0, z = np.meshgrid(self.z, self.z, indexing='ij')
+        cols = {'z0_nm': z0.ravel(), 'z_nm': z.ravel(), 'pairs': self.pairs.ravel()}
+        for i, j in ((0, 0), (1, 1), (2, 2), (0, 2)):
+            name = 'phi_%s%s_nm2' % ('xyz'[i], 'xyz'[j])
+            cols[name] = self.phi[:, :, i, j].ravel()
+            cols[name + '_sem'] = self.sem[:, :, i, j].ravel()
+        return cols
+
+
+def slab_labels(z, Lz, n_slabs):
+    """Slab index 0..n_slabs-1 of each z in [0, Lz] (out-of-channel values get indices outside)."""
+    return _z_bins(z, Lz, n_slabs)
+
+
+def _per_origin_slab_sums(d, slabs, n_slabs):
+    """For each origin o: S[o, k] = sum of d over rods in slab k (3-vector), Q[o, k] = sum of the
+    outer products d d^T over those rods, and n[o, k] = how many rods."""
+    n_o, n_p, _ = d.shape
+    index = (np.arange(n_o)[:, None] * n_slabs + slabs).ravel()
+    inside = ((slabs >= 0) & (slabs < n_slabs)).ravel()
+    index, flat = index[inside], d.reshape(-1, 3)[inside]
+    size = n_o * n_slabs
+
+    def total(weights):
+        return np.bincount(index, weights=weights, minlength=size).reshape(n_o, n_slabs)
+
+    S = np.stack([total(flat[:, i]) for i in range(3)], axis=-1)
+    Q = np.stack([np.stack([total(flat[:, i] * flat[:, j]) for j in range(3)], -1)
+                  for i in range(3)], -2)
+    n = np.bincount(index, minlength=size).reshape(n_o, n_slabs).astype(float)
+    return S, Q, n
+
+
+def _remove_slab_drift(d, slabs, n_slabs):
+    """Subtract from each displacement the mean displacement of its slab over all origins, so that
+    a driven flow V(z) tau does not add V(z0) V(z) tau^2 to Phi."""
+    S, _, n = _per_origin_slab_sums(d, slabs, n_slabs)
+    mean = S.sum(axis=0) / np.maximum(n.sum(axis=0), 1)[:, None]
+    return d - mean[np.clip(slabs, 0, n_slabs - 1)]
+
+
+def _pair_sums(S, Q, include_self):
+    """Sum over origins and pairs (a in slab k0, b in slab k) of d_a d_b^T, (n_slabs, n_slabs, 3, 3):
+    per origin it is S_k0 S_k^T, less the a = b terms Q_k0 when k0 = k; one matrix product sums the
+    outer products over origins."""
+    n_o, n_slabs, _ = S.shape
+    flat = S.reshape(n_o, n_slabs * 3)
+    total = (flat.T @ flat).reshape(n_slabs, 3, n_slabs, 3).transpose(0, 2, 1, 3)
+    if not include_self:
+        k = np.arange(n_slabs)
+        total[k, k] -= Q.sum(axis=0)
+    return total
+
+
+def _pair_counts(n, include_self):
+    """Number of pairs (a in k0, b in k) summed over origins, (n_slabs, n_slabs)."""
+    total = n.T @ n
+    if not include_self:
+        total -= np.diag(n.sum(axis=0))
+    return total
+
+
+def displacement_correlation(centres, times, Lz, n_slabs=10, lag=5, n_blocks=10, origin_stride=1,
+                             include_self=False, remove_slab_drift=True):
+    """Phi(z; z0) of rod-centre displacements dX = X(t + lag) - X(t) (lag in frames; 5 steps in
+    the paper), rods assigned to slabs by their z at t.
+
+    Each pair of rods at each origin counts once; pairs of a rod with itself (its MSD) are left out
+    unless include_self.  Origins every origin_stride frames, blocked in time for the errors.
+    """
+    X = _trajectory(centres)
+    dt = _uniform_times(times, len(X))
+    if not 1 <= lag < len(X):
+        raise ValueError('lag must be in 1..%d frames' % (len(X) - 1))
+    origins = np.arange(0, len(X) - lag, origin_stride)
+    d = X[origins + lag] - X[origins]
+    slabs = slab_labels(X[origins, :, 2], Lz, n_slabs)
+    if remove_slab_drift:
+        d = _remove_slab_drift(d, slabs, n_slabs)
+    S, Q, n = _per_origin_slab_sums(d, slabs, n_slabs)
+    labels = block_labels(len(origins), n_blocks)
+    block_num = np.stack([_pair_sums(S[labels == b], Q[labels == b], include_self)
+                          for b in range(n_blocks)])
+    block_pairs = np.stack([_pair_counts(n[labels == b], include_self) for b in range(n_blocks)])
+    phi, sem = ratio_batch_mean(block_num, block_pairs[..., None, None])
+    edges = np.linspace(0.0, Lz, n_slabs + 1)
+    return DisplacementCorrelation(0.5 * (edges[1:] + edges[:-1]), phi, sem, block_pairs.sum(0),
+                                   float(lag * dt))
+
+
+# ----------------------------------------------------------------------------------------------
+# Output: CSV and figures
+# ----------------------------------------------------------------------------------------------
+
+def save_csv(path, table):
+    """Write a table as CSV with one header row of column names (units in the names).
+
+    table: an object with columns() (the results above) or a mapping name -> 1-D values (scalars
+    become one-row columns).  Returns the path as a string."""
+    cols = table.columns() if hasattr(table, 'columns') else table
+    arrays = [np.atleast_1d(np.asarray(v, dtype=float)) for v in cols.values()]
+    if len({len(a) for a in arrays}) != 1:
+        raise ValueError('all columns must have the same length')
+    np.savetxt(str(path), np.column_stack(arrays), delimiter=',', header=','.join(cols),
+               comments='', fmt='%.10g')
+    return str(path)
+
+
+def _figure(n_panels=1, width=4.6, height=3.6):
+    fig = Figure(figsize=(width * n_panels, height), layout='constrained')
+    FigureCanvasAgg(fig)
+    return fig, fig.subplots(1, n_panels, squeeze=False)[0]
+
+
+def _save(fig, path):
+    fig.savefig(str(path), dpi=120)
+    return str(path)
+
+
+def plot_velocity_profile(path, profiles, fits=None, titles=None):
+    """Fig. 12: one panel per VelocityProfile, Vx/Vx0 against z with errors and, when given, the
+    Poiseuille fit (same normalisation).  Returns the PNG path."""
+    fits = fits or [None] * len(profiles)
+    titles = titles or [''] * len(profiles)
+    fig, axes = _figure(len(profiles))
+    for ax, profile, fit, title in zip(axes, profiles, fits, titles):
+        ax.errorbar(profile.z, profile.normalised, profile.normalised_sem, fmt='o', ms=3,
+                    capsize=2, label='data')
+        if fit is not None:
+            zz = np.linspace(0, profile.Lz, 200)
+            ax.plot(zz, fit(zz) / profile.vx0, '-',
+                    label='a z(Lz-z)+s\na=%.3g±%.2g, s=%.3g±%.2g' % (fit.a, fit.a_err, fit.s, fit.s_err))
+        ax.set_xlim(0, profile.Lz)
+        ax.set_xlabel('z (nm, wall at 0)')
+        ax.set_ylabel('Vx / Vx0  (Vx0 = %.3g nm/ps)' % profile.vx0)
+        ax.set_title(title)
+        ax.legend(fontsize=7)
+    return _save(fig, path)
+
+
+def plot_com_density(path, density, title=''):
+    """Fig. 13 (left): centre-of-mass density across the channel, with the uniform 1/Lz."""
+    fig, (ax,) = _figure()
+    ax.errorbar(density.centres, density.density, density.sem, fmt='o-', ms=3, capsize=2)
+    Lz = density.edges[-1] - density.edges[0]
+    ax.axhline(1 / Lz, ls='--', color='k', label='uniform 1/Lz')
+    ax.set_xlabel('z (nm, wall at 0)')
+    ax.set_ylabel('probability density (1/nm)')
+    ax.set_title(title)
+    ax.legend(fontsize=7)
+    return _save(fig, path)
+
+
+def plot_pair_angle_distribution(path, distribution, test=None, title=''):
+    """Fig. 13 (right): pair-angle density with the isotropic (1/2) sin(theta)."""
+    fig, (ax,) = _figure()
+    ax.errorbar(distribution.centres, distribution.density, distribution.sem, fmt='o', ms=3,
+                capsize=2, label='pairs of rods')
+    theta = np.linspace(0, np.pi, 200)
+    label = 'isotropic (1/2) sin θ'
+    if test is not None:
+        label += '\nχ²=%.1f/%d, p=%.3g' % (test.chi2, test.dof, test.p_value)
+    ax.plot(theta, isotropic_pair_angle_density(theta), 'k--', label=label)
+    ax.set_xlim(0, np.pi)
+    ax.set_xlabel('θ (rad)')
+    ax.set_ylabel('ρ(θ) (1/rad)')
+    ax.set_title(title)
+    ax.legend(fontsize=7)
+    return _save(fig, path)
+
+
+def plot_msd(path, panels, fits=None):
+    """Fig. 14: one log-log panel per entry of panels, a mapping panel title -> {label: LagCurve};
+    fits, if given, is the same nesting of SlopeFit, drawn over their windows."""
+    fits = fits or {}
+    fig, axes = _figure(len(panels))
+    for ax, (title, curves) in zip(axes, panels.items()):
+        for label, curve in curves.items():
+            line = ax.errorbar(curve.lag_times, curve.mean, curve.sem, fmt='o', ms=3, capsize=2,
+                               label=label)
+            fit = fits.get(title, {}).get(label)
+            if fit is not None:
+                tt = np.geomspace(fit.t_min, fit.t_max, 50)
+                ax.plot(tt, fit.slope * tt + fit.intercept, '-', color=line[0].get_color(),
+                        label='slope %.3g±%.2g' % (fit.slope, fit.slope_err))
+        ax.set_xscale('log')
+        ax.set_yscale('log')
+        ax.set_xlabel('τ (ps)')
+        ax.set_ylabel(next(iter(curves.values())).quantity)
+        ax.set_title(title)
+        ax.legend(fontsize=7)
+    return _save(fig, path)
+
+
+def plot_velocity_autocorrelation(path, acf, slabs=None, title=''):
+    """Fig. 15: C(tau)/C(0) for the chosen slab indices (default all), with error bands."""
+    slabs = range(len(acf.z)) if slabs is None else slabs
+    fig, (ax,) = _figure()
+    for j in slabs:
+        c, e = acf.normalised[:, j], acf.sem[:, j]
+        line, = ax.plot(acf.lag_times, c, label='z = %.3g nm' % acf.z[j])
+        ax.fill_between(acf.lag_times, c - e, c + e, color=line.get_color(), alpha=0.25, lw=0)
+    ax.axhline(0, color='k', lw=0.5)
+    ax.set_xlabel('τ (ps)')
+    ax.set_ylabel('C(τ)/C(0)')
+    ax.set_title(title)
+    ax.legend(fontsize=7)
+    return _save(fig, path)
+
+
+def plot_displacement_correlation(path, correlation, z0_slabs=None, scale=1.0, title=''):
+    """Fig. 16: e1^T Phi(z; z0) e1 against z for the chosen z0 slab indices (default all), divided
+    by scale (e.g. a <v v> normalisation as in the paper)."""
+    z0_slabs = range(len(correlation.z)) if z0_slabs is None else z0_slabs
+    fig, (ax,) = _figure()
+    for k in z0_slabs:
+        ax.errorbar(correlation.z, correlation.xx[k] / scale, correlation.sem[k, :, 0, 0] / scale,
+                    fmt='o-', ms=3, capsize=2, label='z0 = %.3g nm' % correlation.z[k])
+    ax.axhline(0, color='k', lw=0.5)
+    ax.set_xlabel('z (nm, wall at 0)')
+    ax.set_ylabel('Φxx(z; z0) (nm²)' if scale == 1.0 else 'Φxx(z; z0) / %.3g' % scale)
+    ax.set_title(title + (' ' if title else '') + '(τ = %.3g ps)' % correlation.lag_time)
+    ax.legend(fontsize=7)
+    return _save(fig, path)

@@ -1,0 +1,347 @@
+"""Known-answer tests of openmmselm.analysis (Figs. 12-16 of the paper's Section 5.5) and of the HTML
+report builder, on synthetic trajectories with fixed seeds.
+
+The modules are loaded from their files, since the package's __init__ needs the compiled plugin.
+Statistical tolerances are 4 standard errors (the SE each test compares with is named where it is
+used), so with fixed seeds a correct estimator passes and a biased one fails.
+    cd python && /usr/bin/python3 -m pytest ../tests/python/test_analysis.py -q
+(add --noconftest where the package's plugin is not built: this file needs neither OpenMM nor the
+plugin, but conftest.py imports both).
+"""
+import importlib.util
+import os
+import sys
+
+import numpy as np
+import pytest
+
+PACKAGE_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..', 'python', 'openmmselm')
+
+
+def _load(name):
+    spec = importlib.util.spec_from_file_location('openmmselm_' + name, os.path.join(PACKAGE_DIR, name + '.py'))
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module   # dataclasses look their module up here
+    spec.loader.exec_module(module)
+    return module
+
+
+an = _load('analysis')
+report = _load('report')
+
+LZ = 20.0   # channel height of the paper, nm
+
+
+# ----------------------------------------------------------------------------------------------
+# Synthetic trajectories
+# ----------------------------------------------------------------------------------------------
+
+def reflected(z, Lz):
+    """Fold an unbounded walk into [0, Lz] with reflecting walls."""
+    y = np.mod(z, 2 * Lz)
+    return np.where(y > Lz, 2 * Lz - y, y)
+
+
+def driven_beads(velocity_of_z, n_frames=2000, n_beads=300, dt=0.1, D=0.5, seed=1):
+    """Beads whose z diffuses between reflecting walls and whose x advances by V(z) dt (z at the
+    start of the step) plus diffusion; returns positions (frames, beads, 3) and times."""
+    rng = np.random.default_rng(seed)
+    step = np.sqrt(2 * D * dt)
+    z = reflected(rng.uniform(0, LZ, n_beads) + np.cumsum(step * rng.standard_normal((n_frames, n_beads)), 0), LZ)
+    dx = velocity_of_z(z[:-1]) * dt + step * rng.standard_normal((n_frames - 1, n_beads))
+    X = np.zeros((n_frames, n_beads, 3))
+    X[1:, :, 0] = np.cumsum(dx, axis=0)
+    X[:, :, 2] = z
+    return X, np.arange(n_frames) * dt
+
+
+def ar1(phi, n, n_series, rng, sigma=1.0):
+    """Stationary AR(1) x_t = phi x_{t-1} + e_t with Var(x) = sigma^2, columns independent."""
+    x = np.empty((n, n_series))
+    x[0] = sigma * rng.standard_normal(n_series)
+    noise = sigma * np.sqrt(1 - phi ** 2) * rng.standard_normal((n, n_series))
+    for t in range(1, n):
+        x[t] = phi * x[t - 1] + noise[t]
+    return x
+
+
+def brownian(n_frames, n_particles, dt, D, rng, drift=(0.0, 0.0, 0.0)):
+    steps = np.sqrt(2 * D * dt) * rng.standard_normal((n_frames, n_particles, 3)) + np.asarray(drift) * dt
+    steps[0] = 0
+    return np.cumsum(steps, axis=0)
+
+
+def rotational_diffusion(n_frames, n_rods, dt, Dr, rng):
+    """Unit axes turned each step by an exact angle |w| about the axis, w ~ N(0, 2 Dr dt) in the
+    plane normal to u, so each step's squared angle has mean 4 Dr dt exactly."""
+    u = np.empty((n_frames, n_rods, 3))
+    u[0] = an.unit_vectors(rng.standard_normal((n_rods, 3)))
+    for t in range(1, n_frames):
+        w = np.sqrt(2 * Dr * dt) * rng.standard_normal((n_rods, 3))
+        w -= np.sum(w * u[t - 1], axis=1, keepdims=True) * u[t - 1]
+        angle = np.linalg.norm(w, axis=1, keepdims=True)
+        u[t] = an.unit_vectors(np.cos(angle) * u[t - 1] + np.sin(angle) * w / angle)
+    return u
+
+
+def rods_from(centres, axes, bond=1.0):
+    """Bead positions of straight trimers (start, middle, end) along unit axes, and their triples."""
+    u = an.unit_vectors(axes)
+    beads = np.stack([centres - bond * u, centres, centres + bond * u], axis=2)   # (F, n, 3, 3)
+    F, n = centres.shape[:2]
+    return beads.reshape(F, 3 * n, 3), np.arange(3 * n).reshape(n, 3)
+
+
+# ----------------------------------------------------------------------------------------------
+# Rod geometry and batch means
+# ----------------------------------------------------------------------------------------------
+
+def test_trimer_centres_and_axes_of_straight_rods():
+    rng = np.random.default_rng(0)
+    centres, axes = rng.normal(size=(4, 7, 3)), an.unit_vectors(rng.normal(size=(4, 7, 3)))
+    X, trimers = rods_from(centres, axes, bond=0.8)
+    np.testing.assert_allclose(an.trimer_centres(X, trimers), centres, atol=1e-12)
+    np.testing.assert_allclose(an.trimer_axes(X, trimers), 1.6 * axes, atol=1e-12)
+
+
+def test_batch_means_error_sees_time_correlation():
+    """Velocities with AR(1) time correlation phi = 0.8 at fixed z: the variance of a bin mean is
+    Var/(n_samples) (1 + phi)/(1 - phi), 9 times the naive value.  The batch-means SE^2 over 20
+    blocks scatters by sqrt(2/19) per bin, so its mean ratio to the truth over 10 independent bins
+    has SE sqrt(2/19/10) = 0.10; the check is 1 within 4 SE (and the naive 1/9 is far outside)."""
+    rng = np.random.default_rng(2)
+    phi, n_frames, per_bin, nbins = 0.8, 4000, 20, 10
+    z = np.repeat((np.arange(nbins) + 0.5) * LZ / nbins, per_bin)[None, :].repeat(n_frames, 0)
+    vx = ar1(phi, n_frames, per_bin * nbins, rng)
+    profile = an.velocity_profile(z, vx, LZ, nbins=nbins, n_blocks=20)
+    true_se2 = (1 + phi) / (1 - phi) / (per_bin * n_frames)
+    ratio = np.mean(profile.sem ** 2 / true_se2)
+    assert abs(ratio - 1) < 4 * 0.10, ratio
+
+
+# ----------------------------------------------------------------------------------------------
+# Fig. 12: Poiseuille profile and flatness
+# ----------------------------------------------------------------------------------------------
+
+def test_poiseuille_profile_recovered_with_slip():
+    a, s = 0.008, 0.2          # 1/(nm ps), nm/ps: centre velocity 1.0, 20 % slip
+    X, t = driven_beads(lambda z: a * z * (LZ - z) + s)
+    profile = an.velocity_profile_from_trajectory(X, t, LZ, nbins=20, lag=1, n_blocks=10)
+    fit = an.fit_poiseuille(profile)
+    # SEs are the fit's own, from the batch-means bin errors (about 1.3e-4 and 0.010 here).
+    assert abs(fit.a - a) < 4 * fit.a_err, (fit.a, fit.a_err)
+    assert abs(fit.s - s) < 4 * fit.s_err, (fit.s, fit.s_err)
+    assert fit.p_value > 1e-3, fit.summary()   # the right model fits
+    assert not an.flatness_test(fit).is_flat
+    assert abs(profile.normalised).max() == pytest.approx(1.0)
+
+
+def test_flat_profile_passes_flatness_test():
+    X, t = driven_beads(lambda z: np.full_like(z, 0.5), seed=3)
+    profile = an.velocity_profile_from_trajectory(X, t, LZ)
+    fit = an.fit_poiseuille(profile)
+    assert an.flatness_test(fit, n_sigma=4).is_flat, fit.summary()
+    assert abs(fit.s - 0.5) < 4 * fit.s_err
+
+
+# ----------------------------------------------------------------------------------------------
+# Fig. 13: centre-of-mass density and pair angles
+# ----------------------------------------------------------------------------------------------
+
+def test_uniform_centres_give_flat_normalised_density():
+    """Independent uniform centres: each bin within 4 of its batch-means SE of 1/Lz."""
+    z = np.random.default_rng(4).uniform(0, LZ, (200, 500))
+    density = an.centre_of_mass_density(z, LZ, nbins=40)
+    assert np.sum(density.density * np.diff(density.edges)) == pytest.approx(1.0)
+    assert np.all(np.abs(density.density - 1 / LZ) < 4 * density.sem)
+
+
+def test_isotropic_rods_pass_and_aligned_rods_fail_isotropy():
+    rng = np.random.default_rng(5)
+    F, n = 40, 400
+    X, trimers = rods_from(rng.uniform(0, LZ, (F, n, 3)), rng.normal(size=(F, n, 3)))
+    axes = an.trimer_axes(X, trimers)
+    test = an.isotropy_test(axes, nbins=18)
+    assert test.is_isotropic and test.n_pairs == F * n // 2, test.summary()
+    # All-pairs density: each bin within 4 of its batch-means SE of (1/2) sin(theta).
+    dist = an.pair_angle_distribution(axes, nbins=36, n_blocks=10)
+    assert np.sum(dist.density * np.diff(dist.edges)) == pytest.approx(1.0)
+    expected = 0.5 * (np.cos(dist.edges[:-1]) - np.cos(dist.edges[1:])) / np.diff(dist.edges)
+    assert np.all(np.abs(dist.density - expected) < 4 * dist.sem)
+    # Rods biased towards x (a nematic-like order) are clearly not isotropic.
+    aligned = np.array([1.0, 0, 0]) + 0.7 * rng.normal(size=(F, n, 3))
+    assert an.isotropy_test(aligned).p_value < 1e-6
+
+
+# ----------------------------------------------------------------------------------------------
+# Fig. 14: MSD and MSA
+# ----------------------------------------------------------------------------------------------
+
+def test_brownian_msd_slope_is_2D_and_linear():
+    rng = np.random.default_rng(6)
+    D, dt = 0.3, 0.1
+    X = brownian(3000, 200, dt, D, rng)
+    t = np.arange(3000) * dt
+    lags = an.log_spaced_lags(3000, 30, max_lag=300)
+    for axis in (0, 2):
+        msd = an.translational_msd(X, t, lags, axis=axis)
+        fit = an.fit_linear_growth(msd)
+        d, d_err = an.diffusion_coefficient(fit)
+        # d_err: batch-means SE of the block fits over [7.5, 30] ps (about 3 % of D).
+        assert abs(d - D) < 4 * d_err, (axis, d, d_err)
+        assert an.linearity_check(msd, fit).is_linear
+
+
+def test_drift_is_removed_from_driven_msd():
+    rng = np.random.default_rng(7)
+    D, dt, v = 0.3, 0.1, 0.5
+    X = brownian(2000, 200, dt, D, rng, drift=(v, 0, 0))
+    t = np.arange(2000) * dt
+    msd = an.translational_msd(X, t, an.log_spaced_lags(2000, 20, 200), axis=0, remove_drift=True)
+    d, d_err = an.diffusion_coefficient(an.fit_linear_growth(msd))
+    assert abs(d - D) < 4 * d_err, (d, d_err)
+
+
+def test_trapped_motion_fails_linearity():
+    """Rods in harmonic traps (AR(1), relaxation 20 ps) bend the MSD over the fit window."""
+    rng = np.random.default_rng(8)
+    dt, tau = 0.1, 20.0
+    X = np.zeros((4000, 100, 3))
+    X[:, :, 0] = ar1(np.exp(-dt / tau), 4000, 100, rng)
+    t = np.arange(4000) * dt
+    msd = an.translational_msd(X, t, an.log_spaced_lags(4000, 30, 500), axis=0)
+    check = an.linearity_check(msd, an.fit_linear_growth(msd))
+    assert not check.is_linear and check.late_slope < check.early_slope, check.summary()
+
+
+def test_angular_msd_is_4_Dr_tau_at_short_times():
+    """Over tau <= 0.5 ps, D_r tau <= 0.005, so the sphere's curvature correction -(1/3) D_r tau
+    (< 0.2 % at the longest lag) is below the SE of D_r (about 0.3 %)."""
+    rng = np.random.default_rng(9)
+    Dr, dt = 0.01, 0.1
+    u = rotational_diffusion(2000, 300, dt, Dr, rng)
+    t = np.arange(2000) * dt
+    msa = an.angular_msd(3.0 * u, t, np.arange(1, 6))   # axes need not be unit length
+    dr, dr_err = an.rotational_diffusion_coefficient(an.fit_linear_growth(msa, t_min=0.1, t_max=0.5))
+    assert abs(dr - Dr) < 4 * dr_err, (dr, dr_err)
+    np.testing.assert_array_less(np.abs(msa.mean - 4 * Dr * msa.lag_times), 4 * msa.sem)
+
+
+# ----------------------------------------------------------------------------------------------
+# Fig. 15: velocity autocorrelation
+# ----------------------------------------------------------------------------------------------
+
+def test_fft_autocovariance_equals_direct_sum():
+    u = np.random.default_rng(10).normal(size=(257, 3))
+    d = u - u.mean(axis=0)
+    direct = np.array([np.mean(d[: len(d) - k] * d[k:], axis=0) for k in range(40)])
+    np.testing.assert_allclose(an.autocovariance_fft(u, 39), direct, rtol=1e-10, atol=1e-12)
+
+
+def test_ar1_autocorrelation_is_phi_to_the_lag():
+    rng = np.random.default_rng(11)
+    phis = np.array([0.5, 0.8, 0.95])
+    n = 50000
+    u = np.column_stack([ar1(p, n, 1, rng, sigma=1.5)[:, 0] for p in phis])
+    acf = an.velocity_autocorrelation(u, np.arange(n) * 0.01, [1.0, 5.0, 10.0], max_lag=60, n_blocks=20)
+    k = np.arange(61)
+    truth = phis[None, :] ** k[:, None]
+    # sem: batch-means SE over 20 blocks; it must also be the size Bartlett's formula gives for
+    # AR(1), (1/N)[(1+phi^2)(1-phi^2k)/(1-phi^2) - 2k phi^2k], within a factor 2.
+    assert np.all(np.abs(acf.normalised[1:21] - truth[1:21]) < 4 * acf.sem[1:21])
+    bartlett = np.sqrt(((1 + phis ** 2) * (1 - phis ** 10) / (1 - phis ** 2) - 10 * phis ** 10) / n)
+    assert np.all((acf.sem[5] > bartlett / 2) & (acf.sem[5] < 2 * bartlett)), (acf.sem[5], bartlett)
+    assert np.all(np.abs(acf.c0 - 1.5 ** 2) < 4 * acf.c0_sem)
+    # Integrated time dt (1/(1-phi) - 1/2); Sokal's SE ~ tau sqrt(2(2M+1)/N) is about 5 % for a
+    # window M of ~30 lags, so 4 SE = 20 %.
+    expected = 0.01 * (1 / (1 - phis) - 0.5)
+    np.testing.assert_allclose(an.correlation_time(acf), expected, rtol=0.2)
+
+
+# ----------------------------------------------------------------------------------------------
+# Fig. 16: displacement correlation across slabs
+# ----------------------------------------------------------------------------------------------
+
+def correlated_rods(g, drift, n_frames=3000, n_rods=400, sigma=1.0, seed=12):
+    """Rods at fixed z; per step dx_a = g[k(a)] xi_t + sigma eta_a,t + drift[k(a)] (xi shared by
+    all rods), dy independent: Cov(dx_a over tau steps, dx_b) = tau g_k0 g_k for a != b."""
+    rng = np.random.default_rng(seed)
+    ns = len(g)
+    z = rng.uniform(0, LZ, n_rods)
+    k = np.minimum((z / LZ * ns).astype(int), ns - 1)
+    dx = (np.asarray(g)[k] * rng.standard_normal((n_frames, 1)) + sigma * rng.standard_normal((n_frames, n_rods))
+          + np.asarray(drift)[k])
+    X = np.zeros((n_frames, n_rods, 3))
+    X[:, :, 0] = np.cumsum(dx, axis=0)
+    X[:, :, 1] = np.cumsum(sigma * rng.standard_normal((n_frames, n_rods)), axis=0)
+    X[:, :, 2] = z
+    return X, np.arange(n_frames) * 0.05, k
+
+
+def test_displacement_correlation_recovers_known_covariance():
+    g, drift, lag = np.array([0.2, 1.0, 0.6, -0.3]), np.array([0.1, 0.5, 0.5, 0.1]), 5
+    X, t, _ = correlated_rods(g, drift)
+    phi = an.displacement_correlation(X, t, LZ, n_slabs=4, lag=lag, n_blocks=10)
+    # SE: batch-means error per (z0, z) entry, about 2.5 % of the largest entry.
+    assert np.all(np.abs(phi.xx - lag * np.outer(g, g)) < 4 * phi.sem[:, :, 0, 0])
+    assert np.all(np.abs(phi.phi[:, :, 0, 1]) < 4 * phi.sem[:, :, 0, 1])
+    assert np.all(np.abs(phi.phi[:, :, 1, 1]) < 4 * phi.sem[:, :, 1, 1])
+    assert phi.lag_time == pytest.approx(0.25)
+
+
+def test_displacement_correlation_self_pairs_add_the_msd():
+    g = np.array([0.5, 1.0])
+    X, t, k = correlated_rods(g, [0.0, 0.0], n_frames=1500, n_rods=100, seed=13)
+    phi = an.displacement_correlation(X, t, LZ, n_slabs=2, lag=5, include_self=True)
+    n = np.bincount(k, minlength=2)
+    # Among n^2 ordered pairs of a slab, n are a rod with itself, adding 5 sigma^2 / n.
+    expected = 5 * g ** 2 + 5 * 1.0 / n
+    diag = np.diagonal(phi.xx)
+    assert np.all(np.abs(diag - expected) < 4 * np.diagonal(phi.sem[:, :, 0, 0])), (diag, expected)
+
+
+# ----------------------------------------------------------------------------------------------
+# Output: CSV, figures and the report page
+# ----------------------------------------------------------------------------------------------
+
+def test_csv_round_trip_and_figures_and_report(tmp_path):
+    rng = np.random.default_rng(14)
+    X, t = driven_beads(lambda z: 0.008 * z * (LZ - z) + 0.2, n_frames=300, n_beads=100)
+    profile = an.velocity_profile_from_trajectory(X, t, LZ, nbins=10)
+    fit = an.fit_poiseuille(profile)
+    csv_path = an.save_csv(tmp_path / 'fig12.csv', profile)
+    back = np.genfromtxt(csv_path, delimiter=',', names=True)
+    np.testing.assert_allclose(back['vx_nm_per_ps'], profile.vx, rtol=1e-9)
+
+    figs = tmp_path / 'figs'
+    figs.mkdir()
+    msd = an.translational_msd(X, t, an.log_spaced_lags(300, 10), axis=0, remove_drift=True)
+    u = rotational_diffusion(100, 20, 0.1, 0.05, rng)
+    acf = an.velocity_autocorrelation(ar1(0.7, 2000, 3, rng), np.arange(2000) * 0.1, [1, 5, 10], 30)
+    Xc, tc, _ = correlated_rods([0.5, 1.0, 0.2], [0, 0, 0], n_frames=200, n_rods=60)
+    pngs = [
+        an.plot_velocity_profile(figs / 'fig12.png', [profile], [fit], ['SELM']),
+        an.plot_com_density(figs / 'fig13a.png', an.centre_of_mass_density(X[:, :, 2], LZ)),
+        an.plot_pair_angle_distribution(figs / 'fig13b.png', an.pair_angle_distribution(u, n_blocks=5),
+                                        an.isotropy_test(u, nbins=6)),
+        an.plot_msd(figs / 'fig14.png', {'MSD x': {'dense': msd}, 'MSA': {'dense': an.angular_msd(u, t[:100], [1, 2, 4, 8])}},
+                    {'MSD x': {'dense': an.fit_linear_growth(msd)}}),
+        an.plot_velocity_autocorrelation(figs / 'fig15.png', acf),
+        an.plot_displacement_correlation(figs / 'fig16.png', an.displacement_correlation(Xc, tc, LZ, 3), [0, 1]),
+    ]
+    for png in pngs:
+        with open(png, 'rb') as f:
+            assert f.read(8) == b'\x89PNG\r\n\x1a\n'
+
+    page = report.build_report(str(tmp_path / 'report.html'), [
+        report.ReportSection('Fig. 12 <velocity>', images=[pngs[0], str(figs / 'absent.png')],
+                             caption='Vx(z)/Vx0 & fit', numbers={'SELM': fit.summary()},
+                             csv_files=[csv_path]),
+        report.ReportSection('Fig. 14', images=pngs[3:4], numbers={'D (nm^2/ps)': (0.2994, 0.0061)}),
+    ])
+    text = open(page, encoding='utf-8').read()
+    assert '<img src="figs/fig12.png"' in text          # relative to the page
+    assert 'Fig. 12 &lt;velocity&gt;' in text and 'Vx(z)/Vx0 &amp; fit' in text
+    assert 'missing figure' in text
+    assert '%.4g' % fit.a in text and '0.2994 ± 0.0061' in text
+    assert text.count('<tr>') >= 1 + 10 + 2             # fit row and header, CSV rows, D row

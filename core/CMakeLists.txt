@@ -15,6 +15,8 @@ add_library(SELMCore OBJECT
     src/RandomStream.cpp
     src/SlipResponse.cpp
     src/StaggeredOperators.cpp
+    src/SpectralThermalForcing.cpp
+    src/StochasticStressForcing.cpp
     src/ThermalForcing.cpp)
 target_include_directories(SELMCore PUBLIC include ${FFTW_INCLUDE_DIR})
 target_link_libraries(SELMCore PUBLIC OpenMM::OpenMM Eigen3::Eigen ${FFTW_THREADS_LIBRARY} ${FFTW_LIBRARY} Threads::Threads)

@@ -131,6 +131,10 @@ public:
     void setFluidScheme(const std::string& scheme);
     const std::string& getExchangeScheme() const;
     void setExchangeScheme(const std::string& scheme);
+    const std::string& getKernel() const;
+    void setKernel(const std::string& kernel);
+    const std::string& getThermalForcing() const;
+    void setThermalForcing(const std::string& generator);
     double getExchangeTolerance() const;
     void setExchangeTolerance(double tolerance);
     int getRandomNumberSeed() const;
@@ -158,6 +162,29 @@ public:
         for (int c = 0; c < 3; c++)
             PyTuple_SET_ITEM(parts, c, PyBytes_FromStringAndSize(reinterpret_cast<const char*>(all[c]->data()), sizeof(double) * all[c]->size()));
         return parts;
+    }
+
+    std::vector<double> _stepAveragedVelocities() const {
+        std::vector<OpenMM::Vec3> v;
+        $self->getStepAveragedVelocities(v);
+        std::vector<double> out(3 * v.size());
+        for (std::size_t i = 0; i < v.size(); i++)
+            for (int c = 0; c < 3; c++)
+                out[3 * i + c] = v[i][c];
+        return out;
+    }
+
+    /** Flat (x, y, z per particle) forces in kJ/mol/nm -> flat steady velocities in nm/ps. */
+    std::vector<double> _steadyVelocities(const std::vector<double>& forces) const {
+        std::vector<OpenMM::Vec3> f(forces.size() / 3), v;
+        for (std::size_t i = 0; i < f.size(); i++)
+            f[i] = OpenMM::Vec3(forces[3 * i], forces[3 * i + 1], forces[3 * i + 2]);
+        $self->computeSteadyVelocities(f, v);
+        std::vector<double> out(3 * v.size());
+        for (std::size_t i = 0; i < v.size(); i++)
+            for (int c = 0; c < 3; c++)
+                out[3 * i + c] = v[i][c];
+        return out;
     }
 
     void _setFluidVelocityBytes(PyObject* u, PyObject* v, PyObject* w) {
@@ -198,6 +225,25 @@ public:
                 raise SELMError('SELMChannelIntegrator.setFluidVelocity: %s has shape %s, the grid needs %s' % (name, a.shape, s))
             arrays.append(a)
         self._setFluidVelocityBytes(*arrays)
+
+    def getStepAveragedVelocities(self):
+        """(X^{n+1} - X^n)/dt of the last step for every particle (nm/ps), as a numpy array (N, 3), without the
+        cancellation of differencing positions. At steady state under a force this, not the State's (post-exchange)
+        velocity, is the grand mobility times the force."""
+        import numpy
+        return numpy.array(self._stepAveragedVelocities()).reshape(-1, 3)
+
+    def computeSteadyVelocities(self, forces):
+        """The direct deterministic mobility probe. forces: one 3-vector per particle of the System (kJ/mol/nm;
+        an array of shape (N, 3), a list of Vec3, or a Quantity). Returns the steady particle velocities (nm/ps) at the
+        Context's current positions as a numpy array (N, 3): the grand mobility times the forces from one steady Stokes
+        solve, M F + F/drag (M F for 'steady-stokes'); fixed particles get 0. The simulation state is not changed."""
+        import numpy
+        f = numpy.asarray(_inUnit(forces, _unit.kilojoule_per_mole / _unit.nanometer), dtype=numpy.float64)
+        if f.ndim != 2 or f.shape[1] != 3:
+            from ._errors import SELMError
+            raise SELMError('SELMChannelIntegrator.computeSteadyVelocities: forces must have shape (N, 3), got %s' % (f.shape,))
+        return numpy.array(self._steadyVelocities(f.ravel().tolist())).reshape(-1, 3)
 
     def __getstate__(self):
         from openmm import XmlSerializer

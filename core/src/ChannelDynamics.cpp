@@ -13,8 +13,8 @@ using OpenMM::OpenMMException;
 using OpenMM::Vec3;
 
 ChannelDynamics::ChannelDynamics(const ChannelParameters& parameters, const std::vector<double>& masses, std::uint64_t seed)
-    : params_(parameters), grid_(parameters.grid), transforms_((parameters.validate(), parameters.grid)), projection_(transforms_), forcing_(transforms_),
-      coupling_(parameters.grid, PeskinKernel(parameters.kernel)), random_(seed), fluid_(parameters.grid), thermalForcing_(parameters.grid) {
+    : params_(parameters), grid_(parameters.grid), transforms_((parameters.validate(), parameters.grid)), projection_(transforms_), random_(seed),
+      fluid_(parameters.grid), thermalForcing_(parameters.grid), secondForcing_(parameters.grid), work_(parameters.grid) {
     for (std::size_t i = 0; i < masses.size(); i++) {
         if (masses[i] < 0.0 || !std::isfinite(masses[i])) {
             std::ostringstream m;
@@ -27,7 +27,6 @@ ChannelDynamics::ChannelDynamics(const ChannelParameters& parameters, const std:
             inverseMass_.push_back(1.0 / masses[i]);
         }
     }
-    fluidNormals_.resize(grid_.numFaces());
     slipFluidNormals_.resize(grid_.numFaces());
     particleNormals_.resize(3 * coupled_.size());
     slipNormals_.resize(3 * coupled_.size());
@@ -39,8 +38,15 @@ ChannelDynamics::~ChannelDynamics() = default;
 
 void ChannelDynamics::buildSchemes() {
     checkStabilityLimits();
+    forcing_ = ThermalForcing::create(params_.thermalForcing, transforms_);
+    fluidNormals_.resize(forcing_->numNormals());
+    const PeskinKernel kernel(params_.kernel);
+    coupling_ = std::make_unique<KernelCoupling>(grid_, kernel);
+    couplingPlus_ = std::make_unique<KernelCoupling>(grid_, kernel);
+    couplingMinus_ = std::make_unique<KernelCoupling>(grid_, kernel);
     fluidScheme_ = FluidScheme::create(params_, transforms_, projection_);
-    exchange_ = DragExchange::create(params_, coupling_, projection_);
+    exchange_ = DragExchange::create(params_, *coupling_, projection_);
+    steady_.reset();
     explicitLimitChecked_ = false;
 }
 
@@ -48,14 +54,16 @@ void ChannelDynamics::setParameters(const ChannelParameters& p) {
     p.validate();
     if (p.grid != grid_)
         throw OpenMMException("SELMChannelIntegrator: gridSize and gridSpacing cannot change once a Context exists; create a new Context");
-    if (p.kernel != params_.kernel)
-        throw OpenMMException("SELMChannelIntegrator: the kernel cannot change once a Context exists; create a new Context");
-    const bool changed = p.timeStep != params_.timeStep || p.temperature != params_.temperature || p.fluidDensity != params_.fluidDensity ||
-                         p.fluidViscosity != params_.fluidViscosity || p.drag != params_.drag || p.fluidScheme != params_.fluidScheme ||
-                         p.exchangeScheme != params_.exchangeScheme || p.exchangeTolerance != params_.exchangeTolerance;
+    const bool changed = !(p == params_);
     params_ = p;
     if (changed)
         buildSchemes();
+}
+
+ChannelStokesSolver& ChannelDynamics::steadySolver() {
+    if (!steady_)
+        steady_ = std::make_unique<ChannelStokesSolver>(transforms_, 0.0, params_.fluidViscosity);
+    return *steady_;
 }
 
 void ChannelDynamics::checkStabilityLimits() const {
@@ -86,7 +94,7 @@ void ChannelDynamics::checkStabilityLimits() const {
             m << "SELMChannelIntegrator: exchange scheme 'explicit' is unstable at this drag and step: drag*dt*lambda_max(W) = " << number
               << " for a single particle of the smallest mass must be < 2 (W = 1/m + Gamma P Gamma^T/(rho h^3); here stepSize < "
               << 2.0 / (p.drag * lambda) << " ps, i.e. drag*dt/m < " << 2.0 / (lambda / maxInverseMass)
-              << "). Use the exchange scheme 'implicit', which is stable for any drag.";
+              << "). Use the exchange scheme 'midpoint' (the default) or 'backward-euler', which are stable for any drag.";
             throw OpenMMException(m.str());
         }
     }
@@ -100,15 +108,15 @@ void ChannelDynamics::checkExplicitExchangeLimit(const std::vector<Vec3>& positi
         coupledPositions[p] = positions[coupled_[p]];
         checkInsideChannel(coupled_[p], coupledPositions[p], "before the first step");
     }
-    coupling_.locate(coupledPositions);
-    SlipResponse response(coupling_, projection_, params_.fluidDensity);
+    coupling_->locate(coupledPositions);
+    SlipResponse response(*coupling_, projection_, params_.fluidDensity);
     const double lambda = response.largestEigenvalue(inverseMass_);
     const double number = params_.drag * params_.timeStep * lambda;
     if (number >= 2.0) {
         std::ostringstream m;
         m << "SELMChannelIntegrator: exchange scheme 'explicit' is unstable for this configuration: drag*dt*lambda_max(W) = " << number
           << " must be < 2 (W = 1/m + Gamma P Gamma^T/(rho h^3) with the kernels' overlaps; here stepSize < " << 2.0 / (params_.drag * lambda)
-          << " ps). Use the exchange scheme 'implicit', which is stable for any drag.";
+          << " ps). Use the exchange scheme 'midpoint' (the default) or 'backward-euler', which are stable for any drag.";
         throw OpenMMException(m.str());
     }
     explicitLimitChecked_ = true;
@@ -142,6 +150,32 @@ void ChannelDynamics::checkFinite(const std::vector<Vec3>& positions, const std:
 }
 
 void ChannelDynamics::step(std::vector<Vec3>& positions, std::vector<Vec3>& velocities, const std::vector<Vec3>& forces) {
+    for (int i : coupled_)
+        for (int c = 0; c < 3; c++)
+            if (!std::isfinite(positions[i][c]) || !std::isfinite(velocities[i][c]))
+                checkFinite(positions, velocities);
+    averagedVelocities_.resize(positions.size());
+    if (params_.fluidScheme == FluidSchemeType::SteadyStokes)
+        stepOverdamped(positions, velocities, forces);
+    else
+        stepInertial(positions, velocities, forces);
+    checkFinite(positions, velocities);
+    for (int i : coupled_)
+        checkInsideChannel(i, positions[i], "at the end of the step");
+    stepCount_++;
+}
+
+const FaceField* ChannelDynamics::generateThermalForcing(std::uint32_t stream, FaceField& out) {
+    const double kT = params_.kT();
+    if (kT == 0.0)
+        return nullptr;
+    random_.fillNormals(stepCount_, stream, fluidNormals_.size(), fluidNormals_.data());
+    // Covariance 2 kT mu (-Lf) / (h^3 dt): the fluctuation-dissipation forcing of one step (Eq. 46).
+    forcing_->generate(fluidNormals_.data(), std::sqrt(2.0 * kT * params_.fluidViscosity / (grid_.cellVolume() * params_.timeStep)), out);
+    return &out;
+}
+
+void ChannelDynamics::stepInertial(std::vector<Vec3>& positions, std::vector<Vec3>& velocities, const std::vector<Vec3>& forces) {
     const double dt = params_.timeStep, kT = params_.kT();
     const std::size_t n = coupled_.size();
     if (params_.exchangeScheme == ExchangeSchemeType::Explicit && !explicitLimitChecked_)
@@ -153,38 +187,125 @@ void ChannelDynamics::step(std::vector<Vec3>& positions, std::vector<Vec3>& velo
         const int i = coupled_[p];
         checkInsideChannel(i, positions[i], "at the start of the step");
         coupledVelocities_[p] = velocities[i] + forces[i] * (dt * inverseMass_[p]);
+        averagedVelocities_[i] = coupledVelocities_[p] * 0.5;
         midpoints_[p] = positions[i] + coupledVelocities_[p] * (0.5 * dt);
         checkInsideChannel(i, midpoints_[p], "at the midpoint of the step");
     }
-    coupling_.locate(midpoints_);
+    coupling_->locate(midpoints_);
     // O: the exchange, then the fluid with its own forcing.
     ExchangeNoise noise;
-    const FaceField* forcing = nullptr;
     if (kT > 0.0) {
         random_.fillNormals(stepCount_, ParticleImpulse, particleNormals_.size(), particleNormals_.data());
         noise.particle = particleNormals_.data();
-        if (params_.exchangeScheme == ExchangeSchemeType::Implicit) {
+        if (params_.exchangeScheme == ExchangeSchemeType::BackwardEuler) {
             random_.fillNormals(stepCount_, SlipParticle, slipNormals_.size(), slipNormals_.data());
             random_.fillNormals(stepCount_, SlipFluid, slipFluidNormals_.size(), slipFluidNormals_.data());
             noise.slipParticle = slipNormals_.data();
             noise.slipFluid = slipFluidNormals_.data();
         }
-        random_.fillNormals(stepCount_, FluidForcing, fluidNormals_.size(), fluidNormals_.data());
-        forcing_.generate(fluidNormals_.data(), std::sqrt(2.0 * kT * params_.fluidViscosity / (grid_.cellVolume() * dt)), thermalForcing_);
-        forcing = &thermalForcing_;
     }
+    const FaceField* forcing = generateThermalForcing(FluidForcing, thermalForcing_);
     exchange_->apply(inverseMass_, coupledVelocities_, fluid_, noise);
     fluidScheme_->advance(fluid_, forcing);
     // A to the end of the step.
     for (std::size_t p = 0; p < n; p++) {
         const int i = coupled_[p];
         velocities[i] = coupledVelocities_[p];
+        averagedVelocities_[i] += coupledVelocities_[p] * 0.5;
         positions[i] = midpoints_[p] + coupledVelocities_[p] * (0.5 * dt);
     }
-    checkFinite(positions, velocities);
+}
+
+/*
+ * Quasi-steady (overdamped) Stokes: fluid inertia and particle inertia are neglected and the drag is
+ * infinite (no slip, no excess mass), so the particles move with the interpolated steady Stokes flow
+ *     dX = Gamma u dt,   -mu Lf u + G p = Lambda F + g,  D u = 0,
+ * Euler-Maruyama in time. With g the same fluctuation-dissipation forcing as the inertial fluid
+ * (covariance 2 kT mu (-Lf)/(h^3 dt)), Gamma u dt has covariance exactly 2 kT M dt with
+ * M = Gamma (-mu P Lf P)^+ Lambda. Near a wall M depends on position, and Brownian dynamics needs the
+ * thermal drift kT div M, which a plain Euler step misses. It is supplied by a random finite difference
+ * (Delong et al. 2014): with W standard normal and a small delta,
+ *     kT div M = E[(kT/delta) (Gamma(X + delta W/2) - Gamma(X - delta W/2)) S Lambda(X) W]
+ *              + E[(kT/delta) Gamma(X) S (Lambda(X + delta W/2) - Lambda(X - delta W/2)) W],
+ * the second term rides along in the main solve, so a step costs two steady solves. The step is first
+ * order weak; the force is F(X^n) as OpenMM computes it. Velocities reported are (X^{n+1} - X^n)/dt.
+ */
+void ChannelDynamics::stepOverdamped(std::vector<Vec3>& positions, std::vector<Vec3>& velocities, const std::vector<Vec3>& forces) {
+    const double dt = params_.timeStep, kT = params_.kT();
+    const std::size_t n = coupled_.size();
+    midpoints_.resize(n);
+    coupledForces_.resize(n);
+    for (std::size_t p = 0; p < n; p++) {
+        const int i = coupled_[p];
+        checkInsideChannel(i, positions[i], "at the start of the step");
+        midpoints_[p] = positions[i];
+        coupledForces_[p] = forces[i];
+    }
+    coupling_->locate(midpoints_);
+    work_.setZero();
+    coupling_->spread(coupledForces_, work_);
+    if (const FaceField* g = generateThermalForcing(FluidForcing, thermalForcing_))
+        addScaled(work_, 1.0, *g);
+    const bool drift = params_.thermalDrift && kT > 0.0 && n > 0;
+    const double delta = 1e-4 * grid_.h;
+    if (drift) {
+        random_.fillNormals(stepCount_, DriftDirection, particleNormals_.size(), particleNormals_.data());
+        std::vector<Vec3>& direction = coupledForces_;  // reused: W, then (kT/delta) W
+        for (std::size_t p = 0; p < n; p++)
+            direction[p] = Vec3(particleNormals_[3 * p], particleNormals_[3 * p + 1], particleNormals_[3 * p + 2]);
+        shifted_.resize(n);
+        for (std::size_t p = 0; p < n; p++)
+            shifted_[p] = midpoints_[p] + direction[p] * (0.5 * delta);
+        couplingPlus_->locate(shifted_);
+        for (std::size_t p = 0; p < n; p++)
+            shifted_[p] = midpoints_[p] - direction[p] * (0.5 * delta);
+        couplingMinus_->locate(shifted_);
+        for (std::size_t p = 0; p < n; p++)
+            shifted_[p] = direction[p] * (kT / delta);
+        couplingPlus_->spread(shifted_, work_);
+        for (std::size_t p = 0; p < n; p++)
+            shifted_[p] = -shifted_[p];
+        couplingMinus_->spread(shifted_, work_);
+    }
+    steadySolver().solve(work_, fluid_);
+    coupling_->interpolate(fluid_, interpolated_);
+    coupledVelocities_ = interpolated_;
+    if (drift) {
+        secondForcing_.setZero();
+        coupling_->spread(coupledForces_, secondForcing_);
+        steadySolver().solve(secondForcing_, secondForcing_);
+        couplingPlus_->interpolate(secondForcing_, interpolated_);
+        for (std::size_t p = 0; p < n; p++)
+            coupledVelocities_[p] += interpolated_[p] * (kT / delta);
+        couplingMinus_->interpolate(secondForcing_, interpolated_);
+        for (std::size_t p = 0; p < n; p++)
+            coupledVelocities_[p] -= interpolated_[p] * (kT / delta);
+    }
+    for (std::size_t p = 0; p < n; p++) {
+        const int i = coupled_[p];
+        velocities[i] = averagedVelocities_[i] = coupledVelocities_[p];
+        positions[i] = midpoints_[p] + coupledVelocities_[p] * dt;
+    }
+}
+
+void ChannelDynamics::steadyVelocities(const std::vector<Vec3>& positions, const std::vector<Vec3>& forces, std::vector<Vec3>& velocities) {
+    const std::size_t n = coupled_.size();
+    midpoints_.resize(n);
+    coupledForces_.resize(n);
+    for (std::size_t p = 0; p < n; p++) {
+        checkInsideChannel(coupled_[p], positions[coupled_[p]], "in the steady-velocity probe");
+        midpoints_[p] = positions[coupled_[p]];
+        coupledForces_[p] = forces[coupled_[p]];
+    }
+    coupling_->locate(midpoints_);
+    secondForcing_.setZero();
+    coupling_->spread(coupledForces_, secondForcing_);
+    steadySolver().solve(secondForcing_, secondForcing_);
+    coupling_->interpolate(secondForcing_, interpolated_);
+    const double slip = (params_.fluidScheme == FluidSchemeType::SteadyStokes ? 0.0 : 1.0 / params_.drag);
+    velocities.assign(positions.size(), Vec3());
     for (std::size_t p = 0; p < n; p++)
-        checkInsideChannel(coupled_[p], positions[coupled_[p]], "at the end of the step");
-    stepCount_++;
+        velocities[coupled_[p]] = interpolated_[p] + coupledForces_[p] * slip;
 }
 
 void ChannelDynamics::setFluidVelocity(const FaceField& u) {
@@ -202,8 +323,8 @@ void ChannelDynamics::sampleFluidEquilibrium() {
         fluid_.setZero();
         return;
     }
-    random_.fillNormals(0, InitialFluid, fluidNormals_.size(), fluidNormals_.data());
-    unpack(fluidNormals_.data(), fluid_);
+    random_.fillNormals(0, InitialFluid, slipFluidNormals_.size(), slipFluidNormals_.data());
+    unpack(slipFluidNormals_.data(), fluid_);
     projection_.project(fluid_);
     const double amplitude = std::sqrt(kT / (params_.fluidDensity * grid_.cellVolume()));
     for (int c = 0; c < 3; c++)

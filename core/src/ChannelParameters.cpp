@@ -63,22 +63,30 @@ void ChannelParameters::validate() const {
     }
 }
 
-std::string ChannelParameters::name(FluidSchemeType t) { return t == FluidSchemeType::CrankNicolsonStokes ? "crank-nicolson" : "euler-maruyama"; }
-std::string ChannelParameters::name(ExchangeSchemeType t) { return t == ExchangeSchemeType::Implicit ? "implicit" : "explicit"; }
-std::vector<std::string> ChannelParameters::fluidSchemeNames() { return {"crank-nicolson", "euler-maruyama"}; }
-std::vector<std::string> ChannelParameters::exchangeSchemeNames() { return {"implicit", "explicit"}; }
+std::string ChannelParameters::name(FluidSchemeType t) {
+    return t == FluidSchemeType::CrankNicolsonStokes ? "crank-nicolson" : t == FluidSchemeType::EulerMaruyama ? "euler-maruyama" : "steady-stokes";
+}
+std::string ChannelParameters::name(ExchangeSchemeType t) {
+    return t == ExchangeSchemeType::Midpoint ? "midpoint" : t == ExchangeSchemeType::BackwardEuler ? "backward-euler" : "explicit";
+}
+std::vector<std::string> ChannelParameters::fluidSchemeNames() { return {"crank-nicolson", "euler-maruyama", "steady-stokes"}; }
+std::vector<std::string> ChannelParameters::exchangeSchemeNames() { return {"midpoint", "backward-euler", "explicit"}; }
 
 FluidSchemeType ChannelParameters::parseFluidScheme(const std::string& s) {
     if (s == "crank-nicolson")
         return FluidSchemeType::CrankNicolsonStokes;
     if (s == "euler-maruyama")
         return FluidSchemeType::EulerMaruyama;
+    if (s == "steady-stokes")
+        return FluidSchemeType::SteadyStokes;
     throw OpenMMException("SELMChannelIntegrator: fluidScheme = '" + s + "' is unknown; the fluid schemes are " + joined(fluidSchemeNames()));
 }
 
 ExchangeSchemeType ChannelParameters::parseExchangeScheme(const std::string& s) {
-    if (s == "implicit")
-        return ExchangeSchemeType::Implicit;
+    if (s == "midpoint")
+        return ExchangeSchemeType::Midpoint;
+    if (s == "backward-euler")
+        return ExchangeSchemeType::BackwardEuler;
     if (s == "explicit")
         return ExchangeSchemeType::Explicit;
     throw OpenMMException("SELMChannelIntegrator: exchangeScheme = '" + s + "' is unknown; the exchange schemes are " + joined(exchangeSchemeNames()));

@@ -81,4 +81,25 @@ void ModeStokesSolver::solve(SpectralArray& su, SpectralArray& sv, SpectralArray
     }
 }
 
+ChannelStokesSolver::ChannelStokesSolver(const ChannelTransforms& transforms, double alpha, double beta)
+    : transforms_(transforms), modes_(transforms.grid()) {
+    modes_.configure(alpha, beta);
+    for (int c = 0; c < 3; c++)
+        spectrum_[c] = transforms.makeSpectrum(transforms.grid().columnLength(c));
+}
+
+void ChannelStokesSolver::solve(const FaceField& rhs, FaceField& u) {
+    const ChannelGrid& g = transforms_.grid();
+    for (int c = 0; c < 3; c++)
+        transforms_.forwardXY(g.columnLength(c), rhs[c].data(), spectrum_[c].data());
+    modes_.solve(spectrum_[0], spectrum_[1], spectrum_[2]);
+    const double norm = 1.0 / ((double) g.nx * g.ny);
+    u.resize(g);
+    for (int c = 0; c < 3; c++) {
+        transforms_.inverseXY(g.columnLength(c), spectrum_[c].data(), u[c].data());
+        for (double& x : u[c])
+            x *= norm;
+    }
+}
+
 } // namespace SELM

@@ -1,67 +1,24 @@
 #include "selm/ThermalForcing.h"
-#include "selm/LaplacianSymbols.h"
-#include <cmath>
+#include "selm/SpectralThermalForcing.h"
+#include "selm/StochasticStressForcing.h"
+#include <openmm/OpenMMException.h>
 
 namespace SELM {
 
-ThermalForcing::ThermalForcing(const ChannelTransforms& transforms) : transforms_(transforms) {
-    const ChannelGrid& g = transforms.grid();
-    // c2r is unnormalised: 1/sqrt(Nx Ny) makes the xy synthesis unitary. FFTW's RODFT01 / RODFT00
-    // synthesise with 2 sin(...) (and (-1)^k for the last DST-III level), hence the z factors that
-    // turn them into orthonormal sine bases.
-    const double xyNorm = 1.0 / std::sqrt((double) g.nx * g.ny);
-    for (int c = 0; c < 3; c++) {
-        const int len = g.columnLength(c);
-        amplitude_[c].resize(g.numModes() * len);
-        for (int kx = 0; kx < g.nx; kx++)
-            for (int ky = 0; ky < g.nyHalf(); ky++) {
-                const double kappa2 = LaplacianSymbols::horizontal(g, kx, ky);
-                for (int l = 0; l < len; l++) {
-                    const int n = LaplacianSymbols::sineLevel(l);
-                    const double zNorm = (c < 2 && n == g.nz) ? 1.0 / std::sqrt((double) g.nz) : 1.0 / std::sqrt(2.0 * g.nz);
-                    const double lambda = kappa2 + LaplacianSymbols::vertical(g, n);
-                    amplitude_[c][((std::size_t) kx * g.nyHalf() + ky) * len + l] = std::sqrt(lambda) * zNorm * xyNorm;
-                }
-            }
-    }
-    spectrum_[0] = transforms.makeSpectrum(g.nz);
-    spectrum_[1] = transforms.makeSpectrum(g.nz - 1);
+std::unique_ptr<ThermalForcing> ThermalForcing::create(ThermalForcingType type, const ChannelTransforms& transforms) {
+    if (type == ThermalForcingType::StochasticStress)
+        return std::make_unique<StochasticStressForcing>(transforms.grid());
+    return std::make_unique<SpectralThermalForcing>(transforms);
 }
 
-void ThermalForcing::generate(const double* normals, double scale, FaceField& out) {
-    const ChannelGrid& g = transforms_.grid();
-    const double halfVariance = std::sqrt(0.5);
-    out.resize(g);
-    for (int c = 0; c < 3; c++) {
-        const int len = g.columnLength(c);
-        SpectralArray& spec = spectrum_[c == 2 ? 1 : 0];
-        const GridArray& amp = amplitude_[c];
-        for (int kx = 0; kx < g.nx; kx++) {
-            const int partner = (g.nx - kx) % g.nx;
-            for (int ky = 0; ky < g.nyHalf(); ky++) {
-                // In the planes ky = 0 and ky = Ny/2 the half spectrum holds both k and its conjugate -k.
-                const bool selfConjugatePlane = (ky == 0 || 2 * ky == g.ny);
-                if (selfConjugatePlane && partner < kx)
-                    continue;  // filled together with its partner
-                const std::size_t m = ((std::size_t) kx * g.nyHalf() + ky) * len;
-                const std::size_t mp = ((std::size_t) partner * g.nyHalf() + ky) * len;
-                for (int l = 0; l < len; l++) {
-                    const double a = scale * amp[m + l];
-                    if (selfConjugatePlane && partner == kx) {
-                        spec[m + l] = Complex(a * (*normals++), 0.0);
-                    } else {
-                        const double re = halfVariance * (*normals++);
-                        const double im = halfVariance * (*normals++);
-                        spec[m + l] = Complex(a * re, a * im);
-                        if (selfConjugatePlane)
-                            spec[mp + l] = Complex(a * re, -a * im);
-                    }
-                }
-            }
-        }
-        transforms_.inverseXY(len, spec.data(), out[c].data());
-        transforms_.sineSynthesisZ(c, out[c].data());
-    }
+std::string ThermalForcing::name(ThermalForcingType type) { return type == ThermalForcingType::Spectral ? "spectral" : "stochastic-stress"; }
+
+ThermalForcingType ThermalForcing::parse(const std::string& s) {
+    if (s == "spectral")
+        return ThermalForcingType::Spectral;
+    if (s == "stochastic-stress")
+        return ThermalForcingType::StochasticStress;
+    throw OpenMM::OpenMMException("SELMChannelIntegrator: thermalForcing = '" + s + "' is unknown; the generators are 'spectral', 'stochastic-stress'");
 }
 
 } // namespace SELM

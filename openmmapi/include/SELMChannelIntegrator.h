@@ -19,9 +19,10 @@ namespace SELM {
  * The System's periodic box must be Nx*h by Ny*h in x and y; the channel is 0 < z < Nz*h (the box may be
  * taller so that nonbonded forces do not reach across the walls).
  *
- * Units are OpenMM's: nm, ps, Da, K. The defaults of the schemes are the stable ones: the fluid by
- * Crank-Nicolson with an exact Stokes solve ("crank-nicolson"), the drag by the L-stable equilibrium-exact
- * exchange ("implicit"). The paper's explicit schemes are "euler-maruyama" and "explicit".
+ * Units are OpenMM's: nm, ps, Da, K. The defaults of the schemes are stable at any step and drag and keep the
+ * Gibbs-Boltzmann distribution exactly: the fluid by Crank-Nicolson with an exact Stokes solve
+ * ("crank-nicolson"), the drag by the implicit-midpoint exchange ("midpoint"). The paper's explicit schemes are
+ * "euler-maruyama" and "explicit"; "steady-stokes" is the quasi-steady (overdamped) alternative.
  */
 class SELMChannelIntegrator : public OpenMM::Integrator {
 public:
@@ -56,12 +57,21 @@ public:
     /** Stokes drag Upsilon between each coupled particle and the fluid (Da/ps). */
     double getDrag() const { return drag; }
     void setDrag(double drag);
-    /** The fluid scheme: "crank-nicolson" (default) or "euler-maruyama". */
+    /**
+     * The fluid scheme: "crank-nicolson" (default), "euler-maruyama" (the paper's), or "steady-stokes" (quasi-steady:
+     * no fluid or particle inertia, infinite drag; particles move with the steady Stokes flow, Brownian dynamics).
+     */
     const std::string& getFluidScheme() const { return fluidScheme; }
     void setFluidScheme(const std::string& scheme);
-    /** The drag exchange: "implicit" (default) or "explicit". */
+    /** The drag exchange: "midpoint" (default), "backward-euler" or "explicit" (the paper's). */
     const std::string& getExchangeScheme() const { return exchangeScheme; }
     void setExchangeScheme(const std::string& scheme);
+    /** The Peskin kernel: "peskin3", "peskin4" (default) or "peskin6". */
+    const std::string& getKernel() const { return kernelName; }
+    void setKernel(const std::string& kernel);
+    /** The fluid's thermal forcing generator: "spectral" (default, FFT/DST) or "stochastic-stress" (O(N)); both exact. */
+    const std::string& getThermalForcing() const { return thermalForcing; }
+    void setThermalForcing(const std::string& generator);
     /** Relative residual at which the implicit exchange's conjugate-gradient solve stops (default 1e-8). */
     double getExchangeTolerance() const { return exchangeTolerance; }
     void setExchangeTolerance(double tolerance);
@@ -86,6 +96,20 @@ public:
     long long getFluidDegreesOfFreedom() const;
     /** Conjugate-gradient iterations of the last implicit exchange (0 for the explicit one). */
     int getLastExchangeIterations() const;
+    /**
+     * For every particle, the velocity its position moved with over the last step, (X^{n+1} - X^n)/dt (nm/ps),
+     * computed without the cancellation of differencing positions. The State's velocities are the ones after the
+     * drag exchange; at steady state under a force it is this average, not those, that equals the grand mobility
+     * times the force (see computeSteadyVelocities). Zero before the first step.
+     */
+    void getStepAveragedVelocities(std::vector<OpenMM::Vec3>& velocities) const;
+    /**
+     * The direct deterministic mobility probe: for forces on every particle (kJ/mol/nm) at the Context's current
+     * positions, the velocities (nm/ps) the particles reach at steady state, from one steady Stokes solve:
+     * the grand mobility times the forces, M F + F/drag (M F alone for "steady-stokes"). Fixed particles get 0.
+     * The simulation state is not changed.
+     */
+    void computeSteadyVelocities(const std::vector<OpenMM::Vec3>& forces, std::vector<OpenMM::Vec3>& velocities) const;
 
 protected:
     void initialize(OpenMM::ContextImpl& context) override;
@@ -102,7 +126,7 @@ private:
     void requireContext(const char* method) const;
     double temperature, gridSpacing, fluidDensity, fluidViscosity, drag, exchangeTolerance;
     std::vector<int> gridSize;
-    std::string fluidScheme, exchangeScheme;
+    std::string fluidScheme, exchangeScheme, kernelName, thermalForcing;
     int randomNumberSeed;
     OpenMM::Kernel kernel;
 };

@@ -23,6 +23,11 @@ public:
     virtual void setFluidVelocity(const std::vector<double>& u, const std::vector<double>& v, const std::vector<double>& w) = 0;
     virtual double computeFluidKineticEnergy() const = 0;
     virtual int getLastExchangeIterations() const = 0;
+    /** (X^{n+1} - X^n)/dt of the last step for every particle. */
+    virtual void getStepAveragedVelocities(std::vector<OpenMM::Vec3>& velocities) const = 0;
+    /** The steady velocities for the given forces at the current positions (see SELMChannelIntegrator). */
+    virtual void computeSteadyVelocities(OpenMM::ContextImpl& context, const std::vector<OpenMM::Vec3>& forces,
+                                         std::vector<OpenMM::Vec3>& velocities) const = 0;
     virtual void createCheckpoint(OpenMM::ContextImpl& context, std::ostream& stream) const = 0;
     virtual void loadCheckpoint(OpenMM::ContextImpl& context, std::istream& stream) = 0;
 };

@@ -11,7 +11,8 @@ using OpenMM::OpenMMException;
 
 SELMChannelIntegrator::SELMChannelIntegrator(double stepSize, double temperature, const std::vector<int>& gridSize, double gridSpacing,
                                              double fluidDensity, double fluidViscosity, double drag)
-    : exchangeTolerance(1e-8), fluidScheme("crank-nicolson"), exchangeScheme("implicit"), randomNumberSeed(0) {
+    : exchangeTolerance(1e-8), fluidScheme("crank-nicolson"), exchangeScheme("midpoint"), kernelName("peskin4"), thermalForcing("spectral"),
+      randomNumberSeed(0) {
     setStepSize(stepSize);
     setTemperature(temperature);
     setGridSize(gridSize);
@@ -67,6 +68,16 @@ void SELMChannelIntegrator::setFluidScheme(const std::string& scheme) {
 void SELMChannelIntegrator::setExchangeScheme(const std::string& scheme) {
     ChannelParameters::parseExchangeScheme(scheme);
     exchangeScheme = scheme;
+}
+
+void SELMChannelIntegrator::setKernel(const std::string& kernel) {
+    PeskinKernel::parse(kernel);
+    kernelName = kernel;
+}
+
+void SELMChannelIntegrator::setThermalForcing(const std::string& generator) {
+    ThermalForcing::parse(generator);
+    thermalForcing = generator;
 }
 
 void SELMChannelIntegrator::setExchangeTolerance(double tolerance) {
@@ -128,6 +139,19 @@ long long SELMChannelIntegrator::getFluidDegreesOfFreedom() const {
 int SELMChannelIntegrator::getLastExchangeIterations() const {
     requireContext("getLastExchangeIterations");
     return kernel.getAs<const IntegrateSELMChannelStepKernel>().getLastExchangeIterations();
+}
+
+void SELMChannelIntegrator::getStepAveragedVelocities(std::vector<OpenMM::Vec3>& velocities) const {
+    requireContext("getStepAveragedVelocities");
+    kernel.getAs<const IntegrateSELMChannelStepKernel>().getStepAveragedVelocities(velocities);
+}
+
+void SELMChannelIntegrator::computeSteadyVelocities(const std::vector<OpenMM::Vec3>& forces, std::vector<OpenMM::Vec3>& velocities) const {
+    requireContext("computeSteadyVelocities");
+    if ((int) forces.size() != context->getSystem().getNumParticles())
+        throw OpenMMException("SELMChannelIntegrator.computeSteadyVelocities: got " + std::to_string(forces.size()) + " forces for " +
+                              std::to_string(context->getSystem().getNumParticles()) + " particles");
+    kernel.getAs<const IntegrateSELMChannelStepKernel>().computeSteadyVelocities(*context, forces, velocities);
 }
 
 void SELMChannelIntegrator::createCheckpoint(std::ostream& stream) const {

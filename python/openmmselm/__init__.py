@@ -22,8 +22,10 @@ if not any('OpenMMSELMReference' in name for name in _loaded):
 from ._errors import SELMError
 from .selm import SELMChannelIntegrator
 
-FLUID_SCHEMES = ('crank-nicolson', 'euler-maruyama')
-EXCHANGE_SCHEMES = ('implicit', 'explicit')
+FLUID_SCHEMES = ('crank-nicolson', 'euler-maruyama', 'steady-stokes')
+EXCHANGE_SCHEMES = ('midpoint', 'backward-euler', 'explicit')
+KERNELS = ('peskin3', 'peskin4', 'peskin6')
+THERMAL_FORCINGS = ('spectral', 'stochastic-stress')
 
 
 def _adoptingDeserializer(original):
@@ -40,4 +42,4 @@ for _name in ('_deserializeIntegrator', '_cloneIntegrator'):
     if not hasattr(_original, '_selmOriginal'):
         setattr(_mm.XmlSerializer, _name, _adoptingDeserializer(_original))
 
-__all__ = ['SELMChannelIntegrator', 'SELMError', 'FLUID_SCHEMES', 'EXCHANGE_SCHEMES']
+__all__ = ['SELMChannelIntegrator', 'SELMError', 'FLUID_SCHEMES', 'EXCHANGE_SCHEMES', 'KERNELS', 'THERMAL_FORCINGS']

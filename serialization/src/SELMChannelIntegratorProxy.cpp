@@ -31,6 +31,8 @@ void SELMChannelIntegratorProxy::serialize(const void* object, SerializationNode
     node.setStringProperty("fluidScheme", integrator.getFluidScheme());
     node.setStringProperty("exchangeScheme", integrator.getExchangeScheme());
     node.setDoubleProperty("exchangeTolerance", integrator.getExchangeTolerance());
+    node.setStringProperty("kernel", integrator.getKernel());
+    node.setStringProperty("thermalForcing", integrator.getThermalForcing());
     node.setIntProperty("randomSeed", integrator.getRandomNumberSeed());
 }
 
@@ -49,6 +51,8 @@ void* SELMChannelIntegratorProxy::deserialize(const SerializationNode& node) con
         integrator->setFluidScheme(node.getStringProperty("fluidScheme"));
         integrator->setExchangeScheme(node.getStringProperty("exchangeScheme"));
         integrator->setExchangeTolerance(node.getDoubleProperty("exchangeTolerance"));
+        integrator->setKernel(node.getStringProperty("kernel"));
+        integrator->setThermalForcing(node.getStringProperty("thermalForcing"));
         integrator->setRandomNumberSeed(node.getIntProperty("randomSeed"));
     } catch (...) {
         delete integrator;

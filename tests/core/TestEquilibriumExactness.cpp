@@ -5,7 +5,8 @@
 #include "selm/DragExchange.h"
 #include "selm/FluidScheme.h"
 #include "selm/StaggeredOperators.h"
-#include "selm/ThermalForcing.h"
+#include "selm/SpectralThermalForcing.h"
+#include "selm/StochasticStressForcing.h"
 #include <gtest/gtest.h>
 
 using namespace SELM;
@@ -52,7 +53,7 @@ TEST(EquilibriumExactness, CrankNicolsonStokesKeepsTheFluidCovarianceAtEveryStep
     const ChannelGrid g(4, 5, 3, 1.0);
     ChannelTransforms transforms(g);
     PressureProjection projection(transforms);
-    ThermalForcing forcing(transforms);
+    SpectralThermalForcing forcing(transforms);
     const Eigen::MatrixXd P = projectionMatrix(g, projection);
     for (double nuDtOverH2 : {1e-3, 0.15, 10.0, 1e4}) {
         ChannelParameters p = waterChannel(g, nuDtOverH2 * g.h * g.h / (602.2 / 602.2));
@@ -72,7 +73,7 @@ TEST(EquilibriumExactness, EulerMaruyamaStationaryCovarianceIsThePredictedOne) {
     const ChannelGrid g(4, 4, 3, 1.0);
     ChannelTransforms transforms(g);
     PressureProjection projection(transforms);
-    ThermalForcing forcing(transforms);
+    SpectralThermalForcing forcing(transforms);
     const Eigen::MatrixXd P = projectionMatrix(g, projection);
     const Eigen::MatrixXd L = faceMatrix(g, [&](FaceField& f) {
         FaceField out(g);
@@ -116,7 +117,7 @@ LinearStep exchangeAndFluidMaps(const ExchangeCase& ec) {
     const ChannelGrid& g = p.grid;
     ChannelTransforms transforms(g);
     PressureProjection projection(transforms);
-    ThermalForcing forcing(transforms);
+    SpectralThermalForcing forcing(transforms);
     KernelCoupling coupling(g, PeskinKernel());
     coupling.locate(ec.positions);
     auto exchange = DragExchange::create(p, coupling, projection);
@@ -170,13 +171,15 @@ ExchangeCase overlappingBeads(double dragTimesDtOverMass, ExchangeSchemeType sch
 
 } // namespace
 
-TEST(EquilibriumExactness, ImplicitExchangeKeepsGibbsBoltzmannForAnyDrag) {
-    for (double x : {1e-3, 1.0, 100.0, 1e6}) {
-        const LinearStep m = exchangeAndFluidMaps(overlappingBeads(x, ExchangeSchemeType::Implicit));
-        EXPECT_LT(relativeError(m.T * m.C * m.T.transpose() + m.B * m.B.transpose(), m.C), 1e-10) << "drag dt/m = " << x;
-        Eigen::EigenSolver<Eigen::MatrixXd> eig(m.T);
-        EXPECT_LT(eig.eigenvalues().cwiseAbs().maxCoeff(), 1.0 + 1e-9) << "drag dt/m = " << x;
-    }
+TEST(EquilibriumExactness, MidpointAndBackwardEulerExchangesKeepGibbsBoltzmannForAnyDrag) {
+    for (ExchangeSchemeType scheme : {ExchangeSchemeType::Midpoint, ExchangeSchemeType::BackwardEuler})
+        for (double x : {1e-3, 1.0, 100.0, 1e6}) {
+            const LinearStep m = exchangeAndFluidMaps(overlappingBeads(x, scheme));
+            EXPECT_LT(relativeError(m.T * m.C * m.T.transpose() + m.B * m.B.transpose(), m.C), 1e-10)
+                << ChannelParameters::name(scheme) << ", drag dt/m = " << x;
+            Eigen::EigenSolver<Eigen::MatrixXd> eig(m.T);
+            EXPECT_LT(eig.eigenvalues().cwiseAbs().maxCoeff(), 1.0 + 1e-9) << ChannelParameters::name(scheme) << ", drag dt/m = " << x;
+        }
 }
 
 TEST(EquilibriumExactness, ExplicitExchangeIsOffByAboutHalfTheCouplingNumber) {
@@ -191,16 +194,18 @@ TEST(EquilibriumExactness, ExplicitExchangeIsOffByAboutHalfTheCouplingNumber) {
     (void) nf;
 }
 
-TEST(EquilibriumExactness, ImplicitExchangeTendsToEulerMaruyamaAsDragVanishes) {
-    // Same noise, same state: the two exchanges differ at second order in x = drag dt.
-    double previous = 0.0;
-    for (double x : {1e-2, 1e-3}) {
-        const LinearStep a = exchangeAndFluidMaps(overlappingBeads(x, ExchangeSchemeType::Implicit));
-        const LinearStep b = exchangeAndFluidMaps(overlappingBeads(x, ExchangeSchemeType::Explicit));
-        const double diffT = (a.T - b.T).norm();
-        if (previous > 0.0) {
-            EXPECT_LT(diffT, previous / 50.0);  // a tenth of x: about a hundredth of the difference
+TEST(EquilibriumExactness, ImplicitExchangesTendToEulerMaruyamaAsDragVanishes) {
+    // Same state: the implicit exchanges' deterministic maps differ from Euler-Maruyama's at second order in x.
+    for (ExchangeSchemeType scheme : {ExchangeSchemeType::Midpoint, ExchangeSchemeType::BackwardEuler}) {
+        double previous = 0.0;
+        for (double x : {1e-2, 1e-3}) {
+            const LinearStep a = exchangeAndFluidMaps(overlappingBeads(x, scheme));
+            const LinearStep b = exchangeAndFluidMaps(overlappingBeads(x, ExchangeSchemeType::Explicit));
+            const double diffT = (a.T - b.T).norm();
+            if (previous > 0.0) {
+                EXPECT_LT(diffT, previous / 50.0) << ChannelParameters::name(scheme);  // a tenth of x: about a hundredth
+            }
+            previous = diffT;
         }
-        previous = diffT;
     }
 }

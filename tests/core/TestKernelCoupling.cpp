@@ -6,27 +6,55 @@
 using namespace SELM;
 using OpenMM::Vec3;
 
-TEST(PeskinKernel, FourPointMomentsHoldEverywhere) {
-    PeskinKernel kernel;
-    for (double x = -3.0; x <= 3.0; x += 0.0137) {
-        int first;
-        double w[PeskinKernel::MaxWidth];
-        kernel.weights(x, first, w);
-        double sum = 0, sumSq = 0, first1 = 0;
-        for (int m = 0; m < kernel.width(); m++) {
-            sum += w[m];
-            sumSq += w[m] * w[m];
-            first1 += w[m] * (x - (first + m));
+TEST(PeskinKernel, MomentsHoldEverywhere) {
+    // Sum 1, first moment 0, constant sum of squares; the 6-point kernel also has second moment K and third 0.
+    const double K6 = 59.0 / 60.0 - std::sqrt(29.0) / 20.0;
+    struct Case {
+        PeskinKernel::Type type;
+        int width;
+        double sumSquares;
+    };
+    for (const Case& c : {Case{PeskinKernel::Type::ThreePoint, 3, 0.5}, Case{PeskinKernel::Type::FourPoint, 4, 3.0 / 8.0},
+                          Case{PeskinKernel::Type::SixPoint, 6, -1.0}}) {
+        PeskinKernel kernel(c.type);
+        ASSERT_EQ(kernel.width(), c.width);
+        double sixPointSquares = -1.0;
+        for (double x = -3.0; x <= 3.0; x += 0.0137) {
+            int first;
+            double w[PeskinKernel::MaxWidth];
+            kernel.weights(x, first, w);
+            double m0 = 0, m1 = 0, m2 = 0, m3 = 0, sq = 0;
+            for (int m = 0; m < kernel.width(); m++) {
+                const double r = x - (first + m);
+                EXPECT_GE(w[m], -1e-15);
+                EXPECT_NEAR(w[m], kernel.phi(r), 1e-14);
+                m0 += w[m];
+                m1 += w[m] * r;
+                m2 += w[m] * r * r;
+                m3 += w[m] * r * r * r;
+                sq += w[m] * w[m];
+            }
+            EXPECT_NEAR(m0, 1.0, 1e-14) << kernel.name();
+            EXPECT_NEAR(m1, 0.0, 1e-14) << kernel.name();
+            if (c.sumSquares > 0) {
+                EXPECT_NEAR(sq, c.sumSquares, 1e-14) << kernel.name();
+            } else {
+                if (sixPointSquares < 0)
+                    sixPointSquares = sq;
+                EXPECT_NEAR(sq, sixPointSquares, 1e-13) << kernel.name();
+                EXPECT_NEAR(m2, K6, 1e-13);
+                EXPECT_NEAR(m3, 0.0, 1e-13);
+            }
         }
-        EXPECT_NEAR(sum, 1.0, 1e-14);
-        EXPECT_NEAR(sumSq, 3.0 / 8.0, 1e-14);
-        EXPECT_NEAR(first1, 0.0, 1e-14);
+        EXPECT_EQ(kernel.phi(0.5 * c.width), 0.0);
+        EXPECT_EQ(PeskinKernel::parse(kernel.name()), c.type);
     }
 }
 
 TEST(KernelCoupling, SpreadingIsTheAdjointOfInterpolation) {
+    for (PeskinKernel::Type type : {PeskinKernel::Type::ThreePoint, PeskinKernel::Type::FourPoint, PeskinKernel::Type::SixPoint}) {
     const ChannelGrid g(8, 7, 5, 0.9);
-    KernelCoupling coupling(g, PeskinKernel());
+    KernelCoupling coupling(g, PeskinKernel(type));
     // Particles in the bulk, next to both walls (0.1 h) and across the periodic boundaries.
     std::vector<Vec3> X = {Vec3(3.3, 2.1, 2.2), Vec3(0.05, 6.2, 0.09), Vec3(7.1, 0.01, 4.41), Vec3(-1.3, 13.0, 1.0)};
     coupling.locate(X);
@@ -47,12 +75,14 @@ TEST(KernelCoupling, SpreadingIsTheAdjointOfInterpolation) {
     double rhs = 0;
     for (std::size_t p = 0; p < X.size(); p++)
         rhs += F[p].dot(Gu[p]);
-    EXPECT_NEAR(lhs, rhs, 1e-13 * std::abs(rhs));
+    EXPECT_NEAR(lhs, rhs, 1e-13 * std::abs(rhs)) << PeskinKernel::name(type);
+    }
 }
 
 TEST(KernelCoupling, WallRenormalisationKeepsUnitWeightAndInterpolatesConstantsExactly) {
+    for (PeskinKernel::Type type : {PeskinKernel::Type::ThreePoint, PeskinKernel::Type::FourPoint, PeskinKernel::Type::SixPoint}) {
     const ChannelGrid g(8, 8, 4, 1.0);
-    KernelCoupling coupling(g, PeskinKernel());
+    KernelCoupling coupling(g, PeskinKernel(type));
     std::vector<Vec3> X = {Vec3(2.5, 3.5, 0.1), Vec3(4.0, 4.0, 3.9), Vec3(1.0, 1.0, 2.0)};
     coupling.locate(X);
     FaceField ones(g);
@@ -72,6 +102,9 @@ TEST(KernelCoupling, WallRenormalisationKeepsUnitWeightAndInterpolatesConstantsE
             total += x * g.cellVolume();
         EXPECT_NEAR(total, c + 1.0, 1e-13);
     }
-    // Away from the walls the weights are the unrenormalised kernel: sum w^2 = (3/8)^3.
-    EXPECT_NEAR(coupling.sumSquaredWeights(2, 0), std::pow(3.0 / 8.0, 3), 1e-14);
+    if (type == PeskinKernel::Type::FourPoint) {
+        // Away from the walls the weights are the unrenormalised kernel: sum w^2 = (3/8)^3.
+        EXPECT_NEAR(coupling.sumSquaredWeights(2, 0), std::pow(3.0 / 8.0, 3), 1e-14);
+    }
+    }
 }

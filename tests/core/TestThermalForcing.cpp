@@ -2,33 +2,39 @@
 #include "LinearMaps.h"
 #include "selm/RandomStream.h"
 #include "selm/StaggeredOperators.h"
-#include "selm/ThermalForcing.h"
+#include "selm/SpectralThermalForcing.h"
+#include "selm/StochasticStressForcing.h"
 #include <cmath>
 #include <gtest/gtest.h>
 
 using namespace SELM;
 using namespace SELM::Test;
 
-TEST(ThermalForcing, GeneratorTimesItsTransposeIsMinusFaceLaplacian) {
+TEST(ThermalForcing, BothGeneratorsTimesTheirTransposeAreMinusFaceLaplacian) {
     // Odd and even sizes in x and y exercise every case of the Hermitian symmetry (self-conjugate
     // modes at k = 0 and k = N/2, conjugate pairs in the planes ky = 0 and ky = Ny/2).
     for (const ChannelGrid& g : {ChannelGrid(4, 6, 3, 1.0), ChannelGrid(5, 4, 2, 0.9), ChannelGrid(5, 7, 4, 1.1), ChannelGrid(6, 5, 3, 1.0)}) {
         ChannelTransforms transforms(g);
-        ThermalForcing forcing(transforms);
         const int n = (int) g.numFaces();
-        ASSERT_EQ((int) forcing.numNormals(), n);
-        const double scale = 1.7;
-        const Eigen::MatrixXd H = matrixOf(n, n, [&](const double* xi, double* out) {
-            FaceField f(g);
-            forcing.generate(xi, scale, f);
-            pack(f, out);
-        });
         const Eigen::MatrixXd minusL = -faceMatrix(g, [&](FaceField& f) {
             FaceField out(g);
             StaggeredOperators::applyFaceLaplacian(g, f, 1.0, out);
             f = out;
         });
-        EXPECT_LT(relativeError(H * H.transpose(), scale * scale * minusL), 1e-13) << g.nx << "x" << g.ny << "x" << g.nz;
+        for (ThermalForcingType type : {ThermalForcingType::Spectral, ThermalForcingType::StochasticStress}) {
+            auto forcing = ThermalForcing::create(type, transforms);
+            const int numNormals = (int) forcing->numNormals();
+            // The spectral generator is square (one normal per face); the stresses are about three per face.
+            EXPECT_EQ(numNormals, type == ThermalForcingType::Spectral ? n : (int) (2 * g.numFaces() + g.numColumns() * (3 * g.nz + 2)));
+            const double scale = 1.7;
+            const Eigen::MatrixXd H = matrixOf(numNormals, n, [&](const double* xi, double* out) {
+                FaceField f(g);
+                forcing->generate(xi, scale, f);
+                pack(f, out);
+            });
+            EXPECT_LT(relativeError(H * H.transpose(), scale * scale * minusL), 1e-13)
+                << ThermalForcing::name(type) << " " << g.nx << "x" << g.ny << "x" << g.nz;
+        }
     }
 }
 
@@ -38,7 +44,7 @@ TEST(ThermalForcing, SampledCovarianceOn20CubedMatchesFig2) {
     // field is statistically invariant under x, y translations, so every (i, j) contributes a sample.
     const ChannelGrid g(20, 20, 20, 1.0);
     ChannelTransforms transforms(g);
-    ThermalForcing forcing(transforms);
+    SpectralThermalForcing forcing(transforms);
     RandomStream random(2024);
     std::vector<double> xi(forcing.numNormals());
     FaceField f(g);

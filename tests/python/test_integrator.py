@@ -27,9 +27,12 @@ def test_constructor_takes_keywords_quantities_and_plain_numbers():
     assert a.getFluidDensity().value_in_unit(unit.dalton / unit.nanometer**3) == pytest.approx(602.2)
     assert a.getFluidViscosity().value_in_unit(unit.dalton / (unit.nanometer * unit.picosecond)) == pytest.approx(602.2)
     assert a.getDrag().value_in_unit(unit.dalton / unit.picosecond) == pytest.approx(5.676e4)
-    assert a.getFluidScheme() == 'crank-nicolson' and a.getExchangeScheme() == 'implicit'
-    assert set(openmmselm.FLUID_SCHEMES) == {'crank-nicolson', 'euler-maruyama'}
-    assert set(openmmselm.EXCHANGE_SCHEMES) == {'implicit', 'explicit'}
+    assert a.getFluidScheme() == 'crank-nicolson' and a.getExchangeScheme() == 'midpoint'
+    assert a.getKernel() == 'peskin4' and a.getThermalForcing() == 'spectral'
+    assert set(openmmselm.FLUID_SCHEMES) == {'crank-nicolson', 'euler-maruyama', 'steady-stokes'}
+    assert set(openmmselm.EXCHANGE_SCHEMES) == {'midpoint', 'backward-euler', 'explicit'}
+    assert set(openmmselm.KERNELS) == {'peskin3', 'peskin4', 'peskin6'}
+    assert set(openmmselm.THERMAL_FORCINGS) == {'spectral', 'stochastic-stress'}
     a.setStepSize(2 * unit.femtoseconds)
     assert a.getStepSize() == 0.002 * unit.picoseconds
 
@@ -142,12 +145,15 @@ def test_xml_serializer_copy_and_pickle_give_back_the_integrator():
     integrator = waterIntegrator(dt=0.1)
     integrator.setFluidScheme('euler-maruyama')
     integrator.setExchangeScheme('explicit')
+    integrator.setKernel('peskin6')
+    integrator.setThermalForcing('stochastic-stress')
     integrator.setRandomNumberSeed(42)
     xml = mm.XmlSerializer.serialize(integrator)
     for other in (mm.XmlSerializer.deserialize(xml), copy.copy(integrator), copy.deepcopy(integrator), pickle.loads(pickle.dumps(integrator)),
                   mm.XmlSerializer.clone(integrator)):
         assert type(other) is openmmselm.SELMChannelIntegrator
         assert other.getFluidScheme() == 'euler-maruyama' and other.getExchangeScheme() == 'explicit'
+        assert other.getKernel() == 'peskin6' and other.getThermalForcing() == 'stochastic-stress'
         assert other.getRandomNumberSeed() == 42 and other.getGridSize() == (8, 8, 6)
         assert mm.XmlSerializer.serialize(other) == xml
 
@@ -168,8 +174,12 @@ def test_bad_schemes_box_and_particles_raise(platform):
     integrator = waterIntegrator()
     with pytest.raises(openmmselm.SELMError, match="'crank-nicolson', 'euler-maruyama'"):
         integrator.setFluidScheme('leapfrog')
-    with pytest.raises(openmmselm.SELMError, match="'implicit', 'explicit'"):
+    with pytest.raises(openmmselm.SELMError, match="'midpoint', 'backward-euler', 'explicit'"):
         integrator.setExchangeScheme('none')
+    with pytest.raises(openmmselm.SELMError, match="'peskin3', 'peskin4', 'peskin6'"):
+        integrator.setKernel('gaussian')
+    with pytest.raises(openmmselm.SELMError, match="'spectral', 'stochastic-stress'"):
+        integrator.setThermalForcing('white')
     system, positions = trappedSystem()
     system.setDefaultPeriodicBoxVectors(mm.Vec3(7, 0, 0), mm.Vec3(0, 8, 0), mm.Vec3(0, 0, 6))
     # Raised inside openmm's own Context constructor, so it arrives as openmm.OpenMMException.

@@ -48,7 +48,7 @@ TEST(BadParameters, SettersNameTheParameterTheValueAndTheRange) {
     expectError([&] { SELMChannelIntegrator(0.1, 300, {8, 8}, 1.0, 602.2, 602.2, 1e4); }, {"gridSize", "three"});
     SELMChannelIntegrator integrator(0.1, 300, n, 1.0, 602.2, 602.2, 1e4);
     expectError([&] { integrator.setFluidScheme("runge-kutta"); }, {"fluidScheme", "runge-kutta", "crank-nicolson", "euler-maruyama"});
-    expectError([&] { integrator.setExchangeScheme("magic"); }, {"exchangeScheme", "magic", "implicit", "explicit"});
+    expectError([&] { integrator.setExchangeScheme("magic"); }, {"exchangeScheme", "magic", "midpoint", "backward-euler", "explicit"});
     expectError([&] { integrator.setExchangeTolerance(2.0); }, {"exchangeTolerance", "(0, 1)"});
     expectError([&] { integrator.step(1); }, {"not bound to a Context"});
 }
@@ -93,7 +93,7 @@ TEST_P(BadInput, ExplicitSchemesOutsideTheirLimitsAreRefusedAndNameTheStableChoi
     // drag dt / m = 10, far past explicit Euler-Maruyama for the exchange.
     auto exchange = waterIntegrator(channel, 0.1, 1e5);
     exchange->setExchangeScheme("explicit");
-    expectError([&] { OpenMM::Context context(*system, *exchange, platform()); }, {"explicit", "< 2", "implicit"});
+    expectError([&] { OpenMM::Context context(*system, *exchange, platform()); }, {"explicit", "< 2", "midpoint"});
 }
 
 TEST_P(BadInput, ConstraintsAreRefused) {

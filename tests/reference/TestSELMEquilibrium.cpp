@@ -55,7 +55,7 @@ TEST_P(TrappedParticles, SampleGibbsBoltzmannWithStrongDrag) {
         for (int j = 0; j < 4; j++)
             for (double z0 : {2.3, 5.6})
                 centres.push_back(Vec3(4 * i + 2.2, 4 * j + 1.7, z0));
-    const double mass = 6000.0, K = 7000.0, dt = 1.0, drag = 1e6, temperature = 298.15, kT = BOLTZ * temperature;
+    const double mass = 6000.0, K = 12000.0, dt = 1.0, drag = 1e6, temperature = 298.15, kT = BOLTZ * temperature;
     ASSERT_GE(drag * dt / mass, 100.0);
     auto system = trappedParticles(c, centres, mass, K);
     auto integrator = waterIntegrator(c, dt, drag, temperature);
@@ -65,7 +65,7 @@ TEST_P(TrappedParticles, SampleGibbsBoltzmannWithStrongDrag) {
     context.setVelocitiesToTemperature(temperature, 3);
     integrator->step(200);
     BatchMean position, velocity;
-    const int steps = 4000;
+    const int steps = 5000;
     for (int s = 0; s < steps; s++) {
         integrator->step(1);
         const OpenMM::State state = context.getState(OpenMM::State::Positions | OpenMM::State::Velocities | OpenMM::State::Energy);
@@ -80,7 +80,7 @@ TEST_P(TrappedParticles, SampleGibbsBoltzmannWithStrongDrag) {
         position.add(x2 / (3 * centres.size()) / (kT / K));
         velocity.add(v2 / (3 * centres.size()) / (kT / mass));
     }
-    // 2% tolerance with standard errors of about 0.35% (position) and 0.3% (velocity): over 4 SE.
+    // omega0 dt = 1.41. 2% tolerance, standard errors about 0.35% (position) and 0.23% (velocity): over 4 SE.
     EXPECT_LT(position.standardError(), 0.005);
     EXPECT_LT(velocity.standardError(), 0.005);
     EXPECT_NEAR(position.mean(), 1.0, 0.02) << "SE " << position.standardError();

@@ -11,6 +11,8 @@ TEST(SerializeSELMChannelIntegrator, RoundTripKeepsEveryParameter) {
     integrator.setFluidScheme("euler-maruyama");
     integrator.setExchangeScheme("explicit");
     integrator.setExchangeTolerance(1e-10);
+    integrator.setKernel("peskin3");
+    integrator.setThermalForcing("stochastic-stress");
     integrator.setRandomNumberSeed(1234);
     integrator.setIntegrationForceGroups(5);
     std::stringstream xml;
@@ -28,6 +30,8 @@ TEST(SerializeSELMChannelIntegrator, RoundTripKeepsEveryParameter) {
     EXPECT_EQ(c->getFluidScheme(), "euler-maruyama");
     EXPECT_EQ(c->getExchangeScheme(), "explicit");
     EXPECT_EQ(c->getExchangeTolerance(), 1e-10);
+    EXPECT_EQ(c->getKernel(), "peskin3");
+    EXPECT_EQ(c->getThermalForcing(), "stochastic-stress");
     EXPECT_EQ(c->getRandomNumberSeed(), 1234);
     EXPECT_EQ(c->getIntegrationForceGroups(), 5);
     delete copy;

@@ -28,6 +28,9 @@ namespace SELM {
  * fluid kinetic energy is exact, and the kept velocity has <v^2> = kT/m exactly as well (the full-step
  * velocity of BAOAB would have kT/m (1 - omega0^2 dt^2 / 4)).
  * Particles of mass 0 are fixed: not coupled and not moved.
+ *
+ * The quasi-steady scheme ("steady-stokes") replaces all of this by Brownian dynamics with the fluid's
+ * steady Stokes response; see stepOverdamped() in ChannelDynamics.cpp.
  */
 class ChannelDynamics {
 public:
@@ -51,6 +54,13 @@ public:
     /** sum over coupled particles of m v^2 / 2 (kJ/mol). */
     double particleKineticEnergy(const std::vector<OpenMM::Vec3>& velocities) const;
 
+    /**
+     * For every particle of the System, the velocity its position moved with over the last step,
+     * (X^{n+1} - X^n)/dt, computed without cancellation: (v before + v after the exchange)/2 for the inertial
+     * schemes. With the midpoint exchange this, not the kept velocity, is the steady response M F + F/drag.
+     */
+    const std::vector<OpenMM::Vec3>& stepAveragedVelocities() const { return averagedVelocities_; }
+
     std::uint64_t stepCount() const { return stepCount_; }
     std::uint64_t seed() const { return random_.seed(); }
     int lastExchangeIterations() const { return exchange_->lastIterations(); }
@@ -59,14 +69,26 @@ public:
     /** The explicit exchange's limit drag*dt*lambda_max(W) < 2 for these positions of the coupled particles; throws when exceeded. */
     void checkExplicitExchangeLimit(const std::vector<OpenMM::Vec3>& positions);
 
+    /**
+     * The deterministic steady response: for forces on every particle of the System (kJ/mol/nm), the
+     * velocities (nm/ps) the coupled particles reach at steady state at these positions, from one steady
+     * Stokes solve: Gamma u + F/drag with -mu Lf u + G p = Lambda F, D u = 0 (the grand mobility times F;
+     * the slip F/drag is absent in the quasi-steady scheme, whose drag is infinite). Fixed particles get 0.
+     * The fluid state is not touched.
+     */
+    void steadyVelocities(const std::vector<OpenMM::Vec3>& positions, const std::vector<OpenMM::Vec3>& forces, std::vector<OpenMM::Vec3>& velocities);
+
     void writeCheckpoint(std::ostream& out) const;
     void readCheckpoint(std::istream& in);
 
 private:
-    enum Stream : std::uint32_t { FluidForcing = 0, ParticleImpulse = 1, SlipParticle = 2, SlipFluid = 3, InitialFluid = 10 };
+    enum Stream : std::uint32_t { FluidForcing = 0, ParticleImpulse = 1, SlipParticle = 2, SlipFluid = 3, InitialFluid = 10, DriftDirection = 11 };
     void buildSchemes();
     void checkStabilityLimits() const;
-    void gatherMidpoints(const std::vector<OpenMM::Vec3>& positions, const std::vector<OpenMM::Vec3>& velocities);
+    void stepInertial(std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>& velocities, const std::vector<OpenMM::Vec3>& forces);
+    void stepOverdamped(std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>& velocities, const std::vector<OpenMM::Vec3>& forces);
+    ChannelStokesSolver& steadySolver();
+    const FaceField* generateThermalForcing(std::uint32_t stream, FaceField& out);
     void checkInsideChannel(int particle, const OpenMM::Vec3& r, const char* when) const;
     void checkFinite(const std::vector<OpenMM::Vec3>& positions, const std::vector<OpenMM::Vec3>& velocities) const;
 
@@ -76,17 +98,18 @@ private:
     std::vector<double> inverseMass_, mass_;
     ChannelTransforms transforms_;
     PressureProjection projection_;
-    ThermalForcing forcing_;
-    KernelCoupling coupling_;
+    std::unique_ptr<ThermalForcing> forcing_;
+    std::unique_ptr<KernelCoupling> coupling_, couplingPlus_, couplingMinus_;
     std::unique_ptr<FluidScheme> fluidScheme_;
     std::unique_ptr<DragExchange> exchange_;
+    std::unique_ptr<ChannelStokesSolver> steady_;
     RandomStream random_;
     std::uint64_t stepCount_ = 0;
     bool explicitLimitChecked_ = false;
 
-    FaceField fluid_, thermalForcing_;
+    FaceField fluid_, thermalForcing_, secondForcing_, work_;
     std::vector<double> fluidNormals_, particleNormals_, slipNormals_, slipFluidNormals_;
-    std::vector<OpenMM::Vec3> midpoints_, coupledVelocities_;
+    std::vector<OpenMM::Vec3> midpoints_, coupledVelocities_, coupledForces_, interpolated_, shifted_, averagedVelocities_;
 };
 
 } // namespace SELM

@@ -3,6 +3,7 @@
 
 #include "selm/ChannelGrid.h"
 #include "selm/PeskinKernel.h"
+#include "selm/ThermalForcing.h"
 #include <string>
 #include <vector>
 
@@ -11,13 +12,15 @@ namespace SELM {
 /** How the fluid is advanced over one step (after the drag exchange). */
 enum class FluidSchemeType {
     CrankNicolsonStokes,  ///< "crank-nicolson": exact per-mode Stokes solve; equilibrium covariance exact and stable at every dt
-    EulerMaruyama         ///< "euler-maruyama": the paper's explicit step with projection; stable for nu dt/h^2 <= 1/6
+    EulerMaruyama,        ///< "euler-maruyama": the paper's explicit step with projection; stable for nu dt/h^2 <= 1/6
+    SteadyStokes          ///< "steady-stokes": quasi-steady (overdamped) fluid; particles move with it (Brownian dynamics)
 };
 
 /** How the drag, the particle noise and its fluid share are exchanged over one step. */
 enum class ExchangeSchemeType {
-    Implicit,  ///< "implicit": L-stable and equilibrium-exact for any drag (one SPD solve per step)
-    Explicit   ///< "explicit": the paper's Euler-Maruyama; stable for drag*dt*lambda_max(W) < 2
+    Midpoint,       ///< "midpoint": implicit midpoint (Crank-Nicolson); equilibrium-exact and stable for any drag, exact steady drift
+    BackwardEuler,  ///< "backward-euler": L-stable and equilibrium-exact for any drag; damps the slip in one step
+    Explicit        ///< "explicit": the paper's Euler-Maruyama; stable for drag*dt*lambda_max(W) < 2
 };
 
 /**
@@ -32,10 +35,18 @@ struct ChannelParameters {
     double fluidViscosity = 602.2;                              ///< mu (Da/(nm ps)): water, 1 mPa s
     double drag = 0.0;                                          ///< Upsilon (Da/ps), one value for every coupled particle
     FluidSchemeType fluidScheme = FluidSchemeType::CrankNicolsonStokes;
-    ExchangeSchemeType exchangeScheme = ExchangeSchemeType::Implicit;
+    ExchangeSchemeType exchangeScheme = ExchangeSchemeType::Midpoint;
     double exchangeTolerance = 1e-8;                            ///< relative residual of the implicit exchange solve
     PeskinKernel::Type kernel = PeskinKernel::Type::FourPoint;
+    ThermalForcingType thermalForcing = ThermalForcingType::Spectral;
+    /** Steady-Stokes scheme only: add the thermal drift kT div M (false only to show what a plain Euler step misses). */
+    bool thermalDrift = true;
 
+    bool operator==(const ChannelParameters& o) const {
+        return grid == o.grid && timeStep == o.timeStep && temperature == o.temperature && fluidDensity == o.fluidDensity &&
+               fluidViscosity == o.fluidViscosity && drag == o.drag && fluidScheme == o.fluidScheme && exchangeScheme == o.exchangeScheme &&
+               exchangeTolerance == o.exchangeTolerance && kernel == o.kernel && thermalForcing == o.thermalForcing && thermalDrift == o.thermalDrift;
+    }
     /** kT in kJ/mol (= Da nm^2/ps^2). */
     double kT() const;
     /** Kinematic viscosity nu = mu / rho (nm^2/ps). */

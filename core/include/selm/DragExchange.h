@@ -10,8 +10,8 @@ namespace SELM {
 /** The standard normals one exchange consumes; null pointers at zero temperature. */
 struct ExchangeNoise {
     const double* particle = nullptr;       ///< 3N: the particle thermal impulse F_thm dt (Eq. 47)
-    const double* slipParticle = nullptr;   ///< 3N: implicit exchange only, particle part of the N(0, kT W) sample
-    const double* slipFluid = nullptr;      ///< one per face: implicit exchange only, fluid part of that sample
+    const double* slipParticle = nullptr;   ///< 3N: backward-Euler exchange only, particle part of an N(0, kT W) sample
+    const double* slipFluid = nullptr;      ///< one per face: backward-Euler exchange only, fluid part of that sample
 };
 
 /**
@@ -22,12 +22,15 @@ struct ExchangeNoise {
  *     v' = v + M^-1 dp,   u' = u - rho^-1 P Lambda dp,   so   r' = r + W dp,
  * which conserves the total momentum, and makes the slip r = v - Gamma u an Ornstein-Uhlenbeck process
  * with rate Upsilon W and stationary covariance kT W. Any update of r that keeps N(0, kT W) keeps the joint
- * Gibbs-Boltzmann distribution of (u, v) exactly.
+ * Gibbs-Boltzmann distribution of (u, v) exactly. With x = Upsilon dt:
+ *   explicit        dp = -x r + sqrt(2 kT x) xi                                   (Euler-Maruyama, the paper's)
+ *   midpoint        (I + x W / 2) dp = -x r + sqrt(2 kT x) xi                     (implicit midpoint)
+ *   backward-euler  (I + x W) dp = -x r + sqrt(2 kT x) xi + x s,  s ~ N(0, kT W)  (L-stable)
  */
 class DragExchange {
 public:
     virtual ~DragExchange() = default;
-    /** Applies one exchange; coupling holds the kernels at the particles' (midpoint) positions. */
+    /** Applies one exchange; the coupling holds the kernels at the particles' (midpoint) positions. */
     virtual void apply(const std::vector<double>& inverseMass, std::vector<OpenMM::Vec3>& v, FaceField& u, const ExchangeNoise& noise) = 0;
     /** Iterations of the last solve (0 for a direct update). */
     virtual int lastIterations() const { return 0; }
@@ -36,9 +39,8 @@ public:
 };
 
 /**
- * The paper's explicit Euler-Maruyama exchange: dp = -x r + sqrt(2 kT x) xi with x = Upsilon dt.
- * Its slip update r' = (I - x W) r + ... is stable only for x lambda_max(W) < 2, and its temperature is too
- * high by about x lambda / 2; it is kept as the reference of the paper.
+ * The paper's explicit Euler-Maruyama exchange. Its slip update r' = (I - x W) r + ... is stable only for
+ * x lambda_max(W) < 2, and its temperature is too high by about x lambda / 2; kept as the paper's reference.
  */
 class ExplicitExchange : public DragExchange {
 public:
@@ -54,29 +56,74 @@ private:
 };
 
 /**
- * The L-stable, equilibrium-exact exchange: with x = Upsilon dt, solve
- *     (I + x W) dp = -x r + sqrt(2 kT x) xi + x s,     s = sqrt(kT) M^-1/2 xi_p + sqrt(kT / (rho h^3)) Gamma P xi_f,
- * by preconditioned conjugate gradients (W is SPD, each product one spread, projection, interpolation).
- * s is a cheap exact sample of N(0, kT W). Then r' = (I + xW)^-1 r + (I + xW)^-1 W (sqrt(2 kT x) xi + x s)
- * has covariance kT W whenever r does: the Gibbs-Boltzmann distribution is kept for any Upsilon and dt.
- * The approximation it makes is in the dynamics only: the slip relaxes by (I + x W)^-1 (implicit Euler)
- * instead of exp(-x W). As x -> 0 it is the Euler-Maruyama exchange; as x -> infinity r' -> s, the
- * strong-coupling limit in which the particle moves with the fluid plus an equilibrium slip.
+ * Solves (I + c W) dp = b by conjugate gradients (W is SPD; a product is one spread, one projection and one
+ * interpolation), with the Jacobi diagonal 1 + c (1/m + (2/3) sum w^2 / (rho h^3)) as preconditioner (2/3: the
+ * share of an isotropic kernel's spread that survives the projection). The fluid share P Lambda dp is
+ * accumulated from the search directions' shares, so it costs no extra projection.
  */
-class ImplicitExchange : public DragExchange {
+class ImpulseSolver {
 public:
-    ImplicitExchange(const ChannelParameters& p, const KernelCoupling& coupling, PressureProjection& projection);
+    ImpulseSolver(const ChannelParameters& p, const KernelCoupling& coupling, PressureProjection& projection);
+    /** Returns the number of iterations; dp and fluidShare = P Lambda dp are outputs. */
+    int solve(const std::vector<double>& inverseMass, double c, const std::vector<OpenMM::Vec3>& b, std::vector<OpenMM::Vec3>& dp, FaceField& fluidShare);
+
+private:
+    const KernelCoupling& coupling_;
+    SlipResponse response_;
+    double density_, cellVolume_, tolerance_;
+    std::vector<OpenMM::Vec3> residual_, precond_, direction_, product_, diagonal_;
+    FaceField directionShare_;
+};
+
+/**
+ * Implicit midpoint (Crank-Nicolson) of the exchange: dp = -x (r + r')/2 + sqrt(2 kT x) xi with r' = r + W dp,
+ * i.e. (I + x W/2) dp = -x r + sqrt(2 kT x) xi, one SPD solve and no extra random field. Its slip update is the
+ * Cayley transform r' = (I + xW/2)^-1 (I - xW/2) r + (I + xW/2)^-1 W sqrt(2 kT x) xi, which keeps N(0, kT W)
+ * exactly for any drag and step. Because the drag acts on the step-averaged slip (r + r')/2, the average
+ * particle velocity over a step, which the A half-steps integrate into the positions, is right at steady
+ * state: under a constant force the particles drift with exactly Gamma u_Stokes + F/Upsilon (the Stokes
+ * solution of the steady problem), and the slip's own diffusion is 2 kT dt / Upsilon. The approximation: for
+ * x lambda(W) >> 1 the slip is undamped (its amplification tends to -1), so the kept velocity rings from step to
+ * step about the fluid's (its distribution stays exactly Maxwell's). As x -> 0 it is the Euler-Maruyama exchange.
+ */
+class MidpointExchange : public DragExchange {
+public:
+    MidpointExchange(const ChannelParameters& p, const KernelCoupling& coupling, PressureProjection& projection);
+    void apply(const std::vector<double>& inverseMass, std::vector<OpenMM::Vec3>& v, FaceField& u, const ExchangeNoise& noise) override;
+    int lastIterations() const override { return iterations_; }
+
+private:
+    const KernelCoupling& coupling_;
+    ImpulseSolver solver_;
+    double x_, noiseAmplitude_, inverseDensity_;
+    int iterations_ = 0;
+    std::vector<OpenMM::Vec3> rhs_, impulse_, interpolated_;
+    FaceField fluidShare_;
+};
+
+/**
+ * The L-stable, equilibrium-exact exchange: (I + x W) dp = -x r + sqrt(2 kT x) xi + x s with
+ * s = sqrt(kT) M^-1/2 xi_p + sqrt(kT / (rho h^3)) Gamma P xi_f, an exact sample of N(0, kT W). Then
+ * r' = (I + xW)^-1 r + (I + xW)^-1 W (sqrt(2 kT x) xi + x s) has covariance kT W whenever r does. The
+ * approximation: the slip relaxes by (I + x W)^-1 (implicit Euler) instead of exp(-x W), so it is damped in
+ * one step for large x (as x -> infinity, r' -> s, the strong-coupling limit), but the drag acts on the
+ * end-of-step slip, and the step-averaged velocity at steady state is too high by dt W F / 2 (positions drift
+ * by an extra dt^2 F/(2m) per step). It costs one extra projection (of xi_f) per step.
+ */
+class BackwardEulerExchange : public DragExchange {
+public:
+    BackwardEulerExchange(const ChannelParameters& p, const KernelCoupling& coupling, PressureProjection& projection);
     void apply(const std::vector<double>& inverseMass, std::vector<OpenMM::Vec3>& v, FaceField& u, const ExchangeNoise& noise) override;
     int lastIterations() const override { return iterations_; }
 
 private:
     const KernelCoupling& coupling_;
     PressureProjection& projection_;
-    SlipResponse response_;
-    double x_, kT_, density_, cellVolume_, tolerance_;
+    ImpulseSolver solver_;
+    double x_, kT_, density_, cellVolume_;
     int iterations_ = 0;
-    std::vector<OpenMM::Vec3> rhs_, impulse_, residual_, precond_, direction_, product_, interpolated_, diagonal_;
-    FaceField fluidShare_, directionShare_, whiteFluid_;
+    std::vector<OpenMM::Vec3> rhs_, impulse_, interpolated_;
+    FaceField fluidShare_, whiteFluid_;
 };
 
 } // namespace SELM

@@ -54,11 +54,10 @@ public:
     double stabilityLimit() const override;
 
 private:
-    const ChannelTransforms& transforms_;
+    ChannelGrid grid_;
     double rhoOverDt_, halfViscosity_;
-    ModeStokesSolver solver_;
+    ChannelStokesSolver solver_;
     FaceField rhs_;
-    SpectralArray spectrum_[3];
 };
 
 } // namespace SELM

@@ -45,6 +45,22 @@ private:
     mutable std::vector<Complex> rs_, rt_, rw_;
 };
 
+/**
+ * The same exact solve between real-space face fields: xy transforms of the right-hand side, the per-mode
+ * solves, and the inverse transforms (plans and buffers made once).
+ */
+class ChannelStokesSolver {
+public:
+    ChannelStokesSolver(const ChannelTransforms& transforms, double alpha, double beta);
+    /** u = solution of (alpha - beta Lf) u + G p = rhs, D u = 0; u may be the same object as rhs. */
+    void solve(const FaceField& rhs, FaceField& u);
+
+private:
+    const ChannelTransforms& transforms_;
+    ModeStokesSolver modes_;
+    SpectralArray spectrum_[3];
+};
+
 } // namespace SELM
 
 #endif

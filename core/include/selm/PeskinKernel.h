@@ -2,29 +2,40 @@
 #define SELM_PESKIN_KERNEL_H_
 
 #include <string>
+#include <vector>
 
 namespace SELM {
 
 /**
- * Peskin's regularised delta function in one dimension, in units of the grid spacing (paper Eq. 9-10,
- * Peskin 2002). The 4-point kernel satisfies sum_j phi(x - j) = 1 and sum_j phi(x - j)^2 = 3/8 for every x.
+ * Peskin's regularised delta functions in one dimension, in units of the grid spacing (paper Eqs. 9-10).
+ * Every kernel has sum_j phi(x - j) = 1 and zero first moment for all x, and a constant sum of squares
+ * (the grid-translation invariance that makes the blob's mobility nearly position independent):
+ *   peskin3  3-point (Roma, Peskin & Berger 1999)              sum phi^2 = 1/2
+ *   peskin4  4-point (Peskin 2002), the default                sum phi^2 = 3/8
+ *   peskin6  6-point C^3 (Bao, Kaye & Peskin 2016), zero third moment and second moment K = 59/60 - sqrt(29)/20
+ * Wider kernels give smoother, more translation-invariant coupling and a larger blob, at (width/4)^3 the cost.
  */
 class PeskinKernel {
 public:
-    enum class Type { FourPoint };
+    enum class Type { ThreePoint, FourPoint, SixPoint };
     static constexpr int MaxWidth = 6;
 
     explicit PeskinKernel(Type type = Type::FourPoint);
     Type type() const { return type_; }
-    std::string name() const;
+    std::string name() const { return name(type_); }
     /** Number of grid points the kernel touches in one direction. */
     int width() const { return width_; }
+    /** phi(r) at one distance r (grid units). */
     double phi(double r) const;
     /**
      * Weights of the width() grid points nearest to x (x in grid units, the points at the integers):
      * first receives the index of the first point, w[m] = phi(x - first - m).
      */
     void weights(double x, int& first, double* w) const;
+
+    static std::string name(Type t);
+    static Type parse(const std::string& name);
+    static std::vector<std::string> names();
 
 private:
     Type type_;

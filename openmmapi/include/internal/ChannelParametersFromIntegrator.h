@@ -19,6 +19,8 @@ inline ChannelParameters channelParameters(const SELMChannelIntegrator& integrat
     p.fluidScheme = ChannelParameters::parseFluidScheme(integrator.getFluidScheme());
     p.exchangeScheme = ChannelParameters::parseExchangeScheme(integrator.getExchangeScheme());
     p.exchangeTolerance = integrator.getExchangeTolerance();
+    p.kernel = PeskinKernel::parse(integrator.getKernel());
+    p.thermalForcing = ThermalForcing::parse(integrator.getThermalForcing());
     return p;
 }
 

@@ -22,11 +22,14 @@ public:
     void setFluidVelocity(const std::vector<double>& u, const std::vector<double>& v, const std::vector<double>& w) override;
     double computeFluidKineticEnergy() const override;
     int getLastExchangeIterations() const override;
+    void getStepAveragedVelocities(std::vector<OpenMM::Vec3>& velocities) const override;
+    void computeSteadyVelocities(OpenMM::ContextImpl& context, const std::vector<OpenMM::Vec3>& forces, std::vector<OpenMM::Vec3>& velocities) const override;
     void createCheckpoint(OpenMM::ContextImpl& context, std::ostream& stream) const override;
     void loadCheckpoint(OpenMM::ContextImpl& context, std::istream& stream) override;
 
 private:
-    std::unique_ptr<ChannelDynamics> dynamics;
+    std::unique_ptr<ChannelDynamics> dynamics;  // mutable state behind const queries (the probe reuses its scratch)
+    int numParticles = 0;
 };
 
 /** Checks that the periodic box is Nx*h by Ny*h in x and y, rectangular, and at least Nz*h tall. */

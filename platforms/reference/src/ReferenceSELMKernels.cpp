@@ -53,6 +53,7 @@ void ReferenceIntegrateSELMChannelStepKernel::initialize(const OpenMM::System& s
     checkBoxMatchesGrid(box, params.grid);
     const int seed = (integrator.getRandomNumberSeed() == 0 ? osrngseed() : integrator.getRandomNumberSeed());
     dynamics = std::make_unique<ChannelDynamics>(params, masses, (std::uint64_t) (std::uint32_t) seed);
+    numParticles = system.getNumParticles();
 }
 
 void ReferenceIntegrateSELMChannelStepKernel::execute(ContextImpl& context, const SELMChannelIntegrator& integrator) {
@@ -86,6 +87,16 @@ void ReferenceIntegrateSELMChannelStepKernel::setFluidVelocity(const std::vector
 double ReferenceIntegrateSELMChannelStepKernel::computeFluidKineticEnergy() const { return dynamics->fluidKineticEnergy(); }
 
 int ReferenceIntegrateSELMChannelStepKernel::getLastExchangeIterations() const { return dynamics->lastExchangeIterations(); }
+
+void ReferenceIntegrateSELMChannelStepKernel::getStepAveragedVelocities(std::vector<Vec3>& velocities) const {
+    velocities = dynamics->stepAveragedVelocities();
+    velocities.resize(numParticles);
+}
+
+void ReferenceIntegrateSELMChannelStepKernel::computeSteadyVelocities(ContextImpl& context, const std::vector<Vec3>& forces,
+                                                                      std::vector<Vec3>& velocities) const {
+    dynamics->steadyVelocities(*platformData(context).positions, forces, velocities);
+}
 
 void ReferenceIntegrateSELMChannelStepKernel::createCheckpoint(ContextImpl& context, std::ostream& stream) const { dynamics->writeCheckpoint(stream); }
 

@@ -1,0 +1,29 @@
+#ifndef SELM_SPECTRAL_THERMAL_FORCING_H_
+#define SELM_SPECTRAL_THERMAL_FORCING_H_
+
+#include "selm/ThermalForcing.h"
+
+namespace SELM {
+
+/**
+ * The paper's generator (Sec. 3.3) of the thermal forcing, "spectral": Lf is diagonal in the basis DFT(x) DFT(y) DST-II(z) for u, v and
+ * DFT(x) DFT(y) DST-I(z) for w, so g = F^H S^T sqrt(Lambda) eta with eta a complex Gaussian that is
+ * Hermitian-symmetric (eta_{-k} = conj eta_k, Eqs. 57-59: real and imaginary parts independent with
+ * variance 1/2, self-conjugate modes real with variance 1). Exactly numNormals() = number of faces real
+ * normals are consumed, so the generator is a square linear map of them (tests multiply it out).
+ */
+class SpectralThermalForcing : public ThermalForcing {
+public:
+    explicit SpectralThermalForcing(const ChannelTransforms& transforms);
+    std::size_t numNormals() const override { return transforms_.grid().numFaces(); }
+    void generate(const double* normals, double scale, FaceField& g) override;
+
+private:
+    const ChannelTransforms& transforms_;
+    std::array<GridArray, 3> amplitude_;  // sqrt(symbol) and transform normalisations, per (mode, level)
+    SpectralArray spectrum_[2];           // column lengths Nz and Nz-1
+};
+
+} // namespace SELM
+
+#endif

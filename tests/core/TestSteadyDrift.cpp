@@ -1,0 +1,79 @@
+// Dynamics at steady state: under a constant force and no noise, the step-averaged particle velocity (which
+// the two half drifts integrate into the positions) against the direct steady Stokes probe M F + F/drag.
+#include "selm/ChannelDynamics.h"
+#include <gtest/gtest.h>
+
+using namespace SELM;
+using OpenMM::Vec3;
+
+namespace {
+
+struct Drift {
+    std::vector<Vec3> averaged, kept, probe;
+};
+
+// The kick and the O sub-step of ChannelDynamics with the kernels held at fixed positions, to steady state.
+Drift steadyDrift(ExchangeSchemeType scheme) {
+    ChannelParameters p;
+    p.grid = ChannelGrid(8, 8, 6, 1.0);
+    p.timeStep = 2.0;
+    p.temperature = 0.0;
+    p.drag = 2000.0;
+    p.exchangeScheme = scheme;
+    p.exchangeTolerance = 1e-14;
+    const std::vector<Vec3> X = {Vec3(2.2, 3.1, 1.4), Vec3(3.0, 3.3, 1.9), Vec3(5.5, 6.0, 4.2)};
+    const std::vector<Vec3> F = {Vec3(1.0, 0.5, -0.3), Vec3(-0.2, 0.7, 0.4), Vec3(0.0, 0.0, 1.0)};
+    const std::vector<double> masses = {1000.0, 3000.0, 500.0};
+    ChannelTransforms transforms(p.grid);
+    PressureProjection projection(transforms);
+    KernelCoupling coupling(p.grid, PeskinKernel());
+    coupling.locate(X);
+    auto exchange = DragExchange::create(p, coupling, projection);
+    auto fluid = FluidScheme::create(p, transforms, projection);
+    std::vector<double> inverseMass;
+    for (double m : masses)
+        inverseMass.push_back(1.0 / m);
+    FaceField u(p.grid);
+    std::vector<Vec3> v(3), v1(3);
+    Drift d;
+    d.averaged.resize(3);
+    for (int step = 0; step < 3000; step++) {
+        for (int i = 0; i < 3; i++)
+            v1[i] = v[i] + F[i] * (p.timeStep * inverseMass[i]);
+        v = v1;
+        exchange->apply(inverseMass, v, u, ExchangeNoise());
+        for (int i = 0; i < 3; i++)
+            d.averaged[i] = (v1[i] + v[i]) * 0.5;
+        fluid->advance(u, nullptr);
+    }
+    d.kept = v;
+    ChannelDynamics dynamics(p, masses, 1);
+    dynamics.steadyVelocities(X, F, d.probe);
+    return d;
+}
+
+double maxRelativeDifference(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
+    double scale = 0, diff = 0;
+    for (std::size_t i = 0; i < a.size(); i++) {
+        scale = std::max(scale, std::sqrt(b[i].dot(b[i])));
+        diff = std::max(diff, std::sqrt((a[i] - b[i]).dot(a[i] - b[i])));
+    }
+    return diff / scale;
+}
+
+} // namespace
+
+TEST(SteadyDrift, MidpointExchangeDriftsWithExactlyTheSteadyStokesVelocity) {
+    const Drift d = steadyDrift(ExchangeSchemeType::Midpoint);
+    // The average fluid velocity over the exchange, u + dt P Lambda F / (2 rho), solves the steady Stokes
+    // problem exactly, and the average slip is F/drag: the positions move with M F + F/drag.
+    EXPECT_LT(maxRelativeDifference(d.averaged, d.probe), 1e-9);
+    // The kept (end of exchange) velocity is ahead of it by O(dt): positions, not velocities, measure mobility.
+    EXPECT_GT(maxRelativeDifference(d.kept, d.probe), 1e-3);
+}
+
+TEST(SteadyDrift, BackwardEulerExchangeDriftsTooFastByHalfAStepOfW) {
+    const Drift d = steadyDrift(ExchangeSchemeType::BackwardEuler);
+    // The drag acts on the end-of-step slip, so the step-averaged slip is F/drag + dt W F / 2.
+    EXPECT_GT(maxRelativeDifference(d.averaged, d.probe), 0.01);
+}

@@ -10,6 +10,7 @@ add_library(SELMCore OBJECT
     src/GridFields.cpp
     src/KernelCoupling.cpp
     src/ModeStokesSolver.cpp
+    src/Parallel.cpp
     src/PeskinKernel.cpp
     src/PressureProjection.cpp
     src/RandomStream.cpp

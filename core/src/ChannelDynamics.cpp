@@ -12,8 +12,9 @@ namespace SELM {
 using OpenMM::OpenMMException;
 using OpenMM::Vec3;
 
-ChannelDynamics::ChannelDynamics(const ChannelParameters& parameters, const std::vector<double>& masses, std::uint64_t seed)
-    : params_(parameters), grid_(parameters.grid), transforms_((parameters.validate(), parameters.grid)), projection_(transforms_), random_(seed),
+ChannelDynamics::ChannelDynamics(const ChannelParameters& parameters, const std::vector<double>& masses, std::uint64_t seed, const Execution& execution)
+    : parallel_(execution.threads), params_(parameters), grid_(parameters.grid),
+      transforms_((parameters.validate(), parameters.grid), execution.planning, execution.threads), projection_(transforms_, parallel_), random_(seed),
       fluid_(parameters.grid), thermalForcing_(parameters.grid), secondForcing_(parameters.grid), work_(parameters.grid) {
     for (std::size_t i = 0; i < masses.size(); i++) {
         if (masses[i] < 0.0 || !std::isfinite(masses[i])) {
@@ -41,10 +42,10 @@ void ChannelDynamics::buildSchemes() {
     forcing_ = ThermalForcing::create(params_.thermalForcing, transforms_);
     fluidNormals_.resize(forcing_->numNormals());
     const PeskinKernel kernel(params_.kernel);
-    coupling_ = std::make_unique<KernelCoupling>(grid_, kernel);
-    couplingPlus_ = std::make_unique<KernelCoupling>(grid_, kernel);
-    couplingMinus_ = std::make_unique<KernelCoupling>(grid_, kernel);
-    fluidScheme_ = FluidScheme::create(params_, transforms_, projection_);
+    coupling_ = std::make_unique<KernelCoupling>(grid_, kernel, parallel_);
+    couplingPlus_ = std::make_unique<KernelCoupling>(grid_, kernel, parallel_);
+    couplingMinus_ = std::make_unique<KernelCoupling>(grid_, kernel, parallel_);
+    fluidScheme_ = FluidScheme::create(params_, transforms_, projection_, parallel_);
     exchange_ = DragExchange::create(params_, *coupling_, projection_);
     steady_.reset();
     explicitLimitChecked_ = false;
@@ -62,7 +63,7 @@ void ChannelDynamics::setParameters(const ChannelParameters& p) {
 
 ChannelStokesSolver& ChannelDynamics::steadySolver() {
     if (!steady_)
-        steady_ = std::make_unique<ChannelStokesSolver>(transforms_, 0.0, params_.fluidViscosity);
+        steady_ = std::make_unique<ChannelStokesSolver>(transforms_, 0.0, params_.fluidViscosity, parallel_);
     return *steady_;
 }
 
@@ -165,14 +166,22 @@ void ChannelDynamics::step(std::vector<Vec3>& positions, std::vector<Vec3>& velo
     stepCount_++;
 }
 
-const FaceField* ChannelDynamics::generateThermalForcing(std::uint32_t stream, FaceField& out) {
+void ChannelDynamics::fillNormals(std::uint32_t stream, std::vector<double>& out) {
+    // Counter-based: each thread fills its own range, and the numbers do not depend on the thread count.
+    parallel_.forRange(out.size(), [&](std::size_t begin, std::size_t end, int) {
+        random_.fillNormals(stepCount_, stream, begin, end - begin, out.data() + begin);
+    });
+}
+
+const ForcingRequest* ChannelDynamics::requestThermalForcing(std::uint32_t stream) {
     const double kT = params_.kT();
     if (kT == 0.0)
         return nullptr;
-    random_.fillNormals(stepCount_, stream, fluidNormals_.size(), fluidNormals_.data());
+    fillNormals(stream, fluidNormals_);
     // Covariance 2 kT mu (-Lf) / (h^3 dt): the fluctuation-dissipation forcing of one step (Eq. 46).
-    forcing_->generate(fluidNormals_.data(), std::sqrt(2.0 * kT * params_.fluidViscosity / (grid_.cellVolume() * params_.timeStep)), out);
-    return &out;
+    forcingRequest_ = ForcingRequest{forcing_.get(), fluidNormals_.data(),
+                                     std::sqrt(2.0 * kT * params_.fluidViscosity / (grid_.cellVolume() * params_.timeStep))};
+    return &forcingRequest_;
 }
 
 void ChannelDynamics::stepInertial(std::vector<Vec3>& positions, std::vector<Vec3>& velocities, const std::vector<Vec3>& forces) {
@@ -195,16 +204,16 @@ void ChannelDynamics::stepInertial(std::vector<Vec3>& positions, std::vector<Vec
     // O: the exchange, then the fluid with its own forcing.
     ExchangeNoise noise;
     if (kT > 0.0) {
-        random_.fillNormals(stepCount_, ParticleImpulse, particleNormals_.size(), particleNormals_.data());
+        fillNormals(ParticleImpulse, particleNormals_);
         noise.particle = particleNormals_.data();
         if (params_.exchangeScheme == ExchangeSchemeType::BackwardEuler) {
-            random_.fillNormals(stepCount_, SlipParticle, slipNormals_.size(), slipNormals_.data());
-            random_.fillNormals(stepCount_, SlipFluid, slipFluidNormals_.size(), slipFluidNormals_.data());
+            fillNormals(SlipParticle, slipNormals_);
+            fillNormals(SlipFluid, slipFluidNormals_);
             noise.slipParticle = slipNormals_.data();
             noise.slipFluid = slipFluidNormals_.data();
         }
     }
-    const FaceField* forcing = generateThermalForcing(FluidForcing, thermalForcing_);
+    const ForcingRequest* forcing = requestThermalForcing(FluidForcing);
     exchange_->apply(inverseMass_, coupledVelocities_, fluid_, noise);
     fluidScheme_->advance(fluid_, forcing);
     // A to the end of the step.
@@ -244,12 +253,14 @@ void ChannelDynamics::stepOverdamped(std::vector<Vec3>& positions, std::vector<V
     coupling_->locate(midpoints_);
     work_.setZero();
     coupling_->spread(coupledForces_, work_);
-    if (const FaceField* g = generateThermalForcing(FluidForcing, thermalForcing_))
-        addScaled(work_, 1.0, *g);
+    if (const ForcingRequest* g = requestThermalForcing(FluidForcing)) {
+        g->generator->generate(g->normals, g->scale, thermalForcing_);
+        addScaled(work_, 1.0, thermalForcing_);
+    }
     const bool drift = params_.thermalDrift && kT > 0.0 && n > 0;
     const double delta = 1e-4 * grid_.h;
     if (drift) {
-        random_.fillNormals(stepCount_, DriftDirection, particleNormals_.size(), particleNormals_.data());
+        fillNormals(DriftDirection, particleNormals_);
         std::vector<Vec3>& direction = coupledForces_;  // reused: W, then (kT/delta) W
         for (std::size_t p = 0; p < n; p++)
             direction[p] = Vec3(particleNormals_[3 * p], particleNormals_[3 * p + 1], particleNormals_[3 * p + 2]);

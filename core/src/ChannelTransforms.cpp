@@ -38,14 +38,24 @@ ChannelTransforms::ChannelTransforms(const ChannelGrid& grid, Planning planning,
     dct3_ = fftw_plan_many_r2r(1, &nz, howmanyColumns, cols.data(), nullptr, 1, nz, cols.data(), nullptr, 1, nz, &redft01, flags);
     dst3_ = fftw_plan_many_r2r(1, &nz, howmanyColumns, cols.data(), nullptr, 1, nz, cols.data(), nullptr, 1, nz, &rodft01, flags);
     dst1_ = fftw_plan_many_r2r(1, &nw, howmanyColumns, cols.data(), nullptr, 1, nw, cols.data(), nullptr, 1, nw, &rodft00, flags);
-    for (void* p : {r2c_[0], r2c_[1], c2r_[0], c2r_[1], dct2_, dct3_, dst3_, dst1_})
+    // Spectra: for every mode and for its real and imaginary parts, a transform along the z levels (stride 2).
+    for (int s = 0; s < 2; s++) {
+        const int len = (s == 0 ? nz : nw);
+        SpectralArray spec(grid.numModes() * len);
+        double* data = reinterpret_cast<double*>(spec.data());
+        fftw_iodim transform{len, 2, 2};
+        fftw_iodim loops[2] = {{(int) grid.numModes(), 2 * len, 2 * len}, {2, 1, 1}};
+        const fftw_r2r_kind kind = (s == 0 ? rodft01 : rodft00);
+        (s == 0 ? dst3Modes_ : dst1Modes_) = fftw_plan_guru_r2r(1, &transform, 2, loops, data, data, &kind, flags);
+    }
+    for (void* p : {r2c_[0], r2c_[1], c2r_[0], c2r_[1], dct2_, dct3_, dst3_, dst1_, dst3Modes_, dst1Modes_})
         if (p == nullptr)
             throw OpenMM::OpenMMException("SELM: FFTW could not create a plan for this grid");
 }
 
 ChannelTransforms::~ChannelTransforms() {
     std::lock_guard<std::mutex> lock(plannerMutex());
-    for (void* p : {r2c_[0], r2c_[1], c2r_[0], c2r_[1], dct2_, dct3_, dst3_, dst1_})
+    for (void* p : {r2c_[0], r2c_[1], c2r_[0], c2r_[1], dct2_, dct3_, dst3_, dst1_, dst3Modes_, dst1Modes_})
         if (p != nullptr)
             fftw_destroy_plan(asPlan(p));
 }
@@ -67,6 +77,11 @@ void ChannelTransforms::cosineInverseZ(double* cells) const { fftw_execute_r2r(a
 
 void ChannelTransforms::sineSynthesisZ(int component, double* data) const {
     fftw_execute_r2r(asPlan(component == 2 ? dst1_ : dst3_), data, data);
+}
+
+void ChannelTransforms::sineSynthesisZModes(int component, Complex* spectrum) const {
+    double* data = reinterpret_cast<double*>(spectrum);
+    fftw_execute_r2r(asPlan(component == 2 ? dst1Modes_ : dst3Modes_), data, data);
 }
 
 } // namespace SELM

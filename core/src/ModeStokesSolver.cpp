@@ -4,10 +4,13 @@
 
 namespace SELM {
 
-ModeStokesSolver::ModeStokesSolver(const ChannelGrid& grid) : grid_(grid), modes_(grid.numModes()) {
-    rs_.resize(grid.nz);
-    rt_.resize(grid.nz);
-    rw_.resize(grid.nz);
+ModeStokesSolver::ModeStokesSolver(const ChannelGrid& grid, const Parallel& parallel)
+    : grid_(grid), parallel_(parallel), modes_(grid.numModes()), scratch_(parallel.numThreads()) {
+    for (Scratch& s : scratch_) {
+        s.rs.resize(grid.nz);
+        s.rt.resize(grid.nz);
+        s.rw.resize(grid.nz);
+    }
 }
 
 void ModeStokesSolver::configure(double alpha, double beta) {
@@ -47,58 +50,97 @@ void ModeStokesSolver::configure(double alpha, double beta) {
 
 void ModeStokesSolver::solve(SpectralArray& su, SpectralArray& sv, SpectralArray& sw) const {
     const int nz = grid_.nz, nw = nz - 1;
-    const double invh = 1.0 / grid_.h;
-    for (std::size_t mi = 0; mi < modes_.size(); mi++) {
-        const Mode& m = modes_[mi];
-        Complex* ru = &su[mi * nz];
-        Complex* rv = &sv[mi * nz];
-        Complex* rw = &sw[mi * nw];
-        if (m.kappa2 == 0.0) {
-            m.horizontal.solve(ru);
-            m.horizontal.solve(rv);
-            for (int k = 0; k < nw; k++)
-                rw[k] = 0.0;
-            continue;
-        }
-        const Complex a = m.a, b = m.b, ca = std::conj(a), cb = std::conj(b);
-        for (int k = 0; k < nz; k++) {
-            rs_[k] = a * ru[k] + b * rv[k];
-            rt_[k] = -cb * ru[k] + ca * rv[k];
-        }
-        for (int k = 0; k < nw; k++)
-            rw_[k] = m.kappa2 * rw[k] - invh * (rs_[k] - rs_[k + 1]);
-        m.vertical.solve(rw_.data());
-        m.horizontal.solve(rt_.data());
-        const double inv = 1.0 / m.kappa2;
-        for (int k = 0; k < nz; k++) {
-            const Complex above = (k < nw ? rw_[k] : 0.0), below = (k > 0 ? rw_[k - 1] : 0.0);
-            const Complex s = -invh * (above - below);
-            ru[k] = inv * (ca * s - b * rt_[k]);
-            rv[k] = inv * (cb * s + a * rt_[k]);
-        }
-        for (int k = 0; k < nw; k++)
-            rw[k] = rw_[k];
-    }
+    parallel_.forRange(modes_.size(), [&](std::size_t begin, std::size_t end, int thread) {
+        for (std::size_t mi = begin; mi < end; mi++)
+            solveMode(modes_[mi], &su[mi * nz], &sv[mi * nz], &sw[mi * nw], scratch_[thread]);
+    });
 }
 
-ChannelStokesSolver::ChannelStokesSolver(const ChannelTransforms& transforms, double alpha, double beta)
-    : transforms_(transforms), modes_(transforms.grid()) {
+void ModeStokesSolver::applyHelmholtz(double a, double b, SpectralArray& su, SpectralArray& sv, SpectralArray& sw) const {
+    const int nz = grid_.nz, nw = nz - 1;
+    const double bh2 = b / (grid_.h * grid_.h);
+    SpectralArray* spectra[3] = {&su, &sv, &sw};
+    parallel_.forRange(modes_.size(), [&](std::size_t begin, std::size_t end, int) {
+        for (std::size_t mi = begin; mi < end; mi++) {
+            const double diagonal = a - b * modes_[mi].kappa2;
+            for (int c = 0; c < 3; c++) {
+                const int len = (c == 2 ? nw : nz);
+                // Odd reflection (ghost -s) at the walls for u, v; w vanishes on the wall faces.
+                const double wallGhost = (c == 2 ? 0.0 : -1.0);
+                Complex* s = &(*spectra[c])[mi * len];
+                Complex below = wallGhost * s[0];
+                for (int k = 0; k < len; k++) {
+                    const Complex here = s[k], above = (k + 1 < len ? s[k + 1] : wallGhost * s[k]);
+                    s[k] = diagonal * here + bh2 * (above - 2.0 * here + below);
+                    below = here;
+                }
+            }
+        }
+    });
+}
+
+void ModeStokesSolver::solveMode(const Mode& m, Complex* ru, Complex* rv, Complex* rw, Scratch& scratch) const {
+    const int nz = grid_.nz, nw = nz - 1;
+    const double invh = 1.0 / grid_.h;
+    if (m.kappa2 == 0.0) {
+        m.horizontal.solve(ru);
+        m.horizontal.solve(rv);
+        for (int k = 0; k < nw; k++)
+            rw[k] = 0.0;
+        return;
+    }
+    Complex *rs = scratch.rs.data(), *rt = scratch.rt.data(), *w = scratch.rw.data();
+    const Complex a = m.a, b = m.b, ca = std::conj(a), cb = std::conj(b);
+    for (int k = 0; k < nz; k++) {
+        rs[k] = a * ru[k] + b * rv[k];
+        rt[k] = -cb * ru[k] + ca * rv[k];
+    }
+    for (int k = 0; k < nw; k++)
+        w[k] = m.kappa2 * rw[k] - invh * (rs[k] - rs[k + 1]);
+    m.vertical.solve(w);
+    m.horizontal.solve(rt);
+    const double inv = 1.0 / m.kappa2;
+    for (int k = 0; k < nz; k++) {
+        const Complex above = (k < nw ? w[k] : 0.0), below = (k > 0 ? w[k - 1] : 0.0);
+        const Complex s = -invh * (above - below);
+        ru[k] = inv * (ca * s - b * rt[k]);
+        rv[k] = inv * (cb * s + a * rt[k]);
+    }
+    for (int k = 0; k < nw; k++)
+        rw[k] = w[k];
+}
+
+ChannelStokesSolver::ChannelStokesSolver(const ChannelTransforms& transforms, double alpha, double beta, const Parallel& parallel)
+    : transforms_(transforms), parallel_(parallel), modes_(transforms.grid(), parallel) {
     modes_.configure(alpha, beta);
     for (int c = 0; c < 3; c++)
         spectrum_[c] = transforms.makeSpectrum(transforms.grid().columnLength(c));
 }
 
 void ChannelStokesSolver::solve(const FaceField& rhs, FaceField& u) {
+    toModes(rhs);
+    solveModesInto(u);
+}
+
+void ChannelStokesSolver::toModes(const FaceField& f) {
     const ChannelGrid& g = transforms_.grid();
     for (int c = 0; c < 3; c++)
-        transforms_.forwardXY(g.columnLength(c), rhs[c].data(), spectrum_[c].data());
+        transforms_.forwardXY(g.columnLength(c), f[c].data(), spectrum_[c].data());
+}
+
+void ChannelStokesSolver::solveModesInto(FaceField& u) {
+    const ChannelGrid& g = transforms_.grid();
     modes_.solve(spectrum_[0], spectrum_[1], spectrum_[2]);
     const double norm = 1.0 / ((double) g.nx * g.ny);
-    u.resize(g);
+    if (u[0].size() != g.numComponent(0) || u[2].size() != g.numComponent(2))
+        u.resize(g);
     for (int c = 0; c < 3; c++) {
         transforms_.inverseXY(g.columnLength(c), spectrum_[c].data(), u[c].data());
-        for (double& x : u[c])
-            x *= norm;
+        double* x = u[c].data();
+        parallel_.forRange(u[c].size(), [&](std::size_t begin, std::size_t end, int) {
+            for (std::size_t i = begin; i < end; i++)
+                x[i] *= norm;
+        });
     }
 }
 

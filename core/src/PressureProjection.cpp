@@ -4,7 +4,7 @@
 
 namespace SELM {
 
-PressureProjection::PressureProjection(const ChannelTransforms& transforms) : transforms_(transforms) {
+PressureProjection::PressureProjection(const ChannelTransforms& transforms, const Parallel& parallel) : transforms_(transforms), parallel_(parallel) {
     const ChannelGrid& g = transforms.grid();
     // r2c followed by c2r multiplies by Nx Ny; REDFT10 followed by REDFT01 by 2 Nz.
     const double normalisation = 2.0 * g.nz * g.nx * g.ny;
@@ -37,9 +37,9 @@ void PressureProjection::solvePoisson(const CellField& rhs, CellField& p) {
 
 void PressureProjection::project(FaceField& u) {
     const ChannelGrid& g = transforms_.grid();
-    StaggeredOperators::divergence(g, u, divergence_);
+    StaggeredOperators::divergence(g, u, divergence_, parallel_);
     solvePoisson(divergence_, pressure_);
-    StaggeredOperators::gradient(g, pressure_, gradient_);
+    StaggeredOperators::gradient(g, pressure_, gradient_, parallel_);
     addScaled(u, -1.0, gradient_);
 }
 

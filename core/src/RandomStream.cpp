@@ -1,4 +1,6 @@
 #include "selm/RandomStream.h"
+#include <algorithm>
+#include <array>
 #include <cmath>
 
 namespace SELM {
@@ -15,7 +17,7 @@ inline void mulhilo(std::uint32_t a, std::uint32_t b, std::uint32_t& hi, std::ui
     lo = (std::uint32_t) p;
 }
 
-Block philox4x32_10(Block ctr, std::uint32_t k0, std::uint32_t k1) {
+inline Block philox4x32_10(Block ctr, std::uint32_t k0, std::uint32_t k1) {
     for (int round = 0; round < 10; round++) {
         if (round > 0) {
             k0 += 0x9E3779B9u;
@@ -29,10 +31,81 @@ Block philox4x32_10(Block ctr, std::uint32_t k0, std::uint32_t k1) {
     return ctr;
 }
 
-// A uniform in (0, 1] from 64 random bits (53 significant), so that log() never sees 0.
-inline double uniformOpen(std::uint32_t hi, std::uint32_t lo) {
-    const std::uint64_t bits = ((std::uint64_t) hi << 32 | lo) >> 11;
-    return (bits + 1) * (1.0 / 9007199254740992.0);
+// A uniform in (0, 1] from 53 random bits, so that log() never sees 0.
+inline double uniformOpen(std::uint64_t bits) { return ((bits >> 11) + 1) * (1.0 / 9007199254740992.0); }
+
+/**
+ * Marsaglia & Tsang's (2000) ziggurat for the standard normal, 128 layers, in Doornik's (2005) formulation: x[i]
+ * are the layer edges with x[0] = v/f(r) for the base layer and x[128] = 0, ratio[i] = x[i+1]/x[i].
+ * 98.8% of the samples take the first test and cost one multiplication.
+ */
+struct Ziggurat {
+    static constexpr int Layers = 128;
+    static constexpr double R = 3.442619855899;
+    static constexpr double V = 9.91256303526217e-3;
+    std::array<double, Layers + 1> x;
+    std::array<double, Layers> ratio;
+    Ziggurat() {
+        double f = std::exp(-0.5 * R * R);
+        x[0] = V / f;
+        x[1] = R;
+        x[Layers] = 0.0;
+        for (int i = 2; i < Layers; i++) {
+            x[i] = std::sqrt(-2.0 * std::log(V / x[i - 1] + f));
+            f = std::exp(-0.5 * x[i] * x[i]);
+        }
+        for (int i = 0; i < Layers; i++)
+            ratio[i] = x[i + 1] / x[i];
+    }
+};
+
+const Ziggurat zigguratTables;
+
+// Extra uniforms for the rare rejections come from a side counter of their own, so normal i still depends on
+// (seed, step, stream, i) only.
+struct SideUniforms {
+    std::uint32_t k0, k1;
+    Block ctr;
+    int used = 4;
+    std::uint32_t words[4];
+    std::uint64_t nextBits() {
+        if (used >= 3) {
+            ctr.x[3]++;
+            const Block b = philox4x32_10(ctr, k0, k1);
+            for (int i = 0; i < 4; i++)
+                words[i] = b.x[i];
+            used = 0;
+        }
+        const std::uint64_t bits = ((std::uint64_t) words[used] << 32) | words[used + 1];
+        used += 2;
+        return bits;
+    }
+    double next() { return uniformOpen(nextBits()); }
+};
+
+// The full ziggurat, for the samples that miss the first (rectangular) test.
+double slowNormal(std::uint64_t bits, SideUniforms& side) {
+    const Ziggurat& z = zigguratTables;
+    for (;;) {
+        const int layer = (int) (bits & (Ziggurat::Layers - 1));
+        const double u = 2.0 * uniformOpen(bits) - 1.0;  // uses the high 53 bits, disjoint from the layer's 7
+        if (std::abs(u) < z.ratio[layer])
+            return u * z.x[layer];
+        if (layer == 0) {
+            double tail, y;
+            do {
+                tail = std::log(side.next()) / Ziggurat::R;
+                y = std::log(side.next());
+            } while (-2.0 * y < tail * tail);
+            return u < 0 ? tail - Ziggurat::R : Ziggurat::R - tail;
+        }
+        const double x = u * z.x[layer];
+        const double f0 = std::exp(-0.5 * (z.x[layer] * z.x[layer] - x * x));
+        const double f1 = std::exp(-0.5 * (z.x[layer + 1] * z.x[layer + 1] - x * x));
+        if (f1 + side.next() * (f0 - f1) < 1.0)
+            return x;
+        bits = side.nextBits();
+    }
 }
 
 } // namespace
@@ -45,16 +118,33 @@ void RandomStream::philoxBlock(const std::uint32_t counter[4], const std::uint32
 
 void RandomStream::fillNormals(std::uint64_t step, std::uint32_t stream, std::size_t first, std::size_t count, double* out) const {
     const std::uint32_t k0 = (std::uint32_t) seed_, k1 = (std::uint32_t) (seed_ >> 32);
-    std::size_t i = 0;
-    for (std::size_t blockIndex = first / 2; i < count; blockIndex++) {
-        // 2^32 blocks (8.6e9 normals) per stream and step are far more than any grid needs.
-        const Block ctr{{(std::uint32_t) blockIndex, stream, (std::uint32_t) step, (std::uint32_t) (step >> 32)}};
-        const Block r = philox4x32_10(ctr, k0, k1);
-        const double radius = std::sqrt(-2.0 * std::log(uniformOpen(r.x[0], r.x[1])));
-        const double angle = 2.0 * M_PI * uniformOpen(r.x[2], r.x[3]);
-        out[i++] = radius * std::cos(angle);
-        if (i < count)
-            out[i++] = radius * std::sin(angle);
+    // Block b of (stream, step) holds normals 2b and 2b+1 (64 bits each); 2^32 blocks per stream and step are
+    // far more than any grid needs. The side counter of a normal sets the top bit of the stream word.
+    const std::uint32_t s0 = (std::uint32_t) step, s1 = (std::uint32_t) (step >> 32);
+    const Ziggurat& z = zigguratTables;
+    constexpr std::size_t Chunk = 256;
+    std::uint64_t bits[2 * Chunk];
+    for (std::size_t done = 0; done < count;) {
+        // Whole blocks covering normals [first + done, first + done + chunk): a tight, branch-free loop.
+        const std::size_t firstNormal = first + done, firstBlock = firstNormal / 2;
+        const std::size_t lastNormal = std::min(first + count, firstNormal + 2 * Chunk - 1);
+        const std::size_t numBlocks = (lastNormal - 1) / 2 - firstBlock + 1;
+        for (std::size_t b = 0; b < numBlocks; b++) {
+            const Block r = philox4x32_10(Block{{(std::uint32_t) (firstBlock + b), stream, s0, s1}}, k0, k1);
+            bits[2 * b] = ((std::uint64_t) r.x[0] << 32) | r.x[1];
+            bits[2 * b + 1] = ((std::uint64_t) r.x[2] << 32) | r.x[3];
+        }
+        for (std::size_t normal = firstNormal; normal < lastNormal; normal++) {
+            const std::uint64_t w = bits[normal - 2 * firstBlock];
+            const int layer = (int) (w & (Ziggurat::Layers - 1));
+            const double u = 2.0 * uniformOpen(w) - 1.0;  // the high 53 bits, disjoint from the layer's 7
+            if (std::abs(u) < z.ratio[layer]) {
+                out[done++] = u * z.x[layer];
+            } else {
+                SideUniforms side{k0, k1, Block{{(std::uint32_t) normal, stream | 0x80000000u, s0, s1 << 8}}};
+                out[done++] = slowNormal(w, side);
+            }
+        }
     }
 }
 

@@ -28,39 +28,60 @@ SpectralThermalForcing::SpectralThermalForcing(const ChannelTransforms& transfor
     spectrum_[1] = transforms.makeSpectrum(g.nz - 1);
 }
 
-void SpectralThermalForcing::generate(const double* normals, double scale, FaceField& out) {
+void SpectralThermalForcing::fillCoefficients(int c, const double*& normals, double scale) {
     const ChannelGrid& g = transforms_.grid();
     const double halfVariance = std::sqrt(0.5);
-    out.resize(g);
-    for (int c = 0; c < 3; c++) {
-        const int len = g.columnLength(c);
-        SpectralArray& spec = spectrum_[c == 2 ? 1 : 0];
-        const GridArray& amp = amplitude_[c];
-        for (int kx = 0; kx < g.nx; kx++) {
-            const int partner = (g.nx - kx) % g.nx;
-            for (int ky = 0; ky < g.nyHalf(); ky++) {
-                // In the planes ky = 0 and ky = Ny/2 the half spectrum holds both k and its conjugate -k.
-                const bool selfConjugatePlane = (ky == 0 || 2 * ky == g.ny);
-                if (selfConjugatePlane && partner < kx)
-                    continue;  // filled together with its partner
-                const std::size_t m = ((std::size_t) kx * g.nyHalf() + ky) * len;
-                const std::size_t mp = ((std::size_t) partner * g.nyHalf() + ky) * len;
-                for (int l = 0; l < len; l++) {
-                    const double a = scale * amp[m + l];
-                    if (selfConjugatePlane && partner == kx) {
-                        spec[m + l] = Complex(a * (*normals++), 0.0);
-                    } else {
-                        const double re = halfVariance * (*normals++);
-                        const double im = halfVariance * (*normals++);
-                        spec[m + l] = Complex(a * re, a * im);
-                        if (selfConjugatePlane)
-                            spec[mp + l] = Complex(a * re, -a * im);
-                    }
+    const int len = g.columnLength(c);
+    SpectralArray& spec = spectrum_[c == 2 ? 1 : 0];
+    const GridArray& amp = amplitude_[c];
+    for (int kx = 0; kx < g.nx; kx++) {
+        const int partner = (g.nx - kx) % g.nx;
+        for (int ky = 0; ky < g.nyHalf(); ky++) {
+            // In the planes ky = 0 and ky = Ny/2 the half spectrum holds both k and its conjugate -k.
+            const bool selfConjugatePlane = (ky == 0 || 2 * ky == g.ny);
+            if (selfConjugatePlane && partner < kx)
+                continue;  // filled together with its partner
+            const std::size_t m = ((std::size_t) kx * g.nyHalf() + ky) * len;
+            const std::size_t mp = ((std::size_t) partner * g.nyHalf() + ky) * len;
+            for (int l = 0; l < len; l++) {
+                const double a = scale * amp[m + l];
+                if (selfConjugatePlane && partner == kx) {
+                    spec[m + l] = Complex(a * (*normals++), 0.0);
+                } else {
+                    const double re = halfVariance * (*normals++);
+                    const double im = halfVariance * (*normals++);
+                    spec[m + l] = Complex(a * re, a * im);
+                    if (selfConjugatePlane)
+                        spec[mp + l] = Complex(a * re, -a * im);
                 }
             }
         }
-        transforms_.inverseXY(len, spec.data(), out[c].data());
+    }
+}
+
+void SpectralThermalForcing::generate(const double* normals, double scale, FaceField& out) {
+    const ChannelGrid& g = transforms_.grid();
+    if (out[0].size() != g.numComponent(0) || out[2].size() != g.numComponent(2))
+        out.resize(g);
+    for (int c = 0; c < 3; c++) {
+        fillCoefficients(c, normals, scale);
+        SpectralArray& spec = spectrum_[c == 2 ? 1 : 0];
+        transforms_.inverseXY(g.columnLength(c), spec.data(), out[c].data());
         transforms_.sineSynthesisZ(c, out[c].data());
+    }
+}
+
+void SpectralThermalForcing::addModes(const double* normals, double scale, const ChannelTransforms& transforms, SpectralArray* spectra, FaceField&) {
+    const ChannelGrid& g = transforms_.grid();
+    // r2c of the synthesised field is Nx Ny times its c2r input (which is Hermitian by construction).
+    const double xyScale = (double) g.nx * g.ny;
+    for (int c = 0; c < 3; c++) {
+        fillCoefficients(c, normals, scale * xyScale);
+        SpectralArray& spec = spectrum_[c == 2 ? 1 : 0];
+        transforms_.sineSynthesisZModes(c, spec.data());
+        Complex* target = spectra[c].data();
+        for (std::size_t i = 0; i < spec.size(); i++)
+            target[i] += spec[i];
     }
 }
 

@@ -3,11 +3,12 @@
 namespace SELM {
 namespace StaggeredOperators {
 
-void divergence(const ChannelGrid& g, const FaceField& u, CellField& div) {
+void divergence(const ChannelGrid& g, const FaceField& u, CellField& div, const Parallel& parallel) {
     const int nx = g.nx, ny = g.ny, nz = g.nz;
     const double invh = 1.0 / g.h;
     div.resize(g.numCells());
-    for (int i = 0; i < nx; i++) {
+    parallel.forRange(nx, [&](std::size_t begin, std::size_t end, int) {
+    for (int i = (int) begin; i < (int) end; i++) {
         const int ip = (i + 1) % nx;
         for (int j = 0; j < ny; j++) {
             const int jp = (j + 1) % ny;
@@ -24,13 +25,16 @@ void divergence(const ChannelGrid& g, const FaceField& u, CellField& div) {
             }
         }
     }
+    });
 }
 
-void gradient(const ChannelGrid& g, const CellField& p, FaceField& grad) {
+void gradient(const ChannelGrid& g, const CellField& p, FaceField& grad, const Parallel& parallel) {
     const int nx = g.nx, ny = g.ny, nz = g.nz;
     const double invh = 1.0 / g.h;
-    grad.resize(g);
-    for (int i = 0; i < nx; i++) {
+    if (grad[0].size() != g.numComponent(0) || grad[2].size() != g.numComponent(2))
+        grad.resize(g);
+    parallel.forRange(nx, [&](std::size_t begin, std::size_t end, int) {
+    for (int i = (int) begin; i < (int) end; i++) {
         const int im = (i + nx - 1) % nx;
         for (int j = 0; j < ny; j++) {
             const int jm = (j + ny - 1) % ny;
@@ -48,9 +52,10 @@ void gradient(const ChannelGrid& g, const CellField& p, FaceField& grad) {
                 gw[k] = invh * (pc[k + 1] - pc[k]);
         }
     }
+    });
 }
 
-void applyFaceLaplacian(const ChannelGrid& g, const FaceField& u, double b, FaceField& out, double a) {
+void applyFaceLaplacian(const ChannelGrid& g, const FaceField& u, double b, FaceField& out, double a, const Parallel& parallel) {
     const int nx = g.nx, ny = g.ny;
     const double scale = b / (g.h * g.h);
     for (int c = 0; c < 3; c++) {
@@ -60,7 +65,8 @@ void applyFaceLaplacian(const ChannelGrid& g, const FaceField& u, double b, Face
         const double wallGhost = (c == 2 ? 0.0 : -1.0);
         const GridArray& f = u[c];
         GridArray& o = out[c];
-        for (int i = 0; i < nx; i++) {
+        parallel.forRange(nx, [&](std::size_t begin, std::size_t end, int) {
+        for (int i = (int) begin; i < (int) end; i++) {
             const int ip = (i + 1) % nx, im = (i + nx - 1) % nx;
             for (int j = 0; j < ny; j++) {
                 const int jp = (j + 1) % ny, jm = (j + ny - 1) % ny;
@@ -78,6 +84,7 @@ void applyFaceLaplacian(const ChannelGrid& g, const FaceField& u, double b, Face
                 }
             }
         }
+        });
     }
 }
 

@@ -11,6 +11,17 @@ std::unique_ptr<ThermalForcing> ThermalForcing::create(ThermalForcingType type, 
     return std::make_unique<SpectralThermalForcing>(transforms);
 }
 
+void ThermalForcing::addModes(const double* normals, double scale, const ChannelTransforms& transforms, SpectralArray* spectra, FaceField& scratch) {
+    const ChannelGrid& g = transforms.grid();
+    generate(normals, scale, scratch);
+    for (int c = 0; c < 3; c++) {
+        SpectralArray modes = transforms.makeSpectrum(g.columnLength(c));
+        transforms.forwardXY(g.columnLength(c), scratch[c].data(), modes.data());
+        for (std::size_t i = 0; i < modes.size(); i++)
+            spectra[c][i] += modes[i];
+    }
+}
+
 std::string ThermalForcing::name(ThermalForcingType type) { return type == ThermalForcingType::Spectral ? "spectral" : "stochastic-stress"; }
 
 ThermalForcingType ThermalForcing::parse(const std::string& s) {

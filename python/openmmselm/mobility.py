@@ -223,3 +223,251 @@ def _unit(direction):
     if length == 0:
         raise ValueError('the direction is the zero vector')
     return direction / length
+
+
+# --- the direct steady probe: rigid bodies and bead clusters --------------------------------------------
+#
+# SELMChannelIntegrator.computeSteadyVelocities(F) returns, from one steady Stokes solve at the Context's
+# positions, the particles' steady velocities under the forces F: the grand mobility of the coupled model,
+# M F + F/drag (M F for the 'steady-stokes' fluid scheme), the same numbers the Appendix B relaxation
+# converges to. The functions below build body mobilities on it.
+#
+# A rigid body made of nodes moves as V_j = U + Omega x r_j (r_j from the body's reference point, the nodes'
+# centroid) under node forces f_j with sum f_j = F and sum r_j x f_j = T. With K the (3N x 6) matrix of the
+# rigid motions, the node forces solve the saddle-point problem
+#     A f = K Y,  K^T f = (F, T),   A = the probe (symmetric positive definite, 3N x 3N),
+# i.e. f minimises the dissipation f.A f over the node forces with the given total force and torque, and
+# Y = (U, Omega) is the rigid velocity. It is solved by conjugate gradients projected onto K^T f = 0
+# (f = f0 + P g, P = 1 - K (K^T K)^-1 K^T), one probe per iteration. A shell's harmonic bonds form a
+# triangulated sphere: E = 3N - 6 bonds, exactly enough to balance any self-equilibrated node forces, so the
+# relaxed Appendix B shell (bonded, temperature 0, small load) moves exactly like this rigid body in the
+# limit of small loads; the two differ only by how far the relaxation stopped short of steady state and by
+# the (load-proportional) deformation of the shell.
+
+
+class SteadyProbe:
+    """The direct steady mobility probe of a System at fixed positions.
+
+    system, positions (nm, (n, 3) or a Quantity), integrator (a SELMChannelIntegrator, copied; its
+    temperature does not matter: the probe is deterministic), platform (an openmm.Platform, its name, or None).
+    velocities(forces) -> steady velocities (nm/ps) of all particles for forces (kJ/mol/nm) on all particles.
+    calls counts the steady solves.
+    """
+
+    def __init__(self, system, positions, integrator, platform=None):
+        self.integrator = mm.XmlSerializer.clone(integrator)
+        self.integrator.setTemperature(0)
+        if isinstance(platform, str):
+            platform = mm.Platform.getPlatformByName(platform)
+        self.context = mm.Context(system, self.integrator) if platform is None else \
+            mm.Context(system, self.integrator, platform)
+        self.numParticles = system.getNumParticles()
+        self.setPositions(positions)
+        self.calls = 0
+
+    def setPositions(self, positions):
+        """Move the particles (nm); the probe answers for the new configuration."""
+        self.positions = _positionArray(positions)
+        self.context.setPositions(self.positions)
+
+    def velocities(self, forces):
+        """Steady velocities (nm/ps), shape (n, 3), for forces (kJ/mol/nm), shape (n, 3), on all particles."""
+        self.calls += 1
+        return self.integrator.computeSteadyVelocities(np.asarray(forces, dtype=float).reshape(self.numParticles, 3))
+
+    def nodeOperator(self, nodes):
+        """The probe restricted to `nodes`: flat forces (3N,) on the nodes -> flat velocities (3N,) of the nodes."""
+        nodes = np.asarray(nodes, dtype=int).ravel()
+        forces = np.zeros((self.numParticles, 3))
+
+        def apply(flat):
+            forces[nodes] = flat.reshape(-1, 3)
+            return self.velocities(forces)[nodes].ravel()
+        return apply
+
+
+def rigidBasis(positions, origin=None):
+    """The (3N, 6) matrix K of rigid motions of N nodes: K (U, Omega) = U + Omega x (r_j - origin), flattened.
+
+    Its transpose maps node forces to (total force, total torque about origin). origin defaults to the
+    nodes' centroid.
+    """
+    positions = np.atleast_2d(np.asarray(positions, dtype=float))
+    r = positions - (positions.mean(axis=0) if origin is None else np.asarray(origin, dtype=float))
+    basis = np.zeros((len(r), 3, 6))
+    basis[:, :, :3] = np.eye(3)
+    x, y, z = r.T
+    # Omega x r = (Oy z - Oz y, Oz x - Ox z, Ox y - Oy x)
+    basis[:, 0, 4], basis[:, 0, 5] = z, -y
+    basis[:, 1, 3], basis[:, 1, 5] = -z, x
+    basis[:, 2, 3], basis[:, 2, 4] = y, -x
+    return basis.reshape(3 * len(r), 6)
+
+
+class RigidResponse(NamedTuple):
+    """The result of rigidBodyResponse.
+
+    velocity:   (B, 6) rigid velocity (U nm/ps, Omega rad/ps) of every body about its nodes' centroid
+    nodeForces: (N, 3) node forces (kJ/mol/nm) that keep the bodies rigid, in the order of the bodies' nodes
+    iterations: conjugate-gradient iterations (one probe each)
+    residual:   |non-rigid part of the node velocities| / |node velocities| at the end
+    """
+    velocity: np.ndarray
+    nodeForces: np.ndarray
+    iterations: int
+    residual: float
+
+
+def rigidBodyResponse(probe, bodies, loads, tolerance=1e-8, maxIterations=5000):
+    """The rigid-body motion of one or more bodies under given total forces and torques, from the probe.
+
+    probe:  a SteadyProbe
+    bodies: a list of node index arrays (one array = one body); every other particle feels no force
+    loads:  (B, 6): total force (kJ/mol/nm) and torque about the body's node centroid (kJ/mol) per body
+    tolerance: stop when the non-rigid part of the node velocities is below tolerance times their norm; the
+               mobility (load . velocity) then has a relative error of about tolerance^2
+    Returns a RigidResponse. Raises RuntimeError if CG does not converge in maxIterations.
+    """
+    bodies = [np.asarray(b, dtype=int).ravel() for b in bodies]
+    loads = np.asarray(loads, dtype=float).reshape(len(bodies), 6)
+    nodes = np.concatenate(bodies)
+    apply = probe.nodeOperator(nodes)
+    bases = [rigidBasis(probe.positions[b]) for b in bodies]
+    grams = [np.linalg.inv(k.T @ k) for k in bases]
+    slices = np.cumsum([0] + [3 * len(b) for b in bodies])
+
+    def rigidPart(flat):
+        """The least-squares rigid velocities (B, 6) of flat node velocities, body by body."""
+        return np.array([g @ (k.T @ flat[s:e]) for k, g, s, e in zip(bases, grams, slices[:-1], slices[1:])])
+
+    def expand(rigid):
+        return np.concatenate([k @ y for k, y in zip(bases, rigid)])
+
+    def project(flat):
+        """Remove the total force and torque of each body (the projection onto K^T f = 0)."""
+        return flat - expand(rigidPart(flat))
+
+    # The smallest node forces with the given totals: f0 = K (K^T K)^-1 (F, T).
+    forces = expand([g @ load for g, load in zip(grams, loads)])
+    velocities = apply(forces)
+    residual = -project(velocities)
+    direction = residual.copy()
+    rr = residual @ residual
+    for iteration in range(maxIterations + 1):
+        if np.sqrt(rr) <= tolerance * np.linalg.norm(velocities):
+            break
+        if iteration == maxIterations:
+            raise RuntimeError('rigidBodyResponse: no convergence in %d iterations (residual %.3g)'
+                               % (maxIterations, np.sqrt(rr) / np.linalg.norm(velocities)))
+        q = apply(direction)
+        alpha = rr / (direction @ q)
+        forces += alpha * direction
+        velocities += alpha * q
+        residual -= alpha * project(q)
+        rrNew = residual @ residual
+        direction = residual + (rrNew / rr) * direction
+        rr = rrNew
+    # One more probe: the recurrence drifts from the true velocities by round-off.
+    velocities = apply(forces)
+    rigid = rigidPart(velocities)
+    nonRigid = np.linalg.norm(velocities - expand(rigid)) / np.linalg.norm(velocities)
+    return RigidResponse(rigid, forces.reshape(-1, 3), iteration, float(nonRigid))
+
+
+def rigidBodyMobility(probe, bodies, columns=None, tolerance=1e-8):
+    """The (6B, 6B) rigid-body grand mobility of B bodies (about each body's node centroid), column by column.
+
+    Rows and columns are ordered body by body as (Fx, Fy, Fz, Tx, Ty, Tz) -> (Ux, Uy, Uz, Ox, Oy, Oz); units
+    ps/Da (translation), ps/(Da nm) (coupling), ps/(Da nm^2) (rotation). columns: the indices of the columns
+    to compute (default all); the others are NaN. Each column is one rigidBodyResponse (about 50-300 probes).
+    Returns (mobility, iterations per column).
+    """
+    bodies = [np.asarray(b, dtype=int).ravel() for b in bodies]
+    size = 6 * len(bodies)
+    columns = range(size) if columns is None else columns
+    mobility = np.full((size, size), np.nan)
+    iterations = {}
+    for column in columns:
+        load = np.zeros(size)
+        load[column] = 1.0
+        response = rigidBodyResponse(probe, bodies, load.reshape(-1, 6), tolerance)
+        mobility[:, column] = response.velocity.ravel()
+        iterations[column] = response.iterations
+    return mobility, iterations
+
+
+def centroidMobility(probe, groups):
+    """The (3G, 3G) mobility of the centroids of G groups of beads (trimers): block (a, b) is the mean velocity of
+    group a's beads (nm/ps) per unit force (kJ/mol/nm) split equally over group b's beads, at the current
+    positions (one probe per column, 3G in all).
+
+    This is the paper's translational estimator (Appendix B (III): the mean node velocity under a uniform load)
+    evaluated instantly, without the shape relaxing, and it is the mobility that gives a bead cluster's
+    short-time centroid diffusivity, D = kT (1/n_a n_b) sum_{i in a, j in b} M_ij (Kirkwood).
+    """
+    groups = [np.asarray(g, dtype=int).ravel() for g in groups]
+    mobility = np.empty((3 * len(groups), 3 * len(groups)))
+    forces = np.zeros((probe.numParticles, 3))
+    for b, loaded in enumerate(groups):
+        for axis in range(3):
+            forces[:] = 0
+            forces[loaded, axis] = 1.0 / len(loaded)
+            velocities = probe.velocities(forces)
+            mobility[:, 3 * b + axis] = np.concatenate([velocities[g].mean(axis=0) for g in groups])
+    return mobility
+
+
+def stepResponse(system, positions, groups, integrator, direction, steps, load=1e-3, loaded=0, platform=None):
+    """The deterministic displacement response to a force switched on at time 0, from rest (fluid and particles).
+
+    system, positions, integrator: as measureMobility (a temperature-0 copy of integrator runs); groups: bead
+    groups (e.g. trimers); a total force load * direction (kJ/mol/nm) is split equally over group `loaded`.
+    Returns chi, shape (steps, G, 3): chi[n - 1, a] = the mean displacement of group a's beads after n steps
+    per unit force (nm per kJ/mol/nm, i.e. ps^2/Da).
+
+    It is the generalised Stokes-Einstein relation's kernel: by the fluctuation-dissipation theorem the
+    equilibrium displacement correlation at lag t is <dX_a(t) dX_b(t)> = 2 kT chi_ab(t) (Kubo), so
+    <dX^2>/(2 t) = kT chi(t)/t, which tends to kT M only once t is long against the fluid's relaxation
+    (the inertial fluid's steady Stokes flow takes the viscous time of the channel, H^2/(pi^2 nu), to form).
+    """
+    groups = [np.asarray(g, dtype=int).ravel() for g in groups]
+    positions = _positionArray(positions)
+    forces = np.zeros((len(groups[loaded]), 3))
+    forces[:] = load * _unit(direction) / len(groups[loaded])
+    context = _loadedContext(system, positions, groups[loaded], forces, integrator, 1e-6, platform)
+    stepper = context.getIntegrator()
+    start = np.array([positions[g].mean(axis=0) for g in groups])
+    chi = np.empty((steps, len(groups), 3))
+    for n in range(steps):
+        stepper.step(1)
+        now = context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(unit.nanometer)
+        chi[n] = (np.array([now[g].mean(axis=0) for g in groups]) - start) / load
+    return chi
+
+
+# --- diffusivities from trajectories ------------------------------------------------------------------
+
+class Estimate(NamedTuple):
+    """A mean with its standard error from batch means: value, standardError, batches."""
+    value: float
+    standardError: float
+    batches: int
+
+
+def batchMean(samples, batches=20):
+    """The mean of a time series of samples (first axis: time) with the standard error of batch means.
+
+    The series is cut into `batches` consecutive blocks; for blocks longer than the correlation time the block
+    means are independent, and SE = std(block means, ddof=1)/sqrt(batches). Returns an Estimate per trailing
+    component (a scalar Estimate for a 1-d series, else an array of value / standardError).
+    """
+    samples = np.asarray(samples, dtype=float)
+    usable = (len(samples) // batches) * batches
+    if usable < batches or batches < 2:
+        raise ValueError('batchMean: need at least 2 batches and one sample per batch, have %d samples' % len(samples))
+    means = samples[:usable].reshape(batches, usable // batches, *samples.shape[1:]).mean(axis=1)
+    value = samples[:usable].mean(axis=0)
+    error = means.std(axis=0, ddof=1) / np.sqrt(batches)
+    if np.ndim(value) == 0:
+        return Estimate(float(value), float(error), batches)
+    return Estimate(value, error, batches)

@@ -33,15 +33,16 @@ struct FluidOnlyMaps {
 };
 
 FluidOnlyMaps fluidMaps(const ChannelParameters& p, FluidScheme& scheme, ThermalForcing& forcing) {
+    // The forcing reaches the scheme as a request (generator, normals, scale), as in ChannelDynamics.
     const ChannelGrid& g = p.grid;
-    const int nf = (int) g.numFaces();
+    const int nf = (int) g.numFaces(), numNormals = (int) forcing.numNormals();
     const double scale = std::sqrt(2.0 * p.kT() * p.fluidViscosity / (g.cellVolume() * p.timeStep));
     FluidOnlyMaps m;
     m.T = faceMatrix(g, [&](FaceField& u) { scheme.advance(u, nullptr); });
-    m.B = matrixOf(nf, nf, [&](const double* xi, double* out) {
-        FaceField force(g), u(g);
-        forcing.generate(xi, scale, force);
-        scheme.advance(u, &force);
+    m.B = matrixOf(numNormals, nf, [&](const double* xi, double* out) {
+        FaceField u(g);
+        const ForcingRequest request{&forcing, xi, scale};
+        scheme.advance(u, &request);
         pack(u, out);
     });
     return m;
@@ -53,17 +54,21 @@ TEST(EquilibriumExactness, CrankNicolsonStokesKeepsTheFluidCovarianceAtEveryStep
     const ChannelGrid g(4, 5, 3, 1.0);
     ChannelTransforms transforms(g);
     PressureProjection projection(transforms);
-    SpectralThermalForcing forcing(transforms);
     const Eigen::MatrixXd P = projectionMatrix(g, projection);
-    for (double nuDtOverH2 : {1e-3, 0.15, 10.0, 1e4}) {
-        ChannelParameters p = waterChannel(g, nuDtOverH2 * g.h * g.h / (602.2 / 602.2));
-        CrankNicolsonStokesFluid scheme(p, transforms);
-        const FluidOnlyMaps m = fluidMaps(p, scheme, forcing);
-        const Eigen::MatrixXd C = p.kT() / (p.fluidDensity * g.cellVolume()) * P;
-        EXPECT_LT(relativeError(m.T * C * m.T.transpose() + m.B * m.B.transpose(), C), 1e-12) << "nu dt/h^2 = " << nuDtOverH2;
-        // Stable at every step: no amplification above 1 (the divergence-free part is a Cayley transform).
-        Eigen::EigenSolver<Eigen::MatrixXd> eig(m.T * P);
-        EXPECT_LT(eig.eigenvalues().cwiseAbs().maxCoeff(), 1.0);
+    // Both generators: the spectral one enters the mode-space solve directly, the stochastic stresses via r2c.
+    for (ThermalForcingType type : {ThermalForcingType::Spectral, ThermalForcingType::StochasticStress}) {
+        auto forcing = ThermalForcing::create(type, transforms);
+        for (double nuDtOverH2 : {1e-3, 0.15, 10.0, 1e4}) {
+            ChannelParameters p = waterChannel(g, nuDtOverH2 * g.h * g.h / (602.2 / 602.2));
+            CrankNicolsonStokesFluid scheme(p, transforms);
+            const FluidOnlyMaps m = fluidMaps(p, scheme, *forcing);
+            const Eigen::MatrixXd C = p.kT() / (p.fluidDensity * g.cellVolume()) * P;
+            EXPECT_LT(relativeError(m.T * C * m.T.transpose() + m.B * m.B.transpose(), C), 1e-12)
+                << ThermalForcing::name(type) << ", nu dt/h^2 = " << nuDtOverH2;
+            // Stable at every step: no amplification above 1 (the divergence-free part is a Cayley transform).
+            Eigen::EigenSolver<Eigen::MatrixXd> eig(m.T * P);
+            EXPECT_LT(eig.eigenvalues().cwiseAbs().maxCoeff(), 1.0);
+        }
     }
 }
 
@@ -128,7 +133,7 @@ LinearStep exchangeAndFluidMaps(const ExchangeCase& ec) {
         inverseMass.push_back(1.0 / m);
     const double scale = std::sqrt(2.0 * p.kT() * p.fluidViscosity / (g.cellVolume() * p.timeStep));
     auto step = [&](const double* state, const double* noise, double* out) {
-        FaceField u(g), force(g);
+        FaceField u(g);
         unpack(state, u);
         std::vector<Vec3> v(ec.positions.size());
         for (int i = 0; i < n3; i++)
@@ -138,10 +143,10 @@ LinearStep exchangeAndFluidMaps(const ExchangeCase& ec) {
             xi.particle = noise;
             xi.slipParticle = noise + n3;
             xi.slipFluid = noise + 2 * n3;
-            forcing.generate(noise + 2 * n3 + nf, scale, force);
         }
+        const ForcingRequest request{&forcing, noise != nullptr ? noise + 2 * n3 + nf : nullptr, scale};
         exchange->apply(inverseMass, v, u, xi);
-        fluid->advance(u, noise != nullptr ? &force : nullptr);
+        fluid->advance(u, noise != nullptr ? &request : nullptr);
         pack(u, out);
         for (int i = 0; i < n3; i++)
             out[nf + i] = v[i / 3][i % 3];

@@ -1,5 +1,6 @@
 // The counter-based generator: Philox4x32-10 known answers (Random123's kat_vectors), and its normals.
 #include "selm/RandomStream.h"
+#include <algorithm>
 #include <cmath>
 #include <gtest/gtest.h>
 #include <vector>
@@ -57,4 +58,24 @@ TEST(RandomStream, NormalMoments) {
     EXPECT_NEAR(m2, 1.0, 5 * std::sqrt(2.0 / n));
     EXPECT_NEAR(m4, 3.0, 5 * std::sqrt(96.0 / n));
     EXPECT_NEAR(lag, 0.0, 5 * std::sqrt(1.0 / n));
+}
+
+TEST(RandomStream, NormalDistributionFunction) {
+    // Kolmogorov-Smirnov against the normal CDF, and the tail mass beyond 3 (the ziggurat's tail and wedges):
+    // 2e6 samples, critical KS distance at the 1e-4 level 1.95/sqrt(n); tail SE sqrt(p(1-p)/n) = 3.7e-5.
+    const std::size_t n = 2000000;
+    std::vector<double> x(n);
+    RandomStream(9).fillNormals(3, 1, n, x.data());
+    std::sort(x.begin(), x.end());
+    double ks = 0;
+    for (std::size_t i = 0; i < n; i += 97) {
+        const double cdf = 0.5 * std::erfc(-x[i] / std::sqrt(2.0));
+        ks = std::max(ks, std::abs(cdf - (i + 0.5) / n));
+    }
+    EXPECT_LT(ks, 1.95 / std::sqrt((double) n));
+    std::size_t beyond3 = 0;
+    for (double v : x)
+        beyond3 += (std::abs(v) > 3.0);
+    const double p = std::erfc(3.0 / std::sqrt(2.0));
+    EXPECT_NEAR(beyond3 / (double) n, p, 4 * std::sqrt(p * (1 - p) / n));
 }

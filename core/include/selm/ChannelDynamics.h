@@ -32,9 +32,15 @@ namespace SELM {
  * The quasi-steady scheme ("steady-stokes") replaces all of this by Brownian dynamics with the fluid's
  * steady Stokes response; see stepOverdamped() in ChannelDynamics.cpp.
  */
+/** How a platform kernel runs the core: threads, and how FFTW plans are chosen. */
+struct Execution {
+    int threads = 1;                                                                     ///< 1: serial (the Reference kernel)
+    ChannelTransforms::Planning planning = ChannelTransforms::Planning::Deterministic;  ///< Measured: faster plans, chosen by timing
+};
+
 class ChannelDynamics {
 public:
-    ChannelDynamics(const ChannelParameters& parameters, const std::vector<double>& masses, std::uint64_t seed);
+    ChannelDynamics(const ChannelParameters& parameters, const std::vector<double>& masses, std::uint64_t seed, const Execution& execution = Execution());
     ~ChannelDynamics();
 
     /** Adopts new parameters, rebuilding only the parts that depend on what changed; the grid cannot change. */
@@ -88,10 +94,12 @@ private:
     void stepInertial(std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>& velocities, const std::vector<OpenMM::Vec3>& forces);
     void stepOverdamped(std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>& velocities, const std::vector<OpenMM::Vec3>& forces);
     ChannelStokesSolver& steadySolver();
-    const FaceField* generateThermalForcing(std::uint32_t stream, FaceField& out);
+    const ForcingRequest* requestThermalForcing(std::uint32_t stream);
+    void fillNormals(std::uint32_t stream, std::vector<double>& out);
     void checkInsideChannel(int particle, const OpenMM::Vec3& r, const char* when) const;
     void checkFinite(const std::vector<OpenMM::Vec3>& positions, const std::vector<OpenMM::Vec3>& velocities) const;
 
+    Parallel parallel_;
     ChannelParameters params_;
     ChannelGrid grid_;
     std::vector<int> coupled_;
@@ -107,6 +115,7 @@ private:
     std::uint64_t stepCount_ = 0;
     bool explicitLimitChecked_ = false;
 
+    ForcingRequest forcingRequest_{};
     FaceField fluid_, thermalForcing_, secondForcing_, work_;
     std::vector<double> fluidNormals_, particleNormals_, slipNormals_, slipFluidNormals_;
     std::vector<OpenMM::Vec3> midpoints_, coupledVelocities_, coupledForces_, interpolated_, shifted_, averagedVelocities_;

@@ -43,6 +43,8 @@ public:
     void cosineInverseZ(double* cells) const;
     /** Component 0, 1: DST-III of length Nz; component 2: DST-I of length Nz-1. In place. */
     void sineSynthesisZ(int component, double* data) const;
+    /** The same synthesis along z applied to the real and imaginary parts of a stack of xy spectra. In place. */
+    void sineSynthesisZModes(int component, Complex* spectrum) const;
 
 private:
     int slot(int columnLength) const;
@@ -53,6 +55,8 @@ private:
     void* dct3_;
     void* dst3_;
     void* dst1_;
+    void* dst3Modes_;
+    void* dst1Modes_;
 };
 
 } // namespace SELM

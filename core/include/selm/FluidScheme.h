@@ -4,23 +4,33 @@
 #include "selm/ChannelParameters.h"
 #include "selm/ModeStokesSolver.h"
 #include "selm/PressureProjection.h"
+#include "selm/ThermalForcing.h"
 #include <memory>
 
 namespace SELM {
 
+/** The thermal forcing of one fluid step: scale * H normals from the generator (absent at zero temperature). */
+struct ForcingRequest {
+    ThermalForcing* generator;
+    const double* normals;
+    double scale;
+};
+
 /**
  * One step of the fluid on its own, rho du/dt = P (mu Lf u + g), Eq. (25) without the particles (the drag
  * exchange has already moved momentum between particles and fluid). g is the thermal forcing of the step,
- * with covariance 2 kT mu (-Lf) / (h^3 dt), or null at zero temperature.
+ * with covariance 2 kT mu (-Lf) / (h^3 dt), or absent at zero temperature; each scheme asks the generator for
+ * it in the space it works in.
  */
 class FluidScheme {
 public:
     virtual ~FluidScheme() = default;
-    virtual void advance(FaceField& u, const FaceField* forcing) = 0;
+    virtual void advance(FaceField& u, const ForcingRequest* forcing) = 0;
     /** Largest stable nu dt / h^2, or infinity for an unconditionally stable scheme. */
     virtual double stabilityLimit() const = 0;
 
-    static std::unique_ptr<FluidScheme> create(const ChannelParameters& p, const ChannelTransforms& transforms, PressureProjection& projection);
+    static std::unique_ptr<FluidScheme> create(const ChannelParameters& p, const ChannelTransforms& transforms, PressureProjection& projection,
+                                               const Parallel& parallel = Parallel::serial());
 };
 
 /**
@@ -30,15 +40,16 @@ public:
  */
 class EulerMaruyamaFluid : public FluidScheme {
 public:
-    EulerMaruyamaFluid(const ChannelParameters& p, PressureProjection& projection);
-    void advance(FaceField& u, const FaceField* forcing) override;
+    EulerMaruyamaFluid(const ChannelParameters& p, PressureProjection& projection, const Parallel& parallel = Parallel::serial());
+    void advance(FaceField& u, const ForcingRequest* forcing) override;
     double stabilityLimit() const override { return 1.0 / 6.0; }
 
 private:
     ChannelGrid grid_;
     double dtOverRho_, viscosity_;
     PressureProjection& projection_;
-    FaceField work_;
+    const Parallel& parallel_;
+    FaceField work_, forcing_;
 };
 
 /**
@@ -49,15 +60,17 @@ private:
  */
 class CrankNicolsonStokesFluid : public FluidScheme {
 public:
-    CrankNicolsonStokesFluid(const ChannelParameters& p, const ChannelTransforms& transforms);
-    void advance(FaceField& u, const FaceField* forcing) override;
+    CrankNicolsonStokesFluid(const ChannelParameters& p, const ChannelTransforms& transforms, const Parallel& parallel = Parallel::serial());
+    void advance(FaceField& u, const ForcingRequest* forcing) override;
     double stabilityLimit() const override;
 
 private:
     ChannelGrid grid_;
+    const Parallel& parallel_;
     double rhoOverDt_, halfViscosity_;
+    const ChannelTransforms& transforms_;
     ChannelStokesSolver solver_;
-    FaceField rhs_;
+    FaceField scratch_;
 };
 
 } // namespace SELM

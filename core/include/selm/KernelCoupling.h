@@ -2,6 +2,7 @@
 #define SELM_KERNEL_COUPLING_H_
 
 #include "selm/GridFields.h"
+#include "selm/Parallel.h"
 #include "selm/PeskinKernel.h"
 #include <openmm/Vec3.h>
 #include <vector>
@@ -17,11 +18,15 @@ namespace SELM {
  * Near a wall the z-points outside the channel (and the wall faces of w, where w = 0 is not a degree of
  * freedom) are dropped and the remaining z weights renormalised to sum 1, the paper's rule (Sec. 2).
  *
- * locate() computes the weights once per configuration; interpolate and spread reuse them.
+ * locate() computes the weights once per configuration: six 1D weight sets per particle (the x, y and z
+ * points of the three components sit at two offsets per direction), shared by the components. With a
+ * Parallel of several threads, interpolation runs over particles and spreading over slabs of the grid
+ * along x that no two kernels of the same colour share (particles binned by slab), so results do not
+ * depend on the number of threads.
  */
 class KernelCoupling {
 public:
-    KernelCoupling(const ChannelGrid& grid, const PeskinKernel& kernel);
+    KernelCoupling(const ChannelGrid& grid, const PeskinKernel& kernel, const Parallel& parallel = Parallel::serial());
     const ChannelGrid& grid() const { return grid_; }
     const PeskinKernel& kernel() const { return kernel_; }
 
@@ -37,19 +42,29 @@ public:
     double sumSquaredWeights(int p, int c) const;
 
 private:
-    struct ComponentStencil {
-        int i[PeskinKernel::MaxWidth], j[PeskinKernel::MaxWidth], k[PeskinKernel::MaxWidth];
-        double wx[PeskinKernel::MaxWidth], wy[PeskinKernel::MaxWidth], wz[PeskinKernel::MaxWidth];
-        int numZ;
+    static constexpr int W = PeskinKernel::MaxWidth;
+    // 1D weights and indices along one direction, at one of the two staggered offsets.
+    struct Axis {
+        int index[W];
+        double weight[W];
+        int count;  // W for x and y; along z the points inside the channel, a contiguous range from index[0]
     };
     struct ParticleStencil {
-        ComponentStencil comp[3];
+        Axis x[2], y[2], z[2];  // [0]: points at integer positions, [1]: at half-integer ones (in units of h)
     };
-    void build(const OpenMM::Vec3& r, int c, ComponentStencil& s) const;
+    void locateAxis(double coordinate, int n, bool periodic, int length, Axis& axis) const;
+    // The axes component c uses: u at (i, j+1/2, k+1/2), v at (i+1/2, j, k+1/2), w at (i+1/2, j+1/2, k+1).
+    const Axis& xAxis(const ParticleStencil& s, int c) const { return s.x[c == 0 ? 0 : 1]; }
+    const Axis& yAxis(const ParticleStencil& s, int c) const { return s.y[c == 1 ? 0 : 1]; }
+    const Axis& zAxis(const ParticleStencil& s, int c) const { return s.z[c == 2 ? 0 : 1]; }
+    void spreadParticle(std::size_t p, const OpenMM::Vec3& force, FaceField& f) const;
 
     ChannelGrid grid_;
     PeskinKernel kernel_;
+    const Parallel& parallel_;
     std::vector<ParticleStencil> stencils_;
+    int slabWidth_, numSlabs_;
+    std::vector<std::vector<int>> slabParticles_;  // particle indices by x slab, for the coloured spreading
 };
 
 } // namespace SELM

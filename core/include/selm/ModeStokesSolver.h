@@ -3,6 +3,7 @@
 
 #include "selm/BandedLDLT.h"
 #include "selm/ChannelTransforms.h"
+#include "selm/Parallel.h"
 #include <vector>
 
 namespace SELM {
@@ -24,13 +25,15 @@ namespace SELM {
  */
 class ModeStokesSolver {
 public:
-    explicit ModeStokesSolver(const ChannelGrid& grid);
+    explicit ModeStokesSolver(const ChannelGrid& grid, const Parallel& parallel = Parallel::serial());
     /** Factors every mode for (alpha - beta Lf); alpha = rho/dt, beta = mu/2 for Crank-Nicolson, alpha = 0, beta = mu for steady Stokes. */
     void configure(double alpha, double beta);
     double alpha() const { return alpha_; }
     double beta() const { return beta_; }
     /** In place: the xy spectra of r (stacks of z-columns, as ChannelTransforms produces) become those of u. */
     void solve(SpectralArray& su, SpectralArray& sv, SpectralArray& sw) const;
+    /** In place: s <- (a + b Lf) s, mode by mode (Lf with its no-slip wall rows). */
+    void applyHelmholtz(double a, double b, SpectralArray& su, SpectralArray& sv, SpectralArray& sw) const;
 
 private:
     struct Mode {
@@ -39,10 +42,15 @@ private:
         BandedLDLT horizontal;  // A, size Nz
         BandedLDLT vertical;    // kappa^2 A_w + Dz^T A Dz, size Nz-1
     };
+    struct Scratch {
+        std::vector<Complex> rs, rt, rw;
+    };
+    void solveMode(const Mode& m, Complex* ru, Complex* rv, Complex* rw, Scratch& scratch) const;
     ChannelGrid grid_;
+    const Parallel& parallel_;
     double alpha_ = 0.0, beta_ = 0.0;
     std::vector<Mode> modes_;
-    mutable std::vector<Complex> rs_, rt_, rw_;
+    mutable std::vector<Scratch> scratch_;  // one per thread
 };
 
 /**
@@ -51,12 +59,21 @@ private:
  */
 class ChannelStokesSolver {
 public:
-    ChannelStokesSolver(const ChannelTransforms& transforms, double alpha, double beta);
+    ChannelStokesSolver(const ChannelTransforms& transforms, double alpha, double beta, const Parallel& parallel = Parallel::serial());
     /** u = solution of (alpha - beta Lf) u + G p = rhs, D u = 0; u may be the same object as rhs. */
     void solve(const FaceField& rhs, FaceField& u);
 
+    // The same in steps, for right-hand sides assembled in mode space (the Crank-Nicolson step):
+    /** The xy spectra of a face field into the solver's buffers. */
+    void toModes(const FaceField& f);
+    SpectralArray* modes() { return spectrum_; }
+    const ModeStokesSolver& modeSolver() const { return modes_; }
+    /** Solves mode by mode in the buffers, then transforms back (normalised) into u. */
+    void solveModesInto(FaceField& u);
+
 private:
     const ChannelTransforms& transforms_;
+    const Parallel& parallel_;
     ModeStokesSolver modes_;
     SpectralArray spectrum_[3];
 };

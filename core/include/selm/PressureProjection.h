@@ -3,6 +3,7 @@
 
 #include "selm/ChannelTransforms.h"
 #include "selm/GridFields.h"
+#include "selm/Parallel.h"
 
 namespace SELM {
 
@@ -14,7 +15,7 @@ namespace SELM {
  */
 class PressureProjection {
 public:
-    explicit PressureProjection(const ChannelTransforms& transforms);
+    explicit PressureProjection(const ChannelTransforms& transforms, const Parallel& parallel = Parallel::serial());
     /** u <- P u. */
     void project(FaceField& u);
     /** The pressure p with Lc p = rhs, mean zero; rhs must have zero mean. */
@@ -22,6 +23,7 @@ public:
 
 private:
     const ChannelTransforms& transforms_;
+    const Parallel& parallel_;
     GridArray inverseSymbol_;  // 1/(Lc symbol * transform normalisation), per (mode, level)
     CellField divergence_, pressure_;
     SpectralArray spectrum_;

@@ -10,7 +10,8 @@ namespace SELM {
  * Counter-based Gaussian random numbers (Philox4x32-10, Salmon et al., SC'11). Normal number i of
  * stream s at step n is a pure function of (seed, n, s, i): a trajectory depends only on the seed, a
  * checkpoint only needs the step counter, and any number of threads can fill disjoint ranges and get
- * the same numbers. Two normals per Philox block, by Box-Muller.
+ * the same numbers. Two normals per Philox block (64 bits each), by the ziggurat method; its rare rejections
+ * draw from a side counter of that normal's own.
  */
 class RandomStream {
 public:
@@ -18,7 +19,7 @@ public:
     std::uint64_t seed() const { return seed_; }
     void setSeed(std::uint64_t seed) { seed_ = seed; }
 
-    /** out[0 .. count) = normals first .. first+count of stream `stream` at step `step`; first must be even. */
+    /** out[0 .. count) = normals first .. first+count of stream `stream` at step `step`. */
     void fillNormals(std::uint64_t step, std::uint32_t stream, std::size_t first, std::size_t count, double* out) const;
     void fillNormals(std::uint64_t step, std::uint32_t stream, std::size_t count, double* out) const {
         fillNormals(step, stream, 0, count, out);

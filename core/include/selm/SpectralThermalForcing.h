@@ -17,8 +17,12 @@ public:
     explicit SpectralThermalForcing(const ChannelTransforms& transforms);
     std::size_t numNormals() const override { return transforms_.grid().numFaces(); }
     void generate(const double* normals, double scale, FaceField& g) override;
+    /** Straight into the mode space: the z synthesis of the Hermitian coefficients, no xy transform at all. */
+    void addModes(const double* normals, double scale, const ChannelTransforms& transforms, SpectralArray* spectra, FaceField& scratch) override;
 
 private:
+    /** spectrum_ for component c <- the c2r input of g's xy synthesis, level by level (sine coefficients along z). */
+    void fillCoefficients(int c, const double*& normals, double scale);
     const ChannelTransforms& transforms_;
     std::array<GridArray, 3> amplitude_;  // sqrt(symbol) and transform normalisations, per (mode, level)
     SpectralArray spectrum_[2];           // column lengths Nz and Nz-1

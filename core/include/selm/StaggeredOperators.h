@@ -2,6 +2,7 @@
 #define SELM_STAGGERED_OPERATORS_H_
 
 #include "selm/GridFields.h"
+#include "selm/Parallel.h"
 
 namespace SELM {
 
@@ -13,13 +14,13 @@ namespace SELM {
 namespace StaggeredOperators {
 
 /** (D u)_cell = sum_d (u_{cell+e_d/2} - u_{cell-e_d/2}) / h   (Eq. 12). */
-void divergence(const ChannelGrid& g, const FaceField& u, CellField& div);
+void divergence(const ChannelGrid& g, const FaceField& u, CellField& div, const Parallel& parallel = Parallel::serial());
 
 /** G = -D^T: (G p)_face = (p_{cell on the + side} - p_{cell on the - side}) / h (Eq. 13); no wall rows (Eq. 23). */
-void gradient(const ChannelGrid& g, const CellField& p, FaceField& grad);
+void gradient(const ChannelGrid& g, const CellField& p, FaceField& grad, const Parallel& parallel = Parallel::serial());
 
 /** out = a * out + b * Lf u, with Lf the face Laplacian of Eq. (14) and its no-slip wall rows. */
-void applyFaceLaplacian(const ChannelGrid& g, const FaceField& u, double b, FaceField& out, double a = 0.0);
+void applyFaceLaplacian(const ChannelGrid& g, const FaceField& u, double b, FaceField& out, double a = 0.0, const Parallel& parallel = Parallel::serial());
 
 } // namespace StaggeredOperators
 } // namespace SELM

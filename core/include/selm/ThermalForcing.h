@@ -26,6 +26,11 @@ public:
     virtual std::size_t numNormals() const = 0;
     /** g <- scale * H normals. */
     virtual void generate(const double* normals, double scale, FaceField& g) = 0;
+    /**
+     * spectra[c] += the xy spectra (unnormalised r2c of ChannelTransforms) of the same g, for solvers that work
+     * mode by mode. The default generates g in real space and transforms it; scratch is a face field.
+     */
+    virtual void addModes(const double* normals, double scale, const ChannelTransforms& transforms, SpectralArray* spectra, FaceField& scratch);
 
     static std::unique_ptr<ThermalForcing> create(ThermalForcingType type, const ChannelTransforms& transforms);
     static std::string name(ThermalForcingType type);

@@ -1,0 +1,326 @@
+"""Theory for the mobilities of Section 5 of Wang, Lei & Atzberger (2018): spheres and prolate spheroids in an
+unbounded fluid, near one wall, in a slit channel, and the finite-size corrections of periodic boxes.
+
+Units are OpenMM's: lengths nm, viscosity Da/(nm ps) (water: 602.2), translational mobility ps/Da (velocity
+per force, nm/ps per kJ/mol/nm), rotational mobility ps/(Da nm^2) (angular velocity per torque, rad/ps per
+kJ/mol). Mobilities here are the paper's M (velocity = M force); the paper's diffusivity is D = 2 kT M
+(Eq. 64, D = <dX dX^T>/dt).
+
+Unbounded fluid
+    stokesMobility, stokesRotationalMobility: a sphere, 1/(6 pi mu a) and 1/(8 pi mu a^3).
+    perrinMobility: Eq. (60), the ORIENTATION-AVERAGED translational mobility (M_axial + 2 M_transverse)/3 of
+        a prolate spheroid (semi-major axis a, aspect ratio p = c/a).
+    chwangWuRotationalMobility: Eq. (61) as printed, with C_M: the rotational mobility about the SYMMETRY
+        axis (the spin); spheroidMobilities gives the transverse one as well.
+    spheroidMobilities: all four (axial and transverse translation and rotation) of a prolate spheroid in
+        closed form (Chwang & Wu 1974; Kim & Karrila, Microhydrodynamics, Table 3.4).
+    ellipsoidMobilities: the same for any ellipsoid from Jeffery's / Perrin's elliptic integrals (numerical
+        quadrature), the check of the closed forms.
+    perrinAspectRatio, equivalentSpheroid: the inversions that give the equivalent prolate spheroid of a
+        measured body (Section 5.3's trimer).
+
+Walls (x = a/l, l the distance of the centre from the wall)
+    faxenParallel: 1 - 9/16 x + 1/8 x^3 - 45/256 x^4 - 1/16 x^5 (the first order with order=1).
+    brennerPerpendicular: Brenner's exact series (1961); perpendicularSeries: 1 - 9/8 x + 1/2 x^3 (order 3)
+        or 1 - 9/8 x (order 1). NOTES.md: the printed Eqs. (62)-(63) swap 9/16 and 9/8.
+    faxenMidplaneParallel: the sphere midway between two walls (Faxen), for the checks.
+    lsaMobility: the linear superposition of two walls' resistances, M = M0 (1/m(l) + 1/m(L - l) - 1)^-1.
+
+Periodic boxes
+    hasimotoCorrection: M/M0 in a cubic periodic box, 1 - 2.837297 a/L + 4.19 (a/L)^3.
+    lateralPeriodicCorrection, lateralPeriodicRotationCorrection: the exact O(1/L^2) excess mobility
+        parallel to the walls of a slit channel that is periodic in x and y with a square period L >~ 1.5 H
+        (derived below), to be subtracted from a measured mobility.
+"""
+import numpy as np
+from scipy import integrate, optimize
+
+#: Hasimoto's (1959) coefficient of a/L for a sphere in a simple cubic periodic array.
+HASIMOTO_COEFFICIENT = 2.837297
+
+
+# --- spheres and spheroids in an unbounded fluid -------------------------------------------------------
+
+def stokesMobility(radius, viscosity):
+    """Translational mobility 1/(6 pi mu a) of a sphere (ps/Da); radius nm, viscosity Da/(nm ps)."""
+    return 1.0 / (6 * np.pi * viscosity * radius)
+
+
+def stokesRotationalMobility(radius, viscosity):
+    """Rotational mobility 1/(8 pi mu a^3) of a sphere (ps/(Da nm^2))."""
+    return 1.0 / (8 * np.pi * viscosity * radius ** 3)
+
+
+def stokesRadius(mobility, viscosity):
+    """The hydrodynamic radius 1/(6 pi mu M) (nm) of a translational mobility M (ps/Da)."""
+    return 1.0 / (6 * np.pi * viscosity * mobility)
+
+
+def rotationalRadius(mobility, viscosity):
+    """The hydrodynamic radius (8 pi mu M)^(-1/3) (nm) of a rotational mobility M (ps/(Da nm^2))."""
+    return (8 * np.pi * viscosity * mobility) ** (-1.0 / 3)
+
+
+def perrinMobility(a, p, viscosity):
+    """Eq. (60): M = ln((1 + sqrt(1 - p^2))/p) / (6 pi mu a sqrt(1 - p^2)) (ps/Da), p = c/a <= 1.
+
+    This is the orientation average (M_axial + 2 M_transverse)/3 of a prolate spheroid's translational
+    mobility tensor (what a freely rotating spheroid's diffusivity measures), not the mobility along any
+    one axis. p = 1 gives Stokes' 1/(6 pi mu a).
+    """
+    p = np.asarray(p, dtype=float)
+    if np.any(p <= 0) or np.any(p > 1):
+        raise ValueError('perrinMobility: the aspect ratio p = c/a must be in (0, 1], not %s' % (p,))
+    e2 = 1 - p ** 2
+    e = np.sqrt(e2)
+    # ln((1+e)/p)/e = artanh(e)/e; its series 1 + e^2/3 + e^4/5 keeps p -> 1 exact.
+    with np.errstate(divide='ignore', invalid='ignore'):
+        ratio = np.where(e > 1e-4, np.arctanh(np.minimum(e, 1 - 1e-16)) / np.where(e > 0, e, 1), 1 + e2 / 3 + e2 ** 2 / 5)
+    return ratio / (6 * np.pi * viscosity * a)
+
+
+def chwangWuRotationalMobility(a, b, viscosity):
+    """Eq. (61) as printed: M_rot = 1/(8 pi mu a b^2 C_M), C_M = 4 q^3 / (3 (2q - (1 - q^2) ln((1+q)/(1-q)))),
+    q = sqrt(1 - (b/a)^2) (ps/(Da nm^2)).
+
+    It is the rotational mobility of a prolate spheroid (semi-axes a > b = c) about its symmetry axis,
+    Kim & Karrila's X^C (spheroidMobilities' axialRotation); b = a gives 1/(8 pi mu a^3).
+    """
+    q = np.sqrt(1 - (np.asarray(b, dtype=float) / a) ** 2)
+    return 1.0 / (8 * np.pi * viscosity * a * b ** 2 * _chwangWuCM(q))
+
+
+def _chwangWuCM(q):
+    q = np.asarray(q, dtype=float)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        exact = 4 * q ** 3 / (3 * (2 * q - (1 - q ** 2) * np.log((1 + q) / (1 - q))))
+    # Series about the sphere (q -> 0), where the closed form cancels catastrophically: 1 - q^2/5 + ...
+    series = 1 / (1 + q ** 2 / 5 + 3 * q ** 4 / 35 + q ** 6 / 21)
+    return np.where(q > 2e-2, exact, series)
+
+
+def spheroidMobilities(a, c, viscosity):
+    """The four mobilities of a prolate spheroid (semi-axes a >= c = b), in closed form.
+
+    Returns a dict: 'axialTranslation', 'transverseTranslation' (ps/Da), 'axialRotation' (spin about the
+    symmetry axis), 'transverseRotation' (about an equatorial axis) (ps/(Da nm^2)). From Kim & Karrila's
+    Table 3.4 with e = sqrt(1 - c^2/a^2), L = ln((1+e)/(1-e)):
+        X^A = 8/3 e^3 / (-2e + (1+e^2) L),       Y^A = 16/3 e^3 / (2e + (3e^2 - 1) L),
+        X^C = 4/3 e^3 (1-e^2) / (2e - (1-e^2) L), Y^C = 4/3 e^3 (2-e^2) / (-2e + (1+e^2) L),
+    resistances 6 pi mu a X^A etc. and 8 pi mu a^3 X^C etc. (Taylor series near the sphere, e < 0.02).
+    """
+    if not 0 < c <= a:
+        raise ValueError('spheroidMobilities: need 0 < c <= a (a prolate spheroid), not a = %r, c = %r' % (a, c))
+    e = np.sqrt(1 - (c / a) ** 2)
+    if e < 2e-2:
+        # Taylor series of the mobility factors 1/X in e^2 (exact to O(e^8)), where the closed forms cancel.
+        e2 = e * e
+        factors = [1 + 2 / 5 * e2 + 9 / 35 * e2 ** 2 + 4 / 21 * e2 ** 3, 1 + 3 / 10 * e2 + 6 / 35 * e2 ** 2 + 5 / 42 * e2 ** 3,
+                   1 + 6 / 5 * e2 + 9 / 7 * e2 ** 2 + 4 / 3 * e2 ** 3, 1 + 9 / 10 * e2 + 99 / 140 * e2 ** 2 + 457 / 840 * e2 ** 3]
+        xa, ya, xc, yc = (1 / f for f in factors)
+    else:
+        L = np.log((1 + e) / (1 - e))
+        xa = 8 / 3 * e ** 3 / (-2 * e + (1 + e ** 2) * L)
+        ya = 16 / 3 * e ** 3 / (2 * e + (3 * e ** 2 - 1) * L)
+        xc = 4 / 3 * e ** 3 * (1 - e ** 2) / (2 * e - (1 - e ** 2) * L)
+        yc = 4 / 3 * e ** 3 * (2 - e ** 2) / (-2 * e + (1 + e ** 2) * L)
+    translation = 6 * np.pi * viscosity * a
+    rotation = 8 * np.pi * viscosity * a ** 3
+    return {'axialTranslation': 1 / (translation * xa), 'transverseTranslation': 1 / (translation * ya),
+            'axialRotation': 1 / (rotation * xc), 'transverseRotation': 1 / (rotation * yc)}
+
+
+def ellipsoidMobilities(semiAxes, viscosity):
+    """Translational and rotational mobilities along the body axes of any ellipsoid, by quadrature.
+
+    Jeffery (1922) / Perrin (1934): with Delta(s) = sqrt((a1^2+s)(a2^2+s)(a3^2+s)),
+    chi = int_0^inf ds/Delta, alpha_i = int_0^inf ds/((a_i^2+s) Delta): the drag along axis i is
+    16 pi mu / (chi + a_i^2 alpha_i), the torque about axis i 16 pi mu (a_j^2 + a_k^2) / (3 (a_j^2 alpha_j + a_k^2 alpha_k)).
+    Returns (translational (3,), rotational (3,)) mobilities.
+    """
+    axes = np.asarray(semiAxes, dtype=float)
+    squares = axes ** 2
+
+    def delta(s):
+        return np.sqrt(np.prod(squares + s))
+
+    # s = t^2 / (1 - t)^2 maps [0, 1) onto [0, inf) and tames the algebraic tails.
+    def quad(g):
+        def integrand(t):
+            s = (t / (1 - t)) ** 2
+            return g(s) * 2 * t / (1 - t) ** 3
+        return integrate.quad(integrand, 0, 1, epsabs=0, epsrel=1e-12, limit=200)[0]
+
+    chi = quad(lambda s: 1 / delta(s))
+    alpha = np.array([quad(lambda s, i=i: 1 / ((squares[i] + s) * delta(s))) for i in range(3)])
+    translation = (chi + squares * alpha) / (16 * np.pi * viscosity)
+    rotation = np.empty(3)
+    for i in range(3):
+        j, k = [n for n in range(3) if n != i]
+        rotation[i] = 3 * (squares[j] * alpha[j] + squares[k] * alpha[k]) / (16 * np.pi * viscosity * (squares[j] + squares[k]))
+    return translation, rotation
+
+
+def perrinAspectRatio(mobility, a, viscosity):
+    """The aspect ratio p in (0, 1] at which Perrin's Eq. (60) with semi-major axis a (nm) gives `mobility`
+    (the orientation-averaged translational mobility, ps/Da). Raises ValueError if no prolate spheroid of that
+    length has it (mobility below Stokes' 1/(6 pi mu a), or above Perrin's value at p = 1e-6)."""
+    target = float(mobility)
+    f = lambda p: perrinMobility(a, p, viscosity) - target
+    low, high = 1e-6, 1.0
+    if f(high) > 0 or f(low) < 0:
+        raise ValueError('perrinAspectRatio: no prolate spheroid with a = %g nm has the mobility %g ps/Da '
+                         '(Perrin spans %g to %g)' % (a, target, perrinMobility(a, high, viscosity), perrinMobility(a, low, viscosity)))
+    return optimize.brentq(f, low, high, xtol=1e-14, rtol=1e-12)
+
+
+def equivalentSpheroid(axialMobility, transverseMobility, viscosity):
+    """The prolate spheroid (a, p) with a measured body's axial and transverse translational mobilities (ps/Da).
+
+    The ratio M_axial / M_transverse (>= 1 for a prolate body) fixes p alone, then the size a follows. The
+    orientation average of the pair is Perrin's Eq. (60) at (a, p). Returns (a (nm), p).
+    """
+    ratio = axialMobility / transverseMobility
+
+    def anisotropy(p):
+        m = spheroidMobilities(1.0, p, 1.0)
+        return m['axialTranslation'] / m['transverseTranslation']
+
+    if not 1 < ratio < anisotropy(1e-4):
+        raise ValueError('equivalentSpheroid: the ratio M_axial/M_transverse = %g is not that of a prolate spheroid' % ratio)
+    p = optimize.brentq(lambda q: anisotropy(q) - ratio, 1e-4, 1 - 1e-12, xtol=1e-14, rtol=1e-12)
+    a = spheroidMobilities(1.0, p, viscosity)['axialTranslation'] / axialMobility
+    return a, p
+
+
+# --- walls ---------------------------------------------------------------------------------------------
+
+def faxenParallel(x, order=5):
+    """Single-wall parallel mobility over M0 for x = a/l: Faxen's 1 - 9/16 x + 1/8 x^3 - 45/256 x^4 - 1/16 x^5
+    (order 5) or its first order 1 - 9/16 x (order 1)."""
+    x = np.asarray(x, dtype=float)
+    if order == 1:
+        return 1 - 9 / 16 * x
+    if order != 5:
+        raise ValueError('faxenParallel: order 1 or 5, not %r' % (order,))
+    return 1 - 9 / 16 * x + x ** 3 / 8 - 45 / 256 * x ** 4 - x ** 5 / 16
+
+
+def perpendicularSeries(x, order=3):
+    """Single-wall perpendicular mobility over M0 for x = a/l: 1 - 9/8 x (order 1) or 1 - 9/8 x + 1/2 x^3
+    (order 3, the leading terms of Brenner's exact result)."""
+    x = np.asarray(x, dtype=float)
+    if order == 1:
+        return 1 - 9 / 8 * x
+    if order != 3:
+        raise ValueError('perpendicularSeries: order 1 or 3, not %r' % (order,))
+    return 1 - 9 / 8 * x + x ** 3 / 2
+
+
+def brennerPerpendicular(x, terms=200):
+    """Brenner's (1961) exact single-wall perpendicular mobility over M0 for x = a/l < 1:
+    1/lambda, lambda = 4/3 sinh(alpha) sum_{n>=1} n(n+1)/((2n-1)(2n+3))
+    [(2 sinh((2n+1) alpha) + (2n+1) sinh(2 alpha)) / (4 sinh^2((n+1/2) alpha) - (2n+1)^2 sinh^2(alpha)) - 1],
+    cosh(alpha) = l/a. Its expansion is 1 - 9/8 x + 1/2 x^3 - ..."""
+    x = np.atleast_1d(np.asarray(x, dtype=float))
+    if np.any(x <= 0) or np.any(x >= 1):
+        raise ValueError('brennerPerpendicular: need 0 < a/l < 1, not %s' % (x,))
+    alpha = np.arccosh(1 / x)[:, None]
+    n = np.arange(1, terms + 1)[None, :]
+    # Numerator and denominator divided by exp((2n+1) alpha), so that nothing overflows far from the wall
+    # (where the bracket tends to 0 and the sum converges).
+    decay = np.exp(-(2 * n + 1) * alpha)
+    numerator = 1 - decay ** 2 + (2 * n + 1) * np.sinh(2 * alpha) * decay
+    denominator = (1 - decay) ** 2 - (2 * n + 1) ** 2 * np.sinh(alpha) ** 2 * decay
+    bracket = numerator / denominator - 1
+    lam = 4 / 3 * np.sinh(alpha[:, 0]) * np.sum(n * (n + 1) / ((2 * n - 1) * (2 * n + 3)) * bracket, axis=1)
+    result = 1 / lam
+    return result if result.size > 1 else float(result[0])
+
+
+def faxenMidplaneParallel(x):
+    """A sphere midway between two walls moving parallel to them, over M0, x = a/l with l half the gap (Faxen):
+    1 - 1.004 x + 0.418 x^3 + 0.21 x^4 - 0.169 x^5 (Happel & Brenner, Eq. 7-4.39)."""
+    x = np.asarray(x, dtype=float)
+    return 1 - 1.004 * x + 0.418 * x ** 3 + 0.21 * x ** 4 - 0.169 * x ** 5
+
+
+def lsaMobility(M0, a, l, width, direction='parallel', singleWall='first-order'):
+    """Two-wall linear superposition approximation: M = M0 / (1/m(a/l) + 1/m(a/(L - l)) - 1).
+
+    M0:        the unbounded mobility (ps/Da), a: the sphere's radius (nm), l: its centre's distance to the
+               nearer wall (nm), width: the gap L between the walls (nm)
+    direction: 'parallel' or 'perpendicular' to the walls
+    singleWall: m, the single-wall mobility over M0: 'first-order' (1 - 9/16 x parallel, 1 - 9/8 x
+               perpendicular: the LSA of Eqs. 62-63 with the coefficients assigned correctly), or
+               'higher-order' (faxenParallel's 5th order, Brenner's exact series perpendicular)
+    """
+    forms = {('parallel', 'first-order'): lambda x: faxenParallel(x, order=1),
+             ('parallel', 'higher-order'): faxenParallel,
+             ('perpendicular', 'first-order'): lambda x: perpendicularSeries(x, order=1),
+             ('perpendicular', 'higher-order'): brennerPerpendicular}
+    if (direction, singleWall) not in forms:
+        raise ValueError('lsaMobility: direction parallel/perpendicular and singleWall first-order/higher-order, '
+                         'not %r, %r' % (direction, singleWall))
+    m = forms[(direction, singleWall)]
+    l = np.asarray(l, dtype=float)
+    return M0 / (1 / m(a / l) + 1 / m(a / (width - l)) - 1)
+
+
+# --- periodic boxes ------------------------------------------------------------------------------------
+
+def hasimotoCorrection(a, L):
+    """M/M0 of a sphere of radius a in a cubic periodic box of side L (Hasimoto 1959):
+    1 - 2.837297 a/L + 4.19 (a/L)^3."""
+    x = np.asarray(a, dtype=float) / L
+    return 1 - HASIMOTO_COEFFICIENT * x + 4.19 * x ** 3
+
+
+def lateralPeriodicCorrection(height, width, period, viscosity, radius=0.0):
+    """The excess translational mobility (ps/Da) parallel to the walls of a slit channel (walls z = 0 and
+    z = width = H) periodic in x and y with the same period L, over the unbounded-in-x,y slit:
+
+        Delta M = 3 <z (H - z)>^2 / (2 mu H^3 L^2),  <z (H - z)> = z0 (H - z0) - a^2/3,
+
+    z0 = height, a = radius (the mean over a sphere's surface, which is uniform in z; 0 for a point force).
+    Subtract it from a measured mobility. Exact up to terms exp(-4.2 L/H) (so for L >~ 1.5 H); the
+    perpendicular mobility has no such term (it converges exponentially in L/H).
+
+    Derivation: in the horizontal Fourier series the slit's response u(k, z) to a horizontal point force is
+    smooth in k except at k = 0, where it has the direction-dependent limit A k_y^2/k^2 + B k_x^2/k^2 (force
+    along x): A = G(z0, z0) the shear response, B = A minus the flux-matched Poiseuille back-flow
+    (incompressibility). The periodic sum differs from the integral (the unbounded slit) by its k = 0 term,
+    the pressure-free mean flow A, minus the mean (A + B)/2 of the limit, all over L^2:
+    (A - B)/(2 L^2) = (flux of the load) x (unit-flux Poiseuille profile at z0) / (2 L^2); with flux
+    z0 (H - z0)/(2 mu) and profile 6 z0 (H - z0)/H^3 this is the formula. (The blob checks in
+    tests/python/test_hydrodynamics.py confirm it to 1e-4.)
+    """
+    z0, H = float(height), float(width)
+    mean = z0 * (H - z0) - radius ** 2 / 3
+    return 3 * mean ** 2 / (2 * viscosity * H ** 3 * period ** 2)
+
+
+def lateralPeriodicRotationCorrection(height, width, period, viscosity):
+    """The excess rotational mobility (ps/(Da nm^2)) about an axis parallel to the walls, from the same k = 0
+    mean flow as lateralPeriodicCorrection: a torque is a force couple, whose flux is (H - 2 z0)/(2 mu) per
+    unit torque, and the angular velocity samples -1/2 the Poiseuille profile's slope, 3 (H - 2 z0)/H^3:
+
+        Delta M_rot = 3 (H - 2 z0)^2 / (4 mu H^3 L^2)  (zero at mid-channel; about an axis normal to the
+        walls there is no such term).
+    """
+    z0, H = float(height), float(width)
+    return 3 * (H - 2 * z0) ** 2 / (4 * viscosity * H ** 3 * period ** 2)
+
+
+def extrapolateInverseSize(sizes, values, powers=(1, 3)):
+    """Least-squares fit values = v_inf + sum_k c_k / size^k over the given powers; returns (v_inf, coefficients,
+    rms residual). The finite-size corrections of a sphere in a box of size L at fixed shape go as a/L
+    (the Oseen tensor's 1/r) and (a/L)^3 (the image flows' gradients); a rotation starts at (a/L)^3."""
+    sizes = np.asarray(sizes, dtype=float)
+    values = np.asarray(values, dtype=float)
+    design = np.column_stack([np.ones_like(sizes)] + [sizes ** -float(k) for k in powers])
+    if len(sizes) < design.shape[1]:
+        raise ValueError('extrapolateInverseSize: %d sizes for %d parameters' % (len(sizes), design.shape[1]))
+    coefficients, *_ = np.linalg.lstsq(design, values, rcond=None)
+    residual = values - design @ coefficients
+    return float(coefficients[0]), coefficients[1:], float(np.sqrt(np.mean(residual ** 2)))

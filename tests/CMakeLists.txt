@@ -1,5 +1,6 @@
 add_subdirectory(core)
 add_subdirectory(reference)
+add_subdirectory(cpu)
 add_subdirectory(serialization)
 # The Python tests run under CTest as well, with the package from this build tree.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)

@@ -11,11 +11,11 @@ import os as _os
 
 import openmm as _mm
 
-# The kernel plugin lives in a directory of its own; OpenMM's default plugins (CPU) are loaded by
-# `import openmm` first, so the plugin can register its kernels on every platform.
+# The kernel plugins (Reference, CPU) live in a directory of their own; OpenMM's default plugins (the CPU
+# platform) are loaded by `import openmm` first, so the plugins can register their kernels on every platform.
 _pluginDirectory = _os.path.join(_os.path.dirname(__file__), 'plugins')
 _loaded = _mm.Platform.loadPluginsFromDirectory(_pluginDirectory)
-if not any('OpenMMSELMReference' in name for name in _loaded):
+if not all(any(lib in name for name in _loaded) for lib in ('OpenMMSELMReference', 'OpenMMSELMCPU')):
     _failures = _mm.Platform.getPluginLoadFailures()
     raise ImportError('openmmselm: could not load its kernel plugin from %s: %s' % (_pluginDirectory, list(_failures)))
 

@@ -7,7 +7,8 @@ reduced model of a prolate ellipsoid: three beads on a line, neighbours linked b
 two ends by a long bond.
 
 The builders add particles and HarmonicBondForce bonds to an OpenMM System and return the new particle
-indices with the initial positions, which the caller sets in the Context. Units are OpenMM's: nm, ps,
+indices with the initial positions, which the caller sets in the Context. channelSystem and waterIntegrator
+make the matching channel (a System with the integrator's box) and a water SELMChannelIntegrator. Units are OpenMM's: nm, ps,
 Da, kJ/mol (1 kJ/mol/nm^2 = 1 Da/ps^2).
 
 The default parameters are Tables 1 and 2 in the *water reading* of shared/paper/NOTES.md: the tables'
@@ -269,3 +270,21 @@ def _rotation(orientation):
     if not (np.allclose(rotation.T @ rotation, np.eye(3), atol=1e-9) and np.linalg.det(rotation) > 0):
         raise ValueError('orientation must be a rotation matrix (orthogonal, determinant +1)')
     return rotation
+
+
+def channelSystem(gridSize, gridSpacing=1.0):
+    """An empty System whose periodic box is the channel of a SELMChannelIntegrator on `gridSize` cells of
+    `gridSpacing` nm: Nx h by Ny h by Nz h (walls at z = 0 and z = Nz h)."""
+    nx, ny, nz = (float(n) * gridSpacing for n in gridSize)
+    system = mm.System()
+    system.setDefaultPeriodicBoxVectors(mm.Vec3(nx, 0, 0), mm.Vec3(0, ny, 0), mm.Vec3(0, 0, nz))
+    return system
+
+
+def waterIntegrator(gridSize, stepSize, drag, temperature=298.15, gridSpacing=1.0):
+    """A SELMChannelIntegrator for water (the water reading of Tables 1-2: rho = mu = 602.2 in Da/nm^3 and
+    Da/(nm ps)) on `gridSize` cells of `gridSpacing` nm, with the given step (ps), drag (Da/ps) and
+    temperature (K); default schemes."""
+    from . import SELMChannelIntegrator
+    return SELMChannelIntegrator(stepSize, temperature, tuple(int(n) for n in gridSize), gridSpacing,
+                                 WATER_DENSITY, WATER_VISCOSITY, drag)

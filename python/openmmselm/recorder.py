@@ -26,6 +26,7 @@ Arrays of a chunk:
 import glob
 import json
 import os
+import time
 
 import numpy as np
 import openmm.unit as unit
@@ -98,6 +99,8 @@ class TrajectoryRecorder:
         integrator = simulation.integrator
         if not self._metaWritten:
             self._writeMeta(simulation)
+            self._clock = (time.time(), step)
+        self._lastStep, self._lastTime = step, time.time()
         if self.interval and step % self.interval == 0:
             self._frames['steps'].append(step)
             self._frames['times'].append(state.getTime().value_in_unit(unit.picosecond))
@@ -147,9 +150,13 @@ class TrajectoryRecorder:
             meta['gridSize'] = list(integrator.getGridSize())
             meta['gridSpacing'] = integrator.getGridSpacing().value_in_unit(unit.nanometer)
         meta.update(self.metadata)
-        with open(self.prefix + '_meta.json', 'w') as f:
-            json.dump(meta, f, indent=1)
+        self.metadata = meta
+        self._dumpMeta()
         self._metaWritten = True
+
+    def _dumpMeta(self):
+        with open(self.prefix + '_meta.json', 'w') as f:
+            json.dump(self.metadata, f, indent=1)
 
     def flush(self):
         """Write what is held as the next chunk file (frames without their lag partner yet are kept)."""
@@ -173,7 +180,13 @@ class TrajectoryRecorder:
             self._frames[key] = values
 
     def close(self):
-        """Write the last chunk; lagged frames whose partner never came are dropped with their frame."""
+        """Write the last chunk (lagged frames whose partner never came are dropped with their frame) and add
+        the wall-clock time per step between the first and the last record to PREFIX_meta.json
+        ('secondsPerStep', 'timedSteps')."""
+        if self._metaWritten and self._lastStep > self._clock[1]:
+            steps = self._lastStep - self._clock[1]
+            self.metadata.update(timedSteps=steps, secondsPerStep=(self._lastTime - self._clock[0]) / steps)
+            self._dumpMeta()
         if self.lag:
             complete = len(self._frames['lag_steps'])
             for key in ('steps', 'times', 'positions', 'velocities'):

@@ -10,6 +10,7 @@
 #include <vector>
 
 extern "C" void registerSELMReferenceKernelFactories();
+extern "C" void registerSELMCpuKernelFactories();
 
 namespace SELM {
 namespace Test {
@@ -20,6 +21,7 @@ inline void loadPlugins() {
     if (!loaded) {
         OpenMM::Platform::loadPluginsFromDirectory(OpenMM::Platform::getDefaultPluginsDirectory());
         registerSELMReferenceKernelFactories();
+        registerSELMCpuKernelFactories();
         loaded = true;
     }
 }

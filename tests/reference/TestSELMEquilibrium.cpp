@@ -65,7 +65,7 @@ TEST_P(TrappedParticles, SampleGibbsBoltzmannWithStrongDrag) {
     context.setVelocitiesToTemperature(temperature, 3);
     integrator->step(200);
     BatchMean position, velocity;
-    const int steps = 5000;
+    const int steps = 6000;
     for (int s = 0; s < steps; s++) {
         integrator->step(1);
         const OpenMM::State state = context.getState(OpenMM::State::Positions | OpenMM::State::Velocities | OpenMM::State::Energy);

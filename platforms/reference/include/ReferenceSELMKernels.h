@@ -14,7 +14,9 @@ namespace SELM {
  */
 class ReferenceIntegrateSELMChannelStepKernel : public IntegrateSELMChannelStepKernel {
 public:
-    ReferenceIntegrateSELMChannelStepKernel(std::string name, const OpenMM::Platform& platform) : IntegrateSELMChannelStepKernel(name, platform) {}
+    /** execution: serial with deterministic FFTW plans for the Reference platform; platform kernels pass their own. */
+    ReferenceIntegrateSELMChannelStepKernel(std::string name, const OpenMM::Platform& platform, const Execution& execution = Execution())
+        : IntegrateSELMChannelStepKernel(name, platform), execution(execution) {}
     void initialize(const OpenMM::System& system, const SELMChannelIntegrator& integrator) override;
     void execute(OpenMM::ContextImpl& context, const SELMChannelIntegrator& integrator) override;
     double computeKineticEnergy(OpenMM::ContextImpl& context, const SELMChannelIntegrator& integrator) override;
@@ -28,6 +30,7 @@ public:
     void loadCheckpoint(OpenMM::ContextImpl& context, std::istream& stream) override;
 
 private:
+    Execution execution;
     std::unique_ptr<ChannelDynamics> dynamics;  // mutable state behind const queries (the probe reuses its scratch)
     int numParticles = 0;
 };

@@ -20,11 +20,11 @@ public:
 extern "C" OPENMM_EXPORT void registerPlatforms() {}
 
 /**
- * Registers the Reference kernel on every platform derived from the Reference platform (the CPU platform
- * is one), one factory object per platform. Loaded plugins are registered in load order, so the default
- * plugins (CPU) must be loaded first.
+ * Registers the Reference kernel on every platform derived from the Reference platform that has no SELM
+ * kernel yet, one factory object per platform. The CPU plugin replaces it on the CPU platform whatever the
+ * order of registration. OpenMM's own plugins (CPU) must be loaded first.
  */
-extern "C" OPENMM_EXPORT void registerKernelFactories() {
+extern "C" OPENMM_EXPORT void registerSELMReferenceKernelFactories() {
     for (int i = 0; i < OpenMM::Platform::getNumPlatforms(); i++) {
         OpenMM::Platform& platform = OpenMM::Platform::getPlatform(i);
         if (dynamic_cast<OpenMM::ReferencePlatform*>(&platform) != nullptr && !platform.supportsKernels({IntegrateSELMChannelStepKernel::Name()}))
@@ -32,4 +32,6 @@ extern "C" OPENMM_EXPORT void registerKernelFactories() {
     }
 }
 
-extern "C" OPENMM_EXPORT void registerSELMReferenceKernelFactories() { registerKernelFactories(); }
+// The entry point OpenMM's plugin loader looks up in each library; the work is done under a unique name, as
+// several SELM plugins linked into one program would otherwise resolve to one registerKernelFactories.
+extern "C" OPENMM_EXPORT void registerKernelFactories() { registerSELMReferenceKernelFactories(); }

@@ -1,0 +1,23 @@
+#ifndef CPU_SELM_KERNELS_H_
+#define CPU_SELM_KERNELS_H_
+
+#include "ReferenceSELMKernels.h"
+
+namespace SELM {
+
+/**
+ * The CPU platform's step: the same numerics core as the Reference kernel, run on the CPU platform's number of
+ * threads (its Threads property) with FFTW plans chosen by measurement (FFTW_MEASURE) and FFTW's own threads.
+ * Results agree with the Reference kernel to round-off (the random numbers are the same: counter-based); runs
+ * with the same seed, number of threads and FFTW wisdom are bit-identical.
+ */
+class CpuIntegrateSELMChannelStepKernel : public ReferenceIntegrateSELMChannelStepKernel {
+public:
+    CpuIntegrateSELMChannelStepKernel(std::string name, const OpenMM::Platform& platform, int threads);
+    /** The CPU platform's Threads property for this context (OpenMM's default: all cores, or OPENMM_CPU_THREADS). */
+    static int platformThreads(const OpenMM::Platform& platform, OpenMM::ContextImpl& context);
+};
+
+} // namespace SELM
+
+#endif

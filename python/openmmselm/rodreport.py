@@ -1,0 +1,462 @@
+"""From recorded rod runs to Figs. 12-16 of Section 5.5 and one HTML report page.
+
+    python3 -m openmmselm.rodreport --output report \\
+        --run dilute-selm-driven=runs/dilute_selm_driven --run dilute-langevin-driven=runs/dilute_langevin_driven \\
+        --run dense-selm-equilibrium=runs/dense_selm_eq ...
+
+A run is a recording of openmmselm.recorder (python3 -m openmmselm.run ... --record PREFIX), named by a label
+DENSITY-INTEGRATOR-MODE: DENSITY is any word (dilute, dense, ...), INTEGRATOR 'selm' or 'langevin', MODE
+'driven' (the field on: Fig. 12) or 'equilibrium' (fieldForce=0: Figs. 13-16). The scene (trimer indices,
+channel) comes from scene.json next to the run's system.xml (rods.writeSceneXml), or from the System itself.
+
+What each figure uses
+    Fig. 12  driven runs: Vx(z) of beads and of trimer centres from displacements over one frame interval
+             (analysis.velocity_profile_from_trajectory), SELM against Langevin; Poiseuille fit a z(Lz - z) + s
+             over the bins the beads reach (bins with under 5% of the median count are left out of the fit:
+             the wall WCA keeps bead centres about 1 nm off the walls), flatness test at 4 sigma; the mean
+             drift against M0 F (what every Langevin bead has exactly).
+    Fig. 13  equilibrium runs: centre-of-mass density across the channel; the distribution of the angle
+             between the axes of all pairs of rods, per frame, pooled, against (1/2) sin(theta) (the paper's
+             (pi/2) sin(theta) for theta/pi), with the standard error of independent isotropic rods: the
+             pair-angle indicators of independent isotropic rods are pairwise uncorrelated even when pairs
+             share a rod, so a bin's count over all n(n-1)/2 pairs of one frame has the binomial variance
+             N p (1 - p); pooling correlated frames can only lower it, so it bounds the error of the pooled
+             histogram (pairAngleZScores).
+    Fig. 14  equilibrium runs: MSD along x and z of trimer centres and the mean-squared angle of their axes,
+             fits over the long-time window [max lag / 4, max lag], linearity check at 4 sigma.
+    Fig. 15  equilibrium SELM runs: C(tau)/C(0) of the slab-averaged fluid u_x in each cell layer; C(0)
+             against the equipartition value kT / (rho h^3 Nx Ny) (the mode of zero horizontal wave number of
+             each layer carries kT/2; for the paper's 60 x 30 slab it is 2.29e-6 nm^2/ps^2, the 2.29 nm^2/ns^2
+             of Figs. 15-16 in the water reading); integrated correlation time per layer.
+    Fig. 16  equilibrium runs with lagged frames: Phi_xx(z; z0) of the displacements of pairs of distinct rods
+             over tau = 5 steps, divided by C(0) tau^2 (what two rods carried by the same slab-averaged fluid
+             velocity would give).
+"""
+import argparse
+import dataclasses
+import os
+from typing import NamedTuple
+
+import numpy as np
+import openmm as mm
+import openmm.unit as unit
+
+from . import analysis as A
+from .recorder import loadTrajectory
+from .report import ReportSection, build_report
+
+__all__ = ['RodRun', 'loadRun', 'parseLabel', 'trimmedProfile', 'velocityProfileAnalysis', 'structureAnalysis',
+           'pairAngleZScores', 'diffusionAnalysis', 'fluidAutocorrelationAnalysis', 'displacementCorrelationAnalysis',
+           'slabEquipartitionVariance', 'buildRodReport', 'main']
+
+KT_PER_KELVIN = unit.MOLAR_GAS_CONSTANT_R.value_in_unit(unit.kilojoule_per_mole / unit.kelvin)
+
+
+class RodRun(NamedTuple):
+    """A recorded run with its scene.
+
+    label: DENSITY-INTEGRATOR-MODE; density, integrator ('selm' or 'langevin'), mode ('driven' or 'equilibrium')
+    trajectory: the recorder's arrays (recorder.Trajectory, .meta its metadata)
+    scene: the scene.json dict (rods.readSceneMetadata) or what the System gives
+    trimers: (n, 3) bead indices; channel: (Lx, Ly, Lz) nm; stepSize: ps
+    """
+    label: str
+    density: str
+    integrator: str
+    mode: str
+    trajectory: dict
+    scene: dict
+    trimers: np.ndarray
+    channel: tuple
+    stepSize: float
+
+    @property
+    def times(self):
+        return self.trajectory['times']
+
+    @property
+    def positions(self):
+        return self.trajectory['positions']
+
+    @property
+    def centres(self):
+        return A.trimer_centres(self.positions, self.trimers)
+
+    @property
+    def axes(self):
+        return A.trimer_axes(self.positions, self.trimers)
+
+    @property
+    def Lz(self):
+        return self.channel[2]
+
+    @property
+    def title(self):
+        return '%s %s (%s)' % (self.density, 'SELM' if self.integrator == 'selm' else 'Langevin', self.mode)
+
+
+def parseLabel(label):
+    """'dense-selm-equilibrium' -> ('dense', 'selm', 'equilibrium'); ValueError for anything else."""
+    parts = label.split('-')
+    if len(parts) != 3 or parts[1] not in ('selm', 'langevin') or parts[2] not in ('driven', 'equilibrium'):
+        raise ValueError("run label %r must be DENSITY-{selm,langevin}-{driven,equilibrium}" % label)
+    return tuple(parts)
+
+
+def loadRun(label, prefix, scene=None):
+    """Load a recording into a RodRun. scene: a scene directory or scene.json; default the scene.json beside
+    the system.xml named in the recording's metadata, else the trimers and channel read from that System."""
+    from . import rods
+    density, integrator, mode = parseLabel(label)
+    trajectory = loadTrajectory(prefix)
+    meta = trajectory.meta
+    if scene is None and 'system' in meta:
+        candidate = os.path.join(os.path.dirname(meta['system']), 'scene.json')
+        scene = candidate if os.path.exists(candidate) else None
+    if scene is not None:
+        sceneMeta = rods.readSceneMetadata(scene)
+        trimers, channel = sceneMeta['trimers'], tuple(sceneMeta['channelSize'])
+    else:
+        with open(meta['system']) as f:
+            system = mm.XmlSerializer.deserialize(f.read())
+        trimers = rods.trimersFromSystem(system)
+        box = system.getDefaultPeriodicBoxVectors()
+        channel = (box[0][0].value_in_unit(unit.nanometer), box[1][1].value_in_unit(unit.nanometer),
+                   rods.channelHeightFromSystem(system))
+        sceneMeta = {'trimers': trimers, 'channelSize': list(channel)}
+    return RodRun(label, density, integrator, mode, trajectory, sceneMeta, trimers, channel, float(meta['stepSize']))
+
+
+# ----------------------------------------------------------------------------------------------
+# Fig. 12
+# ----------------------------------------------------------------------------------------------
+
+def trimmedProfile(profile, minFraction=0.05):
+    """The profile with the error of bins holding under minFraction of the median bin count set to NaN, so that
+    fits skip the nearly empty layers next to the walls (their few samples make batch-means errors meaningless)."""
+    sem = profile.sem.copy()
+    filled = profile.count[profile.count > 0]
+    threshold = minFraction * (np.median(filled) if len(filled) else 0)
+    sem[profile.count < max(threshold, 1)] = np.nan
+    return dataclasses.replace(profile, sem=sem)
+
+
+def velocityProfileAnalysis(run, nbins=None, lag=1, n_blocks=10, n_sigma=4.0):
+    """Fig. 12 for one driven run: {'beads': (profile, fit, flatness), 'centres': (...), 'meanDrift': (v, sem)}.
+
+    nbins: default one bin per nm of channel. Velocities are displacements over `lag` frames divided by the
+    time, attributed to the z where the interval starts. meanDrift is the mean x velocity of all beads with
+    its batch-means error (nm/ps)."""
+    nbins = int(round(run.Lz)) if nbins is None else nbins
+    result = {}
+    for name, positions in (('beads', run.positions), ('centres', run.centres)):
+        profile = A.velocity_profile_from_trajectory(positions, run.times, run.Lz, nbins, lag, n_blocks)
+        fit = A.fit_poiseuille(trimmedProfile(profile))
+        result[name] = (profile, fit, A.flatness_test(fit, n_sigma))
+    _, vx = A.x_velocities(run.positions, run.times, lag)
+    blocks = np.array_split(vx.mean(axis=1), n_blocks)
+    means = np.array([b.mean() for b in blocks])
+    result['meanDrift'] = (float(vx.mean()), float(np.std(means, ddof=1) / np.sqrt(n_blocks)))
+    return result
+
+
+# ----------------------------------------------------------------------------------------------
+# Fig. 13
+# ----------------------------------------------------------------------------------------------
+
+def pairAngleZScores(axes, nbins=9, frame_stride=1):
+    """Pair-angle counts over all pairs of rods, averaged over frames, against (1/2) sin(theta).
+
+    Returns (edges, mean counts per frame, expected counts, z-scores): z = (count - N p) / sqrt(N p (1 - p))
+    with N = n(n-1)/2 pairs of one frame and p the bin's isotropic probability, the exact standard error of
+    one frame of independent isotropic rods (an upper bound for the average of correlated frames)."""
+    a = np.asarray(axes, dtype=float)[::frame_stride]
+    n = a.shape[1]
+    pairs = n * (n - 1) // 2
+    edges = np.linspace(0.0, np.pi, nbins + 1)
+    p = 0.5 * (np.cos(edges[:-1]) - np.cos(edges[1:]))
+    counts = np.mean([np.histogram(A.pair_angles(frame), edges)[0] for frame in a], axis=0)
+    return edges, counts, pairs * p, (counts - pairs * p) / np.sqrt(pairs * p * (1 - p))
+
+
+def structureAnalysis(run, nbins_density=None, nbins_angle=18, frame_stride=1):
+    """Fig. 13 for one equilibrium run: {'density': Histogram, 'angles': Histogram (all pairs, batch-means
+    errors), 'zscores': pairAngleZScores(..., 9 bins), 'isotropy': analysis.isotropy_test or None}."""
+    nbins_density = 2 * int(round(run.Lz)) if nbins_density is None else nbins_density
+    axes = run.axes
+    result = {'density': A.centre_of_mass_density(run.centres[:, :, 2], run.Lz, nbins_density),
+              'angles': A.pair_angle_distribution(axes, nbins_angle, frame_stride=frame_stride),
+              'zscores': pairAngleZScores(axes, 9, frame_stride)}
+    try:
+        # Disjoint pairs of frames a rotational correlation time apart; the stride is a guess at 1/(2 D_r)
+        # of about 5000 ps, so short runs give one or two frames and often too few pairs.
+        stride = max(1, int(5000.0 / (run.times[1] - run.times[0])))
+        result['isotropy'] = A.isotropy_test(axes, nbins=6, frame_stride=stride)
+    except ValueError:
+        result['isotropy'] = None
+    return result
+
+
+# ----------------------------------------------------------------------------------------------
+# Fig. 14
+# ----------------------------------------------------------------------------------------------
+
+def diffusionAnalysis(run, n_lags=30, n_sigma=4.0):
+    """Fig. 14 for one run: {'msd_x' | 'msd_z' | 'msa': (LagCurve, SlopeFit, LinearityCheck)} over lags up to
+    a quarter of the run, and 'D_x', 'D_z' (nm^2/ps), 'D_r' (1/ps) as (value, error). A driven run's drift is
+    removed (analysis.translational_msd remove_drift)."""
+    lags = A.log_spaced_lags(len(run.times), n_lags)
+    centres, drift = run.centres, run.mode == 'driven'
+    result = {}
+    for key, curve in (('msd_x', A.translational_msd(centres, run.times, lags, 0, remove_drift=drift)),
+                       ('msd_z', A.translational_msd(centres, run.times, lags, 2, remove_drift=drift)),
+                       ('msa', A.angular_msd(run.axes, run.times, lags))):
+        fit = A.fit_linear_growth(curve)
+        result[key] = (curve, fit, A.linearity_check(curve, fit, n_sigma))
+    result['D_x'] = A.diffusion_coefficient(result['msd_x'][1])
+    result['D_z'] = A.diffusion_coefficient(result['msd_z'][1])
+    result['D_r'] = A.rotational_diffusion_coefficient(result['msa'][1])
+    return result
+
+
+# ----------------------------------------------------------------------------------------------
+# Fig. 15
+# ----------------------------------------------------------------------------------------------
+
+def slabEquipartitionVariance(run):
+    """kT / (rho h^3 Nx Ny) (nm^2/ps^2): the equilibrium variance of a layer's x-y averaged fluid velocity."""
+    p = run.scene['parameters']
+    nx, ny, _ = p['gridSize']
+    kT = KT_PER_KELVIN * p['trimer']['temperature']
+    return kT / (p['fluidDensity'] * p['gridSpacing'] ** 3 * nx * ny)
+
+
+def fluidAutocorrelationAnalysis(run, max_lag_time=None, n_blocks=10):
+    """Fig. 15 for an equilibrium SELM run with fluid records: {'acf': Autocorrelation of the layer averages of
+    u_x, 'acf_y': the same for u_y, 'tau': integrated correlation times (ps) per layer, 'equipartition':
+    kT/(rho h^3 Nx Ny)}. max_lag_time (ps): default a fifth of a time block."""
+    tr = run.trajectory
+    times = tr['fluid_times']
+    dt = times[1] - times[0]
+    block = len(times) // n_blocks
+    max_lag = max(1, min(block - 1, int(round(max_lag_time / dt)) if max_lag_time else block // 5))
+    z = (np.arange(tr['fluid_ux'].shape[1]) + 0.5) * run.scene['parameters']['gridSpacing']
+    acf = A.velocity_autocorrelation(tr['fluid_ux'], times, z, max_lag, n_blocks)
+    acf_y = A.velocity_autocorrelation(tr['fluid_uy'], times, z, max_lag, n_blocks)
+    return {'acf': acf, 'acf_y': acf_y, 'tau': A.correlation_time(acf), 'equipartition': slabEquipartitionVariance(run)}
+
+
+# ----------------------------------------------------------------------------------------------
+# Fig. 16
+# ----------------------------------------------------------------------------------------------
+
+def displacementCorrelationAnalysis(run, lagSteps=5, n_slabs=None, n_blocks=10):
+    """Fig. 16: analysis.displacement_correlation of trimer-centre displacements over lagSteps steps.
+
+    Uses the lagged partner frames (recorded lagSteps after each frame) when the recording has them, else
+    frames a whole number of intervals apart. With partners the frames and partners are interleaved into one
+    trajectory A0, B0, A1, B1, ... on a uniform time axis of step tau, and origins are taken every second frame,
+    so each displacement is exactly B_i - A_i (the times enter only as the lag time tau)."""
+    n_slabs = max(2, int(round(run.Lz / 2))) if n_slabs is None else n_slabs
+    tr, meta = run.trajectory, run.trajectory.meta
+    tau = lagSteps * run.stepSize
+    if 'lag_positions' in tr and meta.get('lag') == lagSteps:
+        start = run.centres
+        end = A.trimer_centres(tr['lag_positions'], run.trimers)
+        frames = np.empty((2 * len(start),) + start.shape[1:])
+        frames[0::2], frames[1::2] = start, end
+        return A.displacement_correlation(frames, np.arange(len(frames)) * tau, run.Lz, n_slabs, 1, n_blocks,
+                                          origin_stride=2)
+    interval = meta['interval']
+    if lagSteps % interval:
+        raise ValueError('displacementCorrelationAnalysis: the run has neither lagged frames of %d steps nor a frame '
+                         'interval (%d) dividing it' % (lagSteps, interval))
+    return A.displacement_correlation(run.centres, run.times, run.Lz, n_slabs, lagSteps // interval, n_blocks)
+
+
+# ----------------------------------------------------------------------------------------------
+# The report
+# ----------------------------------------------------------------------------------------------
+
+def _pm(value_error):
+    return (float(value_error[0]), float(value_error[1]))
+
+
+def _speedNote(runs):
+    notes = []
+    for run in runs:
+        meta = run.trajectory.meta
+        if 'secondsPerStep' in meta:
+            notes.append('%s: %.2f ms/step over %d recorded steps (%d particles, %s).' % (
+                run.label, 1e3 * meta['secondsPerStep'], meta['timedSteps'], meta['numParticles'], meta['integrator']))
+    return notes
+
+
+def buildRodReport(runs, output, title='Collective drift-diffusion of rods (Sec. 5.5)', intro=''):
+    """Analyse RodRuns (or {label: prefix}) into output/: fig12_*.png ... fig16_*.png, CSV tables and
+    report.html. Returns (path of report.html, {figure: {run label: key numbers}})."""
+    if isinstance(runs, dict):
+        runs = [loadRun(label, prefix) for label, prefix in runs.items()]
+    os.makedirs(output, exist_ok=True)
+    out = lambda name: os.path.join(output, name)  # noqa: E731
+    sections, numbers = [], {}
+    driven = [r for r in runs if r.mode == 'driven']
+    equilibrium = [r for r in runs if r.mode == 'equilibrium']
+
+    # Fig. 12
+    fig12 = {}
+    for density in sorted({r.density for r in driven}):
+        group = sorted([r for r in driven if r.density == density], key=lambda r: r.integrator)
+        results = {r.label: velocityProfileAnalysis(r) for r in group}
+        images, csvs = [], []
+        for which in ('beads', 'centres'):
+            path = A.plot_velocity_profile(out('fig12_%s_%s.png' % (density, which)),
+                                           [results[r.label][which][0] for r in group],
+                                           [results[r.label][which][1] for r in group],
+                                           ['%s: %s' % (r.title, which) for r in group])
+            images.append(path)
+            for r in group:
+                csvs.append(A.save_csv(out('fig12_%s_%s.csv' % (r.label, which)), results[r.label][which][0]))
+        for r in group:
+            res = results[r.label]
+            row = {'bead a (1/(nm ps))': _pm((res['beads'][1].a, res['beads'][1].a_err)),
+                   'bead a/err': res['beads'][2].z_score, 'bead flat (4 sigma)': res['beads'][2].is_flat,
+                   'bead slip s (nm/ps)': _pm((res['beads'][1].s, res['beads'][1].s_err)),
+                   'bead slip/centre': res['beads'][1].summary()['slip_fraction'],
+                   'centre a/err': res['centres'][2].z_score,
+                   'mean drift (nm/ps)': _pm(res['meanDrift']),
+                   'M0 F (nm/ps)': r.scene.get('beadMobility', np.nan) * r.scene['parameters']['fieldForce']
+                   if 'parameters' in r.scene else np.nan,
+                   'Vx0 beads (nm/ps)': res['beads'][0].vx0}
+            fig12[r.label] = row
+        sections.append(ReportSection(
+            'Fig. 12: velocity across the channel, %s' % density, images=images, numbers={k: v for k, v in fig12.items()
+                                                                                     if k.startswith(density + '-')},
+            caption='Vx(z)/Vx0 of beads and of trimer centres under the driving field, Langevin (no hydrodynamics) '
+                    'against SELM, with the fit a z (Lz - z) + s over the bins the beads reach. Langevin: every bead '
+                    'drifts at M0 F whatever its z, a flat profile. SELM: the beads push the fluid, which flows as '
+                    'a Poiseuille profile between the no-slip walls; s is the slip at the walls.', csv_files=csvs[:1]))
+    numbers['fig12'] = fig12
+
+    # Fig. 13
+    fig13 = {}
+    for r in equilibrium:
+        res = structureAnalysis(r)
+        edges, counts, expected, z = res['zscores']
+        images = [A.plot_com_density(out('fig13_%s_density.png' % r.label), res['density'], r.title),
+                  A.plot_pair_angle_distribution(out('fig13_%s_angles.png' % r.label), res['angles'], res['isotropy'],
+                                                 r.title)]
+        csvs = [A.save_csv(out('fig13_%s_density.csv' % r.label), res['density']),
+                A.save_csv(out('fig13_%s_angles.csv' % r.label), res['angles'])]
+        row = {'rods': len(r.trimers), 'frames': len(r.times), 'pair-angle max |z| (9 bins)': float(np.max(np.abs(z))),
+               'pair-angle sum z^2 (9 bins)': float(np.sum(z ** 2)),
+               'COM density at centre / uniform': float(res['density'].density[len(res['density'].density) // 2]
+                                                        * r.Lz)}
+        if res['isotropy'] is not None:
+            row.update({'isotropy chi2/dof': '%.1f/%d' % (res['isotropy'].chi2, res['isotropy'].dof),
+                        'isotropy p': res['isotropy'].p_value})
+        fig13[r.label] = row
+        sections.append(ReportSection('Fig. 13: centre-of-mass density and pair angles, %s' % r.title, images=images,
+                                      numbers={r.label: row}, csv_files=csvs[1:],
+                                      caption='Left: density of rod centres across the channel (uniform 1/Lz dashed). '
+                                              'Right: density of the angle between the axes of pairs of rods against '
+                                              '(1/2) sin(theta) (isotropic rods). z: per-bin deviation in units of the '
+                                              'standard error of independent isotropic rods (see rodreport).'))
+    numbers['fig13'] = fig13
+
+    # Fig. 14
+    fig14, panels, fits = {}, {'MSD x (drift removed if driven)': {}, 'MSD z': {}, 'MSA': {}}, {}
+    for r in equilibrium:
+        res = diffusionAnalysis(r)
+        for panel, key in zip(panels, ('msd_x', 'msd_z', 'msa')):
+            panels[panel][r.title] = res[key][0]
+            fits.setdefault(panel, {})[r.title] = res[key][1]
+            A.save_csv(out('fig14_%s_%s.csv' % (r.label, key)), res[key][0])
+        fig14[r.label] = {'D_x (nm^2/ps)': _pm(res['D_x']), 'D_z (nm^2/ps)': _pm(res['D_z']),
+                          'D_r (1/ps)': _pm(res['D_r']), 'MSD x linear': res['msd_x'][2].is_linear,
+                          'MSD z linear': res['msd_z'][2].is_linear, 'MSA linear': res['msa'][2].is_linear,
+                          'fit window (ps)': '%.3g-%.3g' % (res['msd_x'][1].t_min, res['msd_x'][1].t_max)}
+        if r.integrator == 'langevin' and 'langevinFriction' in r.scene:
+            p = r.scene['parameters']
+            fig14[r.label]['kT/(3 m gamma) (nm^2/ps)'] = KT_PER_KELVIN * p['trimer']['temperature'] / (
+                3 * p['trimer']['beadMass'] * r.scene['langevinFriction'])
+    if equilibrium:
+        sections.append(ReportSection('Fig. 14: MSD along x and z, mean-squared angle', numbers=fig14,
+                                      images=[A.plot_msd(out('fig14_msd.png'), panels, fits)],
+                                      caption='Translational MSD of trimer centres along the channel (x) and across '
+                                              'it (z), and the mean-squared angle of the rod axes; lines: linear fits '
+                                              'over the long-time window. D = slope/2, D_r = slope/4.'))
+    numbers['fig14'] = fig14
+
+    # Fig. 15
+    fig15 = {}
+    for r in [r for r in equilibrium if 'fluid_ux' in r.trajectory]:
+        res = fluidAutocorrelationAnalysis(r)
+        acf = res['acf']
+        nz = len(acf.z)
+        slabs = sorted({0, nz // 4, nz // 2 - 1})
+        image = A.plot_velocity_autocorrelation(out('fig15_%s.png' % r.label), acf, slabs, r.title)
+        csv = A.save_csv(out('fig15_%s.csv' % r.label), acf)
+        row = {'kT/(rho h^3 Nx Ny) (nm^2/ps^2)': res['equipartition'],
+               'C(0) mean over layers': float(acf.c0.mean()),
+               'C(0) wall layer': _pm((acf.c0[0], acf.c0_sem[0])), 'C(0) centre layer': _pm((acf.c0[nz // 2], acf.c0_sem[nz // 2])),
+               'tau_c wall layer (ps)': float(res['tau'][0]), 'tau_c centre layer (ps)': float(res['tau'][nz // 2])}
+        fig15[r.label] = row
+        sections.append(ReportSection('Fig. 15: fluid velocity autocorrelation across the channel, %s' % r.title,
+                                      images=[image], numbers={r.label: row},
+                                      caption='C(tau)/C(0) of the x-y average of u_x in cell layers near the wall, at '
+                                              'a quarter and at the centre. The centre decorrelates more slowly: there '
+                                              'shear acts against other fluid, at the wall against the no-slip wall.'))
+    numbers['fig15'] = fig15
+
+    # Fig. 16
+    fig16 = {}
+    for r in equilibrium:
+        try:
+            dc = displacementCorrelationAnalysis(r)
+        except ValueError:
+            continue
+        ns = len(dc.z)
+        scale = slabEquipartitionVariance(r) * dc.lag_time ** 2 if 'parameters' in r.scene else 1.0
+        image = A.plot_displacement_correlation(out('fig16_%s.png' % r.label), dc, sorted({0, ns // 2}), scale, r.title)
+        A.save_csv(out('fig16_%s.csv' % r.label), dc)
+        fig16[r.label] = {'tau (ps)': dc.lag_time, 'scale C0 tau^2 (nm^2)': scale,
+                          'Phi_xx(centre, centre)/scale': _pm((dc.xx[ns // 2, ns // 2] / scale, dc.sem[ns // 2, ns // 2, 0, 0] / scale)),
+                          'Phi_xx(wall, wall)/scale': _pm((dc.xx[0, 0] / scale, dc.sem[0, 0, 0, 0] / scale)),
+                          'Phi_xx(wall, centre)/scale': _pm((dc.xx[0, ns // 2] / scale, dc.sem[0, ns // 2, 0, 0] / scale))}
+    if fig16:
+        sections.append(ReportSection('Fig. 16: displacement correlation of distinct rods across the channel',
+                                      images=[os.path.join(output, 'fig16_%s.png' % k) for k in fig16], numbers=fig16,
+                                      caption='e1^T Phi(z; z0) e1 for rods starting in the wall slab and the centre slab, '
+                                              'tau = 5 steps, divided by C(0) tau^2. Without hydrodynamics (Langevin) '
+                                              'distinct rods move independently and Phi is zero within its error.'))
+    numbers['fig16'] = fig16
+
+    notes = _speedNote(runs)
+    if notes:
+        sections.append(ReportSection('Run times', notes=notes))
+    return build_report(out('report.html'), sections, title, intro), numbers
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description='Figs. 12-16 of Sec. 5.5 and report.html from recorded rod runs.')
+    parser.add_argument('--run', action='append', required=True, metavar='LABEL=PREFIX',
+                        help='DENSITY-{selm,langevin}-{driven,equilibrium}=recording prefix (repeatable)')
+    parser.add_argument('--output', default='rod_report')
+    args = parser.parse_args(argv)
+    runs = {}
+    for item in args.run:
+        label, sep, prefix = item.partition('=')
+        if not sep:
+            raise SystemExit('--run needs LABEL=PREFIX, not %r' % item)
+        runs[label] = prefix
+    path, numbers = buildRodReport(runs, args.output)
+    for figure, rows in numbers.items():
+        for label, row in rows.items():
+            print(figure, label, '; '.join('%s: %s' % (k, v) for k, v in row.items()))
+    print('wrote', path)
+    return path, numbers
+
+
+if __name__ == '__main__':
+    main()

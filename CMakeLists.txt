@@ -18,7 +18,7 @@ endif()
 
 option(SELM_BUILD_TESTS "Build the C++ tests" ON)
 option(SELM_BUILD_PYTHON "Build the Python module openmmselm" ON)
-option(SELM_BUILD_BENCHMARKS "Build the C++ benchmarks" OFF)
+option(SELM_BUILD_BENCHMARKS "Build the C++ benchmarks (bench/, not run by CI)" ON)
 
 # OpenMM ships no CMake config on Debian: wrap it in an imported target.
 find_path(OPENMM_INCLUDE_DIR OpenMM.h REQUIRED)

@@ -3,9 +3,11 @@
 
 %include "std_string.i"
 %include "std_vector.i"
+%include "std_map.i"
 namespace std {
 %template(vectori) vector<int>;
 %template(vectord) vector<double>;
+%template(mapsd) map<string, double>;
 }
 
 %import "openmm_stub.i"
@@ -104,6 +106,9 @@ _drag = _unit.dalton / _unit.picosecond
 %pythonappend SELM::SELMChannelIntegrator::getDrag %{
     val = _unit.Quantity(val, _drag)
 %}
+%pythonappend SELM::SELMChannelIntegrator::getStepProfile %{
+    val = dict(val)
+%}
 %pythonappend SELM::SELMChannelIntegrator::getFluidKineticEnergy %{
     val = _unit.Quantity(val, _unit.kilojoule_per_mole)
 %}
@@ -143,6 +148,7 @@ public:
     double getFluidKineticEnergy() const;
     long long getFluidDegreesOfFreedom() const;
     int getLastExchangeIterations() const;
+    std::map<std::string, double> getStepProfile() const;
 };
 
 }

@@ -42,6 +42,9 @@ void ChannelDynamics::buildSchemes() {
     forcing_ = ThermalForcing::create(params_.thermalForcing, transforms_);
     fluidNormals_.resize(forcing_->numNormals());
     const PeskinKernel kernel(params_.kernel);
+    for (const auto* c : {coupling_.get(), couplingPlus_.get(), couplingMinus_.get()})
+        if (c != nullptr)
+            retiredCouplingSeconds_ += c->seconds();
     coupling_ = std::make_unique<KernelCoupling>(grid_, kernel, parallel_);
     couplingPlus_ = std::make_unique<KernelCoupling>(grid_, kernel, parallel_);
     couplingMinus_ = std::make_unique<KernelCoupling>(grid_, kernel, parallel_);
@@ -81,21 +84,30 @@ void ChannelDynamics::checkStabilityLimits() const {
         }
     }
     if (p.exchangeScheme == ExchangeSchemeType::Explicit && !coupled_.empty()) {
-        // Configuration-independent part: the lightest particle alone, well inside the channel.
+        // Configuration-independent part. By interlacing, lambda_max(W) of any configuration is at least that of
+        // the 3 x 3 block of any one particle, which is at least the smallest single-particle value over the
+        // positions in a cell mid-channel (it only grows near the walls): if even that is past the limit, every
+        // configuration is, and the scheme is refused now.
         double maxInverseMass = 0.0;
         for (double im : inverseMass_)
             maxInverseMass = std::max(maxInverseMass, im);
+        double lambda = 1e300;
         KernelCoupling single(grid_, PeskinKernel(p.kernel));
-        single.locate({Vec3(0.37 * grid_.h, 0.61 * grid_.h, 0.5 * grid_.lengthZ() + 0.13 * grid_.h)});
         SlipResponse response(single, const_cast<PressureProjection&>(projection_), p.fluidDensity);
-        const double lambda = response.largestEigenvalue({maxInverseMass});
+        for (double a : {0.0, 0.25, 0.5})
+            for (double b : {0.0, 0.25, 0.5})
+                for (double c : {0.0, 0.25, 0.5}) {
+                    single.locate({Vec3((2 + a) * grid_.h, (2 + b) * grid_.h, (std::floor(0.5 * grid_.nz) + c) * grid_.h)});
+                    lambda = std::min(lambda, response.largestEigenvalue({maxInverseMass}));
+                }
         const double number = p.drag * p.timeStep * lambda;
         if (number >= 2.0) {
             std::ostringstream m;
-            m << "SELMChannelIntegrator: exchange scheme 'explicit' is unstable at this drag and step: drag*dt*lambda_max(W) = " << number
-              << " for a single particle of the smallest mass must be < 2 (W = 1/m + Gamma P Gamma^T/(rho h^3); here stepSize < "
-              << 2.0 / (p.drag * lambda) << " ps, i.e. drag*dt/m < " << 2.0 / (lambda / maxInverseMass)
-              << "). Use the exchange scheme 'midpoint' (the default) or 'backward-euler', which are stable for any drag.";
+            m << "SELMChannelIntegrator: exchange scheme 'explicit' is unstable at this drag and step for any configuration: "
+              << "drag*dt*lambda_max(W) >= " << number << " must be < 2 (W = 1/m + Gamma P Gamma^T/(rho h^3), here for one particle "
+              << "of the smallest mass; stepSize must be < " << 2.0 / (p.drag * lambda) << " ps, i.e. drag*dt/m < " << 2.0 / (lambda / maxInverseMass)
+              << ", and less where kernels overlap). Use the exchange scheme 'midpoint' (the default) or 'backward-euler', which are stable "
+              << "for any drag.";
             throw OpenMMException(m.str());
         }
     }
@@ -150,7 +162,15 @@ void ChannelDynamics::checkFinite(const std::vector<Vec3>& positions, const std:
     }
 }
 
+StepProfile ChannelDynamics::profile() const {
+    StepProfile p = profile_;
+    p.coupling = retiredCouplingSeconds_ + coupling_->seconds() + couplingPlus_->seconds() + couplingMinus_->seconds();
+    return p;
+}
+
 void ChannelDynamics::step(std::vector<Vec3>& positions, std::vector<Vec3>& velocities, const std::vector<Vec3>& forces) {
+    const Stopwatch watch(profile_.total);
+    profile_.steps++;
     for (int i : coupled_)
         for (int c = 0; c < 3; c++)
             if (!std::isfinite(positions[i][c]) || !std::isfinite(velocities[i][c]))
@@ -167,6 +187,7 @@ void ChannelDynamics::step(std::vector<Vec3>& positions, std::vector<Vec3>& velo
 }
 
 void ChannelDynamics::fillNormals(std::uint32_t stream, std::vector<double>& out) {
+    const Stopwatch watch(profile_.noise);
     // Counter-based: each thread fills its own range, and the numbers do not depend on the thread count.
     parallel_.forRange(out.size(), [&](std::size_t begin, std::size_t end, int) {
         random_.fillNormals(stepCount_, stream, begin, end - begin, out.data() + begin);
@@ -214,8 +235,14 @@ void ChannelDynamics::stepInertial(std::vector<Vec3>& positions, std::vector<Vec
         }
     }
     const ForcingRequest* forcing = requestThermalForcing(FluidForcing);
-    exchange_->apply(inverseMass_, coupledVelocities_, fluid_, noise);
-    fluidScheme_->advance(fluid_, forcing);
+    {
+        const Stopwatch exchangeWatch(profile_.exchange);
+        exchange_->apply(inverseMass_, coupledVelocities_, fluid_, noise);
+    }
+    {
+        const Stopwatch fluidWatch(profile_.fluid);
+        fluidScheme_->advance(fluid_, forcing);
+    }
     // A to the end of the step.
     for (std::size_t p = 0; p < n; p++) {
         const int i = coupled_[p];

@@ -1,5 +1,7 @@
 #include "selm/ChannelTransforms.h"
 #include <fftw3.h>
+#include <algorithm>
+#include <chrono>
 #include <mutex>
 #include <openmm/OpenMMException.h>
 
@@ -65,23 +67,66 @@ int ChannelTransforms::slot(int columnLength) const { return columnLength == gri
 SpectralArray ChannelTransforms::makeSpectrum(int columnLength) const { return SpectralArray(grid_.numModes() * columnLength); }
 
 void ChannelTransforms::forwardXY(int columnLength, const double* in, Complex* out) const {
+    counts_[slot(columnLength) == 0 ? ForwardXY : ForwardXYw]++;
     fftw_execute_dft_r2c(asPlan(r2c_[slot(columnLength)]), const_cast<double*>(in), asFftw(out));
 }
 
 void ChannelTransforms::inverseXY(int columnLength, Complex* in, double* out) const {
+    counts_[slot(columnLength) == 0 ? InverseXY : InverseXYw]++;
     fftw_execute_dft_c2r(asPlan(c2r_[slot(columnLength)]), asFftw(in), out);
 }
 
-void ChannelTransforms::cosineForwardZ(double* cells) const { fftw_execute_r2r(asPlan(dct2_), cells, cells); }
-void ChannelTransforms::cosineInverseZ(double* cells) const { fftw_execute_r2r(asPlan(dct3_), cells, cells); }
+void ChannelTransforms::cosineForwardZ(double* cells) const {
+    counts_[CosineForward]++;
+    fftw_execute_r2r(asPlan(dct2_), cells, cells);
+}
+
+void ChannelTransforms::cosineInverseZ(double* cells) const {
+    counts_[CosineInverse]++;
+    fftw_execute_r2r(asPlan(dct3_), cells, cells);
+}
 
 void ChannelTransforms::sineSynthesisZ(int component, double* data) const {
+    counts_[component == 2 ? SineI : SineIII]++;
     fftw_execute_r2r(asPlan(component == 2 ? dst1_ : dst3_), data, data);
 }
 
 void ChannelTransforms::sineSynthesisZModes(int component, Complex* spectrum) const {
+    counts_[component == 2 ? SineIModes : SineIIIModes]++;
     double* data = reinterpret_cast<double*>(spectrum);
     fftw_execute_r2r(asPlan(component == 2 ? dst1Modes_ : dst3Modes_), data, data);
+}
+
+std::array<double, ChannelTransforms::NumKinds> ChannelTransforms::timePerExecution(int repeats) const {
+    const ChannelGrid& g = grid_;
+    GridArray real(g.numCells());
+    SpectralArray spectrum(g.numModes() * g.nz);
+    std::array<double, NumKinds> seconds{};
+    const Counts saved = counts_;
+    for (int kind = 0; kind < NumKinds; kind++) {
+        double best = 1e300;
+        for (int r = 0; r < repeats; r++) {
+            std::fill(real.begin(), real.end(), 0.0);
+            std::fill(spectrum.begin(), spectrum.end(), Complex());
+            const auto start = std::chrono::steady_clock::now();
+            switch (kind) {
+            case ForwardXY: forwardXY(g.nz, real.data(), spectrum.data()); break;
+            case ForwardXYw: forwardXY(g.nz - 1, real.data(), spectrum.data()); break;
+            case InverseXY: inverseXY(g.nz, spectrum.data(), real.data()); break;
+            case InverseXYw: inverseXY(g.nz - 1, spectrum.data(), real.data()); break;
+            case CosineForward: cosineForwardZ(real.data()); break;
+            case CosineInverse: cosineInverseZ(real.data()); break;
+            case SineIII: sineSynthesisZ(0, real.data()); break;
+            case SineI: sineSynthesisZ(2, real.data()); break;
+            case SineIIIModes: sineSynthesisZModes(0, spectrum.data()); break;
+            case SineIModes: sineSynthesisZModes(2, spectrum.data()); break;
+            }
+            best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+        }
+        seconds[kind] = best;
+    }
+    counts_ = saved;
+    return seconds;
 }
 
 } // namespace SELM

@@ -1,4 +1,5 @@
 #include "selm/KernelCoupling.h"
+#include "selm/StepProfile.h"
 #include <cmath>
 
 namespace SELM {
@@ -43,6 +44,7 @@ void KernelCoupling::locateAxis(double coordinate, int n, bool periodic, int len
 }
 
 void KernelCoupling::locate(const std::vector<Vec3>& positions) {
+    const Stopwatch watch(seconds_);
     const ChannelGrid& g = grid_;
     stencils_.resize(positions.size());
     parallel_.forRange(positions.size(), [&](std::size_t begin, std::size_t end, int) {
@@ -72,6 +74,7 @@ void KernelCoupling::locate(const std::vector<Vec3>& positions) {
 }
 
 void KernelCoupling::interpolate(const FaceField& u, std::vector<Vec3>& out) const {
+    const Stopwatch watch(seconds_);
     const ChannelGrid& g = grid_;
     out.resize(stencils_.size());
     parallel_.forRange(stencils_.size(), [&](std::size_t begin, std::size_t end, int) {
@@ -123,6 +126,7 @@ void KernelCoupling::spreadParticle(std::size_t p, const Vec3& force, FaceField&
 }
 
 void KernelCoupling::spread(const std::vector<Vec3>& force, FaceField& f) const {
+    const Stopwatch watch(seconds_);
     if (parallel_.numThreads() == 1 || numSlabs_ < 2) {
         for (std::size_t p = 0; p < stencils_.size(); p++)
             spreadParticle(p, force[p], f);

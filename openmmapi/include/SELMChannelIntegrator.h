@@ -3,6 +3,7 @@
 
 #include "openmm/Integrator.h"
 #include "openmm/Kernel.h"
+#include <map>
 #include <string>
 #include <vector>
 
@@ -97,6 +98,14 @@ public:
     /** Conjugate-gradient iterations of the last implicit exchange (0 for the explicit one). */
     int getLastExchangeIterations() const;
     /**
+     * Where the time of the steps so far went, in seconds per step: "forces" (OpenMM's forces), "step" (the rest
+     * of the step), and inside it "noise" (random numbers), "exchange" (the drag exchange), "fluid" (the fluid step
+     * with its thermal forcing), "coupling" (kernel weights, interpolation and spreading, within the former);
+     * "transforms" is the lower bound: the FFTW transforms one step executed, timed alone with the same plans;
+     * "steps" is the number of steps profiled.
+     */
+    std::map<std::string, double> getStepProfile() const;
+    /**
      * For every particle, the velocity its position moved with over the last step, (X^{n+1} - X^n)/dt (nm/ps),
      * computed without the cancellation of differencing positions. The State's velocities are the ones after the
      * drag exchange; at steady state under a force it is this average, not those, that equals the grand mobility
@@ -128,6 +137,7 @@ private:
     std::vector<int> gridSize;
     std::string fluidScheme, exchangeScheme, kernelName, thermalForcing;
     int randomNumberSeed;
+    double forceSeconds = 0.0;
     OpenMM::Kernel kernel;
 };
 

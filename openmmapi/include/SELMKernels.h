@@ -5,6 +5,7 @@
 #include "openmm/KernelImpl.h"
 #include "openmm/System.h"
 #include <iosfwd>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,8 @@ public:
     virtual void setFluidVelocity(const std::vector<double>& u, const std::vector<double>& v, const std::vector<double>& w) = 0;
     virtual double computeFluidKineticEnergy() const = 0;
     virtual int getLastExchangeIterations() const = 0;
+    /** Seconds per step by phase, and the summed time of the step's FFTW transforms (see SELMChannelIntegrator). */
+    virtual std::map<std::string, double> getStepProfile() const = 0;
     /** (X^{n+1} - X^n)/dt of the last step for every particle. */
     virtual void getStepAveragedVelocities(std::vector<OpenMM::Vec3>& velocities) const = 0;
     /** The steady velocities for the given forces at the current positions (see SELMChannelIntegrator). */

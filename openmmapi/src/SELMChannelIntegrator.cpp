@@ -4,6 +4,7 @@
 #include "openmm/OpenMMException.h"
 #include "openmm/internal/ContextImpl.h"
 #include "selm/ChannelParameters.h"
+#include "selm/StepProfile.h"
 
 using namespace SELM;
 using OpenMM::ContextImpl;
@@ -89,6 +90,7 @@ void SELMChannelIntegrator::setExchangeTolerance(double tolerance) {
 void SELMChannelIntegrator::initialize(ContextImpl& contextRef) {
     if (owner != nullptr && &contextRef.getOwner() != owner)
         throw OpenMMException("This Integrator is already bound to a context");
+    forceSeconds = 0.0;
     context = &contextRef;
     owner = &contextRef.getOwner();
     kernel = context->getPlatform().createKernel(IntegrateSELMChannelStepKernel::Name(), contextRef);
@@ -112,7 +114,10 @@ void SELMChannelIntegrator::step(int steps) {
     requireContext("step");
     for (int i = 0; i < steps; ++i) {
         context->updateContextState();
-        context->calcForcesAndEnergy(true, false, getIntegrationForceGroups());
+        {
+            const Stopwatch watch(forceSeconds);
+            context->calcForcesAndEnergy(true, false, getIntegrationForceGroups());
+        }
         kernel.getAs<IntegrateSELMChannelStepKernel>().execute(*context, *this);
     }
 }
@@ -139,6 +144,13 @@ long long SELMChannelIntegrator::getFluidDegreesOfFreedom() const {
 int SELMChannelIntegrator::getLastExchangeIterations() const {
     requireContext("getLastExchangeIterations");
     return kernel.getAs<const IntegrateSELMChannelStepKernel>().getLastExchangeIterations();
+}
+
+std::map<std::string, double> SELMChannelIntegrator::getStepProfile() const {
+    requireContext("getStepProfile");
+    std::map<std::string, double> profile = kernel.getAs<const IntegrateSELMChannelStepKernel>().getStepProfile();
+    profile["forces"] = profile["steps"] > 0 ? forceSeconds / profile["steps"] : 0.0;
+    return profile;
 }
 
 void SELMChannelIntegrator::getStepAveragedVelocities(std::vector<OpenMM::Vec3>& velocities) const {

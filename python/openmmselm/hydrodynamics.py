@@ -29,7 +29,7 @@ Walls (x = a/l, l the distance of the centre from the wall)
 Periodic boxes
     hasimotoCorrection: M/M0 in a cubic periodic box, 1 - 2.837297 a/L + 4.19 (a/L)^3.
     lateralPeriodicCorrection, lateralPeriodicRotationCorrection: the exact O(1/L^2) excess mobility
-        parallel to the walls of a slit channel that is periodic in x and y with a square period L >~ 1.5 H
+        parallel to the walls of a slit channel that is periodic in x and y with a square period L >~ 2 H
         (derived below), to be subtracted from a measured mobility.
 """
 import numpy as np
@@ -283,8 +283,10 @@ def lateralPeriodicCorrection(height, width, period, viscosity, radius=0.0):
         Delta M = 3 <z (H - z)>^2 / (2 mu H^3 L^2),  <z (H - z)> = z0 (H - z0) - a^2/3,
 
     z0 = height, a = radius (the mean over a sphere's surface, which is uniform in z; 0 for a point force).
-    Subtract it from a measured mobility. Exact up to terms exp(-4.2 L/H) (so for L >~ 1.5 H); the
-    perpendicular mobility has no such term (it converges exponentially in L/H).
+    Subtract it from a measured mobility. Exact up to the images' exponentially screened shear modes,
+    ~ (6 pi a/H) exp(-pi L/H) relative (1e-2 at L = 1.5 H, 2e-3 at 2 H, 4e-6 at 4 H, the paper's 120/30); the
+    perpendicular mobility has no 1/L^2 term (it converges like exp(-pi L/H)). At a fixed aspect L/H the
+    screened remainder scales with a/H like the walls' own corrections, so an extrapolation in 1/H removes it.
 
     Derivation: in the horizontal Fourier series the slit's response u(k, z) to a horizontal point force is
     smooth in k except at k = 0, where it has the direction-dependent limit A k_y^2/k^2 + B k_x^2/k^2 (force

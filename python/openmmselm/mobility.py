@@ -265,10 +265,28 @@ class SteadyProbe:
         self.setPositions(positions)
         self.calls = 0
 
+    @classmethod
+    def ofContext(cls, context, integrator):
+        """A probe that answers for a running Context and its SELMChannelIntegrator at the current positions
+        (read at every use), without copying them: the probe does not change the simulation's state."""
+        probe = cls.__new__(cls)
+        probe.context, probe.integrator = context, integrator
+        probe.numParticles = context.getSystem().getNumParticles()
+        probe.calls = 0
+        probe._live = True
+        return probe
+
+    @property
+    def positions(self):
+        if getattr(self, '_live', False):
+            return self.context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(unit.nanometer)
+        return self._positions
+
     def setPositions(self, positions):
         """Move the particles (nm); the probe answers for the new configuration."""
-        self.positions = _positionArray(positions)
-        self.context.setPositions(self.positions)
+        self._positions = _positionArray(positions)
+        self._live = False
+        self.context.setPositions(self._positions)
 
     def velocities(self, forces):
         """Steady velocities (nm/ps), shape (n, 3), for forces (kJ/mol/nm), shape (n, 3), on all particles."""
@@ -333,7 +351,8 @@ def rigidBodyResponse(probe, bodies, loads, tolerance=1e-8, maxIterations=5000):
     nodes = np.concatenate(bodies)
     apply = probe.nodeOperator(nodes)
     bases = [rigidBasis(probe.positions[b]) for b in bodies]
-    grams = [np.linalg.inv(k.T @ k) for k in bases]
+    # pinv: the rigid motions of collinear nodes (a trimer) or of one node are fewer than 6.
+    grams = [np.linalg.pinv(k.T @ k) for k in bases]
     slices = np.cumsum([0] + [3 * len(b) for b in bodies])
 
     def rigidPart(flat):
@@ -349,6 +368,10 @@ def rigidBodyResponse(probe, bodies, loads, tolerance=1e-8, maxIterations=5000):
 
     # The smallest node forces with the given totals: f0 = K (K^T K)^-1 (F, T).
     forces = expand([g @ load for g, load in zip(grams, loads)])
+    exerted = np.array([k.T @ forces[s:e] for k, s, e in zip(bases, slices[:-1], slices[1:])])
+    if not np.allclose(exerted, loads, rtol=1e-9, atol=1e-12 * np.abs(loads).max()):
+        raise ValueError('rigidBodyResponse: the nodes cannot exert the loads %s (a torque about the axis of '
+                         'collinear nodes, or any torque on one node)' % (loads,))
     velocities = apply(forces)
     residual = -project(velocities)
     direction = residual.copy()
@@ -471,3 +494,89 @@ def batchMean(samples, batches=20):
     if np.ndim(value) == 0:
         return Estimate(float(value), float(error), batches)
     return Estimate(value, error, batches)
+
+
+# --- the unbounded-fluid mobility of a body, from channels of growing size -------------------------------
+
+class UnboundedMobility(NamedTuple):
+    """The result of unboundedRigidMobility.
+
+    mobility:  (6, 6) the extrapolated unbounded-fluid rigid-body mobility (NaN where not computed), about the
+               nodes' centroid, ordered (F, T) -> (U, Omega)
+    heights:   channel widths H (nm) used; the periods were aspect * H
+    measured:  (len(heights), 6, 6) the channel mobilities at mid-channel
+    corrected: the same after subtracting the exact lateral-periodic excess (hydrodynamics.lateralPeriodicCorrection)
+               from the wall-parallel translations; only the walls remain, and they go as 1/H
+    residual:  (6, 6) rms residual of each fit relative to the extrapolated value (0 when the fit is exact)
+    powers:    the inverse powers of H fitted, for translation and for rotation
+    iterations: conjugate-gradient iterations of every column, per height
+    seconds:   wall-clock time
+    """
+    mobility: np.ndarray
+    heights: tuple
+    measured: np.ndarray
+    corrected: np.ndarray
+    residual: np.ndarray
+    powers: dict
+    iterations: list
+    seconds: float
+
+
+def unboundedRigidMobility(addBody, drag, heights=(24, 32, 40, 48, 64), aspect=1.5, columns=(0, 1, 2, 3, 4, 5),
+                           translationPowers=(1, 3, 4), rotationPowers=(3, 5), gridSpacing=1.0, platform=None,
+                           tolerance=1e-8):
+    """A body's unbounded-fluid rigid mobility, extrapolated from slit channels of growing size at fixed shape.
+
+    addBody(system, center) adds the body's nodes to `system` around `center` (nm) and returns their indices and
+    positions (an models.Shell works: return it). For each H in heights the body sits at the centre of a channel
+    of width H (walls z = 0, H) and square period L = aspect H (an integer number of cells), and the
+    probe gives its 6x6 rigid mobility (columns: the loads computed). Finite size is removed in two steps:
+    (1) the periodic images' exact excess mobility parallel to the walls, 3 <z(H - z)>^2 / (2 mu H^3 L^2),
+        is subtracted (the perpendicular and rotational ones are zero at mid-channel), <> over the nodes;
+        what it leaves (the images' screened shear modes, ~ exp(-pi L/H)) scales like a/H at fixed L/H;
+    (2) what remains is the two walls', a series in a/H: fitted as M(H) = M_inf + sum_k c_k / H^k with
+        translationPowers (no 1/H^2 term for a body at the centre of a symmetric slit: Faxen's mid-plane series
+        is 1 - 1.004 x + 0.418 x^3 + ..., x = 2a/H) and rotationPowers (rotlet images start at 1/H^3).
+    drag: the integrator's per-node drag (Da/ps); water, default schemes, h = gridSpacing.
+    Returns an UnboundedMobility.
+    """
+    import time
+    from .hydrodynamics import extrapolateInverseSize, lateralPeriodicCorrection
+    from .models import WATER_VISCOSITY, channelSystem, waterIntegrator
+    start = time.time()
+    heights = tuple(int(h) for h in heights)
+    measured = np.full((len(heights), 6, 6), np.nan)
+    corrected = measured.copy()
+    iterations = []
+    for n, cellsZ in enumerate(heights):
+        cellsXY = int(round(aspect * cellsZ))
+        system = channelSystem((cellsXY, cellsXY, cellsZ), gridSpacing)
+        H, L = cellsZ * gridSpacing, cellsXY * gridSpacing
+        body = addBody(system, (L / 2, L / 2, H / 2))
+        indices, positions = body[0], body[1]
+        all_positions = np.zeros((system.getNumParticles(), 3))
+        all_positions[np.asarray(indices)] = positions
+        probe = SteadyProbe(system, all_positions, waterIntegrator((cellsXY, cellsXY, cellsZ), 0.01, drag, 0,
+                                                                   gridSpacing), platform)
+        mobility, its = rigidBodyMobility(probe, [indices], columns, tolerance)
+        measured[n] = mobility
+        corrected[n] = mobility
+        secondMoment = np.mean((np.asarray(positions)[:, 2] - H / 2) ** 2)
+        excess = lateralPeriodicCorrection(H / 2, H, L, WATER_VISCOSITY, radius=np.sqrt(3 * secondMoment))
+        for axis in (0, 1):
+            corrected[n, axis, axis] -= excess
+        iterations.append(its)
+        del probe
+    extrapolated = np.full((6, 6), np.nan)
+    residual = np.full((6, 6), np.nan)
+    for i in range(6):
+        for j in columns:
+            powers = translationPowers if max(i, j) < 3 else rotationPowers
+            if min(i, j) < 3 <= max(i, j):
+                powers = translationPowers      # couplings: zero at mid-channel by symmetry; fit anyway
+            value, _, rms = extrapolateInverseSize([h * gridSpacing for h in heights], corrected[:, i, j], powers)
+            extrapolated[i, j] = value
+            residual[i, j] = rms / abs(value) if value != 0 else np.inf
+    return UnboundedMobility(extrapolated, heights, measured, corrected, residual,
+                             {'translation': tuple(translationPowers), 'rotation': tuple(rotationPowers)},
+                             iterations, time.time() - start)

@@ -47,7 +47,7 @@ from .report import ReportSection, build_report
 
 __all__ = ['RodRun', 'loadRun', 'parseLabel', 'trimmedProfile', 'velocityProfileAnalysis', 'structureAnalysis',
            'pairAngleZScores', 'diffusionAnalysis', 'fluidAutocorrelationAnalysis', 'displacementCorrelationAnalysis',
-           'slabEquipartitionVariance', 'buildRodReport', 'main']
+           'slabEquipartitionVariance', 'drivingForce', 'wallShearForce', 'buildRodReport', 'main']
 
 KT_PER_KELVIN = unit.MOLAR_GAS_CONSTANT_R.value_in_unit(unit.kilojoule_per_mole / unit.kelvin)
 
@@ -132,32 +132,65 @@ def loadRun(label, prefix, scene=None):
 # ----------------------------------------------------------------------------------------------
 
 def trimmedProfile(profile, minFraction=0.05):
-    """The profile with the error of bins holding under minFraction of the median bin count set to NaN, so that
-    fits skip the nearly empty layers next to the walls (their few samples make batch-means errors meaningless)."""
-    sem = profile.sem.copy()
+    """The profile without the bins holding under minFraction of the median bin count (their vx and sem set to
+    NaN, vx0 taken over the rest): the wall WCA keeps bead centres about 1 nm off the walls, and the few samples
+    that reach the outermost layers give neither a mean nor a batch-means error worth fitting or plotting."""
     filled = profile.count[profile.count > 0]
-    threshold = minFraction * (np.median(filled) if len(filled) else 0)
-    sem[profile.count < max(threshold, 1)] = np.nan
-    return dataclasses.replace(profile, sem=sem)
+    threshold = max(minFraction * (np.median(filled) if len(filled) else 0.0), 1.0)
+    sparse = profile.count < threshold
+    vx, sem = profile.vx.copy(), profile.sem.copy()
+    vx[sparse], sem[sparse] = np.nan, np.nan
+    finite = np.isfinite(vx)
+    vx0 = vx[finite][np.argmax(np.abs(vx[finite]))] if finite.any() else profile.vx0
+    return dataclasses.replace(profile, vx=vx, sem=sem, vx0=float(vx0))
 
 
 def velocityProfileAnalysis(run, nbins=None, lag=1, n_blocks=10, n_sigma=4.0):
-    """Fig. 12 for one driven run: {'beads': (profile, fit, flatness), 'centres': (...), 'meanDrift': (v, sem)}.
+    """Fig. 12 for one driven run: {'beads': (profile, fit, flatness), 'centres': (...), 'meanDrift': (v, sem),
+    'drivingForce': N F, and with fluid records 'wallForce': (mean, sem) of wallShearForce}.
 
     nbins: default one bin per nm of channel. Velocities are displacements over `lag` frames divided by the
-    time, attributed to the z where the interval starts. meanDrift is the mean x velocity of all beads with
-    its batch-means error (nm/ps)."""
+    time, attributed to the z where the interval starts; profiles are trimmedProfile's, the Poiseuille fit is
+    weighted by their errors, flatness is |a| < n_sigma a_err. meanDrift is the mean x velocity of all beads
+    with its batch-means error (nm/ps)."""
     nbins = int(round(run.Lz)) if nbins is None else nbins
     result = {}
     for name, positions in (('beads', run.positions), ('centres', run.centres)):
-        profile = A.velocity_profile_from_trajectory(positions, run.times, run.Lz, nbins, lag, n_blocks)
-        fit = A.fit_poiseuille(trimmedProfile(profile))
+        profile = trimmedProfile(A.velocity_profile_from_trajectory(positions, run.times, run.Lz, nbins, lag, n_blocks))
+        fit = A.fit_poiseuille(profile)
         result[name] = (profile, fit, A.flatness_test(fit, n_sigma))
     _, vx = A.x_velocities(run.positions, run.times, lag)
-    blocks = np.array_split(vx.mean(axis=1), n_blocks)
-    means = np.array([b.mean() for b in blocks])
-    result['meanDrift'] = (float(vx.mean()), float(np.std(means, ddof=1) / np.sqrt(n_blocks)))
+    result['meanDrift'] = _batchMean(vx.mean(axis=1), n_blocks)
+    result['drivingForce'] = drivingForce(run)
+    if 'fluid_ux' in run.trajectory:
+        result['wallForce'] = wallShearForce(run, n_blocks)
     return result
+
+
+def _batchMean(series, n_blocks):
+    """(mean, batch-means standard error) of a time series split into n_blocks contiguous blocks."""
+    means = np.array([b.mean() for b in np.array_split(np.asarray(series, dtype=float), n_blocks)])
+    return float(np.mean(series)), float(np.std(means, ddof=1) / np.sqrt(n_blocks))
+
+
+def drivingForce(run):
+    """N F (kJ/mol/nm): the total driving force on the beads, F the run's fieldForce."""
+    meta = run.trajectory.meta
+    field = meta.get('parameters', {}).get('fieldForce', run.scene.get('parameters', {}).get('fieldForce', np.nan))
+    return float(meta.get('numParticles', run.positions.shape[1]) * field)
+
+
+def wallShearForce(run, n_blocks=10):
+    """(mean, sem) of the total x force (kJ/mol/nm) between the fluid and the two walls, mu (2/h) (U_0 + U_last)
+    Lx Ly, with U_0, U_last the x-y averaged u_x of the cell layers next to the walls, whose centres lie h/2
+    from the no-slip walls (the discrete wall shear rate is U/(h/2)). In a steady driven state the fluid's
+    momentum balance makes it equal the total driving force N F: every bead's force ends up in the fluid
+    and leaves it through the walls."""
+    p = run.scene['parameters']
+    h = p['gridSpacing']
+    lx, ly, _ = run.channel
+    ux = run.trajectory['fluid_ux']
+    return _batchMean(p['fluidViscosity'] * (2.0 / h) * (ux[:, 0] + ux[:, -1]) * lx * ly, n_blocks)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -179,10 +212,14 @@ def pairAngleZScores(axes, nbins=9, frame_stride=1):
     return edges, counts, pairs * p, (counts - pairs * p) / np.sqrt(pairs * p * (1 - p))
 
 
-def structureAnalysis(run, nbins_density=None, nbins_angle=18, frame_stride=1):
+def structureAnalysis(run, nbins_density=None, nbins_angle=18, frame_stride=None):
     """Fig. 13 for one equilibrium run: {'density': Histogram, 'angles': Histogram (all pairs, batch-means
-    errors), 'zscores': pairAngleZScores(..., 9 bins), 'isotropy': analysis.isotropy_test or None}."""
+    errors), 'zscores': pairAngleZScores(..., 9 bins), 'isotropy': analysis.isotropy_test or None}.
+
+    frame_stride: frames between those used for the pair angles; default so that at most 500 frames are used
+    (all n(n-1)/2 pairs of 1050 rods in each; orientations decorrelate over thousands of ps anyway)."""
     nbins_density = 2 * int(round(run.Lz)) if nbins_density is None else nbins_density
+    frame_stride = max(1, len(run.times) // 500) if frame_stride is None else frame_stride
     axes = run.axes
     result = {'density': A.centre_of_mass_density(run.centres[:, :, 2], run.Lz, nbins_density),
               'angles': A.pair_angle_distribution(axes, nbins_angle, frame_stride=frame_stride),
@@ -195,6 +232,11 @@ def structureAnalysis(run, nbins_density=None, nbins_angle=18, frame_stride=1):
     except ValueError:
         result['isotropy'] = None
     return result
+
+
+def _middleHalf(values):
+    n = len(values)
+    return values[n // 4: n - n // 4]
 
 
 # ----------------------------------------------------------------------------------------------
@@ -328,6 +370,8 @@ def buildRodReport(runs, output, title='Collective drift-diffusion of rods (Sec.
                    'M0 F (nm/ps)': r.scene.get('beadMobility', np.nan) * r.scene['parameters']['fieldForce']
                    if 'parameters' in r.scene else np.nan,
                    'Vx0 beads (nm/ps)': res['beads'][0].vx0}
+            if 'wallForce' in res:
+                row['wall force / N F'] = _pm(np.array(res['wallForce']) / res['drivingForce'])
             fig12[r.label] = row
         sections.append(ReportSection(
             'Fig. 12: velocity across the channel, %s' % density, images=images, numbers={k: v for k, v in fig12.items()
@@ -350,8 +394,7 @@ def buildRodReport(runs, output, title='Collective drift-diffusion of rods (Sec.
                 A.save_csv(out('fig13_%s_angles.csv' % r.label), res['angles'])]
         row = {'rods': len(r.trimers), 'frames': len(r.times), 'pair-angle max |z| (9 bins)': float(np.max(np.abs(z))),
                'pair-angle sum z^2 (9 bins)': float(np.sum(z ** 2)),
-               'COM density at centre / uniform': float(res['density'].density[len(res['density'].density) // 2]
-                                                        * r.Lz)}
+               'COM density, middle half / uniform': float(np.mean(_middleHalf(res['density'].density)) * r.Lz)}
         if res['isotropy'] is not None:
             row.update({'isotropy chi2/dof': '%.1f/%d' % (res['isotropy'].chi2, res['isotropy'].dof),
                         'isotropy p': res['isotropy'].p_value})
@@ -401,6 +444,11 @@ def buildRodReport(runs, output, title='Collective drift-diffusion of rods (Sec.
                'C(0) mean over layers': float(acf.c0.mean()),
                'C(0) wall layer': _pm((acf.c0[0], acf.c0_sem[0])), 'C(0) centre layer': _pm((acf.c0[nz // 2], acf.c0_sem[nz // 2])),
                'tau_c wall layer (ps)': float(res['tau'][0]), 'tau_c centre layer (ps)': float(res['tau'][nz // 2])}
+        for t in (0.5, 2.0):
+            lag = int(round(t / (acf.lag_times[1] - acf.lag_times[0])))
+            if lag < len(acf.lag_times):
+                for name, k in (('wall', 0), ('centre', nz // 2)):
+                    row['C(%g ps)/C(0) %s layer' % (t, name)] = _pm((acf.normalised[lag, k], acf.sem[lag, k]))
         fig15[r.label] = row
         sections.append(ReportSection('Fig. 15: fluid velocity autocorrelation across the channel, %s' % r.title,
                                       images=[image], numbers={r.label: row},

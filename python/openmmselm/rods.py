@@ -22,7 +22,7 @@ The scene (RodSceneParameters; the numbers are Table 2 in the water reading of s
                  the bond length, so a trimer is a rod of three touching beads (3 nm by 1 nm) and two rods
                  cannot pass through each other (a bead squeezing between two bonded beads of another rod
                  pays more than 200 kT); epsilon = kT is the usual WCA choice, hard on the thermal scale and
-                 soft enough for dt = 0.1 ps (the contact stiffness 57 eps/sigma^2 gives omega dt = 0.008).
+                 soft enough for dt = 0.1 ps (the stiffness 57 eps/sigma^2 at contact gives omega dt = 0.012).
                  A trimer's own three pairs are excluded (its bonds hold it together).
     walls        WCA between every bead and each wall, sigma_w = 1 nm, epsilon = kT, zero beyond
                  2^(1/6) sigma_w: keeps bead centres about 1 nm off the walls, about the radius 1.26 h of
@@ -34,7 +34,7 @@ The scene (RodSceneParameters; the numbers are Table 2 in the water reading of s
                  (SELM: channel-centre speed about 2e-3 nm/ps dilute, 2e-2 nm/ps dense, Reynolds number
                  below 0.5). The field is the global parameter 'fieldForce' (kJ/mol/nm); set it to 0 in the
                  Context for the equilibrium runs (Figs. 13-16): under the field the Poiseuille shear of the
-                 dense SELM run (wall shear rate about 4e-3/ps against a rotational diffusion of about 1e-4/ps)
+                 dense SELM run (wall shear rate about 4e-3/ps against a rotational diffusion of 1e-4/ps or less)
                  aligns the rods, which the isotropy of Fig. 13 must not see.
     Langevin     OpenMM's LangevinIntegrator with friction gamma = 1/(m M0): M0 = 8.78e-5 ps/Da is the
                  free-space mobility of one bead, the steady response M F + F/drag of an isolated bead
@@ -389,7 +389,6 @@ def trimersFromSystem(system):
     """(n, 3) end-middle-end bead indices of the trimers of a rod-scene System, from its 'TrimerBonds'
     force: each trimer's longest bond joins its two ends, and its middle bead is the one bonded to both."""
     bonds = _forceNamed(system, 'TrimerBonds')
-    bonds = mm.HarmonicBondForce.cast(bonds) if hasattr(mm.HarmonicBondForce, 'cast') else bonds
     partners = {}
     ends = []
     for n in range(bonds.getNumBonds()):

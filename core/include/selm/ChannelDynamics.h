@@ -5,6 +5,7 @@
 #include "selm/DragExchange.h"
 #include "selm/FluidScheme.h"
 #include "selm/RandomStream.h"
+#include "selm/StepProfile.h"
 #include "selm/ThermalForcing.h"
 #include <cstdint>
 #include <iosfwd>
@@ -67,6 +68,10 @@ public:
      */
     const std::vector<OpenMM::Vec3>& stepAveragedVelocities() const { return averagedVelocities_; }
 
+    /** The accumulated step profile, and the transforms executed per step (counts since construction). */
+    StepProfile profile() const;
+    const ChannelTransforms& transforms() const { return transforms_; }
+
     std::uint64_t stepCount() const { return stepCount_; }
     std::uint64_t seed() const { return random_.seed(); }
     int lastExchangeIterations() const { return exchange_->lastIterations(); }
@@ -116,6 +121,8 @@ private:
     bool explicitLimitChecked_ = false;
 
     ForcingRequest forcingRequest_{};
+    StepProfile profile_;
+    double retiredCouplingSeconds_ = 0.0;  // from couplings replaced by setParameters
     FaceField fluid_, thermalForcing_, secondForcing_, work_;
     std::vector<double> fluidNormals_, particleNormals_, slipNormals_, slipFluidNormals_;
     std::vector<OpenMM::Vec3> midpoints_, coupledVelocities_, coupledForces_, interpolated_, shifted_, averagedVelocities_;

@@ -2,7 +2,9 @@
 #define SELM_CHANNEL_TRANSFORMS_H_
 
 #include "selm/GridFields.h"
+#include <array>
 #include <complex>
+#include <cstdint>
 #include <vector>
 
 namespace SELM {
@@ -46,8 +48,17 @@ public:
     /** The same synthesis along z applied to the real and imaginary parts of a stack of xy spectra. In place. */
     void sineSynthesisZModes(int component, Complex* spectrum) const;
 
+    /** The transforms, for counting and timing them (the lower bound of a step is their summed time). */
+    enum Kind { ForwardXY, ForwardXYw, InverseXY, InverseXYw, CosineForward, CosineInverse, SineIII, SineI, SineIIIModes, SineIModes, NumKinds };
+    using Counts = std::array<std::uint64_t, NumKinds>;
+    /** How many of each transform have been executed so far. */
+    const Counts& executionCounts() const { return counts_; }
+    /** Seconds per execution of each transform with these plans, on scratch arrays (the minimum of `repeats`). */
+    std::array<double, NumKinds> timePerExecution(int repeats = 20) const;
+
 private:
     int slot(int columnLength) const;
+    mutable Counts counts_{};
     ChannelGrid grid_;
     void* r2c_[2];
     void* c2r_[2];

@@ -40,6 +40,8 @@ public:
     void spread(const std::vector<OpenMM::Vec3>& force, FaceField& f) const;
     /** sum_f w_pf^2 for particle p and component c: the diagonal of Gamma Gamma^T (without the projection). */
     double sumSquaredWeights(int p, int c) const;
+    /** Wall-clock seconds spent in locate, interpolate and spread so far (for the step profile). */
+    double seconds() const { return seconds_; }
 
 private:
     static constexpr int W = PeskinKernel::MaxWidth;
@@ -65,6 +67,7 @@ private:
     std::vector<ParticleStencil> stencils_;
     int slabWidth_, numSlabs_;
     std::vector<std::vector<int>> slabParticles_;  // particle indices by x slab, for the coloured spreading
+    mutable double seconds_ = 0.0;
 };
 
 } // namespace SELM

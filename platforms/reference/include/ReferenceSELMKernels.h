@@ -25,6 +25,7 @@ public:
     double computeFluidKineticEnergy() const override;
     int getLastExchangeIterations() const override;
     void getStepAveragedVelocities(std::vector<OpenMM::Vec3>& velocities) const override;
+    std::map<std::string, double> getStepProfile() const override;
     void computeSteadyVelocities(OpenMM::ContextImpl& context, const std::vector<OpenMM::Vec3>& forces, std::vector<OpenMM::Vec3>& velocities) const override;
     void createCheckpoint(OpenMM::ContextImpl& context, std::ostream& stream) const override;
     void loadCheckpoint(OpenMM::ContextImpl& context, std::istream& stream) override;

@@ -88,6 +88,18 @@ double ReferenceIntegrateSELMChannelStepKernel::computeFluidKineticEnergy() cons
 
 int ReferenceIntegrateSELMChannelStepKernel::getLastExchangeIterations() const { return dynamics->lastExchangeIterations(); }
 
+std::map<std::string, double> ReferenceIntegrateSELMChannelStepKernel::getStepProfile() const {
+    const StepProfile p = dynamics->profile();
+    const double steps = (double) p.steps, perStep = (p.steps > 0 ? 1.0 / steps : 0.0);
+    const ChannelTransforms& transforms = dynamics->transforms();
+    const auto seconds = transforms.timePerExecution();
+    double lowerBound = 0.0;
+    for (int k = 0; k < ChannelTransforms::NumKinds; k++)
+        lowerBound += seconds[k] * transforms.executionCounts()[k];
+    return {{"steps", steps}, {"step", p.total * perStep}, {"noise", p.noise * perStep}, {"exchange", p.exchange * perStep},
+            {"fluid", p.fluid * perStep}, {"coupling", p.coupling * perStep}, {"transforms", lowerBound * perStep}};
+}
+
 void ReferenceIntegrateSELMChannelStepKernel::getStepAveragedVelocities(std::vector<Vec3>& velocities) const {
     velocities = dynamics->stepAveragedVelocities();
     velocities.resize(numParticles);

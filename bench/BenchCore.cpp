@@ -1,0 +1,124 @@
+// Google Benchmark of the core's pieces on the paper's 60 x 30 x 20 channel (Sec. 5.5), with 3150 beads for
+// the coupling: random numbers, thermal forcing, Crank-Nicolson Stokes step, projection, interpolation and
+// spreading, the drag exchange, and whole steps. Threads: the benchmark argument; FFTW plans: measured.
+//   build/bench/BenchCore --benchmark_min_time=0.5
+#include "selm/ChannelDynamics.h"
+#include "selm/SpectralThermalForcing.h"
+#include <benchmark/benchmark.h>
+#include <random>
+
+using namespace SELM;
+using OpenMM::Vec3;
+
+namespace {
+
+ChannelParameters denseChannel() {
+    ChannelParameters p;
+    p.grid = ChannelGrid(60, 30, 20, 1.0);
+    p.timeStep = 0.1;
+    p.drag = 5.676e4;
+    return p;
+}
+
+std::vector<Vec3> randomBeads(int n) {
+    std::mt19937 rng(1);
+    std::uniform_real_distribution<double> uniform(0, 1);
+    std::vector<Vec3> x(n);
+    for (Vec3& r : x)
+        r = Vec3(60 * uniform(rng), 30 * uniform(rng), 1 + 18 * uniform(rng));
+    return x;
+}
+
+Execution execution(const benchmark::State& state) {
+    Execution e;
+    e.threads = (int) state.range(0);
+    e.planning = ChannelTransforms::Planning::Measured;
+    return e;
+}
+
+void RandomNormals(benchmark::State& state) {
+    RandomStream random(1);
+    std::vector<double> x(1 << 20);
+    std::uint64_t step = 0;
+    for (auto _ : state)
+        random.fillNormals(step++, 0, x.size(), x.data());
+    state.SetItemsProcessed(state.iterations() * x.size());
+}
+
+void ThermalForcingInModeSpace(benchmark::State& state) {
+    const ChannelParameters p = denseChannel();
+    ChannelTransforms transforms(p.grid, ChannelTransforms::Planning::Measured);
+    SpectralThermalForcing forcing(transforms);
+    std::vector<double> normals(forcing.numNormals());
+    RandomStream(1).fillNormals(0, 0, normals.size(), normals.data());
+    SpectralArray spectra[3];
+    for (int c = 0; c < 3; c++)
+        spectra[c] = transforms.makeSpectrum(p.grid.columnLength(c));
+    FaceField scratch(p.grid);
+    for (auto _ : state)
+        forcing.addModes(normals.data(), 1.0, transforms, spectra, scratch);
+}
+
+void CrankNicolsonFluidStep(benchmark::State& state) {
+    const ChannelParameters p = denseChannel();
+    Parallel parallel((int) state.range(0));
+    ChannelTransforms transforms(p.grid, ChannelTransforms::Planning::Measured, (int) state.range(0));
+    PressureProjection projection(transforms, parallel);
+    CrankNicolsonStokesFluid fluid(p, transforms, parallel);
+    FaceField u(p.grid);
+    for (auto _ : state)
+        fluid.advance(u, nullptr);
+}
+
+void Projection(benchmark::State& state) {
+    const ChannelParameters p = denseChannel();
+    Parallel parallel((int) state.range(0));
+    ChannelTransforms transforms(p.grid, ChannelTransforms::Planning::Measured, (int) state.range(0));
+    PressureProjection projection(transforms, parallel);
+    FaceField u(p.grid);
+    for (auto _ : state)
+        projection.project(u);
+}
+
+void InterpolateAndSpread(benchmark::State& state) {
+    const ChannelParameters p = denseChannel();
+    Parallel parallel((int) state.range(0));
+    KernelCoupling coupling(p.grid, PeskinKernel(), parallel);
+    const std::vector<Vec3> beads = randomBeads(3150);
+    coupling.locate(beads);
+    FaceField u(p.grid);
+    std::vector<Vec3> v;
+    for (auto _ : state) {
+        coupling.interpolate(u, v);
+        coupling.spread(v, u);
+    }
+}
+
+void Step(benchmark::State& state, int beads, double temperature) {
+    ChannelParameters p = denseChannel();
+    p.temperature = temperature;
+    ChannelDynamics dynamics(p, std::vector<double>(beads, 19200.0), 1, execution(state));
+    std::vector<Vec3> x = randomBeads(beads), v(beads), f(beads);
+    int iterations = 0;
+    for (auto _ : state) {
+        dynamics.step(x, v, f);
+        iterations += dynamics.lastExchangeIterations();
+    }
+    state.counters["CG iterations"] = benchmark::Counter(iterations, benchmark::Counter::kAvgIterations);
+}
+
+void FluidOnlyStep(benchmark::State& state) { Step(state, 0, 298.15); }
+void DenseStep(benchmark::State& state) { Step(state, 3150, 298.15); }
+void DenseStepAtZeroTemperature(benchmark::State& state) { Step(state, 3150, 0.0); }
+
+} // namespace
+
+BENCHMARK(RandomNormals)->Unit(benchmark::kMillisecond);
+BENCHMARK(ThermalForcingInModeSpace)->Unit(benchmark::kMillisecond);
+BENCHMARK(CrankNicolsonFluidStep)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(Projection)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(InterpolateAndSpread)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(FluidOnlyStep)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(DenseStep)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(DenseStepAtZeroTemperature)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK_MAIN();

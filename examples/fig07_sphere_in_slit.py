@@ -1,0 +1,198 @@
+"""The paper's Fig. 7 (Sec. 5.2.1): a sphere (r = 5 nm) in a slit of width 30 nm, its mobility parallel and
+perpendicular to the walls against the distance l of its centre to the nearer wall, compared with the
+two-wall linear superposition approximation (LSA).
+
+The particle is Table 1's level-4 shell (water reading of ../shared/paper/NOTES.md); the channel is 30 nm
+between the walls and, as in Sec. 5.2.2, 120 nm periodic in x and y, h = 1 nm. Mobilities are those of the
+rigid shell under a force with no torque (what the Appendix B protocol measures: the shell may rotate),
+from the direct steady probe (openmmselm.mobility.rigidBodyResponse).
+
+Theory (openmmselm.hydrodynamics.lsaMobility): M = M0 (1/m(a/l) + 1/m(a/(L - l)) - 1)^-1 with the single-wall
+m assigned correctly (NOTES.md: the printed Eqs. 62-63 swap them): parallel 1 - 9/16 a/l (first order) or
+Faxen's 5th-order form, perpendicular 1 - 9/8 a/l or Brenner's exact series. The radius a is the shell's
+translational hydrodynamic radius and M0 = 1/(6 pi mu a) its unbounded mobility, both extrapolated here
+(openmmselm.mobility.unboundedRigidMobility, as in fig05) unless given. The paper instead normalises by the
+simulated mobility at mid-channel; that ratio is printed too.
+
+Finite size: the 120 nm period adds an excess parallel mobility (a mean Poiseuille back-flow of the periodic
+images) that is subtracted exactly (hydrodynamics.lateralPeriodicCorrection, 3 <z(H - z)>^2 / (2 mu H^3 L^2),
+2-3% here); the perpendicular mobility has none (exponentially small in L/H). --check-period repeats a few
+heights with another period to show the corrected values do not depend on it.
+
+    PYTHONPATH=build/python /usr/bin/python3 examples/fig07_sphere_in_slit.py --output out/fig07           # ~3 min
+    PYTHONPATH=build/python /usr/bin/python3 examples/fig07_sphere_in_slit.py --quick --output out/fig07   # seconds
+
+Writes fig07_sphere_in_slit.png and .csv; prints the table and the run time.
+"""
+import argparse
+import csv
+import os
+import time
+
+import numpy as np
+
+import matplotlib
+matplotlib.use('Agg')
+import matplotlib.pyplot as plt
+
+from openmmselm import hydrodynamics as hd
+from openmmselm.mobility import SteadyProbe, rigidBodyResponse, unboundedRigidMobility
+from openmmselm.models import WATER_VISCOSITY, ShellParameters, addShell, channelSystem, waterIntegrator
+
+MU = WATER_VISCOSITY
+RADIUS = 5.0
+WIDTH = 30
+
+
+def options():
+    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    parser.add_argument('--output', default='fig07_output')
+    parser.add_argument('--quick', action='store_true', help='CI size: level 3, period 48 nm, three heights')
+    parser.add_argument('--period', type=int, help='periodic length in x and y, cells (default 120)')
+    parser.add_argument('--heights', type=float, nargs='+', help='centre-to-wall distances l (nm)')
+    parser.add_argument('--level', type=int, help='icosphere level (default 4)')
+    parser.add_argument('--effective-radius', type=float,
+                        help='the shell\'s unbounded hydrodynamic radius (nm); default: extrapolated here')
+    parser.add_argument('--check-period', type=int, help='a second period (cells) for a few heights (default 60)')
+    args = parser.parse_args()
+    if args.quick:
+        args.period = args.period or 48
+        args.heights = args.heights or [6.5, 10.0, 15.0]
+        args.level = 3 if args.level is None else args.level
+        args.check_period = args.check_period or 60
+        args.unbounded_heights = (24, 32, 48)
+    else:
+        args.unbounded_heights = (24, 32, 40, 48, 64)
+    args.period = args.period or 120
+    args.heights = args.heights or [5.75, 6.0, 6.5, 7.0, 7.5, 8.0, 9.0, 10.0, 11.0, 12.0, 13.5, 15.0]
+    args.level = 4 if args.level is None else args.level
+    args.check_period = args.check_period or 60
+    return args
+
+
+def unboundedRadius(args):
+    """The shell's translational hydrodynamic radius in an unbounded fluid (nm), from channels H = 24 ... 64."""
+    params = ShellParameters(level=args.level)
+
+    def addBody(system, center):
+        shell = addShell(system, center, radius=RADIUS, params=params)
+        return shell.indices, shell.positions
+
+    heights = args.unbounded_heights
+    result = unboundedRigidMobility(addBody, params.drag, heights=heights, columns=(0, 2),
+                                    translationPowers=(1, 3, 4)[:len(heights) - 2], platform='CPU')
+    mobility = (result.mobility[0, 0] + result.mobility[2, 2]) / 2
+    return hd.stokesRadius(mobility, MU), result
+
+
+def slitMobilities(l, period, params):
+    """Parallel (x) and perpendicular (z) mobility (ps/Da) of the rigid shell centred at height l, force only."""
+    system = channelSystem((period, period, WIDTH))
+    shell = addShell(system, (period / 2, period / 2, l), radius=RADIUS, params=params)
+    probe = SteadyProbe(system, shell.positions, waterIntegrator((period, period, WIDTH), 0.01, params.drag, 0), 'CPU')
+    parallel = rigidBodyResponse(probe, [shell.indices], [[1, 0, 0, 0, 0, 0]])
+    perpendicular = rigidBodyResponse(probe, [shell.indices], [[0, 0, 1, 0, 0, 0]])
+    secondMoment = np.mean((shell.positions[:, 2] - l) ** 2)
+    excess = hd.lateralPeriodicCorrection(l, WIDTH, period, MU, radius=np.sqrt(3 * secondMoment))
+    return dict(parallel=parallel.velocity[0, 0], parallelCorrected=parallel.velocity[0, 0] - excess,
+                perpendicular=perpendicular.velocity[0, 2], rotationUnderParallelForce=parallel.velocity[0, 4],
+                iterations=parallel.iterations + perpendicular.iterations)
+
+
+def main():
+    args = options()
+    os.makedirs(args.output, exist_ok=True)
+    start = time.time()
+    params = ShellParameters(level=args.level)
+    if args.effective_radius:
+        radius, how = args.effective_radius, 'given'
+    else:
+        radius, unbounded = unboundedRadius(args)
+        how = 'extrapolated from H = %s (x and z: %.4f / %.4f nm)' % (
+            list(unbounded.heights), hd.stokesRadius(unbounded.mobility[0, 0], MU), hd.stokesRadius(unbounded.mobility[2, 2], MU))
+    M0 = hd.stokesMobility(radius, MU)
+    print('unbounded shell: a = %.4f nm (%s), M0 = %.5e ps/Da; %.0f s' % (radius, how, M0, time.time() - start), flush=True)
+
+    rows = []
+    for l in args.heights:
+        m = slitMobilities(l, args.period, params)
+        row = dict(l=l, M_parallel_raw=m['parallel'], M_parallel=m['parallelCorrected'], M_perpendicular=m['perpendicular'],
+                   Omega_y_per_Fx=m['rotationUnderParallelForce'])
+        for direction, key in (('parallel', 'M_parallel'), ('perpendicular', 'M_perpendicular')):
+            for form in ('first-order', 'higher-order'):
+                theory = float(hd.lsaMobility(M0, radius, l, WIDTH, direction, form))
+                row['LSA_%s_%s' % (direction, form)] = theory
+                row['rel_%s_%s' % (direction, form)] = row[key] / theory - 1
+        # The printed Eqs. (62)-(63), with the coefficients swapped, for comparison.
+        row['LSA_parallel_as_printed'] = float(M0 / (1 / hd.perpendicularSeries(radius / l, 1)
+                                                     + 1 / hd.perpendicularSeries(radius / (WIDTH - l), 1) - 1))
+        row['LSA_perpendicular_as_printed'] = float(M0 / (1 / hd.faxenParallel(radius / l, 1)
+                                                          + 1 / hd.faxenParallel(radius / (WIDTH - l), 1) - 1))
+        rows.append(row)
+        print('l = %5.2f nm: M_par %.5e (raw %.5e), M_perp %.5e  [%d CG iterations]'
+              % (l, row['M_parallel'], row['M_parallel_raw'], row['M_perpendicular'], m['iterations']), flush=True)
+
+    centre = min(rows, key=lambda r: abs(r['l'] - WIDTH / 2))
+    for r in rows:
+        for direction, key in (('parallel', 'M_parallel'), ('perpendicular', 'M_perpendicular')):
+            lsaCentre = float(hd.lsaMobility(M0, radius, centre['l'], WIDTH, direction, 'first-order'))
+            r['rel_%s_paper_normalisation' % direction] = (r[key] / centre[key]) / (r['LSA_%s_first-order' % direction] / lsaCentre) - 1
+
+    checks = []
+    for l in [h for h in (6.5, 10.0, 15.0) if h in args.heights] or args.heights[:1]:
+        other = slitMobilities(l, args.check_period, params)
+        main_row = next(r for r in rows if r['l'] == l)
+        checks.append((l, main_row['M_parallel_raw'], other['parallel'], main_row['M_parallel'], other['parallelCorrected'],
+                       main_row['M_perpendicular'], other['perpendicular']))
+
+    print('\nSphere r = 5 nm (a = %.3f nm) in a %d nm slit, period %d nm: mobility / M0, and simulation / LSA - 1' % (radius, WIDTH, args.period))
+    print('%6s | %8s %8s %8s %8s %8s | %8s %8s %8s %8s %8s' % ('l', 'M_par', 'LSA1', 'rel1', 'LSAho', 'relho',
+                                                            'M_perp', 'LSA1', 'rel1', 'Brenner', 'relho'))
+    for r in rows:
+        print('%6.2f | %8.4f %8.4f %+8.4f %8.4f %+8.4f | %8.4f %8.4f %+8.4f %8.4f %+8.4f' % (
+            r['l'], r['M_parallel'] / M0, r['LSA_parallel_first-order'] / M0, r['rel_parallel_first-order'],
+            r['LSA_parallel_higher-order'] / M0, r['rel_parallel_higher-order'],
+            r['M_perpendicular'] / M0, r['LSA_perpendicular_first-order'] / M0, r['rel_perpendicular_first-order'],
+            r['LSA_perpendicular_higher-order'] / M0, r['rel_perpendicular_higher-order']))
+    print('With the paper\'s normalisation (M(l)/M(centre) against LSA(l)/LSA(centre)), the largest deviations are '
+          '%+.4f (parallel) and %+.4f (perpendicular)' % (
+              max((r['rel_parallel_paper_normalisation'] for r in rows), key=abs),
+              max((r['rel_perpendicular_paper_normalisation'] for r in rows), key=abs)))
+    print('\nFinite size: the parallel mobility has the periodic images\' excess 3<z(H-z)>^2/(2 mu H^3 L^2) subtracted; '
+          'check with period %d nm:' % args.check_period)
+    for l, raw1, raw2, corr1, corr2, perp1, perp2 in checks:
+        print('  l = %5.2f: parallel raw %.5e vs %.5e (%+.2e), corrected %.5e vs %.5e (%+.2e); perpendicular %+.2e'
+              % (l, raw1, raw2, raw2 / raw1 - 1, corr1, corr2, corr2 / corr1 - 1, perp2 / perp1 - 1))
+
+    csvPath = os.path.join(args.output, 'fig07_sphere_in_slit.csv')
+    with open(csvPath, 'w', newline='') as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    plot(rows, radius, M0, os.path.join(args.output, 'fig07_sphere_in_slit.png'))
+    print('\nwrote %s and fig07_sphere_in_slit.png; run time %.0f s' % (csvPath, time.time() - start))
+
+
+def plot(rows, radius, M0, path):
+    l = np.array([r['l'] for r in rows])
+    grid = np.linspace(radius * 1.02, WIDTH / 2, 200)
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    for direction, key, colour in (('parallel', 'M_parallel', 'C0'), ('perpendicular', 'M_perpendicular', 'C3')):
+        ax.plot(l, [r[key] / M0 for r in rows], 'o', color=colour, label='shell, %s' % direction)
+        ax.plot(grid, hd.lsaMobility(M0, radius, grid, WIDTH, direction, 'first-order') / M0, '-', color=colour,
+                label='LSA, first order (%s)' % ('9/16' if direction == 'parallel' else '9/8'))
+        ax.plot(grid, hd.lsaMobility(M0, radius, grid, WIDTH, direction, 'higher-order') / M0, '--', color=colour,
+                label='LSA, %s' % ('Faxen 5th order' if direction == 'parallel' else 'Brenner exact'))
+    ax.plot(l, [r['LSA_parallel_as_printed'] / M0 for r in rows], ':', color='C0', label='Eq. (62) as printed')
+    ax.plot(l, [r['LSA_perpendicular_as_printed'] / M0 for r in rows], ':', color='C3', label='Eq. (63) as printed')
+    ax.set_xlabel('distance of the centre to the wall l (nm)')
+    ax.set_ylabel('M / M0')
+    ax.set_title('sphere r = 5 nm (a = %.2f nm) in a %d nm slit' % (radius, WIDTH))
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+if __name__ == '__main__':
+    main()

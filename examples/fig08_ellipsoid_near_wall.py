@@ -1,0 +1,203 @@
+"""The paper's Fig. 8 (Sec. 5.2.2): translational and rotational mobilities of a prolate ellipsoid (a = 5 nm,
+b = c = 2.5 nm) in x and z as it approaches a wall, its axis parallel (along x) or perpendicular (along z)
+to the wall.
+
+The particle is Table 1's level-4 shell scaled to the ellipsoid (water reading of
+../shared/paper/NOTES.md); the channel is 30 nm between the walls and 120 nm periodic in x and y (Sec. 5.2.2),
+h = 1 nm. The distance d to the wall is the gap between the ellipsoid's surface and the wall at z = 0, from
+2 to 10 nm (its centre at d + 2.5 nm lying along the wall, d + 5 nm standing on it). The four mobilities of
+the rigid shell (force only or torque only, the others free: what the Appendix B protocol measures) come
+from the direct steady probe: M_xx, M_zz (ps/Da), and the rotational M_rot,x, M_rot,z (ps/(Da nm^2)).
+
+Theory: the first reflection off a wall of a body's far field (its Stokeslet or rotlet) is that of a point
+force or torque at its centre, whatever the body's shape, so to leading order in 1/l (l the centre's
+distance) a wall changes the unbounded mobility M_inf by -(9/16)/(6 pi mu l) along it, -(9/8)/(6 pi mu l)
+across it, -(5/16)/(8 pi mu l^3) for rotation about an axis along it, -(1/8)/(8 pi mu l^3) about its normal
+(the sphere's Faxen, Lorentz and rotlet coefficients); the two walls are superposed as resistances (LSA).
+M_inf, the shell's unbounded mobility, is extrapolated as in fig05. This far-field theory is expected to
+hold when the gap is large against the body; near contact lubrication takes over.
+
+Finite size: the periodic images' exact excess is subtracted from M_xx (hydrodynamics.lateralPeriodicCorrection)
+and from M_rot,x (lateralPeriodicRotationCorrection, < 0.1% here); the z responses have none.
+
+    PYTHONPATH=build/python /usr/bin/python3 examples/fig08_ellipsoid_near_wall.py --output out/fig08          # ~4 min
+    PYTHONPATH=build/python /usr/bin/python3 examples/fig08_ellipsoid_near_wall.py --quick --output out/fig08  # seconds
+
+Writes fig08_ellipsoid_near_wall.png and .csv; prints the table and the run time.
+"""
+import argparse
+import csv
+import os
+import time
+
+import numpy as np
+
+import matplotlib
+matplotlib.use('Agg')
+import matplotlib.pyplot as plt
+
+from openmmselm import hydrodynamics as hd
+from openmmselm.mobility import SteadyProbe, rigidBodyResponse, unboundedRigidMobility
+from openmmselm.models import WATER_VISCOSITY, ShellParameters, addShell, channelSystem, waterIntegrator
+
+MU = WATER_VISCOSITY
+SEMI_AXES = (5.0, 2.5, 2.5)
+WIDTH = 30
+# Body x axis -> lab: along the wall (identity) or standing on it (body x -> lab z).
+ORIENTATIONS = {'parallel': np.eye(3), 'perpendicular': np.array([[0.0, 0, -1], [0, 1, 0], [1, 0, 0]])}
+QUANTITIES = ('M_xx', 'M_zz', 'Mrot_x', 'Mrot_z')
+# Load column (F, T order) and the wall coefficient of each quantity, and whether its axis is along the wall.
+LOADS = {'M_xx': 0, 'M_zz': 2, 'Mrot_x': 3, 'Mrot_z': 5}
+
+
+def options():
+    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    parser.add_argument('--output', default='fig08_output')
+    parser.add_argument('--quick', action='store_true', help='CI size: level 3, period 48 nm, three gaps')
+    parser.add_argument('--period', type=int, help='periodic length in x and y, cells (default 120)')
+    parser.add_argument('--gaps', type=float, nargs='+', help='surface-to-wall distances d (nm), default 2 ... 10')
+    parser.add_argument('--level', type=int, help='icosphere level (default 4)')
+    args = parser.parse_args()
+    if args.quick:
+        args.period = args.period or 48
+        args.gaps = args.gaps or [2.0, 5.0, 10.0]
+        args.level = 3 if args.level is None else args.level
+        args.unbounded_heights = (24, 32, 48)
+    else:
+        args.unbounded_heights = (24, 32, 40, 48, 64)
+    args.period = args.period or 120
+    args.gaps = args.gaps or [2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 10.0]
+    args.level = 4 if args.level is None else args.level
+    return args
+
+
+def unboundedMobilities(args):
+    """The ellipsoid's unbounded axial/transverse translational and spin/tumble rotational mobilities."""
+    params = ShellParameters(level=args.level)
+
+    def addBody(system, center):
+        shell = addShell(system, center, semiAxes=SEMI_AXES, params=params)
+        return shell.indices, shell.positions
+
+    heights = args.unbounded_heights
+    result = unboundedRigidMobility(addBody, params.drag, heights=heights, columns=(0, 2, 3, 5),
+                                    translationPowers=(1, 3, 4)[:len(heights) - 2],
+                                    rotationPowers=(3, 5)[:len(heights) - 2], platform='CPU')
+    m = result.mobility
+    return dict(axial=m[0, 0], transverse=m[2, 2], spin=m[3, 3], tumble=m[5, 5]), result
+
+
+def unboundedInLab(unbounded, orientation):
+    """M_inf of each quantity for the given orientation."""
+    if orientation == 'parallel':
+        return dict(M_xx=unbounded['axial'], M_zz=unbounded['transverse'], Mrot_x=unbounded['spin'], Mrot_z=unbounded['tumble'])
+    return dict(M_xx=unbounded['transverse'], M_zz=unbounded['axial'], Mrot_x=unbounded['tumble'], Mrot_z=unbounded['spin'])
+
+
+def farFieldTheory(quantity, Minf, l):
+    """The two-wall LSA of the first reflections: 1/M = 1/M1(l) + 1/M1(H - l) - 1/M_inf."""
+    def single(distance):
+        if quantity == 'M_xx':
+            return Minf - (9 / 16) / (6 * np.pi * MU * distance)
+        if quantity == 'M_zz':
+            return Minf - (9 / 8) / (6 * np.pi * MU * distance)
+        if quantity == 'Mrot_x':
+            return Minf - (5 / 16) / (8 * np.pi * MU * distance ** 3)
+        return Minf - (1 / 8) / (8 * np.pi * MU * distance ** 3)
+    return 1 / (1 / single(l) + 1 / single(WIDTH - l) - 1 / Minf)
+
+
+def wallMobilities(orientation, gap, args):
+    """The four mobilities of the rigid ellipsoid shell at the given gap, lateral images removed."""
+    params = ShellParameters(level=args.level)
+    rotation = ORIENTATIONS[orientation]
+    halfHeight = np.abs(rotation @ np.array(SEMI_AXES))[2]
+    z0 = gap + halfHeight
+    L = args.period
+    system = channelSystem((L, L, WIDTH))
+    shell = addShell(system, (L / 2, L / 2, z0), semiAxes=SEMI_AXES, orientation=rotation, params=params)
+    probe = SteadyProbe(system, shell.positions, waterIntegrator((L, L, WIDTH), 0.01, params.drag, 0), 'CPU')
+    values, iterations = {}, 0
+    for quantity, column in LOADS.items():
+        load = np.zeros(6)
+        load[column] = 1.0
+        response = rigidBodyResponse(probe, [shell.indices], [load])
+        values[quantity] = response.velocity[0, column]
+        iterations += response.iterations
+    secondMoment = np.mean((shell.positions[:, 2] - z0) ** 2)
+    values['M_xx'] -= hd.lateralPeriodicCorrection(z0, WIDTH, L, MU, radius=np.sqrt(3 * secondMoment))
+    values['Mrot_x'] -= hd.lateralPeriodicRotationCorrection(z0, WIDTH, L, MU)
+    nearest = shell.positions[:, 2].min()
+    return z0, values, iterations, nearest
+
+
+def main():
+    args = options()
+    os.makedirs(args.output, exist_ok=True)
+    start = time.time()
+    unbounded, result = unboundedMobilities(args)
+    print('unbounded ellipsoid shell (extrapolated from H = %s, %.0f s): axial %.5e, transverse %.5e ps/Da, '
+          'spin %.5e, tumble %.5e ps/(Da nm^2)' % (list(result.heights), result.seconds, unbounded['axial'],
+                                                   unbounded['transverse'], unbounded['spin'], unbounded['tumble']))
+    exact = hd.spheroidMobilities(*SEMI_AXES[:2], MU)
+    print('  (the nominal spheroid: axial %.5e, transverse %.5e, spin %.5e, tumble %.5e)' % (
+        exact['axialTranslation'], exact['transverseTranslation'], exact['axialRotation'], exact['transverseRotation']), flush=True)
+
+    rows = []
+    for orientation in ORIENTATIONS:
+        Minf = unboundedInLab(unbounded, orientation)
+        for gap in args.gaps:
+            z0, values, iterations, nearest = wallMobilities(orientation, gap, args)
+            row = dict(orientation=orientation, gap=gap, z_centre=z0, z_nearest_node=nearest)
+            for q in QUANTITIES:
+                theory = farFieldTheory(q, Minf[q], z0)
+                row[q] = values[q]
+                row[q + '_over_unbounded'] = values[q] / Minf[q]
+                row[q + '_farfield_LSA'] = theory
+                row['rel_' + q] = values[q] / theory - 1
+            rows.append(row)
+            print('%-13s d = %4.1f nm (centre %4.1f): M_xx %.4e M_zz %.4e Mrot_x %.4e Mrot_z %.4e [%d CG iterations]'
+                  % (orientation, gap, z0, values['M_xx'], values['M_zz'], values['Mrot_x'], values['Mrot_z'], iterations),
+                  flush=True)
+
+    print('\nEllipsoid a = 5, b = c = 2.5 nm in a %d nm slit: mobility / unbounded, and simulation / far-field LSA - 1' % WIDTH)
+    print('%-13s %5s | %7s %8s | %7s %8s | %7s %8s | %7s %8s' % ('axis', 'd', 'M_xx', 'rel', 'M_zz', 'rel', 'Mrot_x', 'rel',
+                                                              'Mrot_z', 'rel'))
+    for r in rows:
+        print('%-13s %5.1f | %7.4f %+8.4f | %7.4f %+8.4f | %7.4f %+8.4f | %7.4f %+8.4f' % (
+            r['orientation'], r['gap'], *[v for q in QUANTITIES for v in (r[q + '_over_unbounded'], r['rel_' + q])]))
+    print('\nFinite size: lateral images removed exactly from M_xx and Mrot_x; unbounded reference extrapolated in 1/H.')
+
+    csvPath = os.path.join(args.output, 'fig08_ellipsoid_near_wall.csv')
+    with open(csvPath, 'w', newline='') as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    plot(rows, unbounded, os.path.join(args.output, 'fig08_ellipsoid_near_wall.png'))
+    print('\nwrote %s and fig08_ellipsoid_near_wall.png; run time %.0f s' % (csvPath, time.time() - start))
+
+
+def plot(rows, unbounded, path):
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.3))
+    styles = {'M_xx': ('C0', 'translation x'), 'M_zz': ('C3', 'translation z'),
+              'Mrot_x': ('C2', 'rotation about x'), 'Mrot_z': ('C1', 'rotation about z')}
+    for ax, orientation in zip(axes, ORIENTATIONS):
+        Minf = unboundedInLab(unbounded, orientation)
+        sub = [r for r in rows if r['orientation'] == orientation]
+        gaps = np.array([r['gap'] for r in sub])
+        fine = np.linspace(gaps.min(), gaps.max(), 100)
+        halfHeight = sub[0]['z_centre'] - sub[0]['gap']
+        for q, (colour, label) in styles.items():
+            ax.plot(gaps, [r[q + '_over_unbounded'] for r in sub], 'o', color=colour, label=label)
+            ax.plot(fine, [farFieldTheory(q, Minf[q], g + halfHeight) / Minf[q] for g in fine], '--', color=colour)
+        ax.set_xlabel('gap between the surface and the wall d (nm)')
+        ax.set_ylabel('M / M_unbounded')
+        ax.set_title('axis %s to the wall (dashed: far-field LSA)' % orientation)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+if __name__ == '__main__':
+    main()

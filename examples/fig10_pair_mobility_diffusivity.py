@@ -1,0 +1,289 @@
+"""The paper's Fig. 10 (Sec. 5.4): pair mobility M11, M12 and pair diffusivity D11, D12 of two trimers against
+their separation, at z = 2 nm and z = 10 nm from a wall, with the Stokes-Einstein check D = 2 kT M.
+
+The trimers are Table 2's (water reading of ../shared/paper/NOTES.md: three beads 1 nm apart, drag
+6 pi mu (5 nm), m = 19 200 Da, dt = 0.1 ps, T = 298.15 K), lying side by side along y, their centres
+separated by s along x, at height z0 above the wall z = 0 of a channel 20 nm wide (Table 2; walls z = 0, 20).
+The paper's conventions: M_ab is the mean velocity of trimer a's beads per unit force split over trimer b's
+(Eq. 65; openmmselm.mobility.centroidMobility), D = <dX dX^T>/dt over dt = 50 steps (Eq. 66), and
+Stokes-Einstein reads D = 2 kT M (Eq. 64). Components are along the line of centres (xx), along the trimers
+(yy) and normal to the wall (zz).
+
+Deterministic part: the direct steady probe in Table 2's 60 x 60 x 20 nm box; the periodic images' exact
+excess (a uniform mean flow, hydrodynamics.lateralPeriodicCorrection, the same for M11 and M12) is removed
+from the xx and yy components, so the curves are those of the unbounded slit.
+
+Stochastic part: default schemes (Crank-Nicolson fluid, midpoint exchange), in a smaller box (default
+32 x 32 x 20 nm, for speed) with its own probe; weak harmonic tethers hold each trimer's centroid near its
+place (k = 5 kJ/mol/nm^2 along the wall, 10 across; their effect on dX over dt, k M dt, is below 1e-3) and a
+soft bead wall at z < 0.5 nm guards the channel (how often it acts is printed). The trimers rotate freely;
+2 kT M is averaged along the trajectory (the probe at the start of every interval). Standard errors are
+batch means over time (20 batches).
+
+What to expect (see README of this note): the fluid is water, with viscous time a^2/nu of a few ps and the
+channel's H^2/(pi^2 nu) = 40 ps, so at dt = 5 ps the steady Stokes flow has not formed and D is well below
+2 kT M. The fluctuation-dissipation theorem gives the finite-lag relation exactly: <dX_a dX_b>(t) = 2 kT
+chi_ab(t), chi the mean displacement at time t per unit force switched on at 0 (openmmselm.mobility.stepResponse);
+that generalised Stokes-Einstein relation, 2 kT chi(dt)/dt, is the prediction the measured D must meet, and
+2 kT M is its limit for dt >> 40 ps. --scheme steady-stokes runs quasi-steady Brownian dynamics instead,
+where chi(dt)/dt = M up to the trimer's internal relaxation.
+
+    PYTHONPATH=build/python /usr/bin/python3 examples/fig10_pair_mobility_diffusivity.py --output out/fig10          # ~15 min
+    PYTHONPATH=build/python /usr/bin/python3 examples/fig10_pair_mobility_diffusivity.py --quick --output out/fig10  # seconds
+
+Writes fig10_pair_mobility.csv (deterministic curves), fig10_pair_diffusivity.csv (stochastic runs) and
+fig10_pair_mobility_diffusivity.png; prints the numbers and the run time.
+"""
+import argparse
+import csv
+import os
+import time
+
+import numpy as np
+import openmm as mm
+import openmm.unit as unit
+
+import matplotlib
+matplotlib.use('Agg')
+import matplotlib.pyplot as plt
+
+from openmmselm import hydrodynamics as hd
+from openmmselm.mobility import SteadyProbe, batchMean, centroidMobility, stepResponse
+from openmmselm.models import WATER_VISCOSITY, TrimerParameters, addTrimers, channelSystem, waterIntegrator
+
+MU = WATER_VISCOSITY
+WIDTH = 20
+PARAMS = TrimerParameters()
+KT = unit.MOLAR_GAS_CONSTANT_R.value_in_unit(unit.kilojoule_per_mole / unit.kelvin) * PARAMS.temperature
+LAG = 50                      # Table 2: dt = 50 steps
+STRIDE = 10                   # frames every 10 steps; intervals start at every frame (overlapping windows)
+AXES = 'xyz'
+
+
+def options():
+    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    parser.add_argument('--output', default='fig10_output')
+    parser.add_argument('--quick', action='store_true', help='CI size: a 24 x 24 x 20 box, one stochastic run of 2000 steps')
+    parser.add_argument('--heights', type=float, nargs='+', default=[2.0, 10.0], help='trimer heights z0 (nm)')
+    parser.add_argument('--separations', type=float, nargs='+', help='separations of the stochastic runs (nm)')
+    parser.add_argument('--steps', type=int, help='steps per stochastic run (default 24000)')
+    parser.add_argument('--box', type=int, help='x and y cells of the stochastic runs (default 32)')
+    parser.add_argument('--scheme', default='crank-nicolson', help='fluid scheme of the stochastic runs')
+    parser.add_argument('--seed', type=int, default=2018)
+    args = parser.parse_args()
+    if args.quick:
+        args.deterministic_box = 24
+        args.curve = [3.0, 5.0, 8.0]
+        args.separations = args.separations or [4.0]
+        args.heights = [10.0] if args.heights == [2.0, 10.0] else args.heights
+        args.steps = args.steps or 2000
+        args.box = args.box or 24
+    else:
+        args.deterministic_box = 60
+        args.curve = [2.5, 3.0, 3.5, 4.0, 5.0, 6.0, 7.0, 8.0, 10.0, 12.0, 15.0, 20.0]
+    args.separations = args.separations or [3.0, 5.0, 8.0]
+    args.steps = args.steps or 24000
+    args.box = args.box or 32
+    return args
+
+
+def pairSystem(box, z0, separation, tethered=False):
+    """Two trimers along y at (L/2 -+ s/2, L/2, z0) in a box x box x 20 channel; optionally tethered."""
+    system = channelSystem((box, box, WIDTH))
+    centres = np.array([[box / 2 - separation / 2, box / 2, z0], [box / 2 + separation / 2, box / 2, z0]])
+    trimers = addTrimers(system, centres, [(0, 1, 0), (0, 1, 0)])
+    if tethered:
+        # Weak centroid tethers: they hold the configuration over the run, and change dX over dt by k M dt < 1e-3.
+        tether = mm.CustomCentroidBondForce(1, '0.5*kxy*((x1-x0)^2+(y1-y0)^2) + 0.5*kz*(z1-z0)^2')
+        tether.addGlobalParameter('kxy', 5.0)
+        tether.addGlobalParameter('kz', 10.0)
+        for name in ('x0', 'y0', 'z0'):
+            tether.addPerBondParameter(name)
+        for n, beads in enumerate(trimers.indices):
+            tether.addGroup([int(i) for i in beads])
+            tether.addBond([n], [float(c) for c in centres[n]])
+        system.addForce(tether)
+        # A soft floor for the beads: only a guard (the integrator refuses particles outside 0 < z < H).
+        floor = mm.CustomExternalForce('kw*step(zw - z)*(zw - z)^2')
+        floor.addGlobalParameter('kw', 1000.0)
+        floor.addGlobalParameter('zw', 0.5)
+        for i in trimers.indices.ravel():
+            floor.addParticle(int(i), [])
+        system.addForce(floor)
+    return system, trimers
+
+
+def pairMobility(probe, trimers):
+    """(M11, M12) as 3x3 blocks: self (trimer 1 on itself, averaged with trimer 2 on itself) and pair."""
+    m = centroidMobility(probe, [trimers.indices[0], trimers.indices[1]])
+    return (m[:3, :3] + m[3:, 3:]) / 2, (m[:3, 3:] + m[3:, :3]) / 2
+
+
+def deterministicCurves(args):
+    """M11, M12 against s at each height in the deterministic box, lateral images removed."""
+    rows = []
+    box = args.deterministic_box
+    for z0 in args.heights:
+        excess = hd.lateralPeriodicCorrection(z0, WIDTH, box, MU)
+        for s in args.curve:
+            system, trimers = pairSystem(box, z0, s)
+            probe = SteadyProbe(system, trimers.positions.reshape(-1, 3), waterIntegrator((box, box, WIDTH), PARAMS.stepSize, PARAMS.drag, 0), 'CPU')
+            M11, M12 = pairMobility(probe, trimers)
+            row = dict(z0=z0, separation=s, box=box, lateral_excess=excess)
+            for k, axis in enumerate(AXES):
+                correction = excess if axis != 'z' else 0.0
+                row['M11_' + axis * 2] = M11[k, k] - correction
+                row['M12_' + axis * 2] = M12[k, k] - correction
+            rows.append(row)
+    return rows
+
+
+def inertialResponse(system, trimers, integrator):
+    """chi_ab(dt) (mean displacement of trimer a after LAG steps per unit force on trimer b, per axis): (2, 3)
+    for a = 1 (self) and a = 2 (pair), the load on trimer 1."""
+    chi = np.empty((2, 3))
+    for k, direction in enumerate(np.eye(3)):
+        response = stepResponse(system, trimers.positions.reshape(-1, 3), [trimers.indices[0], trimers.indices[1]],
+                                integrator, direction, LAG, platform='CPU')
+        chi[:, k] = response[LAG - 1, :, k]
+    return chi
+
+
+def stochasticRun(z0, separation, args, seed):
+    """One tethered pair: D11, D12 (paper convention) with SEs, 2 kT <M> along the run, and 2 kT chi(dt)/dt."""
+    box = args.box
+    system, trimers = pairSystem(box, z0, separation, tethered=True)
+    integrator = waterIntegrator((box, box, WIDTH), PARAMS.stepSize, PARAMS.drag, PARAMS.temperature)
+    integrator.setFluidScheme(args.scheme)
+    integrator.setRandomNumberSeed(seed)
+    deltaT = LAG * PARAMS.stepSize
+
+    probe0 = SteadyProbe(system, trimers.positions.reshape(-1, 3), integrator, 'CPU')
+    M11start, M12start = pairMobility(probe0, trimers)
+    chi = inertialResponse(system, trimers, integrator)
+    del probe0
+
+    context = mm.Context(system, integrator, mm.Platform.getPlatformByName('CPU'))
+    context.setPositions(trimers.positions.reshape(-1, 3))
+    context.setVelocitiesToTemperature(PARAMS.temperature, seed)
+    probe = SteadyProbe.ofContext(context, integrator)
+    integrator.step(1000)                 # the fluid starts in equilibrium; let the trimers' velocities settle too
+    frames, selfMobility, pairMobilityAlong, lowest = [], [], [], np.inf
+    start = time.time()
+    for step in range(0, args.steps, STRIDE):
+        if step % LAG == 0:
+            M11, M12 = pairMobility(probe, trimers)
+            selfMobility.append(np.diag(M11))
+            pairMobilityAlong.append(np.diag(M12))
+        integrator.step(STRIDE)
+        x = context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(unit.nanometer)
+        frames.append([x[trimers.indices[0]].mean(axis=0), x[trimers.indices[1]].mean(axis=0)])
+        lowest = min(lowest, x[:, 2].min())
+    seconds = time.time() - start
+    frames = np.array(frames)
+    lag = LAG // STRIDE
+    d = frames[lag:] - frames[:-lag]                      # (intervals, 2 trimers, 3)
+    selfSamples = (d[:, 0] ** 2 + d[:, 1] ** 2) / (2 * deltaT)
+    pairSamples = d[:, 0] * d[:, 1] / deltaT
+    D11, D12 = batchMean(selfSamples, 20), batchMean(pairSamples, 20)
+    meanM11, meanM12 = np.mean(selfMobility, axis=0), np.mean(pairMobilityAlong, axis=0)
+    # chi scales with the configuration's mobility: carry the start's chi/M over to the run's mean M.
+    chiSelf = chi[0] * meanM11 / np.diag(M11start)
+    chiPair = chi[1] * meanM12 / np.diag(M12start)
+    return dict(D11=D11, D12=D12, twoKTM11=2 * KT * meanM11, twoKTM12=2 * KT * meanM12,
+                twoKTchi11=2 * KT * chiSelf / deltaT, twoKTchi12=2 * KT * chiPair / deltaT,
+                inertialFactor11=chi[0] / (deltaT * np.diag(M11start)), inertialFactor12=chi[1] / (deltaT * np.diag(M12start)),
+                seconds=seconds, lowestBead=lowest, intervals=len(d))
+
+
+def main():
+    args = options()
+    os.makedirs(args.output, exist_ok=True)
+    start = time.time()
+    curves = deterministicCurves(args)
+    print('Pair mobility (deterministic, %d x %d x %d nm box, lateral images removed), ps/Da:' % (
+        args.deterministic_box, args.deterministic_box, WIDTH))
+    print('%5s %6s | %10s %10s %10s | %10s %10s %10s' % ('z0', 's', 'M11_xx', 'M11_yy', 'M11_zz', 'M12_xx', 'M12_yy', 'M12_zz'))
+    for r in curves:
+        print('%5.1f %6.2f | %10.4e %10.4e %10.4e | %10.4e %10.4e %10.4e' % (
+            r['z0'], r['separation'], r['M11_xx'], r['M11_yy'], r['M11_zz'], r['M12_xx'], r['M12_yy'], r['M12_zz']))
+    print('(%.0f s)' % (time.time() - start), flush=True)
+    writeCsv(os.path.join(args.output, 'fig10_pair_mobility.csv'), curves)
+
+    runs = []
+    seed = args.seed
+    for z0 in args.heights:
+        for s in args.separations:
+            seed += 1
+            result = stochasticRun(z0, s, args, seed)
+            row = dict(z0=z0, separation=s, box=args.box, scheme=args.scheme, steps=args.steps, seed=seed,
+                       intervals=result['intervals'], seconds=result['seconds'], lowest_bead_z=result['lowestBead'])
+            for k, axis in enumerate(AXES):
+                c = axis * 2
+                for name in ('11', '12'):
+                    D = result['D' + name]
+                    row['D%s_%s' % (name, c)] = D.value[k]
+                    row['SE_D%s_%s' % (name, c)] = D.standardError[k]
+                    row['2kTM%s_%s' % (name, c)] = result['twoKTM' + name][k]
+                    row['2kTchi%s_%s' % (name, c)] = result['twoKTchi' + name][k]
+                    row['z_vs_chi_D%s_%s' % (name, c)] = (D.value[k] - result['twoKTchi' + name][k]) / D.standardError[k]
+                    row['D%s_over_2kTM_%s' % (name, c)] = D.value[k] / result['twoKTM' + name][k]
+                    row['inertial_factor%s_%s' % (name, c)] = result['inertialFactor' + name][k]
+            runs.append(row)
+            print('\nz0 = %.0f nm, s = %.1f nm: %d steps of %s in %.0f s (lowest bead z = %.2f nm)' % (
+                z0, s, args.steps, args.scheme, result['seconds'], result['lowestBead']))
+            print('   %4s  %11s %9s  %10s  %10s %7s  %7s' % ('', 'D (nm^2/ps)', 'SE', '2kT chi/dt', '2kT M', '(D-2kTchi)/SE', 'D/2kTM'))
+            for k, axis in enumerate(AXES):
+                for name in ('11', '12'):
+                    c = axis * 2
+                    print('   D%s_%s  %11.4e %9.2e  %10.4e  %10.4e %+7.2f  %7.3f' % (
+                        name, c, row['D%s_%s' % (name, c)], row['SE_D%s_%s' % (name, c)], row['2kTchi%s_%s' % (name, c)],
+                        row['2kTM%s_%s' % (name, c)], row['z_vs_chi_D%s_%s' % (name, c)], row['D%s_over_2kTM_%s' % (name, c)]))
+            print(flush=True)
+    writeCsv(os.path.join(args.output, 'fig10_pair_diffusivity.csv'), runs)
+    worst = max((abs(r['z_vs_chi_D%s_%s' % (n, a * 2)]) for r in runs for n in ('11', '12') for a in AXES))
+    print('Generalised Stokes-Einstein D = 2 kT chi(dt)/dt: largest deviation %.2f standard errors over %d components' % (
+        worst, 6 * len(runs)))
+    print('Stokes-Einstein with the steady mobility, D/(2kT M) at dt = %g ps: self xx %s' % (
+        LAG * PARAMS.stepSize, ', '.join('%.2f' % r['D11_over_2kTM_xx'] for r in runs)))
+    plot(curves, runs, args, os.path.join(args.output, 'fig10_pair_mobility_diffusivity.png'))
+    print('\nwrote fig10_pair_mobility.csv, fig10_pair_diffusivity.csv and fig10_pair_mobility_diffusivity.png in %s; '
+          'run time %.0f s' % (args.output, time.time() - start))
+
+
+def writeCsv(path, rows):
+    with open(path, 'w', newline='') as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+def plot(curves, runs, args, path):
+    fig, axes = plt.subplots(1, len(args.heights), figsize=(5.5 * len(args.heights), 4.3), squeeze=False)
+    for ax, z0 in zip(axes[0], args.heights):
+        sub = [r for r in curves if r['z0'] == z0]
+        s = [r['separation'] for r in sub]
+        for name, colour in (('11', 'C0'), ('12', 'C3')):
+            ax.plot(s, [r['M%s_xx' % name] * 1e5 for r in sub], '-', color=colour, label='M%s_xx (probe, %d nm box)' % (name, args.deterministic_box))
+            ax.plot(s, [r['M%s_zz' % name] * 1e5 for r in sub], ':', color=colour, label='M%s_zz' % name)
+            stochastic = [r for r in runs if r['z0'] == z0]
+            if stochastic:
+                sep = [r['separation'] for r in stochastic]
+                ax.errorbar(sep, [r['D%s_xx' % name] / (2 * KT) * 1e5 for r in stochastic],
+                            [r['SE_D%s_xx' % name] / (2 * KT) * 1e5 for r in stochastic], fmt='o', color=colour,
+                            capsize=3, label='D%s_xx / 2kT (%s, %d nm box)' % (name, args.scheme, args.box))
+                ax.plot(sep, [r['2kTchi%s_xx' % name] / (2 * KT) * 1e5 for r in stochastic], 'x', color=colour, ms=8,
+                        label='chi%s_xx(dt)/dt' % name)
+                ax.plot(sep, [r['2kTM%s_xx' % name] / (2 * KT) * 1e5 for r in stochastic], 's', color=colour, mfc='none',
+                        label='M%s_xx (%d nm box)' % (name, args.box))
+        ax.set_xlabel('separation s (nm)')
+        ax.set_ylabel('mobility (1e-5 ps/Da)')
+        ax.set_title('trimers at z0 = %g nm (wall z = 0, channel %d nm)' % (z0, WIDTH))
+        ax.legend(fontsize=6)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,152 @@
+"""Section 5.5 of the paper, "Collective drift-diffusion of rods": trimers in the 60 x 30 x 20 nm channel, SELM
+against Langevin, dilute (100 trimers) and dense (1050), driven (Fig. 12) and at equilibrium (Figs. 13-16).
+
+    PYTHONPATH=build/python /usr/bin/python3 examples/rods_channel.py --quick        # a small version, minutes
+    PYTHONPATH=build/python /usr/bin/python3 examples/rods_channel.py --dry-run      # print the full-run commands
+    PYTHONPATH=build/python /usr/bin/python3 examples/rods_channel.py --estimate     # measure ms/step, estimate times
+    PYTHONPATH=build/python /usr/bin/python3 examples/rods_channel.py                # everything, paper lengths
+
+It writes the scenes (OUTPUT/scenes/{dilute,dense}/: system.xml, selm.xml, langevin.xml, state.xml, scene.json;
+openmmselm.rods.writeSceneXml), runs each of the eight runs below with the XML runner, one after the other,
+recording to OUTPUT/runs/LABEL_*.npz, and writes OUTPUT/report/report.html (openmmselm.rodreport). The runs are
+independent: on several machines, run the printed commands (from OUTPUT, after writing the scenes with
+--scenes-only) in parallel, then `--report-only`.
+
+The full runs (the paper's 1e6 steps, dt = 0.1 ps: 100 ns each), per density D and integrator I:
+    driven       python3 -m openmmselm.run scenes/D/system.xml scenes/D/I.xml scenes/D/state.xml --steps 1000000
+                 --equilibrate 20000 --record runs/D-I-driven --record-interval 200 --record-precision single
+                 [SELM: --fluid-interval 100] --report-interval 10000 --log runs/D-I-driven.log
+    equilibrium  the same with --set fieldForce=0 --record-lag 5 [SELM: --fluid-interval 10]
+The 20000 steps (2 ns) before recording let the channel flow develop (its slowest viscous time is
+Lz^2/(pi^2 nu) = 41 ps) and the rods relax from their random placement. Frames every 200 steps (20 ps) hold
+1 GB of positions for the dense runs in single precision.
+"""
+import argparse
+import dataclasses
+import os
+import shlex
+import subprocess
+import sys
+import time
+
+import openmm.unit as unit
+
+from openmmselm import rodreport, rods
+from openmmselm import run as runner
+
+DENSITIES = ('dilute', 'dense')
+INTEGRATORS = ('selm', 'langevin')
+MODES = ('driven', 'equilibrium')
+
+FULL = dict(steps=1000000, equilibrate=20000, interval=200, fluidDriven=100, fluidEquilibrium=10, lag=5,
+            precision='single', report=10000)
+# The quick version: a 24 x 24 x 12 nm channel at the two number densities (dilute doubled so that 40 rods
+# give pair statistics), shorter runs.
+QUICK = dict(steps=4000, equilibrate=300, interval=10, fluidDriven=5, fluidEquilibrium=5, lag=5,
+             precision='double', report=1000)
+QUICK_SCENES = {'dilute': dict(gridSize=(24, 24, 12), numTrimers=40),
+                'dense': dict(gridSize=(24, 24, 12), numTrimers=200)}
+
+
+def sceneParameters(density, quick):
+    base = rods.diluteParameters() if density == 'dilute' else rods.denseParameters()
+    return dataclasses.replace(base, **QUICK_SCENES[density]) if quick else base
+
+
+def runArguments(density, integrator, mode, protocol, steps=None, equilibrate=None):
+    """The runner's argument list of one run, with paths relative to the output directory."""
+    scene = os.path.join('scenes', density)
+    label = '%s-%s-%s' % (density, integrator, mode)
+    args = [os.path.join(scene, 'system.xml'), os.path.join(scene, integrator + '.xml'), os.path.join(scene, 'state.xml'),
+            '--steps', str(protocol['steps'] if steps is None else steps),
+            '--equilibrate', str(protocol['equilibrate'] if equilibrate is None else equilibrate),
+            '--record', os.path.join('runs', label), '--record-interval', str(protocol['interval']),
+            '--record-precision', protocol['precision'], '--report-interval', str(protocol['report']),
+            '--log', os.path.join('runs', label + '.log')]
+    if mode == 'equilibrium':
+        args += ['--set', 'fieldForce=0', '--record-lag', str(protocol['lag'])]
+    if integrator == 'selm':
+        args += ['--fluid-interval', str(protocol['fluidDriven' if mode == 'driven' else 'fluidEquilibrium'])]
+    return label, args
+
+
+def writeScenes(output, quick):
+    for density in DENSITIES:
+        scene = rods.buildRodScene(sceneParameters(density, quick))
+        rods.writeSceneXml(scene, os.path.join(output, 'scenes', density))
+        print('wrote %s scene: %d trimers in a %s nm channel, Langevin gamma = %.4f /ps'
+              % (density, scene.params.numTrimers, ' x '.join('%g' % v for v in scene.params.channelSize),
+                 scene.langevin.getFriction().value_in_unit(unit.picosecond ** -1)))
+
+
+def measureSpeed(output, density, integrator, steps=50):
+    """ms per step of one scene and integrator on the CPU platform (after 5 warm-up steps)."""
+    scene = os.path.join(output, 'scenes', density)
+    simulation = runner.simulationFromXml(os.path.join(scene, 'system.xml'), os.path.join(scene, integrator + '.xml'),
+                                          os.path.join(scene, 'state.xml'))
+    simulation.step(5)
+    start = time.time()
+    simulation.step(steps)
+    return 1e3 * (time.time() - start) / steps
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    parser.add_argument('--output', default='rods_channel')
+    parser.add_argument('--quick', action='store_true', help='small channel, short runs (a few minutes in all)')
+    parser.add_argument('--steps', type=int, help='recorded steps of every run (overrides the protocol)')
+    parser.add_argument('--equilibrate', type=int, help='steps before recording (overrides the protocol)')
+    parser.add_argument('--dry-run', action='store_true', help='print the commands, run nothing')
+    parser.add_argument('--estimate', action='store_true', help='write the scenes, measure ms/step, print run times')
+    parser.add_argument('--scenes-only', action='store_true')
+    parser.add_argument('--report-only', action='store_true', help='build the report from existing recordings')
+    parser.add_argument('--only', nargs='*', help='labels (DENSITY-INTEGRATOR-MODE) to run; default all eight')
+    args = parser.parse_args(argv)
+    protocol = QUICK if args.quick else FULL
+    output = args.output
+    runs = [runArguments(d, i, m, protocol, args.steps, args.equilibrate)
+            for d in DENSITIES for i in INTEGRATORS for m in MODES]
+    if args.only:
+        runs = [(label, a) for label, a in runs if label in args.only]
+
+    print('cd %s' % shlex.quote(output))
+    for label, runArgs in runs:
+        print('python3 -m openmmselm.run ' + ' '.join(shlex.quote(a) for a in runArgs))
+    if args.dry_run:
+        return None
+
+    if not args.report_only:
+        writeScenes(output, args.quick)
+    if args.estimate:
+        for density in DENSITIES:
+            for integrator in INTEGRATORS:
+                ms = measureSpeed(output, density, integrator)
+                total = protocol['steps'] + protocol['equilibrate']
+                print('%-7s %-8s %7.2f ms/step: %d steps in %.2f h per run (driven and equilibrium: two runs)'
+                      % (density, integrator, ms, total, ms * total / 3.6e6))
+        return None
+    if args.scenes_only:
+        return None
+
+    if not args.report_only:
+        os.makedirs(os.path.join(output, 'runs'), exist_ok=True)
+        for label, runArgs in runs:
+            print('== %s' % label, flush=True)
+            subprocess.run([sys.executable, '-m', 'openmmselm.run'] + runArgs, cwd=output, check=True)
+    labels = {label: os.path.join(output, 'runs', label) for label, _ in runs}
+    intro = ('Sec. 5.5 of Wang, Lei & Atzberger (2018) with OpenMM forces: %s. Water reading of Table 2 (rho = mu = '
+             '602.2 in Da/nm^3, Da/(nm ps); bead 19 200 Da; K_short 24 000, K_long 6 000 Da/ps^2; drag 6 pi mu (5 nm); '
+             'dt 0.1 ps; 298.15 K). WCA sigma = 1 nm, epsilon = kT between beads of different rods and to both walls; '
+             'driving force kT/nm per bead along x (driven runs) or 0 (equilibrium runs); Langevin friction 1/(m M0), '
+             'M0 = 8.78e-5 ps/Da the free-space bead mobility. See openmmselm.rods and openmmselm.rodreport.'
+             % ('QUICK version: 24 x 24 x 12 nm channel, 40 and 200 trimers, %d recorded steps per run'
+                % (args.steps or protocol['steps']) if args.quick else
+                'the 60 x 30 x 20 nm channel, 100 and 1050 trimers, %d recorded steps per run'
+                % (args.steps or protocol['steps'])))
+    page, _ = rodreport.buildRodReport(labels, os.path.join(output, 'report'), intro=intro)
+    print('wrote', page)
+    return page
+
+
+if __name__ == '__main__':
+    main()

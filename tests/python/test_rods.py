@@ -1,0 +1,439 @@
+"""The rod scene of Sec. 5.5 (openmmselm.rods), its runner and recorder, and the physics of Figs. 12-16 on
+CI-size runs (openmmselm.rodreport).
+
+Two small scenes run through `python3 -m openmmselm.run` (in-process), both in a 24 x 24 x 12 nm channel:
+  driven       200 trimers, the dense suspension's number density (1050 / 36 000 nm^3), field on (F = kT/nm);
+               300 + 3000 steps SELM and Langevin, frames every 10 steps, fluid layers every 5 steps.
+  equilibrium  40 trimers (volume fraction 0.009: dilute), fieldForce = 0; 8000 steps SELM and Langevin,
+               frames every 10 steps with partners 5 steps later, fluid layers every 5 steps.
+All seeds are fixed. Statistical tolerances are 4 standard errors or more; each test says where its errors
+come from. The whole module takes about a minute and a half on two cores.
+"""
+import os
+
+import numpy as np
+import openmm as mm
+import openmm.unit as unit
+import pytest
+
+import openmmselm
+from openmmselm import analysis as A
+from openmmselm import rodreport, rods
+from openmmselm import run as runner
+from openmmselm.recorder import TrajectoryRecorder, loadTrajectory
+
+KT = rods.KT_298
+CI_GRID = (24, 24, 12)
+DRIVEN_TRIMERS = 200       # 1050 / (60 * 30 * 20) nm^-3 * 24 * 24 * 12 nm^3 = 202
+EQUILIBRIUM_TRIMERS = 40
+DRIVEN_STEPS, DRIVEN_EQUILIBRATION = 3000, 300
+EQUILIBRIUM_STEPS = 8000
+
+
+def cpu():
+    return mm.Platform.getPlatformByName('CPU')
+
+
+def groupEnergy(context, group):
+    return context.getState(getEnergy=True, groups={group}).getPotentialEnergy().value_in_unit(unit.kilojoule_per_mole)
+
+
+def groupForces(context, group):
+    return context.getState(getForces=True, groups={group}).getForces(asNumpy=True).value_in_unit(
+        unit.kilojoule_per_mole / unit.nanometer)
+
+
+def verletContext(system, positions, platform='Reference'):
+    context = mm.Context(system, mm.VerletIntegrator(0.1), mm.Platform.getPlatformByName(platform))
+    context.setPositions(positions)
+    return context
+
+
+def minimumImage(d, params):
+    lx, ly, _ = params.channelSize
+    d = np.array(d, dtype=float)
+    d[..., 0] -= lx * np.round(d[..., 0] / lx)
+    d[..., 1] -= ly * np.round(d[..., 1] / ly)
+    return d
+
+
+# ----------------------------------------------------------------------------------------------
+# The scenes
+# ----------------------------------------------------------------------------------------------
+
+@pytest.fixture(scope='module')
+def diluteScene():
+    return rods.buildRodScene(rods.diluteParameters())
+
+
+@pytest.fixture(scope='module')
+def denseScene():
+    return rods.buildRodScene(rods.denseParameters())
+
+
+def test_scenes_are_the_paper_channel_with_table_2_trimers(diluteScene, denseScene):
+    for scene, n in ((diluteScene, 100), (denseScene, 1050)):
+        params, system = scene.params, scene.system
+        assert params.channelSize == (60.0, 30.0, 20.0)
+        assert scene.trimers.shape == (n, 3) and system.getNumParticles() == 3 * n
+        np.testing.assert_array_equal(scene.trimers, np.arange(3 * n).reshape(n, 3))
+        box = [v.value_in_unit(unit.nanometer) for v in system.getDefaultPeriodicBoxVectors()]
+        # Exactly the grid in x and y; taller than the channel by more than the WCA cutoff in z.
+        assert box[0][0] == 60.0 and box[1][1] == 30.0 and box[2][2] == 22.0
+        assert box[2][2] - 20.0 > params.wcaCutoff
+        assert all(system.getParticleMass(i).value_in_unit(unit.dalton) == 19200.0 for i in range(0, 3 * n, 97))
+        bonds = rods._forceNamed(system, 'TrimerBonds')
+        assert bonds.getNumBonds() == 3 * n
+        _, _, length, k = bonds.getBondParameters(2)
+        assert length.value_in_unit(unit.nanometer) == 2.0 and k.value_in_unit(k.unit) == 6000.0
+        _, _, length, k = bonds.getBondParameters(0)
+        assert length.value_in_unit(unit.nanometer) == 1.0 and k.value_in_unit(k.unit) == 24000.0
+        selm = scene.selm
+        assert tuple(selm.getGridSize()) == (60, 30, 20)
+        assert selm.getStepSize().value_in_unit(unit.picosecond) == 0.1
+        assert selm.getDrag().value_in_unit(unit.dalton / unit.picosecond) == pytest.approx(6 * np.pi * 602.2 * 5.0)
+        assert selm.getFluidDensity().value_in_unit(unit.dalton / unit.nanometer ** 3) == 602.2
+        assert selm.getFluidViscosity().value_in_unit(unit.dalton / (unit.nanometer * unit.picosecond)) == 602.2
+        # gamma = 1/(m M0) with the probe's M0 = 8.78e-5 ps/Da.
+        gamma = scene.langevin.getFriction().value_in_unit(unit.picosecond ** -1)
+        assert gamma == pytest.approx(1 / (19200 * 8.78e-5), rel=3e-3)
+        assert scene.langevin.getStepSize().value_in_unit(unit.picosecond) == 0.1
+        assert [f.getForceGroup() for f in system.getForces()] == [0, 1, 2, 3]
+
+
+def test_placement_has_no_overlaps_and_starts_at_zero_steric_energy(denseScene):
+    scene = denseScene
+    params, X = scene.params, scene.positions
+    # Every bead at least 2^(1/6) sigma from every bead of another trimer (minimum image in x, y) ...
+    owner = np.repeat(np.arange(len(scene.trimers)), 3)
+    closest = np.inf
+    for i in range(len(X)):
+        d = np.linalg.norm(minimumImage(X[i + 1:] - X[i], params), axis=1)
+        other = owner[i + 1:] != owner[i]
+        if other.any():
+            closest = min(closest, d[other].min())
+    assert closest >= params.wcaCutoff
+    # ... and at least 2^(1/6) sigma_w from both walls.
+    assert X[:, 2].min() >= params.wallCutoff and X[:, 2].max() <= 20.0 - params.wallCutoff
+    context = verletContext(scene.system, X, 'CPU')
+    assert groupEnergy(context, 1) == 0.0 and groupEnergy(context, 2) == 0.0
+    # Bonds at their rest lengths: zero up to round-off of K d^2 ~ 2e4 per bond.
+    assert abs(groupEnergy(context, 0)) < 1e-9
+    # Field energy -F sum x.
+    assert groupEnergy(context, 3) == pytest.approx(-params.fieldForce * X[:, 0].sum(), rel=1e-9)
+
+
+def test_wca_excludes_exactly_each_trimers_own_three_pairs(diluteScene):
+    wca = rods._forceNamed(diluteScene.system, 'TrimerWCA')
+    exclusions = {tuple(sorted(wca.getExclusionParticles(n))) for n in range(wca.getNumExclusions())}
+    expected = {(int(a), int(b)) for t in diluteScene.trimers for a, b in ((t[0], t[1]), (t[1], t[2]), (t[0], t[2]))}
+    assert exclusions == expected
+    assert wca.getNonbondedMethod() == mm.CustomNonbondedForce.CutoffPeriodic
+    assert wca.getCutoffDistance().value_in_unit(unit.nanometer) == pytest.approx(2 ** (1 / 6))
+    assert not wca.getUseSwitchingFunction() and not wca.getUseLongRangeCorrection()
+
+
+def test_wca_energy_between_trimers_matches_the_pair_sum_and_ignores_a_trimers_own_beads():
+    params = rods.diluteParameters(gridSize=(12, 10, 8), numTrimers=3)
+    # Trimer 0 across the periodic x boundary; trimer 1 close to it through the boundary; trimer 2 alone.
+    centres = np.array([[0.2, 5.0, 4.0], [11.0, 5.6, 4.4], [6.0, 5.0, 4.0]])
+    directions = np.array([[0.3, 1.0, 0.2], [1.0, 0.1, 0.0], [0.0, 0.0, 1.0]])
+    system, trimers, X = rods.buildRodSystem(params, centres, directions)
+    context = verletContext(system, X)
+    owner = np.repeat(np.arange(3), 3)
+    expected = 0.0
+    for i in range(9):
+        for j in range(i + 1, 9):
+            if owner[i] != owner[j]:
+                r = np.linalg.norm(minimumImage(X[j] - X[i], params))
+                expected += float(rods.wcaEnergy(r, 1.0, KT))
+    assert expected > 1.0      # the scene really has overlapping beads across the boundary
+    assert groupEnergy(context, 1) == pytest.approx(expected, rel=1e-10)
+    # A lone trimer: its own beads 1 nm apart would cost 2 kT (the WCA at r = sigma is epsilon) if not excluded.
+    alone, _, Y = rods.buildRodSystem(params, centres[2:], directions[2:])
+    assert groupEnergy(verletContext(alone, Y), 1) == 0.0
+
+
+def test_wall_force_is_zero_in_the_middle_and_the_wca_of_the_nearer_wall_near_it():
+    params = rods.diluteParameters(gridSize=(40, 40, 10), numTrimers=12)
+    heights = np.array([0.6, 0.8, 1.0, 1.1, 1.2, 2.0, 5.0, 8.0, 8.8, 8.9, 9.2, 9.4])
+    # Trimers lying flat (all three beads at one height), 3 nm apart in y so only the walls act on them.
+    centres = np.column_stack([np.full(12, 20.0), 3.0 * np.arange(12) + 1.5, heights])
+    system, _, X = rods.buildRodSystem(params, centres, np.tile([1.0, 0, 0], (12, 1)))
+    z = X[:, 2]
+    context = verletContext(system, X)
+    forces = groupForces(context, rods.FORCE_GROUPS['ChannelWalls'])
+    middle = (z >= params.wallCutoff) & (z <= 10.0 - params.wallCutoff)
+    assert middle.sum() == 3 * 5
+    assert np.all(forces[middle] == 0.0)
+    assert np.all(forces[:, :2] == 0.0)
+    assert groupEnergy(context, 2) == pytest.approx(rods.wallEnergy(z, params).sum(), rel=1e-12)
+    # Near a wall: -dE/dz of the WCA at the distance from that wall, pushing the bead away from it.
+    dz = 1e-6
+    numeric = -(rods.wallEnergy(z + dz, params) - rods.wallEnergy(z - dz, params)) / (2 * dz)
+    np.testing.assert_allclose(forces[:, 2], numeric, rtol=1e-6, atol=1e-6)
+    assert np.all(forces[z < 1.0, 2] > 0) and np.all(forces[z > 9.0, 2] < 0)
+
+
+def test_field_is_a_constant_force_along_x_on_every_bead_and_a_global_parameter(diluteScene):
+    context = verletContext(diluteScene.system, diluteScene.positions, 'CPU')
+    forces = groupForces(context, 3)
+    np.testing.assert_allclose(forces, np.tile([KT, 0, 0], (len(forces), 1)), rtol=1e-12)
+    context.setParameter('fieldForce', 0.0)
+    assert np.all(groupForces(context, 3) == 0.0)
+
+
+def test_xml_round_trip_gives_the_same_scene_and_energies(diluteScene, tmp_path):
+    paths = rods.writeSceneXml(diluteScene, str(tmp_path))
+    assert sorted(os.listdir(tmp_path)) == sorted(rods.SCENE_FILES)
+    system, state = (runner.readXml(paths[n]) for n in ('system.xml', 'state.xml'))
+    selm, langevin = runner.readXml(paths['selm.xml']), runner.readXml(paths['langevin.xml'])
+    assert isinstance(selm, openmmselm.SELMChannelIntegrator) and isinstance(langevin, mm.LangevinIntegrator)
+    assert tuple(selm.getGridSize()) == (60, 30, 20) and selm.getRandomNumberSeed() == diluteScene.params.integratorSeed
+    assert langevin.getFriction() == diluteScene.langevin.getFriction()
+    np.testing.assert_array_equal(rods.trimersFromSystem(system), diluteScene.trimers)
+    assert rods.channelHeightFromSystem(system) == 20.0
+    meta = rods.readSceneMetadata(str(tmp_path))
+    np.testing.assert_array_equal(meta['trimers'], diluteScene.trimers)
+    original = verletContext(diluteScene.system, diluteScene.positions, 'CPU')
+    for integrator in (selm, langevin):
+        context = mm.Context(system, integrator, cpu())
+        context.setState(state)
+        for group in range(4):
+            assert groupEnergy(context, group) == pytest.approx(groupEnergy(original, group), rel=1e-12, abs=1e-9)
+        np.testing.assert_array_equal(context.getState(getVelocities=True).getVelocities(asNumpy=True).value_in_unit(
+            unit.nanometer / unit.picosecond), diluteScene.velocities)
+        del context
+
+
+def test_free_space_bead_mobility_from_the_probe_is_stokes_with_the_blob_radius():
+    mobility, parallel, perpendicular, table = rods.freeSpaceBeadMobility(detail=True)
+    # Parallel and perpendicular extrapolate to the same free-space value (within 0.3%), 8.78e-5 ps/Da.
+    assert parallel == pytest.approx(perpendicular, rel=3e-3)
+    assert mobility == pytest.approx(8.78e-5, rel=2e-3)
+    # The walls slow the perpendicular motion more than the periodic images speed up the parallel one.
+    assert table[32][1] < mobility < table[32][0] * 1.01
+    radius = 1 / (6 * np.pi * 602.2 * (mobility - 1 / rods.TrimerParameters().drag))
+    assert radius == pytest.approx(1.255, abs=0.02)
+
+
+# ----------------------------------------------------------------------------------------------
+# Runner and recorder
+# ----------------------------------------------------------------------------------------------
+
+@pytest.fixture(scope='module')
+def tinySceneDir(tmp_path_factory):
+    directory = str(tmp_path_factory.mktemp('tiny'))
+    rods.writeSceneXml(rods.buildRodScene(rods.diluteParameters(gridSize=(8, 8, 6), numTrimers=3)), directory)
+    return directory
+
+
+@pytest.mark.parametrize('integrator', ['selm', 'langevin'])
+def test_recorded_velocities_are_the_step_averaged_ones(tinySceneDir, tmp_path, integrator):
+    d = tinySceneDir
+    prefix = str(tmp_path / 'rec')
+    runner.main([d + '/system.xml', '%s/%s.xml' % (d, integrator), d + '/state.xml', '--steps', '30', '--report-interval',
+                 '100', '--record', prefix, '--record-interval', '1', '--record-chunk', '7', '--fluid-interval', '2'])
+    tr = loadTrajectory(prefix)
+    assert len([f for f in os.listdir(tmp_path) if f.endswith('.npz')]) == 5        # 30 frames in chunks of 7
+    np.testing.assert_array_equal(tr['steps'], np.arange(1, 31))
+    assert tr['positions'].shape == tr['velocities'].shape == (30, 9, 3)
+    # SELM's getStepAveragedVelocities and LangevinIntegrator's State velocity are both (X^n - X^{n-1})/dt.
+    np.testing.assert_allclose(tr['velocities'][1:], np.diff(tr['positions'], axis=0) / 0.1, rtol=1e-6, atol=1e-9)
+    assert tr.meta['integrator'] == ('SELMChannelIntegrator' if integrator == 'selm' else 'LangevinIntegrator')
+    if integrator == 'selm':
+        np.testing.assert_array_equal(tr['fluid_steps'], np.arange(2, 31, 2))
+        assert tr['fluid_ux'].shape == tr['fluid_uy'].shape == (15, 6)
+    else:
+        assert 'fluid_ux' not in tr
+
+
+def test_runner_sets_parameters_seed_equilibration_and_lagged_frames(tinySceneDir, tmp_path):
+    d = tinySceneDir
+    prefix = str(tmp_path / 'lag')
+    simulation = runner.main([d + '/system.xml', d + '/selm.xml', d + '/state.xml', '--steps', '40', '--equilibrate', '7',
+                              '--set', 'fieldForce=0', '--seed', '99', '--report-interval', '100', '--record', prefix,
+                              '--record-interval', '10', '--record-lag', '5'])
+    assert simulation.context.getParameter('fieldForce') == 0.0
+    assert simulation.integrator.getRandomNumberSeed() == 99
+    tr = loadTrajectory(prefix)
+    # Frames at multiples of 10 after step 7, each with its partner 5 steps later; the last (47 + ...) has none.
+    np.testing.assert_array_equal(tr['steps'], [10, 20, 30, 40])
+    np.testing.assert_array_equal(tr['lag_steps'], [15, 25, 35, 45])
+    assert tr.meta['parameters']['fieldForce'] == 0.0 and tr.meta['equilibrate'] == 7
+    with pytest.raises(ValueError):
+        runner.main([d + '/system.xml', d + '/selm.xml', d + '/state.xml', '--steps', '1', '--set', 'noSuchParameter=1'])
+    with pytest.raises(ValueError):
+        TrajectoryRecorder(str(tmp_path / 'bad'), interval=5, lag=5)
+
+
+# ----------------------------------------------------------------------------------------------
+# CI runs
+# ----------------------------------------------------------------------------------------------
+
+def _run(sceneDir, integrator, prefix, steps, extra):
+    runner.main([os.path.join(sceneDir, 'system.xml'), os.path.join(sceneDir, integrator + '.xml'),
+                 os.path.join(sceneDir, 'state.xml'), '--steps', str(steps), '--report-interval', str(steps),
+                 '--record', prefix] + extra)
+    return prefix
+
+
+@pytest.fixture(scope='module')
+def drivenRuns(tmp_path_factory):
+    base = tmp_path_factory.mktemp('driven')
+    scene = str(base / 'scene')
+    rods.writeSceneXml(rods.buildRodScene(rods.diluteParameters(gridSize=CI_GRID, numTrimers=DRIVEN_TRIMERS)), scene)
+    extra = ['--equilibrate', str(DRIVEN_EQUILIBRATION), '--record-interval', '10']
+    return {
+        'selm': rodreport.loadRun('ci-selm-driven', _run(scene, 'selm', str(base / 'selm'), DRIVEN_STEPS,
+                                                          extra + ['--fluid-interval', '5'])),
+        'langevin': rodreport.loadRun('ci-langevin-driven', _run(scene, 'langevin', str(base / 'langevin'),
+                                                                  DRIVEN_STEPS, extra))}
+
+
+@pytest.fixture(scope='module')
+def equilibriumRuns(tmp_path_factory):
+    base = tmp_path_factory.mktemp('equilibrium')
+    scene = str(base / 'scene')
+    rods.writeSceneXml(rods.buildRodScene(rods.diluteParameters(gridSize=CI_GRID, numTrimers=EQUILIBRIUM_TRIMERS)), scene)
+    extra = ['--set', 'fieldForce=0', '--record-interval', '10', '--record-lag', '5']
+    return {
+        'selm': rodreport.loadRun('dilute-selm-equilibrium', _run(scene, 'selm', str(base / 'selm'), EQUILIBRIUM_STEPS,
+                                                                   extra + ['--fluid-interval', '5'])),
+        'langevin': rodreport.loadRun('dilute-langevin-equilibrium', _run(scene, 'langevin', str(base / 'langevin'),
+                                                                           EQUILIBRIUM_STEPS, extra))}
+
+
+def test_fig12_langevin_profile_is_flat_and_drifts_at_the_free_bead_mobility(drivenRuns):
+    run = drivenRuns['langevin']
+    result = rodreport.velocityProfileAnalysis(run)
+    # Curvature a of a z(Lz - z) + s within 4 of its errors (weighted fit; bin errors by batch means over 10
+    # blocks of 30 ps, far longer than the 1.7 ps momentum relaxation).
+    for which in ('beads', 'centres'):
+        assert result[which][2].is_flat, result[which][1].summary()
+    # Every Langevin bead drifts at F/(m gamma) = M0 F = 2.18e-4 nm/ps whatever its z; the batch-means error of
+    # the mean over all beads is about 4e-5 nm/ps.
+    drift, sem = result['meanDrift']
+    expected = KT * rods.freeSpaceBeadMobility()
+    assert abs(drift - expected) < 4 * sem, (drift, sem, expected)
+
+
+def test_fig12_selm_profile_is_poiseuille_driven_by_the_beads_force(drivenRuns):
+    run = drivenRuns['selm']
+    result = rodreport.velocityProfileAnalysis(run)
+    langevin = rodreport.velocityProfileAnalysis(drivenRuns['langevin'])
+    for which in ('beads', 'centres'):
+        profile, fit, flat = result[which]
+        # Poiseuille curvature positive and significant: a/a_err was 12.6 for the beads (errors as above).
+        assert not flat.is_flat and fit.a > 4 * fit.a_err, fit.summary()
+    # The beads ride the flow they drive: the channel-centre velocity is many times the drift M0 F = 2.2e-4 nm/ps
+    # of a lone bead (about 6e-3 nm/ps: the fluid collects the force of all 600 beads), and the Langevin mean drift
+    # is that of a lone bead.
+    assert result['beads'][1].centre_velocity > 10 * KT * rods.freeSpaceBeadMobility()
+    assert langevin['meanDrift'][0] < 2 * KT * rods.freeSpaceBeadMobility()
+    # Momentum balance: the wall shear force mu (2/h)(U_0 + U_last) Lx Ly equals N F; its batch-means error
+    # (10 blocks of 30 ps; the layer next to a wall decorrelates in under 1 ps) is about 13% of N F.
+    wall, sem = result['wallForce']
+    assert abs(wall - result['drivingForce']) < 4 * sem, (wall, sem, result['drivingForce'])
+    assert sem < 0.25 * result['drivingForce']
+
+
+def test_fig13_dilute_pair_angles_match_the_isotropic_sin_theta(equilibriumRuns):
+    for run in equilibriumRuns.values():
+        # All pairs of the 40 rods, pooled over frames, 9 bins, against (1/2) sin(theta). The error of a bin is
+        # that of one frame of independent isotropic rods, sqrt(N p (1 - p)) for N = 780 pairs: pair indicators
+        # of such rods are pairwise uncorrelated (checked over 300 random placements: the z-scores have standard
+        # deviation 1.00 +- 0.05), and averaging correlated frames can only shrink the error.
+        edges, counts, expected, z = rodreport.pairAngleZScores(run.axes, 9, frame_stride=10)
+        assert np.all(np.abs(z) < 4), z
+        assert counts.sum() == pytest.approx(780)
+        structure = rodreport.structureAnalysis(run)
+        assert structure['angles'].density @ np.diff(structure['angles'].edges) == pytest.approx(1.0)
+        assert structure['density'].density @ np.diff(structure['density'].edges) == pytest.approx(1.0)
+
+
+def test_fig14_msds_grow_linearly_at_long_times(equilibriumRuns):
+    results = {}
+    for name, run in equilibriumRuns.items():
+        result = rodreport.diffusionAnalysis(run, n_sigma=4.0)
+        # Early and late halves of the window [50, 200] ps have the same slope within 4 batch-means errors (10
+        # blocks; the window starts far past the 1.7 ps Langevin momentum relaxation and the 15 ps slowest
+        # viscous mode of the 12 nm channel).
+        for key in ('msd_x', 'msd_z', 'msa'):
+            assert result[key][2].is_linear, (name, key, result[key][2].summary())
+            assert result[key][1].slope > 4 * result[key][1].slope_err
+        results[name] = result
+    # Langevin rods diffuse along the channel at kT/(3 m gamma) = 7.26e-5 nm^2/ps (internal forces cancel and
+    # walls push only along z; collisions are rare at this dilution); error from the 10 block fits, ~5e-6.
+    D, err = results['langevin']['D_x']
+    assert abs(D - KT / (3 * 19200 * rods.langevinFriction(rods.diluteParameters()))) < 4 * err, (D, err)
+    # A SELM trimer's three blobs overlap, so it moves as more than three independent beads: it diffuses
+    # faster along x than the Langevin trimer (1.4e-4 against 0.8e-4 nm^2/ps, some 5 errors apart).
+    assert results['selm']['D_x'][0] > D
+
+
+def test_fig15_fluid_layer_variance_is_equipartition_and_the_centre_decorrelates_slowest(equilibriumRuns):
+    run = equilibriumRuns['selm']
+    result = rodreport.fluidAutocorrelationAnalysis(run, n_blocks=20)
+    acf, theory = result['acf'], result['equipartition']
+    assert theory == pytest.approx(KT / (602.2 * 24 * 24), rel=1e-9)
+    # C(0) of each layer's mean u_x: kT/(rho h^3 Nx Ny) = 7.15e-6 nm^2/ps^2 within 5 errors (20 blocks of 40 ps,
+    # errors about 4% of C(0)); the mean over the 12 independent layers within 4 of its error.
+    assert np.all(np.abs(acf.c0 - theory) < 5 * acf.c0_sem), (acf.c0, acf.c0_sem)
+    assert abs(acf.c0.mean() - theory) < 4 * np.sqrt(np.sum(acf.c0_sem ** 2)) / len(acf.c0)
+    assert np.all(np.abs(result['acf_y'].c0 - theory) < 5 * result['acf_y'].c0_sem)
+    # The wall layers lose their momentum to the no-slip walls faster than the centre layers to their neighbours
+    # (the discrete viscous exchange of a layer next to a wall is 3 nu/h^2 against 2 nu/h^2 inside): at
+    # tau = 0.5 ps C(tau)/C(0) of the centre layers (5, 6) exceeds that of the wall layers (0, 11), here about
+    # 0.44 against 0.26, by more than 4 errors (batch means over 10 blocks of 80 ps per layer; the layers are
+    # independent modes, so their errors add in quadrature; about 0.03).
+    acf = rodreport.fluidAutocorrelationAnalysis(run, n_blocks=10)['acf']
+    lag = int(round(0.5 / (acf.lag_times[1] - acf.lag_times[0])))
+    c, e = acf.normalised[lag], acf.sem[lag]
+    difference = c[[5, 6]].mean() - c[[0, -1]].mean()
+    error = np.sqrt(np.sum(e[[5, 6, 0, -1]] ** 2)) / 2
+    assert difference > 4 * error, (c, e)
+
+
+def test_fig16_langevin_displacements_of_distinct_rods_are_uncorrelated(equilibriumRuns):
+    for name, run in equilibriumRuns.items():
+        dc = rodreport.displacementCorrelationAnalysis(run, lagSteps=5, n_slabs=4, n_blocks=20)
+        assert dc.lag_time == pytest.approx(0.5)
+        np.testing.assert_allclose(dc.xx, dc.xx.T, rtol=1e-9, atol=1e-18)
+        assert np.all(np.isfinite(dc.xx)) and np.all(dc.pairs > 0)
+        if name == 'langevin':
+            # Without hydrodynamics distinct dilute rods move independently: Phi_xx = 0 within 4 batch-means
+            # errors (20 blocks) for every pair of slabs.
+            i, j = np.triu_indices(4)
+            assert np.all(np.abs(dc.xx[i, j]) < 4 * dc.sem[i, j, 0, 0]), dc.xx / dc.sem[:, :, 0, 0]
+
+
+def test_report_page_has_every_figure(drivenRuns, equilibriumRuns, tmp_path):
+    runs = list(drivenRuns.values()) + list(equilibriumRuns.values())
+    page, numbers = rodreport.buildRodReport(runs, str(tmp_path))
+    html = open(page).read()
+    for figure in ('fig12', 'fig13', 'fig14', 'fig15', 'fig16'):
+        assert numbers[figure], figure
+        pngs = [f for f in os.listdir(tmp_path) if f.startswith(figure) and f.endswith('.png')]
+        assert pngs and all(p in html for p in pngs), figure
+    assert 'class="missing"' not in html
+    assert numbers['fig12']['ci-selm-driven']['bead a/err'] > 4
+
+
+def test_example_quick_version_writes_scenes_runs_and_report(tmp_path):
+    import subprocess
+    import sys
+    script = os.path.join(os.path.dirname(__file__), '..', '..', 'examples', 'rods_channel.py')
+    result = subprocess.run([sys.executable, script, '--quick', '--steps', '300', '--equilibrate', '20', '--output',
+                             str(tmp_path)], capture_output=True, text=True, env=os.environ)
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    for density in ('dilute', 'dense'):
+        assert sorted(os.listdir(tmp_path / 'scenes' / density)) == sorted(rods.SCENE_FILES)
+    assert len([f for f in os.listdir(tmp_path / 'runs') if f.endswith('_00000.npz')]) == 8
+    assert (tmp_path / 'report' / 'report.html').exists()
+    # The documented full-run commands are printed, eight of them, and run from the output directory.
+    dry = subprocess.run([sys.executable, script, '--dry-run', '--output', str(tmp_path / 'full')], capture_output=True,
+                         text=True, env=os.environ)
+    commands = [line for line in dry.stdout.splitlines() if line.startswith('python3 -m openmmselm.run')]
+    assert len(commands) == 8 and all('--steps 1000000' in c for c in commands)
+    assert sum('--set fieldForce=0' in c for c in commands) == 4

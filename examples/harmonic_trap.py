@@ -4,7 +4,7 @@ Sec. 4.2 of Wang, Lei & Atzberger (2018): K = kT per nm^2, m = 19 200 Da, T = 29
 walls in z, h = 1 nm, and Table 1's fluid and drag read literally (see ../shared/paper/NOTES.md):
 rho = 602.2 Da/nm^3, mu = 602.2 Da/(nm ns) = 0.6022 Da/(nm ps) (so nu = 1 nm^2/ns), Upsilon = 5.676e7 Da/ns
 = 56 760 Da/ps. At the paper's step dt = 0.15 ns, drag*dt/m = 443: far past the paper's explicit exchange,
-which is why the stable implicit exchange runs this demo.
+which is why the stable midpoint exchange (the default) runs this demo.
 
 The integrator keeps the velocity after the drag exchange (LangevinMiddleIntegrator's layout). For a
 harmonic trap that velocity and the position are both Gibbs-Boltzmann distributed exactly at any step with

@@ -1,0 +1,301 @@
+"""The speed-accuracy study of SELMChannelIntegrator's knobs (issue 3, item 4; not run by CI).
+
+    PYTHONPATH=build/python /usr/bin/python3 bench/speed_accuracy.py --output bench/results [--quick]
+
+For each setting (fluid scheme x exchange scheme x thermal forcing x kernel x dt x h, one knob at a time about
+the defaults, plus the paper's explicit schemes where they are stable) it measures, on fixed scenes in water:
+  - wall time per simulated ns (the diffusion scene, CPU platform),
+  - the fluid kinetic energy per mode against kT/2 (fluid alone),
+  - trapped beads' position and velocity variances against kT/K and kT/m,
+  - the steady mobility of one blob parallel and perpendicular to a wall at 2h and 5h, reached by stepping at
+    temperature 0, against the exact steady mobility of the same discretisation (the direct probe: the dt -> 0
+    limit), and the wall ratio M(l)/M(mid-channel) against the same ratio at the finest h and smallest dt,
+  - the long-time diffusion coefficient of free blobs parallel to the walls against kT times their mobility
+    (the probe at their starting positions).
+Every error comes with its standard error (batch means over time, or over independent blobs). Writes
+speed_accuracy.csv, speed_accuracy.md and speed_accuracy.png.
+"""
+import argparse
+import csv
+import os
+import sys
+import time
+
+import numpy as np
+import openmm as mm
+import openmm.unit as unit
+
+import openmmselm
+
+KT = unit.MOLAR_GAS_CONSTANT_R.value_in_unit(unit.kilojoule_per_mole / unit.kelvin) * 298.15
+RHO = MU = 602.2  # water, Da/nm^3 and Da/(nm ps)
+DRAG = 6 * np.pi * MU * 1.25  # a blob's own Stokes drag (radius about 1.25 h at h = 1 nm)
+BEAD_MASS = 2000.0
+
+
+def batchMeans(samples, batches=20):
+    """Mean and its standard error from batch means of a time series (batches longer than its correlation)."""
+    samples = np.asarray(samples, dtype=float)
+    usable = len(samples) // batches * batches
+    means = samples[:usable].reshape(batches, -1).mean(axis=1)
+    return float(samples.mean()), float(means.std(ddof=1) / np.sqrt(batches))
+
+
+def channelSystem(lengths, masses, positions=None, trapStiffness=None):
+    system = mm.System()
+    system.setDefaultPeriodicBoxVectors(mm.Vec3(lengths[0], 0, 0), mm.Vec3(0, lengths[1], 0), mm.Vec3(0, 0, lengths[2]))
+    for m in masses:
+        system.addParticle(m)
+    if trapStiffness is not None:
+        trap = mm.CustomExternalForce('0.5*K*((x-x0)^2+(y-y0)^2+(z-z0)^2)')
+        trap.addGlobalParameter('K', trapStiffness)
+        for p in ('x0', 'y0', 'z0'):
+            trap.addPerParticleParameter(p)
+        for i, r in enumerate(positions):
+            trap.addParticle(i, list(r))
+        system.addForce(trap)
+    return system
+
+
+def integratorFor(setting, lengths, temperature=298.15, drag=DRAG):
+    h = setting['h']
+    grid = tuple(int(round(L / h)) for L in lengths)
+    integrator = openmmselm.SELMChannelIntegrator(setting['dt'], temperature, grid, h, RHO, MU, drag)
+    integrator.setFluidScheme(setting['fluid'])
+    integrator.setExchangeScheme(setting['exchange'])
+    integrator.setThermalForcing(setting['forcing'])
+    integrator.setKernel(setting['kernel'])
+    integrator.setRandomNumberSeed(11)
+    return integrator
+
+
+def context(system, integrator, positions, platform, threads):
+    properties = {'Threads': str(threads)} if platform == 'CPU' else {}
+    c = mm.Context(system, integrator, mm.Platform.getPlatformByName(platform), properties)
+    c.setPositions([mm.Vec3(*r) for r in positions])
+    return c
+
+
+def fluidEquipartition(setting, options):
+    """Fluid kinetic energy per divergence-free mode / (kT/2) - 1, fluid alone (one fixed particle)."""
+    lengths = (12.0, 12.0, 8.0)
+    system = channelSystem(lengths, [0.0])
+    integrator = integratorFor(setting, lengths)
+    c = context(system, integrator, [(1.0, 1.0, 1.0)], options.platform, options.threads)
+    modes = integrator.getFluidDegreesOfFreedom()
+    integrator.step(100)
+    samples = []
+    for _ in range(options.steps):
+        integrator.step(1)
+        samples.append(integrator.getFluidKineticEnergy().value_in_unit(unit.kilojoule_per_mole) / (0.5 * KT * modes) - 1)
+    return batchMeans(samples)
+
+
+def stepsFor(simulatedTime, dt, cap=60000):
+    """Steps covering a simulated time (ps), capped so that the paper's small explicit steps stay affordable."""
+    return int(min(cap, max(200, round(simulatedTime / dt))))
+
+
+def trappedBeads(setting, options):
+    """<x^2> K/kT - 1 and <v^2> m/kT - 1 of 8 beads in traps (K = 1000 kJ/mol/nm^2, m = 2000 Da: omega0 = 0.7/ps, and
+    positions relax in about 14 ps), over a fixed simulated time."""
+    lengths = (12.0, 12.0, 8.0)
+    centres = [(3 + 6 * (i % 2), 3 + 6 * (i // 2 % 2), 2.5 + 3 * (i // 4)) for i in range(8)]
+    K = 1000.0
+    system = channelSystem(lengths, [BEAD_MASS] * 8, centres, K)
+    integrator = integratorFor(setting, lengths)
+    c = context(system, integrator, centres, options.platform, options.threads)
+    c.setVelocitiesToTemperature(298.15, 2)
+    integrator.step(stepsFor(50.0, setting['dt']))
+    x2, v2 = [], []
+    for _ in range(stepsFor(options.trapTime, setting['dt'])):
+        integrator.step(1)
+        state = c.getState(getPositions=True, getVelocities=True)
+        d = state.getPositions(asNumpy=True)._value - np.array(centres)
+        v = state.getVelocities(asNumpy=True)._value
+        x2.append((d ** 2).mean() * K / KT - 1)
+        v2.append((v ** 2).mean() * BEAD_MASS / KT - 1)
+    return batchMeans(x2), batchMeans(v2)
+
+
+def steadyMobilities(setting, options):
+    """Stepped steady mobility of one blob at l = 2h and 5h from the bottom wall, along x and z, against the probe
+    of the same discretisation; also the wall ratios M(l)/M(mid-channel) from the probe."""
+    h = setting['h']
+    lengths = (16.0, 16.0, 12.0)
+    results = {}
+    for l in (2, 5):
+        for axis, name in ((0, 'parallel'), (2, 'perpendicular')):
+            position = (8.0 + 0.3 * h, 8.0 - 0.2 * h, l * h)
+            system = channelSystem(lengths, [1e4])
+            force = np.zeros(3)
+            force[axis] = 1e-3
+            load = mm.CustomExternalForce('-(fx*x+fy*y+fz*z)')
+            for p in ('fx', 'fy', 'fz'):
+                load.addPerParticleParameter(p)
+            load.addParticle(0, list(force))
+            system.addForce(load)
+            integrator = integratorFor(setting, lengths, temperature=0.0)
+            c = context(system, integrator, [position], options.platform, options.threads)
+            probe = integrator.computeSteadyVelocities([force])[0][axis] / 1e-3
+            mid = channelSystem(lengths, [1e4])
+            midIntegrator = integratorFor(setting, lengths, temperature=0.0)
+            midContext = context(mid, midIntegrator, [(position[0], position[1], 0.5 * lengths[2])], options.platform, options.threads)
+            bulk = midIntegrator.computeSteadyVelocities([force])[0][axis] / 1e-3
+            del midContext
+            previous, stepped = None, None
+            for _ in range(20000):
+                integrator.step(10)
+                stepped = integrator.getStepAveragedVelocities()[0][axis] / 1e-3
+                if previous is not None and abs(stepped - previous) < 1e-7 * abs(stepped):
+                    break
+                previous = stepped
+            results['%s %dh' % (name, l)] = (stepped / probe - 1, probe / bulk)
+    return results
+
+
+def freeDiffusion(setting, options):
+    """D = <dx^2 + dy^2>/(4 tau) of 16 free blobs over lags tau = 50 ps (far longer than their velocity correlations,
+    short enough that a blob stays near its height) against kT times their self-mobility parallel to the walls
+    from the probe at the starting positions; returns the error with its SE and ms per step."""
+    h = setting['h']
+    lengths = (32.0, 32.0, 10.0)
+    n = 16
+    start = np.array([(4 + 8 * (i % 4), 4 + 8 * (i // 4), 2.0 + 6.0 * ((i * 7) % n) / (n - 1)) for i in range(n)])
+    # Walls 1.5 h thick in WCA-free harmonic form keep a blob off them; free elsewhere.
+    system = channelSystem(lengths, [BEAD_MASS] * n)
+    walls = mm.CustomExternalForce('0.5*kw*(step(d0 - z)*(d0 - z)^2 + step(z - (Lz - d0))*(z - (Lz - d0))^2)')
+    for name, value in (('kw', 200.0), ('d0', 1.0), ('Lz', lengths[2])):
+        walls.addGlobalParameter(name, value)
+    for i in range(n):
+        walls.addParticle(i, [])
+    system.addForce(walls)
+    integrator = integratorFor(setting, lengths)
+    c = context(system, integrator, start, options.platform, options.threads)
+    mobility = []
+    for i in range(n):
+        forces = np.zeros((n, 3))
+        forces[i, 0] = 1.0
+        mobility.append(integrator.computeSteadyVelocities(forces)[i, 0])
+    expected = KT * np.mean(mobility)
+    c.setVelocitiesToTemperature(298.15, 3)
+    lagSteps = max(1, int(round(50.0 / setting['dt'])))
+    origins = max(10, int(options.diffusionTime / 50.0))
+    displacements = []
+    began = time.time()
+    previous = c.getState(getPositions=True).getPositions(asNumpy=True)._value
+    for _ in range(origins):
+        integrator.step(lagSteps)
+        now = c.getState(getPositions=True).getPositions(asNumpy=True)._value
+        d = now - previous
+        displacements.append(((d[:, 0] ** 2 + d[:, 1] ** 2) / (4 * lagSteps * setting['dt'])).mean() / expected - 1)
+        previous = now
+    msPerStep = 1e3 * (time.time() - began) / (origins * lagSteps)
+    return batchMeans(displacements, batches=min(20, len(displacements) // 2)), msPerStep
+
+
+def settings(quick):
+    base = dict(fluid='crank-nicolson', exchange='midpoint', forcing='spectral', kernel='peskin4', h=1.0)
+    out = []
+
+    def add(label, **changes):
+        s = dict(base, **changes)
+        s['label'] = label
+        out.append(s)
+    steps = (0.1, 0.5, 2.0) if not quick else (0.5,)
+    for dt in steps:
+        add('default', dt=dt)
+        add('backward-euler', dt=dt, exchange='backward-euler')
+    add('paper: euler-maruyama fluid + explicit exchange', dt=0.1 / 6, fluid='euler-maruyama', exchange='explicit')
+    add('euler-maruyama fluid', dt=0.1, fluid='euler-maruyama')
+    add('stochastic-stress forcing', dt=0.5, forcing='stochastic-stress')
+    for kernel in ('peskin3', 'peskin6'):
+        add(kernel, dt=0.5, kernel=kernel)
+    if not quick:
+        add('h = 0.75 nm', dt=0.5 * 0.75 ** 2, h=0.75)
+    return out
+
+
+def plot(rows, path):
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    columns = [('fluid KE error', 'fluid_ke_err'), ('<x^2> error', 'x2_err'), ('<v^2> error', 'v2_err'), ('D error', 'diffusion_err'),
+               ('stepped M error (parallel 2h)', 'mob_parallel_2h_err')]
+    fig, axes = plt.subplots(1, len(columns), figsize=(4 * len(columns), 4))
+    for ax, (title, key) in zip(axes, columns):
+        for r in rows:
+            if r.get(key) is None:
+                continue
+            ax.errorbar(r['ns_per_day'], abs(r[key]), yerr=r.get(key + '_se', 0), fmt='o')
+            ax.annotate(r['label'] + ' dt=%g' % r['dt'], (r['ns_per_day'], abs(r[key])), fontsize=6)
+        ax.set_xscale('log')
+        ax.set_yscale('symlog', linthresh=1e-3)
+        ax.set_xlabel('simulated ns per day (diffusion scene)')
+        ax.set_title('|%s|' % title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    parser.add_argument('--output', default='bench/results')
+    parser.add_argument('--quick', action='store_true', help='a few settings, short runs')
+    parser.add_argument('--steps', type=int, default=None, help='steps of the fluid measurement (default 2000, quick 400)')
+    parser.add_argument('--trap-time', dest='trapTime', type=float, default=None, help='simulated ps of the trap runs (default 2000, quick 400)')
+    parser.add_argument('--diffusion-time', dest='diffusionTime', type=float, default=None,
+                        help='simulated ps of the diffusion runs (default 3000, quick 600)')
+    parser.add_argument('--platform', default='CPU')
+    parser.add_argument('--threads', type=int, default=2)
+    options = parser.parse_args()
+    if options.steps is None:
+        options.steps = 400 if options.quick else 2000
+    if options.trapTime is None:
+        options.trapTime = 400.0 if options.quick else 2000.0
+    if options.diffusionTime is None:
+        options.diffusionTime = 600.0 if options.quick else 3000.0
+    os.makedirs(options.output, exist_ok=True)
+    rows = []
+    for s in settings(options.quick):
+        began = time.time()
+        row = dict(label=s['label'], fluid=s['fluid'], exchange=s['exchange'], forcing=s['forcing'], kernel=s['kernel'], dt=s['dt'], h=s['h'])
+        try:
+            (row['fluid_ke_err'], row['fluid_ke_err_se']) = fluidEquipartition(s, options)
+            (row['x2_err'], row['x2_err_se']), (row['v2_err'], row['v2_err_se']) = trappedBeads(s, options)
+            for key, (error, ratio) in steadyMobilities(s, options).items():
+                name = 'mob_' + key.replace(' ', '_')
+                row[name + '_err'], row[name + '_wall_ratio'] = error, ratio
+            (row['diffusion_err'], row['diffusion_err_se']), row['ms_per_step'] = freeDiffusion(s, options)
+            row['ns_per_day'] = s['dt'] / row['ms_per_step'] * 1e-3 * 86400
+        except mm.OpenMMException as error:
+            row['refused'] = str(error).split(': ', 1)[-1][:120]
+        rows.append(row)
+        print('%-50s dt %-7g %s  (%.0f s)' % (s['label'], s['dt'], {k: round(v, 4) for k, v in row.items() if isinstance(v, float) and k != 'dt'},
+                                              time.time() - began), flush=True)
+    # The wall ratios against the finest h and smallest dt of the default scheme.
+    finest = min((r for r in rows if r['label'] in ('default', 'h = 0.75 nm') and 'refused' not in r), key=lambda r: (r['h'], r['dt']))
+    for r in rows:
+        for key in [k for k in r if k.endswith('_wall_ratio')]:
+            r[key.replace('_wall_ratio', '_ratio_err')] = r[key] / finest[key] - 1
+    keys = sorted({k for r in rows for k in r}, key=lambda k: (k not in ('label', 'fluid', 'exchange', 'forcing', 'kernel', 'dt', 'h'), k))
+    with open(os.path.join(options.output, 'speed_accuracy.csv'), 'w', newline='') as f:
+        writer = csv.DictWriter(f, fieldnames=keys)
+        writer.writeheader()
+        writer.writerows(rows)
+    shown = ['label', 'dt', 'h', 'ms_per_step', 'ns_per_day', 'fluid_ke_err', 'x2_err', 'v2_err', 'diffusion_err', 'mob_parallel_2h_err',
+             'mob_perpendicular_2h_err', 'mob_parallel_2h_ratio_err', 'refused']
+    with open(os.path.join(options.output, 'speed_accuracy.md'), 'w') as f:
+        f.write('| ' + ' | '.join(shown) + ' |\n|' + '---|' * len(shown) + '\n')
+        for r in rows:
+            cells = []
+            for k in shown:
+                v = r.get(k, '')
+                se = r.get(k + '_se')
+                cells.append(('%.3g +- %.2g' % (v, se)) if se is not None else ('%.3g' % v if isinstance(v, float) else str(v)))
+            f.write('| ' + ' | '.join(cells) + ' |\n')
+    plot([r for r in rows if 'refused' not in r], os.path.join(options.output, 'speed_accuracy.png'))
+    print('wrote', os.path.join(options.output, 'speed_accuracy.{csv,md,png}'))
+
+
+if __name__ == '__main__':
+    sys.exit(main())

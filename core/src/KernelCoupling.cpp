@@ -6,6 +6,64 @@ namespace SELM {
 
 using OpenMM::Vec3;
 
+namespace {
+
+// The separable sums over one component's W_x x W_y columns and the z points in each, with the widths known
+// at compile time where they usually are (every point of a kernel away from the walls), so they unroll.
+template <int WXY, int WZ>
+double gather(const double* f, std::size_t rowStride, std::size_t columnStride, const int* ix, const double* wx, const int* iy, const double* wy,
+              const double* wz, int nzPoints) {
+    double sum = 0.0;
+    for (int a = 0; a < WXY; a++) {
+        const double* row = f + ix[a] * rowStride;
+        double sumY = 0.0;
+        for (int b = 0; b < WXY; b++) {
+            const double* col = row + iy[b] * columnStride;
+            double sumZ = 0.0;
+            const int n = (WZ > 0 ? WZ : nzPoints);
+            for (int m = 0; m < n; m++)
+                sumZ += wz[m] * col[m];
+            sumY += wy[b] * sumZ;
+        }
+        sum += wx[a] * sumY;
+    }
+    return sum;
+}
+
+template <int WXY, int WZ>
+void scatter(double* f, std::size_t rowStride, std::size_t columnStride, const int* ix, const double* wx, const int* iy, const double* wy,
+             const double* wz, int nzPoints, double F) {
+    for (int a = 0; a < WXY; a++) {
+        double* row = f + ix[a] * rowStride;
+        const double fx = F * wx[a];
+        for (int b = 0; b < WXY; b++) {
+            double* col = row + iy[b] * columnStride;
+            const double fxy = fx * wy[b];
+            const int n = (WZ > 0 ? WZ : nzPoints);
+            for (int m = 0; m < n; m++)
+                col[m] += fxy * wz[m];
+        }
+    }
+}
+
+template <int WXY>
+double gatherAny(const double* f, std::size_t rowStride, std::size_t columnStride, const int* ix, const double* wx, const int* iy, const double* wy,
+                 const double* wz, int nzPoints) {
+    return nzPoints == WXY ? gather<WXY, WXY>(f, rowStride, columnStride, ix, wx, iy, wy, wz, nzPoints)
+                           : gather<WXY, 0>(f, rowStride, columnStride, ix, wx, iy, wy, wz, nzPoints);
+}
+
+template <int WXY>
+void scatterAny(double* f, std::size_t rowStride, std::size_t columnStride, const int* ix, const double* wx, const int* iy, const double* wy,
+                const double* wz, int nzPoints, double F) {
+    if (nzPoints == WXY)
+        scatter<WXY, WXY>(f, rowStride, columnStride, ix, wx, iy, wy, wz, nzPoints, F);
+    else
+        scatter<WXY, 0>(f, rowStride, columnStride, ix, wx, iy, wy, wz, nzPoints, F);
+}
+
+} // namespace
+
 KernelCoupling::KernelCoupling(const ChannelGrid& grid, const PeskinKernel& kernel, const Parallel& parallel)
     : grid_(grid), kernel_(kernel), parallel_(parallel) {
     // Slabs at least one kernel wide: a kernel centred in slab s reaches at most into s-1 and s+1, so slabs
@@ -76,27 +134,22 @@ void KernelCoupling::locate(const std::vector<Vec3>& positions) {
 void KernelCoupling::interpolate(const FaceField& u, std::vector<Vec3>& out) const {
     const Stopwatch watch(seconds_);
     const ChannelGrid& g = grid_;
+    const int width = kernel_.width();
     out.resize(stencils_.size());
     parallel_.forRange(stencils_.size(), [&](std::size_t begin, std::size_t end, int) {
         for (std::size_t p = begin; p < end; p++) {
             const ParticleStencil& s = stencils_[p];
             for (int c = 0; c < 3; c++) {
                 const Axis &ax = xAxis(s, c), &ay = yAxis(s, c), &az = zAxis(s, c);
-                const int len = g.columnLength(c), k0 = az.index[0], nzPoints = az.count;
-                const double* f = u[c].data() + k0;
-                double sum = 0.0;
-                for (int a = 0; a < ax.count; a++) {
-                    const double* row = f + (std::size_t) ax.index[a] * g.ny * len;
-                    double sumY = 0.0;
-                    for (int b = 0; b < ay.count; b++) {
-                        const double* col = row + (std::size_t) ay.index[b] * len;
-                        double sumZ = 0.0;
-                        for (int m = 0; m < nzPoints; m++)
-                            sumZ += az.weight[m] * col[m];
-                        sumY += ay.weight[b] * sumZ;
-                    }
-                    sum += ax.weight[a] * sumY;
-                }
+                const std::size_t len = g.columnLength(c), rowStride = g.ny * len;
+                const double* f = u[c].data() + az.index[0];
+                double sum;
+                if (width == 4)
+                    sum = gatherAny<4>(f, rowStride, len, ax.index, ax.weight, ay.index, ay.weight, az.weight, az.count);
+                else if (width == 3)
+                    sum = gatherAny<3>(f, rowStride, len, ax.index, ax.weight, ay.index, ay.weight, az.weight, az.count);
+                else
+                    sum = gatherAny<6>(f, rowStride, len, ax.index, ax.weight, ay.index, ay.weight, az.weight, az.count);
                 out[p][c] = sum;
             }
         }
@@ -107,21 +160,18 @@ void KernelCoupling::spreadParticle(std::size_t p, const Vec3& force, FaceField&
     const ChannelGrid& g = grid_;
     const ParticleStencil& s = stencils_[p];
     const double invVolume = 1.0 / g.cellVolume();
+    const int width = kernel_.width();
     for (int c = 0; c < 3; c++) {
         const Axis &ax = xAxis(s, c), &ay = yAxis(s, c), &az = zAxis(s, c);
-        const int len = g.columnLength(c), k0 = az.index[0], nzPoints = az.count;
-        double* out = f[c].data() + k0;
+        const std::size_t len = g.columnLength(c), rowStride = g.ny * len;
+        double* out = f[c].data() + az.index[0];
         const double F = force[c] * invVolume;
-        for (int a = 0; a < ax.count; a++) {
-            double* row = out + (std::size_t) ax.index[a] * g.ny * len;
-            const double fx = F * ax.weight[a];
-            for (int b = 0; b < ay.count; b++) {
-                double* col = row + (std::size_t) ay.index[b] * len;
-                const double fxy = fx * ay.weight[b];
-                for (int m = 0; m < nzPoints; m++)
-                    col[m] += fxy * az.weight[m];
-            }
-        }
+        if (width == 4)
+            scatterAny<4>(out, rowStride, len, ax.index, ax.weight, ay.index, ay.weight, az.weight, az.count, F);
+        else if (width == 3)
+            scatterAny<3>(out, rowStride, len, ax.index, ax.weight, ay.index, ay.weight, az.weight, az.count, F);
+        else
+            scatterAny<6>(out, rowStride, len, ax.index, ax.weight, ay.index, ay.weight, az.weight, az.count, F);
     }
 }
 

@@ -21,7 +21,6 @@ PressureProjection::PressureProjection(const ChannelTransforms& transforms, cons
     divergence_.resize(g.numCells());
     pressure_.resize(g.numCells());
     spectrum_ = transforms.makeSpectrum(g.nz);
-    gradient_.resize(g);
 }
 
 void PressureProjection::solvePoisson(const CellField& rhs, CellField& p) {
@@ -39,8 +38,7 @@ void PressureProjection::project(FaceField& u) {
     const ChannelGrid& g = transforms_.grid();
     StaggeredOperators::divergence(g, u, divergence_, parallel_);
     solvePoisson(divergence_, pressure_);
-    StaggeredOperators::gradient(g, pressure_, gradient_, parallel_);
-    addScaled(u, -1.0, gradient_);
+    StaggeredOperators::addGradient(g, pressure_, -1.0, u, parallel_);
 }
 
 } // namespace SELM

@@ -141,7 +141,7 @@ void RandomStream::fillNormals(std::uint64_t step, std::uint32_t stream, std::si
             if (std::abs(u) < z.ratio[layer]) {
                 out[done++] = u * z.x[layer];
             } else {
-                SideUniforms side{k0, k1, Block{{(std::uint32_t) normal, stream | 0x80000000u, s0, s1 << 8}}};
+                SideUniforms side{k0, k1, Block{{(std::uint32_t) normal, stream | 0x80000000u, s0, s1 << 8}}, 4, {0, 0, 0, 0}};
                 out[done++] = slowNormal(w, side);
             }
         }

@@ -55,6 +55,31 @@ void gradient(const ChannelGrid& g, const CellField& p, FaceField& grad, const P
     });
 }
 
+void addGradient(const ChannelGrid& g, const CellField& p, double scale, FaceField& out, const Parallel& parallel) {
+    const int nx = g.nx, ny = g.ny, nz = g.nz;
+    const double a = scale / g.h;
+    parallel.forRange(nx, [&](std::size_t begin, std::size_t end, int) {
+        for (int i = (int) begin; i < (int) end; i++) {
+            const int im = (i + nx - 1) % nx;
+            for (int j = 0; j < ny; j++) {
+                const int jm = (j + ny - 1) % ny;
+                const double* pc = &p[g.cell(i, j, 0)];
+                const double* pxm = &p[g.cell(im, j, 0)];
+                const double* pym = &p[g.cell(i, jm, 0)];
+                double* gu = &out[0][g.index(0, i, j, 0)];
+                double* gv = &out[1][g.index(1, i, j, 0)];
+                double* gw = &out[2][g.index(2, i, j, 0)];
+                for (int k = 0; k < nz; k++) {
+                    gu[k] += a * (pc[k] - pxm[k]);
+                    gv[k] += a * (pc[k] - pym[k]);
+                }
+                for (int k = 0; k < nz - 1; k++)
+                    gw[k] += a * (pc[k + 1] - pc[k]);
+            }
+        }
+    });
+}
+
 void applyFaceLaplacian(const ChannelGrid& g, const FaceField& u, double b, FaceField& out, double a, const Parallel& parallel) {
     const int nx = g.nx, ny = g.ny;
     const double scale = b / (g.h * g.h);

@@ -3,7 +3,7 @@ CI-size runs (openmmselm.rodreport).
 
 Two small scenes run through `python3 -m openmmselm.run` (in-process), both in a 24 x 24 x 12 nm channel:
   driven       200 trimers, the dense suspension's number density (1050 / 36 000 nm^3), field on (F = kT/nm);
-               300 + 3000 steps SELM and Langevin, frames every 10 steps, fluid layers every 5 steps.
+               2000 + 3000 steps SELM and Langevin, frames every 10 steps, fluid layers every 5 steps.
   equilibrium  40 trimers (volume fraction 0.009: dilute), fieldForce = 0; 8000 steps SELM and Langevin,
                frames every 10 steps with partners 5 steps later, fluid layers every 5 steps.
 All seeds are fixed. Statistical tolerances are 4 standard errors or more; each test says where its errors
@@ -17,7 +17,6 @@ import openmm.unit as unit
 import pytest
 
 import openmmselm
-from openmmselm import analysis as A
 from openmmselm import rodreport, rods
 from openmmselm import run as runner
 from openmmselm.recorder import TrajectoryRecorder, loadTrajectory
@@ -26,7 +25,9 @@ KT = rods.KT_298
 CI_GRID = (24, 24, 12)
 DRIVEN_TRIMERS = 200       # 1050 / (60 * 30 * 20) nm^-3 * 24 * 24 * 12 nm^3 = 202
 EQUILIBRIUM_TRIMERS = 40
-DRIVEN_STEPS, DRIVEN_EQUILIBRATION = 3000, 300
+# The driven flow spins up over (1 + M_beads/M_fluid) Lz^2/(pi^2 nu) = (1 + 11.5/4.16) 14.6 ps = 55 ps: the
+# beads' excess mass is 2.8 times the fluid's. 2000 steps (200 ps) before recording leave under 3% of it.
+DRIVEN_STEPS, DRIVEN_EQUILIBRATION = 3000, 2000
 EQUILIBRIUM_STEPS = 8000
 
 
@@ -331,11 +332,17 @@ def test_fig12_selm_profile_is_poiseuille_driven_by_the_beads_force(drivenRuns):
     # is that of a lone bead.
     assert result['beads'][1].centre_velocity > 10 * KT * rods.freeSpaceBeadMobility()
     assert langevin['meanDrift'][0] < 2 * KT * rods.freeSpaceBeadMobility()
-    # Momentum balance: the wall shear force mu (2/h)(U_0 + U_last) Lx Ly equals N F; its batch-means error
-    # (10 blocks of 30 ps; the layer next to a wall decorrelates in under 1 ps) is about 13% of N F.
-    wall, sem = result['wallForce']
-    assert abs(wall - result['drivingForce']) < 4 * sem, (wall, sem, result['drivingForce'])
+    # Momentum balance: what the field puts in, N F = 1487 kJ/mol/nm, leaves through the walls, mu (2/h)(U_0 +
+    # U_last) Lx Ly, or accumulates as momentum of fluid and beads (rodreport.momentumBalance; exact to 0.3% at
+    # temperature 0). Thermal noise only, mostly that of the layers next to the walls (std of the wall force 2.6e3
+    # kJ/mol/nm, correlation time 0.5 ps): batch means over 10 blocks of 30 ps, 7-16% of N F in trial runs; over
+    # 12 seeds of a smaller scene the spread of the estimate was 1.2 times the mean block error, hence 5 errors.
+    balance, sem = result['momentumBalance']
+    assert abs(balance - result['drivingForce']) < 5 * sem, (balance, sem, result['drivingForce'])
     assert sem < 0.25 * result['drivingForce']
+    # After the spin-up the wall force alone carries it (its error alike).
+    wall, sem = result['wallForce']
+    assert abs(wall - result['drivingForce']) < 5 * sem, (wall, sem, result['drivingForce'])
 
 
 def test_fig13_dilute_pair_angles_match_the_isotropic_sin_theta(equilibriumRuns):

@@ -27,7 +27,6 @@ private:
     GridArray inverseSymbol_;  // 1/(Lc symbol * transform normalisation), per (mode, level)
     CellField divergence_, pressure_;
     SpectralArray spectrum_;
-    FaceField gradient_;
 };
 
 } // namespace SELM

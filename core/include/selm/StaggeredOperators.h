@@ -19,6 +19,9 @@ void divergence(const ChannelGrid& g, const FaceField& u, CellField& div, const 
 /** G = -D^T: (G p)_face = (p_{cell on the + side} - p_{cell on the - side}) / h (Eq. 13); no wall rows (Eq. 23). */
 void gradient(const ChannelGrid& g, const CellField& p, FaceField& grad, const Parallel& parallel = Parallel::serial());
 
+/** out += scale * G p (the projection's correction, without a gradient field of its own). */
+void addGradient(const ChannelGrid& g, const CellField& p, double scale, FaceField& out, const Parallel& parallel = Parallel::serial());
+
 /** out = a * out + b * Lf u, with Lf the face Laplacian of Eq. (14) and its no-slip wall rows. */
 void applyFaceLaplacian(const ChannelGrid& g, const FaceField& u, double b, FaceField& out, double a = 0.0, const Parallel& parallel = Parallel::serial());
 

@@ -17,9 +17,14 @@ The full runs (the paper's 1e6 steps, dt = 0.1 ps: 100 ns each), per density D a
                  --equilibrate 20000 --record runs/D-I-driven --record-interval 200 --record-precision single
                  [SELM: --fluid-interval 100] --report-interval 10000 --log runs/D-I-driven.log
     equilibrium  the same with --set fieldForce=0 --record-lag 5 [SELM: --fluid-interval 10]
-The 20000 steps (2 ns) before recording let the channel flow develop (its slowest viscous time is
-Lz^2/(pi^2 nu) = 41 ps) and the rods relax from their random placement. Frames every 200 steps (20 ps) hold
-1 GB of positions for the dense runs in single precision.
+Measured speeds on this machine (CPU platform, 2 cores shared with other work; --estimate measures them):
+SELM 11-14 ms/step dilute, 32-41 ms/step dense; Langevin 0.25-0.35 and 1.4-1.5 ms/step. So one run of
+1.02e6 steps takes about 3.8 h (dilute SELM), 9-12 h (dense SELM), 5 min (dilute Langevin), 26 min (dense
+Langevin): all eight one after the other 27-32 h. The --quick version takes about 2.5 minutes.
+The 20000 steps (2 ns) before recording let the driven flow spin up (over (1 + M_beads/M_fluid) Lz^2/(pi^2 nu):
+52 ps dilute, 155 ps dense, the beads' excess mass being 0.27 and 2.8 times the fluid's) and the rods relax
+from their random placement. Frames every 200 steps (20 ps) in single precision make about 0.6 GB per dense
+equilibrium run (positions, lagged positions, velocities), which rodreport reads into memory in double.
 """
 import argparse
 import dataclasses
@@ -38,12 +43,12 @@ DENSITIES = ('dilute', 'dense')
 INTEGRATORS = ('selm', 'langevin')
 MODES = ('driven', 'equilibrium')
 
-FULL = dict(steps=1000000, equilibrate=20000, interval=200, fluidDriven=100, fluidEquilibrium=10, lag=5,
-            precision='single', report=10000)
+FULL = dict(steps=1000000, equilibrateDriven=20000, equilibrateEquilibrium=20000, interval=200, fluidDriven=100,
+            fluidEquilibrium=10, lag=5, precision='single', report=10000)
 # The quick version: a 24 x 24 x 12 nm channel at the two number densities (dilute doubled so that 40 rods
 # give pair statistics), shorter runs.
-QUICK = dict(steps=4000, equilibrate=300, interval=10, fluidDriven=5, fluidEquilibrium=5, lag=5,
-             precision='double', report=1000)
+QUICK = dict(steps=4000, equilibrateDriven=2000, equilibrateEquilibrium=300, interval=10, fluidDriven=5,
+             fluidEquilibrium=5, lag=5, precision='double', report=1000)
 QUICK_SCENES = {'dilute': dict(gridSize=(24, 24, 12), numTrimers=40),
                 'dense': dict(gridSize=(24, 24, 12), numTrimers=200)}
 
@@ -59,7 +64,7 @@ def runArguments(density, integrator, mode, protocol, steps=None, equilibrate=No
     label = '%s-%s-%s' % (density, integrator, mode)
     args = [os.path.join(scene, 'system.xml'), os.path.join(scene, integrator + '.xml'), os.path.join(scene, 'state.xml'),
             '--steps', str(protocol['steps'] if steps is None else steps),
-            '--equilibrate', str(protocol['equilibrate'] if equilibrate is None else equilibrate),
+            '--equilibrate', str(protocol['equilibrate' + mode.capitalize()] if equilibrate is None else equilibrate),
             '--record', os.path.join('runs', label), '--record-interval', str(protocol['interval']),
             '--record-precision', protocol['precision'], '--report-interval', str(protocol['report']),
             '--log', os.path.join('runs', label + '.log')]
@@ -121,8 +126,8 @@ def main(argv=None):
         for density in DENSITIES:
             for integrator in INTEGRATORS:
                 ms = measureSpeed(output, density, integrator)
-                total = protocol['steps'] + protocol['equilibrate']
-                print('%-7s %-8s %7.2f ms/step: %d steps in %.2f h per run (driven and equilibrium: two runs)'
+                total = 2 * protocol['steps'] + protocol['equilibrateDriven'] + protocol['equilibrateEquilibrium']
+                print('%-7s %-8s %7.2f ms/step: the driven and the equilibrium run, %d steps, %.2f h'
                       % (density, integrator, ms, total, ms * total / 3.6e6))
         return None
     if args.scenes_only:

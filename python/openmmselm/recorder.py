@@ -104,12 +104,12 @@ class TrajectoryRecorder:
         if self.interval and step % self.interval == 0:
             self._frames['steps'].append(step)
             self._frames['times'].append(state.getTime().value_in_unit(unit.picosecond))
-            self._frames['positions'].append(state.getPositions(asNumpy=True).value_in_unit(unit.nanometer).astype(self.dtype))
+            self._frames['positions'].append(self._positions(state))
             self._frames['velocities'].append(self._stepAveragedVelocities(integrator, state).astype(self.dtype))
         if self.interval and self.lag and step >= self.lag and (step - self.lag) % self.interval == 0 \
                 and len(self._frames['lag_steps']) < len(self._frames['steps']):
             self._frames['lag_steps'].append(step)
-            self._frames['lag_positions'].append(state.getPositions(asNumpy=True).value_in_unit(unit.nanometer).astype(self.dtype))
+            self._frames['lag_positions'].append(self._positions(state))
         if self.fluidInterval and step % self.fluidInterval == 0 and hasattr(integrator, 'getFluidVelocity'):
             u, v, _ = integrator.getFluidVelocity()
             self._fluid['fluid_steps'].append(step)
@@ -129,6 +129,9 @@ class TrajectoryRecorder:
         if not self.interval or not self.fluidInterval:
             return self.chunk
         return self.chunk * max(1, self.interval // self.fluidInterval)
+
+    def _positions(self, state):
+        return state.getPositions(asNumpy=True).value_in_unit(unit.nanometer).astype(self.dtype)
 
     @staticmethod
     def _stepAveragedVelocities(integrator, state):

@@ -47,7 +47,7 @@ from .report import ReportSection, build_report
 
 __all__ = ['RodRun', 'loadRun', 'parseLabel', 'trimmedProfile', 'velocityProfileAnalysis', 'structureAnalysis',
            'pairAngleZScores', 'diffusionAnalysis', 'fluidAutocorrelationAnalysis', 'displacementCorrelationAnalysis',
-           'slabEquipartitionVariance', 'drivingForce', 'wallShearForce', 'buildRodReport', 'main']
+           'slabEquipartitionVariance', 'drivingForce', 'wallShearForce', 'momentumBalance', 'buildRodReport', 'main']
 
 KT_PER_KELVIN = unit.MOLAR_GAS_CONSTANT_R.value_in_unit(unit.kilojoule_per_mole / unit.kelvin)
 
@@ -164,6 +164,7 @@ def velocityProfileAnalysis(run, nbins=None, lag=1, n_blocks=10, n_sigma=4.0):
     result['drivingForce'] = drivingForce(run)
     if 'fluid_ux' in run.trajectory:
         result['wallForce'] = wallShearForce(run, n_blocks)
+        result['momentumBalance'] = momentumBalance(run, n_blocks)
     return result
 
 
@@ -191,6 +192,41 @@ def wallShearForce(run, n_blocks=10):
     lx, ly, _ = run.channel
     ux = run.trajectory['fluid_ux']
     return _batchMean(p['fluidViscosity'] * (2.0 / h) * (ux[:, 0] + ux[:, -1]) * lx * ly, n_blocks)
+
+
+def momentumBalance(run, n_blocks=10):
+    """(mean, sem) of (wall impulse + increase of the total x momentum) / time over n_blocks stretches of the run,
+    in kJ/mol/nm: by momentum conservation it equals the total driving force N F whether or not the flow has
+    reached its steady state (the driven flow spins up over (1 + M_beads/M_fluid) Lz^2/(pi^2 nu), tens to
+    hundreds of ps).
+
+    Wall impulse: wallShearForce's integrand summed over the fluid records of the stretch, each standing for its
+    fluid interval. Momentum: fluid rho h^3 Nx Ny sum_k U_k (U_k the layer averages of u_x) plus beads m sum v_x
+    (the recorded step-averaged velocities), at frames that have a fluid record. What is left is the random
+    momentum exchange with the walls, fast compared with a stretch; the increases of the momentum telescope
+    over stretches, so the batch-means error over them is an upper bound."""
+    tr, p = run.trajectory, run.scene['parameters']
+    h = p['gridSpacing']
+    nx, ny, _ = p['gridSize']
+    ux, fluidSteps = tr['fluid_ux'], tr['fluid_steps']
+    wall = p['fluidViscosity'] * (2.0 / h) * (ux[:, 0] + ux[:, -1]) * nx * ny * h * h
+    fluidMomentum = p['fluidDensity'] * h ** 3 * nx * ny * ux.sum(axis=1)
+    beadMomentum = p['trimer']['beadMass'] * tr['velocities'][:, :, 0].sum(axis=1)
+    where = np.searchsorted(fluidSteps, tr['steps'])
+    shared = np.nonzero((where < len(fluidSteps)) & (fluidSteps[np.minimum(where, len(fluidSteps) - 1)] == tr['steps']))[0]
+    if len(shared) < n_blocks + 1:
+        raise ValueError('momentumBalance: too few frames with a fluid record at the same step')
+    fluidInterval = (fluidSteps[1] - fluidSteps[0]) * run.stepSize
+    momentum = fluidMomentum[where[shared]] + beadMomentum[shared]
+    cuts = np.round(np.linspace(0, len(shared) - 1, n_blocks + 1)).astype(int)
+    values = []
+    for k in range(n_blocks):
+        first, last = tr['steps'][shared[cuts[k]]], tr['steps'][shared[cuts[k + 1]]]
+        inside = (fluidSteps > first) & (fluidSteps <= last)
+        values.append((wall[inside].sum() * fluidInterval + momentum[cuts[k + 1]] - momentum[cuts[k]])
+                      / ((last - first) * run.stepSize))
+    values = np.array(values)
+    return float(values.mean()), float(np.std(values, ddof=1) / np.sqrt(n_blocks))
 
 
 # ----------------------------------------------------------------------------------------------
@@ -372,6 +408,7 @@ def buildRodReport(runs, output, title='Collective drift-diffusion of rods (Sec.
                    'Vx0 beads (nm/ps)': res['beads'][0].vx0}
             if 'wallForce' in res:
                 row['wall force / N F'] = _pm(np.array(res['wallForce']) / res['drivingForce'])
+                row['(wall impulse + momentum gain)/(N F t)'] = _pm(np.array(res['momentumBalance']) / res['drivingForce'])
             fig12[r.label] = row
         sections.append(ReportSection(
             'Fig. 12: velocity across the channel, %s' % density, images=images, numbers={k: v for k, v in fig12.items()
@@ -442,7 +479,8 @@ def buildRodReport(runs, output, title='Collective drift-diffusion of rods (Sec.
         csv = A.save_csv(out('fig15_%s.csv' % r.label), acf)
         row = {'kT/(rho h^3 Nx Ny) (nm^2/ps^2)': res['equipartition'],
                'C(0) mean over layers': float(acf.c0.mean()),
-               'C(0) wall layer': _pm((acf.c0[0], acf.c0_sem[0])), 'C(0) centre layer': _pm((acf.c0[nz // 2], acf.c0_sem[nz // 2])),
+               'C(0) wall layer': _pm((acf.c0[0], acf.c0_sem[0])),
+               'C(0) centre layer': _pm((acf.c0[nz // 2], acf.c0_sem[nz // 2])),
                'tau_c wall layer (ps)': float(res['tau'][0]), 'tau_c centre layer (ps)': float(res['tau'][nz // 2])}
         for t in (0.5, 2.0):
             lag = int(round(t / (acf.lag_times[1] - acf.lag_times[0])))
@@ -451,14 +489,14 @@ def buildRodReport(runs, output, title='Collective drift-diffusion of rods (Sec.
                     row['C(%g ps)/C(0) %s layer' % (t, name)] = _pm((acf.normalised[lag, k], acf.sem[lag, k]))
         fig15[r.label] = row
         sections.append(ReportSection('Fig. 15: fluid velocity autocorrelation across the channel, %s' % r.title,
-                                      images=[image], numbers={r.label: row},
+                                      images=[image], numbers={r.label: row}, csv_files=[csv], csv_max_rows=12,
                                       caption='C(tau)/C(0) of the x-y average of u_x in cell layers near the wall, at '
                                               'a quarter and at the centre. The centre decorrelates more slowly: there '
                                               'shear acts against other fluid, at the wall against the no-slip wall.'))
     numbers['fig15'] = fig15
 
     # Fig. 16
-    fig16 = {}
+    fig16, fig16images = {}, []
     for r in equilibrium:
         try:
             dc = displacementCorrelationAnalysis(r)
@@ -466,15 +504,17 @@ def buildRodReport(runs, output, title='Collective drift-diffusion of rods (Sec.
             continue
         ns = len(dc.z)
         scale = slabEquipartitionVariance(r) * dc.lag_time ** 2 if 'parameters' in r.scene else 1.0
-        image = A.plot_displacement_correlation(out('fig16_%s.png' % r.label), dc, sorted({0, ns // 2}), scale, r.title)
+        fig16images.append(A.plot_displacement_correlation(out('fig16_%s.png' % r.label), dc, sorted({0, ns // 2}),
+                                                           scale, r.title))
         A.save_csv(out('fig16_%s.csv' % r.label), dc)
+        c = ns // 2
         fig16[r.label] = {'tau (ps)': dc.lag_time, 'scale C0 tau^2 (nm^2)': scale,
-                          'Phi_xx(centre, centre)/scale': _pm((dc.xx[ns // 2, ns // 2] / scale, dc.sem[ns // 2, ns // 2, 0, 0] / scale)),
+                          'Phi_xx(centre, centre)/scale': _pm((dc.xx[c, c] / scale, dc.sem[c, c, 0, 0] / scale)),
                           'Phi_xx(wall, wall)/scale': _pm((dc.xx[0, 0] / scale, dc.sem[0, 0, 0, 0] / scale)),
-                          'Phi_xx(wall, centre)/scale': _pm((dc.xx[0, ns // 2] / scale, dc.sem[0, ns // 2, 0, 0] / scale))}
+                          'Phi_xx(wall, centre)/scale': _pm((dc.xx[0, c] / scale, dc.sem[0, c, 0, 0] / scale))}
     if fig16:
         sections.append(ReportSection('Fig. 16: displacement correlation of distinct rods across the channel',
-                                      images=[os.path.join(output, 'fig16_%s.png' % k) for k in fig16], numbers=fig16,
+                                      images=fig16images, numbers=fig16,
                                       caption='e1^T Phi(z; z0) e1 for rods starting in the wall slab and the centre slab, '
                                               'tau = 5 steps, divided by C(0) tau^2. Without hydrodynamics (Langevin) '
                                               'distinct rods move independently and Phi is zero within its error.'))

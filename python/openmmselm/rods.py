@@ -32,7 +32,9 @@ The scene (RodSceneParameters; the numbers are Table 2 in the water reading of s
                  stands clear of diffusion in runs of 1e5 steps (Langevin drift M0 F = 2.2e-4 nm/ps, 22 nm in
                  1e4 ps, against sqrt(2 kT M0 1e4 ps) = 2 nm of diffusion), yet the driven flow stays slow
                  (SELM: channel-centre speed about 2e-3 nm/ps dilute, 2e-2 nm/ps dense, Reynolds number
-                 below 0.5). The field is the global parameter 'fieldForce' (kJ/mol/nm); set it to 0 in the
+                 below 0.5). The flow spins up over (1 + M_beads/M_fluid) Lz^2/(pi^2 nu), 52 ps dilute and 155 ps
+                 dense (the beads' excess mass is 0.27 and 2.8 times the fluid's): record after a few of these.
+                 The field is the global parameter 'fieldForce' (kJ/mol/nm); set it to 0 in the
                  Context for the equilibrium runs (Figs. 13-16): under the field the Poiseuille shear of the
                  dense SELM run (wall shear rate about 4e-3/ps against a rotational diffusion of 1e-4/ps or less)
                  aligns the rods, which the isotropy of Fig. 13 must not see.

@@ -7,7 +7,8 @@ Two small scenes run through `python3 -m openmmselm.run` (in-process), both in a
   equilibrium  40 trimers (volume fraction 0.009: dilute), fieldForce = 0; 8000 steps SELM and Langevin,
                frames every 10 steps with partners 5 steps later, fluid layers every 5 steps.
 All seeds are fixed. Statistical tolerances are 4 standard errors or more; each test says where its errors
-come from. The whole module takes about a minute and a half on two cores.
+come from. The whole module takes two to three minutes on two (shared) cores, most of it the four CI runs and
+the example's quick version.
 """
 import os
 
@@ -325,7 +326,7 @@ def test_fig12_selm_profile_is_poiseuille_driven_by_the_beads_force(drivenRuns):
     langevin = rodreport.velocityProfileAnalysis(drivenRuns['langevin'])
     for which in ('beads', 'centres'):
         profile, fit, flat = result[which]
-        # Poiseuille curvature positive and significant: a/a_err was 12.6 for the beads (errors as above).
+        # Poiseuille curvature positive and significant: a/a_err was 12-24 in trial runs (errors as above).
         assert not flat.is_flat and fit.a > 4 * fit.a_err, fit.summary()
     # The beads ride the flow they drive: the channel-centre velocity is many times the drift M0 F = 2.2e-4 nm/ps
     # of a lone bead (about 6e-3 nm/ps: the fluid collects the force of all 600 beads), and the Langevin mean drift
@@ -374,8 +375,9 @@ def test_fig14_msds_grow_linearly_at_long_times(equilibriumRuns):
     # walls push only along z; collisions are rare at this dilution); error from the 10 block fits, ~5e-6.
     D, err = results['langevin']['D_x']
     assert abs(D - KT / (3 * 19200 * rods.langevinFriction(rods.diluteParameters()))) < 4 * err, (D, err)
-    # A SELM trimer's three blobs overlap, so it moves as more than three independent beads: it diffuses
-    # faster along x than the Langevin trimer (1.4e-4 against 0.8e-4 nm^2/ps, some 5 errors apart).
+    # A SELM trimer's three blobs overlap, so it is more mobile than three independent beads (free-space probe:
+    # 6.6e-5 against 2.9e-5 ps/Da): it diffuses faster along x than the Langevin trimer even in the 12 nm
+    # channel (1.15e-4 +- 0.08e-4 against 0.80e-4 +- 0.05e-4 nm^2/ps); only the order is asserted.
     assert results['selm']['D_x'][0] > D
 
 

@@ -13,21 +13,38 @@ namespace {
 template <int WXY, int WZ>
 double gather(const double* f, std::size_t rowStride, std::size_t columnStride, const int* ix, const double* wx, const int* iy, const double* wy,
               const double* wz, int nzPoints) {
-    double sum = 0.0;
-    for (int a = 0; a < WXY; a++) {
-        const double* row = f + ix[a] * rowStride;
-        double sumY = 0.0;
-        for (int b = 0; b < WXY; b++) {
-            const double* col = row + iy[b] * columnStride;
-            double sumZ = 0.0;
-            const int n = (WZ > 0 ? WZ : nzPoints);
-            for (int m = 0; m < n; m++)
-                sumZ += wz[m] * col[m];
-            sumY += wy[b] * sumZ;
+    if constexpr (WZ > 0) {
+        // Sum the z-runs of all columns with their xy weights first (a vector of WZ), then one dot with wz.
+        double run[WZ] = {};
+        for (int a = 0; a < WXY; a++) {
+            const double* row = f + ix[a] * rowStride;
+            for (int b = 0; b < WXY; b++) {
+                const double* col = row + iy[b] * columnStride;
+                const double wxy = wx[a] * wy[b];
+                for (int m = 0; m < WZ; m++)
+                    run[m] += wxy * col[m];
+            }
         }
-        sum += wx[a] * sumY;
+        double sum = 0.0;
+        for (int m = 0; m < WZ; m++)
+            sum += wz[m] * run[m];
+        return sum;
+    } else {
+        double sum = 0.0;
+        for (int a = 0; a < WXY; a++) {
+            const double* row = f + ix[a] * rowStride;
+            double sumY = 0.0;
+            for (int b = 0; b < WXY; b++) {
+                const double* col = row + iy[b] * columnStride;
+                double sumZ = 0.0;
+                for (int m = 0; m < nzPoints; m++)
+                    sumZ += wz[m] * col[m];
+                sumY += wy[b] * sumZ;
+            }
+            sum += wx[a] * sumY;
+        }
+        return sum;
     }
-    return sum;
 }
 
 template <int WXY, int WZ>
@@ -120,13 +137,22 @@ void KernelCoupling::locate(const std::vector<Vec3>& positions) {
             locateAxis(z - 0.5, 0, false, g.nz, s.z[1]);      // u, v: levels at (k+1/2) h
         }
     });
+    // Counting sort by the column (i, j) of each particle's x and y stencil.
+    columnCounts_.assign(g.numColumns() + 1, 0);
+    for (const ParticleStencil& s : stencils_)
+        columnCounts_[s.x[0].index[1] * g.ny + s.y[0].index[1] + 1]++;
+    for (std::size_t c = 1; c < columnCounts_.size(); c++)
+        columnCounts_[c] += columnCounts_[c - 1];
+    order_.resize(stencils_.size());
+    for (std::size_t p = 0; p < stencils_.size(); p++)
+        order_[columnCounts_[stencils_[p].x[0].index[1] * g.ny + stencils_[p].y[0].index[1]]++] = (int) p;
     if (parallel_.numThreads() > 1 && numSlabs_ >= 2) {
         for (auto& list : slabParticles_)
             list.clear();
-        for (std::size_t p = 0; p < positions.size(); p++) {
+        for (int p : order_) {
             double x = positions[p][0] / g.h;
             x -= g.nx * std::floor(x / g.nx);
-            slabParticles_[std::min(numSlabs_ - 1, (int) x / slabWidth_)].push_back((int) p);
+            slabParticles_[std::min(numSlabs_ - 1, (int) x / slabWidth_)].push_back(p);
         }
     }
 }
@@ -137,7 +163,8 @@ void KernelCoupling::interpolate(const FaceField& u, std::vector<Vec3>& out) con
     const int width = kernel_.width();
     out.resize(stencils_.size());
     parallel_.forRange(stencils_.size(), [&](std::size_t begin, std::size_t end, int) {
-        for (std::size_t p = begin; p < end; p++) {
+        for (std::size_t n = begin; n < end; n++) {
+            const int p = order_[n];
             const ParticleStencil& s = stencils_[p];
             for (int c = 0; c < 3; c++) {
                 const Axis &ax = xAxis(s, c), &ay = yAxis(s, c), &az = zAxis(s, c);
@@ -178,7 +205,7 @@ void KernelCoupling::spreadParticle(std::size_t p, const Vec3& force, FaceField&
 void KernelCoupling::spread(const std::vector<Vec3>& force, FaceField& f) const {
     const Stopwatch watch(seconds_);
     if (parallel_.numThreads() == 1 || numSlabs_ < 2) {
-        for (std::size_t p = 0; p < stencils_.size(); p++)
+        for (int p : order_)
             spreadParticle(p, force[p], f);
         return;
     }

@@ -19,7 +19,8 @@ namespace SELM {
  * freedom) are dropped and the remaining z weights renormalised to sum 1, the paper's rule (Sec. 2).
  *
  * locate() computes the weights once per configuration: six 1D weight sets per particle (the x, y and z
- * points of the three components sit at two offsets per direction), shared by the components. With a
+ * points of the three components sit at two offsets per direction), shared by the components, and sorts the
+ * particles by grid column (a counting sort), so that interpolation and spreading walk the grid in order. With a
  * Parallel of several threads, interpolation runs over particles and spreading over slabs of the grid
  * along x that no two kernels of the same colour share (particles binned by slab), so results do not
  * depend on the number of threads.
@@ -65,6 +66,8 @@ private:
     PeskinKernel kernel_;
     const Parallel& parallel_;
     std::vector<ParticleStencil> stencils_;
+    std::vector<int> order_;  // particles sorted by the grid column they sit in: neighbours in memory share cache lines
+    std::vector<int> columnCounts_;
     int slabWidth_, numSlabs_;
     std::vector<std::vector<int>> slabParticles_;  // particle indices by x slab, for the coloured spreading
     mutable double seconds_ = 0.0;

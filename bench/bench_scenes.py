@@ -1,0 +1,183 @@
+"""Step timings of whole scenes (issue 4; not run by CI), each configuration in a process of its own:
+
+    PYTHONPATH=build/python /usr/bin/python3 bench/bench_scenes.py --output bench/results [--quick]
+
+Scenes: (i) fluid only, 60 x 30 x 20; (ii) the dilute (100 trimers) and (iii) the dense (1050 trimers, 3150 beads)
+channel of Sec. 5.5 with WCA, bonds, walls and the field (openmmselm.rods); (iv) the dense scene at 2x and 4x the
+volume. For each: ms per step and simulated ns per wall-second for the Reference kernel, the CPU kernel on 1 and
+2 threads, and OpenMM's LangevinIntegrator on the CPU platform (2 threads) with the same System and dt; the step
+profile (OpenMM forces, noise, exchange, fluid, coupling) and the FFTW transform lower bound of the CPU kernel;
+the peak memory of each process; the growth exponent of the cost over the dense scenes; and the cost when a scene
+needs less (temperature 0, all particles fixed, the quasi-steady scheme). Writes scenes.csv and scenes.md.
+LAMMPS's fix lb/fluid on the 60 x 30 x 20 lattice with thermal noise takes about 30 ms per step on one core of
+this machine and 17 ms on two MPI ranks (Debian's LAMMPS, LATBOLTZ package): the fluid-only rows compare to it.
+"""
+import argparse
+import csv
+import json
+import os
+import resource
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+SCENES = {
+    'fluid 60x30x20': dict(gridSize=(60, 30, 20), numTrimers=0),
+    'dilute (100 trimers)': dict(gridSize=(60, 30, 20), numTrimers=100),
+    'dense (1050 trimers)': dict(gridSize=(60, 30, 20), numTrimers=1050),
+    'dense x2 (120x30x20)': dict(gridSize=(120, 30, 20), numTrimers=2100),
+    'dense x4 (120x60x20)': dict(gridSize=(120, 60, 20), numTrimers=4200),
+}
+CONFIGS = ['Reference', 'CPU 1 thread', 'CPU 2 threads', 'Langevin CPU 2 threads']
+REDUCED = ['CPU 2 threads, T = 0', 'CPU 2 threads, all fixed', 'CPU 2 threads, steady-stokes']
+BEAD_MOBILITY = 8.78e-5  # rods.freeSpaceBeadMobility(), measured once (ps/Da)
+
+
+def buildScene(spec):
+    import openmm as mm
+    from openmmselm import rods
+    params = rods.denseParameters(gridSize=spec['gridSize'], numTrimers=spec['numTrimers'], beadMobility=BEAD_MOBILITY)
+    if spec['numTrimers'] == 0:
+        system = mm.System()
+        system.setDefaultPeriodicBoxVectors(*params.boxVectors)
+        system.addParticle(0.0)  # OpenMM needs a particle; a fixed one costs nothing
+        return params, system, [mm.Vec3(1.0, 1.0, 1.0)]
+    scene = rods.buildRodScene(params)
+    return params, scene.system, scene.positions
+
+
+def runOne(sceneName, config, steps):
+    """Times one configuration of one scene in this process; returns a dict (printed as JSON)."""
+    import openmm as mm
+    import openmm.unit as unit
+    from openmmselm import rods
+    params, system, positions = buildScene(SCENES[sceneName])
+    dt = params.trimer.stepSize
+    if config.startswith('Langevin'):
+        integrator = rods.buildLangevinIntegrator(params)
+    else:
+        integrator = rods.buildSELMIntegrator(params)
+        if 'T = 0' in config:
+            integrator.setTemperature(0.0)
+        if 'steady-stokes' in config:
+            integrator.setFluidScheme('steady-stokes')
+        if 'all fixed' in config:
+            for i in range(system.getNumParticles()):
+                system.setParticleMass(i, 0.0)
+    platform = mm.Platform.getPlatformByName('Reference' if config == 'Reference' else 'CPU')
+    properties = {} if config == 'Reference' else {'Threads': '1' if '1 thread' in config else '2'}
+    context = mm.Context(system, integrator, platform, properties)
+    context.setPositions(positions)
+    context.setVelocitiesToTemperature(params.trimer.temperature * unit.kelvin, 1)
+    integrator.step(5)  # plans, neighbour lists and caches warm
+    began = time.time()
+    integrator.step(steps)
+    seconds = (time.time() - began) / steps
+    result = dict(scene=sceneName, config=config, steps=steps, ms_per_step=1e3 * seconds, ns_per_wall_second=dt * 1e-3 / seconds,
+                  cells=int(np.prod(params.gridSize)), beads=3 * SCENES[sceneName]['numTrimers'],
+                  peak_memory_MB=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)
+    if not config.startswith('Langevin'):
+        profile = integrator.getStepProfile()
+        for key in ('forces', 'noise', 'exchange', 'fluid', 'coupling', 'transforms', 'step'):
+            result['profile_' + key + '_ms'] = 1e3 * profile[key]
+        result['exchange_iterations'] = integrator.getLastExchangeIterations()
+    return result
+
+
+def measure(sceneName, config, steps):
+    command = [sys.executable, os.path.abspath(__file__), '--one', sceneName, config, str(steps)]
+    out = subprocess.run(command, capture_output=True, text=True, env=os.environ)
+    if out.returncode != 0:
+        return dict(scene=sceneName, config=config, error=out.stderr.strip().splitlines()[-1] if out.stderr else 'failed')
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def stepsFor(sceneName, config, quick):
+    heavy = 'x4' in sceneName or 'x2' in sceneName
+    if config == 'Reference':
+        return 5 if quick else (10 if heavy else 20)
+    if config.startswith('Langevin'):
+        return 200 if quick else 1000
+    return 20 if quick else (50 if heavy else 100)
+
+
+def table(rows):
+    lines = ['| scene | configuration | ms/step | sim. ns per wall s | peak MB | forces | noise | exchange (CG it.) | fluid | coupling | '
+             'transforms (lower bound) | step / (transforms + forces) |',
+             '|---|---|---|---|---|---|---|---|---|---|---|---|']
+    for r in rows:
+        if 'error' in r:
+            lines.append('| %s | %s | error: %s |' % (r['scene'], r['config'], r['error']))
+            continue
+        p = lambda k: ('%.2f' % r[k]) if k in r else ''
+        bound = ''
+        if 'profile_transforms_ms' in r:
+            bound = '%.1f' % (r['ms_per_step'] / (r['profile_transforms_ms'] + r['profile_forces_ms']))
+        iterations = (' (%d)' % r['exchange_iterations']) if 'exchange_iterations' in r else ''
+        lines.append('| %s | %s | %.2f | %.3g | %.0f | %s | %s | %s%s | %s | %s | %s | %s |' % (
+            r['scene'], r['config'], r['ms_per_step'], r['ns_per_wall_second'], r['peak_memory_MB'], p('profile_forces_ms'),
+            p('profile_noise_ms'), p('profile_exchange_ms'), iterations, p('profile_fluid_ms'), p('profile_coupling_ms'),
+            p('profile_transforms_ms'), bound))
+    return '\n'.join(lines)
+
+
+def summary(rows):
+    by = {(r['scene'], r['config']): r for r in rows if 'error' not in r}
+    out = []
+    fluid = 'fluid 60x30x20'
+    if (fluid, 'CPU 1 thread') in by and (fluid, 'CPU 2 threads') in by:
+        out.append('Fluid only against LAMMPS fix lb/fluid (30 ms/step on 1 core, 17 ms on 2 ranks): %.1fx faster on 1 thread, %.1fx on 2.' % (
+            30.0 / by[(fluid, 'CPU 1 thread')]['ms_per_step'], 17.0 / by[(fluid, 'CPU 2 threads')]['ms_per_step']))
+    dense = 'dense (1050 trimers)'
+    if (dense, 'CPU 2 threads') in by and (dense, 'Langevin CPU 2 threads') in by:
+        s, l = by[(dense, 'CPU 2 threads')], by[(dense, 'Langevin CPU 2 threads')]
+        out.append('Dense scene, CPU 2 threads: %.2f ms/step, %.1fx LangevinIntegrator (%.2f ms); %.1fx its transform lower bound plus the '
+                   'OpenMM force time (%.2f + %.2f ms).' % (s['ms_per_step'], s['ms_per_step'] / l['ms_per_step'], l['ms_per_step'],
+                                                            s['ms_per_step'] / (s['profile_transforms_ms'] + s['profile_forces_ms']),
+                                                            s['profile_transforms_ms'], s['profile_forces_ms']))
+    for config in ('CPU 2 threads', 'Langevin CPU 2 threads'):
+        sizes = [n for n in ('dense (1050 trimers)', 'dense x2 (120x30x20)', 'dense x4 (120x60x20)') if (n, config) in by]
+        if len(sizes) >= 2:
+            cells = np.log([by[(n, config)]['cells'] for n in sizes])
+            times = np.log([by[(n, config)]['ms_per_step'] for n in sizes])
+            out.append('%s: cost grows as (cells and beads)^%.2f over the dense scenes x1, x2, x4.' % (config, np.polyfit(cells, times, 1)[0]))
+    for n in (dense, 'dense x4 (120x60x20)'):
+        if (n, 'CPU 2 threads') in by:
+            out.append('Peak memory of the %s scene (CPU kernel, whole process including OpenMM and Python): %.0f MB.' % (
+                n, by[(n, 'CPU 2 threads')]['peak_memory_MB']))
+    return out
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    parser.add_argument('--output', default='bench/results')
+    parser.add_argument('--quick', action='store_true')
+    parser.add_argument('--scenes', nargs='*', default=list(SCENES))
+    parser.add_argument('--one', nargs=3, metavar=('SCENE', 'CONFIG', 'STEPS'), help=argparse.SUPPRESS)
+    options = parser.parse_args()
+    if options.one:
+        print(json.dumps(runOne(options.one[0], options.one[1], int(options.one[2]))))
+        return
+    os.makedirs(options.output, exist_ok=True)
+    rows = []
+    for scene in options.scenes:
+        configs = CONFIGS + (REDUCED if scene == 'dense (1050 trimers)' else [])
+        for config in configs:
+            r = measure(scene, config, stepsFor(scene, config, options.quick))
+            rows.append(r)
+            print('%-24s %-30s %s' % (scene, config, ('%.2f ms/step' % r['ms_per_step']) if 'ms_per_step' in r else r.get('error')), flush=True)
+    keys = sorted({k for r in rows for k in r}, key=lambda k: (k not in ('scene', 'config'), k))
+    with open(os.path.join(options.output, 'scenes.csv'), 'w', newline='') as f:
+        writer = csv.DictWriter(f, fieldnames=keys)
+        writer.writeheader()
+        writer.writerows(rows)
+    text = table(rows) + '\n\n' + '\n'.join('- ' + line for line in summary(rows)) + '\n'
+    with open(os.path.join(options.output, 'scenes.md'), 'w') as f:
+        f.write(text)
+    print('\n' + text)
+
+
+if __name__ == '__main__':
+    main()

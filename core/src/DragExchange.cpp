@@ -16,6 +16,19 @@ double dotv(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
 }
 Vec3 normal3(const double* xi, std::size_t p) { return Vec3(xi[3 * p], xi[3 * p + 1], xi[3 * p + 2]); }
 
+// The Euler-Maruyama impulse -x r + sqrt(2 kT x) xi of the drag and the particle noise (the explicit exchange's
+// update, and the midpoint exchange's right-hand side); slip receives Gamma u on the way.
+void eulerMaruyamaImpulse(const KernelCoupling& coupling, double x, double noiseAmplitude, const std::vector<Vec3>& v, const FaceField& u,
+                          const ExchangeNoise& noise, std::vector<Vec3>& slip, std::vector<Vec3>& impulse) {
+    coupling.interpolate(u, slip);
+    impulse.resize(v.size());
+    for (std::size_t p = 0; p < v.size(); p++) {
+        impulse[p] = (v[p] - slip[p]) * (-x);
+        if (noise.particle != nullptr)
+            impulse[p] += normal3(noise.particle, p) * noiseAmplitude;
+    }
+}
+
 // v += M^-1 dp and u -= rho^-1 P Lambda dp: the impulse and its equal and opposite share.
 void applyImpulse(const std::vector<double>& inverseMass, const std::vector<Vec3>& dp, const FaceField& fluidShare, double inverseDensity,
                   std::vector<Vec3>& v, FaceField& u) {
@@ -41,13 +54,7 @@ void ExplicitExchange::apply(const std::vector<double>& inverseMass, std::vector
     const std::size_t n = v.size();
     if (n == 0)
         return;
-    coupling_.interpolate(u, slip_);
-    impulse_.resize(n);
-    for (std::size_t p = 0; p < n; p++) {
-        impulse_[p] = (v[p] - slip_[p]) * (-x_);
-        if (noise.particle != nullptr)
-            impulse_[p] += normal3(noise.particle, p) * noiseAmplitude_;
-    }
+    eulerMaruyamaImpulse(coupling_, x_, noiseAmplitude_, v, u, noise, slip_, impulse_);
     fluidShare_.setZero();
     coupling_.spread(impulse_, fluidShare_);
     projection_.project(fluidShare_);
@@ -118,13 +125,7 @@ void MidpointExchange::apply(const std::vector<double>& inverseMass, std::vector
     iterations_ = 0;
     if (n == 0)
         return;
-    coupling_.interpolate(u, interpolated_);
-    rhs_.resize(n);
-    for (std::size_t p = 0; p < n; p++) {
-        rhs_[p] = (v[p] - interpolated_[p]) * (-x_);
-        if (noise.particle != nullptr)
-            rhs_[p] += normal3(noise.particle, p) * noiseAmplitude_;
-    }
+    eulerMaruyamaImpulse(coupling_, x_, noiseAmplitude_, v, u, noise, interpolated_, rhs_);
     iterations_ = solver_.solve(inverseMass, 0.5 * x_, rhs_, impulse_, fluidShare_);
     applyImpulse(inverseMass, impulse_, fluidShare_, inverseDensity_, v, u);
 }

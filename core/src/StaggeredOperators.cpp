@@ -29,30 +29,11 @@ void divergence(const ChannelGrid& g, const FaceField& u, CellField& div, const 
 }
 
 void gradient(const ChannelGrid& g, const CellField& p, FaceField& grad, const Parallel& parallel) {
-    const int nx = g.nx, ny = g.ny, nz = g.nz;
-    const double invh = 1.0 / g.h;
     if (grad[0].size() != g.numComponent(0) || grad[2].size() != g.numComponent(2))
         grad.resize(g);
-    parallel.forRange(nx, [&](std::size_t begin, std::size_t end, int) {
-    for (int i = (int) begin; i < (int) end; i++) {
-        const int im = (i + nx - 1) % nx;
-        for (int j = 0; j < ny; j++) {
-            const int jm = (j + ny - 1) % ny;
-            const double* pc = &p[g.cell(i, j, 0)];
-            const double* pxm = &p[g.cell(im, j, 0)];
-            const double* pym = &p[g.cell(i, jm, 0)];
-            double* gu = &grad[0][g.index(0, i, j, 0)];
-            double* gv = &grad[1][g.index(1, i, j, 0)];
-            double* gw = &grad[2][g.index(2, i, j, 0)];
-            for (int k = 0; k < nz; k++) {
-                gu[k] = invh * (pc[k] - pxm[k]);
-                gv[k] = invh * (pc[k] - pym[k]);
-            }
-            for (int k = 0; k < nz - 1; k++)
-                gw[k] = invh * (pc[k + 1] - pc[k]);
-        }
-    }
-    });
+    else
+        grad.setZero();
+    addGradient(g, p, 1.0, grad, parallel);
 }
 
 void addGradient(const ChannelGrid& g, const CellField& p, double scale, FaceField& out, const Parallel& parallel) {

@@ -63,6 +63,21 @@ void scatter(double* f, std::size_t rowStride, std::size_t columnStride, const i
     }
 }
 
+// The common case (4-point kernel, all four z points in the channel), compiled for AVX2 and FMA as well as for
+// the baseline and picked at load time (so results can differ in the last bits between machines with and without
+// them; on one machine they do not change).
+__attribute__((target_clones("arch=x86-64-v3", "default"))) double gather444(const double* f, std::size_t rowStride, std::size_t columnStride,
+                                                                                  const int* ix, const double* wx, const int* iy, const double* wy,
+                                                                                  const double* wz) {
+    return gather<4, 4>(f, rowStride, columnStride, ix, wx, iy, wy, wz, 4);
+}
+
+__attribute__((target_clones("arch=x86-64-v3", "default"))) void scatter444(double* f, std::size_t rowStride, std::size_t columnStride,
+                                                                                const int* ix, const double* wx, const int* iy, const double* wy,
+                                                                                const double* wz, double F) {
+    scatter<4, 4>(f, rowStride, columnStride, ix, wx, iy, wy, wz, 4, F);
+}
+
 template <int WXY>
 double gatherAny(const double* f, std::size_t rowStride, std::size_t columnStride, const int* ix, const double* wx, const int* iy, const double* wy,
                  const double* wz, int nzPoints) {
@@ -171,7 +186,9 @@ void KernelCoupling::interpolate(const FaceField& u, std::vector<Vec3>& out) con
                 const std::size_t len = g.columnLength(c), rowStride = g.ny * len;
                 const double* f = u[c].data() + az.index[0];
                 double sum;
-                if (width == 4)
+                if (width == 4 && az.count == 4)
+                    sum = gather444(f, rowStride, len, ax.index, ax.weight, ay.index, ay.weight, az.weight);
+                else if (width == 4)
                     sum = gatherAny<4>(f, rowStride, len, ax.index, ax.weight, ay.index, ay.weight, az.weight, az.count);
                 else if (width == 3)
                     sum = gatherAny<3>(f, rowStride, len, ax.index, ax.weight, ay.index, ay.weight, az.weight, az.count);
@@ -193,7 +210,9 @@ void KernelCoupling::spreadParticle(std::size_t p, const Vec3& force, FaceField&
         const std::size_t len = g.columnLength(c), rowStride = g.ny * len;
         double* out = f[c].data() + az.index[0];
         const double F = force[c] * invVolume;
-        if (width == 4)
+        if (width == 4 && az.count == 4)
+            scatter444(out, rowStride, len, ax.index, ax.weight, ay.index, ay.weight, az.weight, F);
+        else if (width == 4)
             scatterAny<4>(out, rowStride, len, ax.index, ax.weight, ay.index, ay.weight, az.weight, az.count, F);
         else if (width == 3)
             scatterAny<3>(out, rowStride, len, ax.index, ax.weight, ay.index, ay.weight, az.weight, az.count, F);

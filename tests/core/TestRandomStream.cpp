@@ -79,3 +79,15 @@ TEST(RandomStream, NormalDistributionFunction) {
     const double p = std::erfc(3.0 / std::sqrt(2.0));
     EXPECT_NEAR(beyond3 / (double) n, p, 4 * std::sqrt(p * (1 - p) / n));
 }
+
+TEST(RandomStream, BatchedGeneratorReproducesTheBlockByBlockDefinition) {
+    // Values from the block-by-block Philox (the known-answer one above) and the ziggurat, recorded before the
+    // blocks were batched for vector units: normals i of (seed 1, step 3, stream 2), across chunk boundaries.
+    const std::pair<int, double> golden[] = {{0, 0.25257435819944463},  {1, 0.41381155260247388},  {5, 1.124358322359003},
+                                             {255, 1.4542658567727922}, {256, 2.6450691423325545}, {511, 0.10662738299868274},
+                                             {599, 1.9264250743012048}};
+    std::vector<double> x(600);
+    RandomStream(1).fillNormals(3, 2, x.size(), x.data());
+    for (const auto& g : golden)
+        EXPECT_NEAR(x[g.first], g.second, 1e-15 * std::abs(g.second)) << "normal " << g.first;
+}

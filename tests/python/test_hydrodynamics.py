@@ -138,7 +138,7 @@ def smallShellUnbounded():
         shell = addShell(system, center, params=SMALL_SHELL)
         return shell.indices, shell.positions
     return unboundedRigidMobility(addBody, SMALL_SHELL.drag, heights=(16, 24, 32, 48), columns=(0, 2, 3),
-                                  translationPowers=(1, 3), rotationPowers=(3, 5), platform='CPU')
+                                  translationPowers=(1, 3), rotationPowers=(3, 5), platform='Reference')
 
 
 def test_small_shell_unbounded_mobility_is_stokes_with_a_blurred_radius(smallShellUnbounded):
@@ -168,7 +168,7 @@ def test_small_shell_in_a_channel_is_stokes_with_faxens_midplane_correction(smal
     period = 3 * cells
     system = channelSystem((period, period, cells))
     shell = addShell(system, (period / 2, period / 2, cells / 2), params=SMALL_SHELL)
-    probe = SteadyProbe(system, shell.positions, waterIntegrator((period, period, cells), 0.1, SMALL_SHELL.drag, 0), 'CPU')
+    probe = SteadyProbe(system, shell.positions, waterIntegrator((period, period, cells), 0.1, SMALL_SHELL.drag, 0), 'Reference')
     response = rigidBodyResponse(probe, [shell.indices], [[1, 0, 0, 0, 0, 0]])
     excess = hd.lateralPeriodicCorrection(cells / 2, cells, period, MU, radius=SMALL_SHELL.radius)
     x = 2 * radius / cells
@@ -188,8 +188,8 @@ def test_small_shell_in_a_channel_is_stokes_with_faxens_midplane_correction(smal
 # With the inertial (default) fluid the steady Stokes flow takes the channel's viscous time H^2/(pi^2 nu)
 # = 15 ps to form, so at dt = 5 ps the displacement is far from M F dt: the fluctuation-dissipation theorem
 # gives instead <dX^2>(t)/2 = kT chi(t), chi the mean displacement per unit force switched on at 0, from rest
-# (openmmselm.mobility.stepResponse). That generalised Stokes-Einstein relation is what the run must meet;
-# chi(dt)/(M dt) = 0.3 here, so kT M itself is far off. The quasi-steady 'steady-stokes' scheme has no
+# (openmmselm.mobility.stepResponse, from 12 configurations of the run). That generalised Stokes-Einstein
+# relation is what the run must meet; chi(dt)/(M dt) = 0.3 here, so kT M itself is far off. The quasi-steady 'steady-stokes' scheme has no
 # fluid inertia, and D = kT M up to the trimer's internal (bond) relaxation, chi(dt)/(M dt) - 1 ~ -1%.
 
 SE_CELLS = 12
@@ -198,8 +198,9 @@ SE_STEPS = {'crank-nicolson': 120000, 'steady-stokes': 80000}
 _trajectories = {}
 
 
-def trimerTrajectory(scheme):
-    """(D per axis as an Estimate, kT <M> per axis along the run, kT chi(dt)/dt per axis scaled to <M>, chi/(M dt))."""
+def trimerTrajectory(scheme, chiSamples=12):
+    """(D per axis as an Estimate, kT <M> per axis, kT <chi(dt)>/dt per axis, <chi>/(<M> dt)), M and chi averaged
+    over the run (M at the start of every interval, chi from chiSamples configurations of the run)."""
     if scheme in _trajectories:
         return _trajectories[scheme]
     params = TrimerParameters()
@@ -214,32 +215,31 @@ def trimerTrajectory(scheme):
     integrator = waterIntegrator((SE_CELLS,) * 3, params.stepSize, params.drag, params.temperature)
     integrator.setFluidScheme(scheme)
     integrator.setRandomNumberSeed(20180101)
-    positions = trimer.positions.reshape(-1, 3)
     beads = trimer.indices[0]
     deltaT = SE_LAG * params.stepSize
 
-    start = centroidMobility(SteadyProbe(system, positions, integrator, 'CPU'), [beads]).diagonal()
-    chi = np.array([stepResponse(system, positions, [beads], integrator, axis, SE_LAG, platform='CPU')[-1, 0, k]
-                    for k, axis in enumerate(np.eye(3))])
-
-    context = mm.Context(system, integrator, mm.Platform.getPlatformByName('CPU'))
-    context.setPositions(positions)
+    context = mm.Context(system, integrator, mm.Platform.getPlatformByName('Reference'))
+    context.setPositions(trimer.positions.reshape(-1, 3))
     context.setVelocitiesToTemperature(params.temperature, 7)
     probe = SteadyProbe.ofContext(context, integrator)
     integrator.step(500)
-    frames, mobility = [], []
+    frames, mobility, chi = [], [], []
+    chiEvery = SE_STEPS[scheme] // chiSamples
     for step in range(0, SE_STEPS[scheme], SE_STRIDE):
         if step % SE_LAG == 0:
             mobility.append(centroidMobility(probe, [beads]).diagonal())
+        if step % chiEvery == 0:
+            here = probe.positions
+            chi.append([stepResponse(system, here, [beads], integrator, axis, SE_LAG, platform='Reference')[-1, 0, k]
+                        for k, axis in enumerate(np.eye(3))])
         integrator.step(SE_STRIDE)
         x = context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(unit.nanometer)
         frames.append(x[beads].mean(axis=0))
     frames = np.array(frames)
     lag = SE_LAG // SE_STRIDE
     D = batchMean((frames[lag:] - frames[:-lag]) ** 2 / (2 * deltaT), batches=20)
-    kTM = KT * np.mean(mobility, axis=0)
-    factor = chi / (deltaT * start)
-    _trajectories[scheme] = (D, kTM, kTM * factor, factor)
+    meanM, meanChi = np.mean(mobility, axis=0), np.mean(chi, axis=0)
+    _trajectories[scheme] = (D, KT * meanM, KT * meanChi / deltaT, meanChi / (deltaT * meanM))
     return _trajectories[scheme]
 
 

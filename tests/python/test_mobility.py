@@ -226,3 +226,117 @@ def test_measurement_leaves_the_system_alone_and_reports_no_steady_state():
     assert system.getNumForces() == 0
     with pytest.raises(ValueError):
         measureMobility(system, positions, [0], channelIntegrator(BLOB_STEP), (1, 0, 0), kind='shear')
+
+
+# --- the direct probe: rigid bodies, bead clusters and the step response --------------------------------
+
+from openmmselm.mobility import (SteadyProbe, batchMean, centroidMobility, rigidBasis, rigidBodyMobility,  # noqa: E402
+                                 rigidBodyResponse, stepResponse)
+
+
+def shellProbe(params=SHELL):
+    system = channelSystem()
+    shell = addShell(system, (MID, MID, MID), params=params)
+    return SteadyProbe(system, shell.positions, channelIntegrator(params.stepSize, params.drag), 'Reference'), shell, system
+
+
+def test_rigid_basis_gives_total_force_and_torque():
+    rng = np.random.default_rng(5)
+    positions = rng.normal(size=(9, 3))
+    forces = rng.normal(size=(9, 3))
+    basis = rigidBasis(positions)
+    r = positions - positions.mean(axis=0)
+    np.testing.assert_allclose(basis.T @ forces.ravel(), np.concatenate([forces.sum(axis=0), np.cross(r, forces).sum(axis=0)]),
+                               atol=1e-12)
+    motion = np.array([0.1, -0.2, 0.3, 1.0, 2.0, -0.5])
+    np.testing.assert_allclose((basis @ motion).reshape(-1, 3), motion[:3] + np.cross(motion[3:], r), atol=1e-14)
+
+
+def test_rigid_probe_agrees_with_the_appendix_b_protocol_on_a_shell():
+    """The level-1 shell of Table 1's bonds: the Appendix B relaxation (bonded, temperature 0) and the rigid-body
+    solve from the probe give the same translational and rotational mobilities. The bonds of a triangulated sphere
+    (E = 3N - 6) balance any self-equilibrated node forces, so the relaxed bonded shell moves exactly as the rigid
+    one in the limit of small loads; the difference is how far the relaxation stopped short: about tolerance x
+    tau / (interval dt), 1e-6 x 26 ps / 17.5 ps = 1.5e-6 for translation (compared every 500 steps), and
+    1e-6 x tau/dt with the rotational flow's tau ~ 0.5 ps = 15 steps, 1.5e-5, for rotation (compared every step)."""
+    probe, shell, _ = shellProbe()
+    mobility, iterations = rigidBodyMobility(probe, [shell.indices], columns=(0, 3))
+    assert max(iterations.values()) < 50
+    translation, rotation = shellMobility('translation', (1, 0, 0)), shellMobility('rotation', (1, 0, 0))
+    assert translation.mobility == pytest.approx(mobility[0, 0], rel=1e-5)
+    assert rotation.mobility == pytest.approx(mobility[3, 3], rel=1e-4)
+
+
+def test_softer_bonds_relax_to_the_same_rigid_mobility():
+    """With bonds 10 times softer than Table 1's the relaxed shell still moves as the rigid body (the deformation
+    under a 1e-3 kJ/mol/nm load is ~1e-8 nm, and the bonds' balance is exact, not a matter of stiffness); only the
+    internal relaxation is slower."""
+    soft = ShellParameters(radius=1.5, level=1, bondStiffness=5000.0)
+    probe, shell, system = shellProbe(soft)
+    rigid = rigidBodyResponse(probe, [shell.indices], [[0, 0, 1, 0, 0, 0]]).velocity[0, 2]
+    relaxed = measureMobility(system, shell.positions, shell.indices, channelIntegrator(soft.stepSize), (0, 0, 1),
+                              load=SHELL_LOAD, interval=500, platform='Reference')
+    assert relaxed.mobility == pytest.approx(rigid, rel=1e-5)
+
+
+def test_rigid_mobility_of_two_bodies_is_symmetric_positive_and_coupled():
+    """The 12 x 12 grand mobility of two small shells: symmetric (Lorentz reciprocity) to the CG tolerance, positive
+    definite, and the pair response smaller than the self response (in this small periodic box the images' mean
+    flow makes it 70% of it)."""
+    system = channelSystem()
+    first = addShell(system, (5.0, MID, MID), params=SHELL)
+    second = addShell(system, (10.0, MID, 9.0), params=SHELL)
+    positions = np.vstack([first.positions, second.positions])
+    probe = SteadyProbe(system, positions, channelIntegrator(SHELL.stepSize), 'Reference')
+    mobility, _ = rigidBodyMobility(probe, [first.indices, second.indices])
+    assert np.abs(mobility - mobility.T).max() < 1e-6 * np.abs(mobility).max()
+    assert np.all(np.linalg.eigvalsh((mobility + mobility.T) / 2) > 0)
+    assert 0 < mobility[6, 0] < mobility[0, 0]
+
+
+def test_rigid_response_refuses_a_spin_of_collinear_beads():
+    system = channelSystem()
+    trimer = addTrimers(system, (MID, MID, MID), (1, 0, 0))
+    probe = SteadyProbe(system, trimer.positions.reshape(-1, 3), channelIntegrator(0.1), 'Reference')
+    with pytest.raises(ValueError, match='cannot exert'):
+        rigidBodyResponse(probe, [trimer.indices[0]], [[0, 0, 0, 1, 0, 0]])
+    # ... but a tumble is fine, and the rigid trimer is a little slower than the instantly loaded one.
+    rigid = rigidBodyResponse(probe, [trimer.indices[0]], [[1, 0, 0, 0, 0, 0]]).velocity[0, 0]
+    instant = centroidMobility(probe, [trimer.indices[0]])[0, 0]
+    assert 0.97 * instant < rigid < instant
+
+
+def test_centroid_mobility_is_the_mean_bead_response_and_reciprocal():
+    system = channelSystem()
+    trimers = addTrimers(system, [(6.0, MID, 5.0), (10.0, MID, 9.0)], [(0, 1, 0), (1, 0, 1)])
+    probe = SteadyProbe(system, trimers.positions.reshape(-1, 3), channelIntegrator(0.1), 'Reference')
+    mobility = centroidMobility(probe, list(trimers.indices))
+    forces = np.zeros((6, 3))
+    forces[trimers.indices[1], 2] = 1 / 3
+    np.testing.assert_allclose(mobility[:3, 5], probe.velocities(forces)[trimers.indices[0]].mean(axis=0), rtol=1e-14)
+    np.testing.assert_allclose(mobility, mobility.T, atol=1e-8 * np.abs(mobility).max())
+
+
+def test_step_response_of_a_blob():
+    """Quasi-steady: a lone particle moves M F per unit time from the first step (chi = M t exactly). Inertial
+    fluid: chi(t)/t grows towards M as the steady flow forms, still short of it after 20 ps in this 16 nm channel
+    (viscous time H^2/(pi^2 nu) = 26 ps)."""
+    system, positions = blobs((MID, MID, MID))
+    quasiSteady = channelIntegrator(BLOB_STEP)
+    quasiSteady.setFluidScheme('steady-stokes')
+    chi = stepResponse(system, positions, [[0]], quasiSteady, (1, 0, 0), 3, platform='Reference')
+    M = SteadyProbe(system, positions, quasiSteady, 'Reference').velocities([[1.0, 0, 0]])[0, 0]
+    np.testing.assert_allclose(chi[:, 0, 0], M * BLOB_STEP * np.arange(1, 4), rtol=1e-6)
+    inertial = stepResponse(system, positions, [[0]], channelIntegrator(BLOB_STEP), (1, 0, 0), 40, platform='Reference')
+    M = SteadyProbe(system, positions, channelIntegrator(BLOB_STEP), 'Reference').velocities([[1.0, 0, 0]])[0, 0]
+    ratio = inertial[:, 0, 0] / (M * BLOB_STEP * np.arange(1, 41))
+    assert np.all(np.diff(ratio) > 0) and 0.2 < ratio[-1] < 0.95
+
+
+def test_batch_means_of_independent_samples():
+    rng = np.random.default_rng(11)
+    samples = rng.normal(2.0, 3.0, size=(20000, 2))
+    estimate = batchMean(samples, batches=20)
+    np.testing.assert_allclose(estimate.value, 2.0, atol=4 * 3.0 / np.sqrt(20000))
+    np.testing.assert_allclose(estimate.standardError, 3.0 / np.sqrt(20000), rtol=0.4)
+    assert batchMean(samples[:, 0]).batches == 20

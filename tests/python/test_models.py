@@ -190,3 +190,17 @@ def test_defaults_are_the_water_reading_of_tables_1_and_2():
     kT = 0.0083144626 * trimer.temperature
     for stiffness in (shell.bondStiffness, trimer.shortBondStiffness, trimer.longBondStiffness):
         assert 0.007 < np.sqrt(kT / stiffness) < 0.021
+
+
+def test_channel_system_and_water_integrator_match():
+    """channelSystem's box is the integrator's channel, so a Context accepts the pair."""
+    from openmmselm.models import channelSystem, waterIntegrator
+    system = channelSystem((12, 10, 8), gridSpacing=0.5)
+    box = system.getDefaultPeriodicBoxVectors()
+    assert [box[i][i].value_in_unit(mm.unit.nanometer) for i in range(3)] == [6.0, 5.0, 4.0]
+    system.addParticle(100.0)
+    integrator = waterIntegrator((12, 10, 8), 0.1, 1e4, temperature=0, gridSpacing=0.5)
+    assert integrator.getFluidDensity().value_in_unit(integrator.getFluidDensity().unit) == pytest.approx(WATER_DENSITY)
+    context = mm.Context(system, integrator, mm.Platform.getPlatformByName('Reference'))
+    context.setPositions([[3.0, 2.5, 2.0]])
+    integrator.step(2)

@@ -193,3 +193,61 @@ def test_bad_schemes_box_and_particles_raise(platform):
         integrator.step(1)
     with pytest.raises(openmmselm.SELMError, match='not bound to a Context'):
         waterIntegrator().getFluidVelocity()
+
+
+@pytest.mark.parametrize('kernel', ['peskin3', 'peskin4', 'peskin6'])
+@pytest.mark.parametrize('forcing', ['spectral', 'stochastic-stress'])
+def test_every_kernel_and_thermal_forcing_runs(kernel, forcing):
+    system, positions = trappedSystem()
+    integrator = waterIntegrator(grid=(8, 8, 6))
+    integrator.setKernel(kernel)
+    integrator.setThermalForcing(forcing)
+    context = mm.Context(system, integrator, mm.Platform.getPlatformByName('CPU'))
+    context.setPositions(positions)
+    integrator.step(10)
+    assert np.isfinite(integrator.getFluidKineticEnergy().value_in_unit(unit.kilojoule_per_mole))
+
+
+def test_quasi_steady_stokes_reports_displacements_per_step_as_velocities():
+    system, positions = trappedSystem()
+    integrator = waterIntegrator(dt=5.0)
+    integrator.setFluidScheme('steady-stokes')
+    context = mm.Context(system, integrator, mm.Platform.getPlatformByName('Reference'))
+    context.setPositions(positions)
+    before = context.getState(getPositions=True).getPositions(asNumpy=True)._value
+    integrator.step(1)
+    state = context.getState(getPositions=True, getVelocities=True)
+    after = state.getPositions(asNumpy=True)._value
+    assert np.allclose(state.getVelocities(asNumpy=True)._value, (after - before) / 5.0, rtol=1e-10, atol=1e-14)
+    assert np.allclose(integrator.getStepAveragedVelocities(), (after - before) / 5.0, rtol=1e-10, atol=1e-14)
+
+
+def test_steady_probe_is_linear_symmetric_and_leaves_the_state_alone():
+    system, positions = trappedSystem()
+    integrator = waterIntegrator()
+    context = mm.Context(system, integrator, mm.Platform.getPlatformByName('Reference'))
+    context.setPositions(positions)
+    u0 = integrator.getFluidVelocity()[0].copy()
+    f = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    g = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    vf, vg = integrator.computeSteadyVelocities(f), integrator.computeSteadyVelocities(g)
+    assert np.allclose(integrator.computeSteadyVelocities(2 * f + 3 * g), 2 * vf + 3 * vg, rtol=1e-12, atol=1e-18)
+    # Reciprocity of the grand mobility: the z response of particle 1 to x on 0 equals the x response of 0 to z on 1.
+    assert vf[1, 2] == pytest.approx(vg[0, 0], rel=1e-10)
+    assert np.array_equal(integrator.getFluidVelocity()[0], u0)
+    with pytest.raises(openmmselm.SELMError, match='shape'):
+        integrator.computeSteadyVelocities([1.0, 2.0, 3.0])
+
+
+def test_step_profile_reports_every_phase():
+    system, positions = trappedSystem()
+    integrator = waterIntegrator()
+    context = mm.Context(system, integrator, mm.Platform.getPlatformByName('CPU'))
+    context.setPositions(positions)
+    integrator.step(20)
+    profile = integrator.getStepProfile()
+    assert profile['steps'] == 20
+    for key in ('forces', 'step', 'noise', 'exchange', 'fluid', 'coupling', 'transforms'):
+        assert profile[key] >= 0
+    assert profile['noise'] + profile['exchange'] + profile['fluid'] <= profile['step'] * 1.01
+    assert 0 < profile['transforms'] < profile['step']

@@ -103,6 +103,11 @@ KernelCoupling::KernelCoupling(const ChannelGrid& grid, const PeskinKernel& kern
     slabWidth_ = kernel.width();
     numSlabs_ = grid.nx / slabWidth_;
     slabParticles_.resize(numSlabs_);
+    // Colours: even slabs, odd slabs, and, when the number of slabs is odd, the last slab (it borders slab 0).
+    const bool oddCount = (numSlabs_ % 2 == 1);
+    colours_.resize(oddCount ? 3 : 2);
+    for (int s = 0; s < numSlabs_; s++)
+        colours_[(oddCount && s == numSlabs_ - 1) ? 2 : s % 2].push_back(s);
 }
 
 void KernelCoupling::locateAxis(double coordinate, int n, bool periodic, int length, Axis& axis) const {
@@ -228,20 +233,11 @@ void KernelCoupling::spread(const std::vector<Vec3>& force, FaceField& f) const 
             spreadParticle(p, force[p], f);
         return;
     }
-    // Colours: even slabs, odd slabs, and, when the number of slabs is odd, the last slab (it borders slab 0).
-    const bool oddCount = (numSlabs_ % 2 == 1);
-    for (int colour = 0; colour < (oddCount ? 3 : 2); colour++) {
-        std::vector<int> slabs;
-        for (int s = colour; s < numSlabs_; s += 2)
-            if (!(oddCount && s == numSlabs_ - 1 && colour != 2))
-                slabs.push_back(s);
-        if (colour == 2)
-            slabs = {numSlabs_ - 1};
+    for (const std::vector<int>& slabs : colours_)
         parallel_.forEachItem(slabs.size(), [&](std::size_t item, int) {
             for (int p : slabParticles_[slabs[item]])
                 spreadParticle(p, force[p], f);
         });
-    }
 }
 
 double KernelCoupling::sumSquaredWeights(int p, int c) const {

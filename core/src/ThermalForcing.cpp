@@ -15,7 +15,9 @@ void ThermalForcing::addModes(const double* normals, double scale, const Channel
     const ChannelGrid& g = transforms.grid();
     generate(normals, scale, scratch);
     for (int c = 0; c < 3; c++) {
-        SpectralArray modes = transforms.makeSpectrum(g.columnLength(c));
+        SpectralArray& modes = modeScratch_[c];
+        if (modes.size() != g.numModes() * g.columnLength(c))
+            modes = transforms.makeSpectrum(g.columnLength(c));
         transforms.forwardXY(g.columnLength(c), scratch[c].data(), modes.data());
         for (std::size_t i = 0; i < modes.size(); i++)
             spectra[c][i] += modes[i];

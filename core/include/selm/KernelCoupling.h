@@ -70,6 +70,7 @@ private:
     std::vector<int> columnCounts_;
     int slabWidth_, numSlabs_;
     std::vector<std::vector<int>> slabParticles_;  // particle indices by x slab, for the coloured spreading
+    std::vector<std::vector<int>> colours_;        // the slabs of each colour: no two share a face
     mutable double seconds_ = 0.0;
 };
 

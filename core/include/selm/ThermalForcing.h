@@ -36,6 +36,9 @@ public:
     static std::string name(ThermalForcingType type);
     static ThermalForcingType parse(const std::string& name);
     static std::vector<std::string> names() { return {"spectral", "stochastic-stress"}; }
+
+protected:
+    SpectralArray modeScratch_[3];  // for the default addModes
 };
 
 } // namespace SELM

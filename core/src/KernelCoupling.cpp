@@ -11,7 +11,7 @@ namespace {
 // The separable sums over one component's W_x x W_y columns and the z points in each, with the widths known
 // at compile time where they usually are (every point of a kernel away from the walls), so they unroll.
 template <int WXY, int WZ>
-double gather(const double* f, std::size_t rowStride, std::size_t columnStride, const int* ix, const double* wx, const int* iy, const double* wy,
+__attribute__((always_inline)) inline double gather(const double* f, std::size_t rowStride, std::size_t columnStride, const int* ix, const double* wx, const int* iy, const double* wy,
               const double* wz, int nzPoints) {
     if constexpr (WZ > 0) {
         // Sum the z-runs of all columns with their xy weights first (a vector of WZ), then one dot with wz.
@@ -48,7 +48,7 @@ double gather(const double* f, std::size_t rowStride, std::size_t columnStride, 
 }
 
 template <int WXY, int WZ>
-void scatter(double* f, std::size_t rowStride, std::size_t columnStride, const int* ix, const double* wx, const int* iy, const double* wy,
+__attribute__((always_inline)) inline void scatter(double* f, std::size_t rowStride, std::size_t columnStride, const int* ix, const double* wx, const int* iy, const double* wy,
              const double* wz, int nzPoints, double F) {
     for (int a = 0; a < WXY; a++) {
         double* row = f + ix[a] * rowStride;

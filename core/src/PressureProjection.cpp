@@ -18,14 +18,12 @@ PressureProjection::PressureProjection(const ChannelTransforms& transforms, cons
                 inverseSymbol_[idx] = (lambda > 0.0 ? -1.0 / (lambda * normalisation) : 0.0);
             }
         }
-    divergence_.resize(g.numCells());
     pressure_.resize(g.numCells());
     spectrum_ = transforms.makeSpectrum(g.nz);
 }
 
-void PressureProjection::solvePoisson(const CellField& rhs, CellField& p) {
+void PressureProjection::solvePoisson(CellField& p) {
     const ChannelGrid& g = transforms_.grid();
-    p = rhs;
     transforms_.cosineForwardZ(p.data());
     transforms_.forwardXY(g.nz, p.data(), spectrum_.data());
     for (std::size_t i = 0; i < spectrum_.size(); i++)
@@ -36,8 +34,8 @@ void PressureProjection::solvePoisson(const CellField& rhs, CellField& p) {
 
 void PressureProjection::project(FaceField& u) {
     const ChannelGrid& g = transforms_.grid();
-    StaggeredOperators::divergence(g, u, divergence_, parallel_);
-    solvePoisson(divergence_, pressure_);
+    StaggeredOperators::divergence(g, u, pressure_, parallel_);
+    solvePoisson(pressure_);
     StaggeredOperators::addGradient(g, pressure_, -1.0, u, parallel_);
 }
 

@@ -18,14 +18,14 @@ public:
     explicit PressureProjection(const ChannelTransforms& transforms, const Parallel& parallel = Parallel::serial());
     /** u <- P u. */
     void project(FaceField& u);
-    /** The pressure p with Lc p = rhs, mean zero; rhs must have zero mean. */
-    void solvePoisson(const CellField& rhs, CellField& p);
+    /** The pressure with Lc p = rhs, mean zero, in place of rhs (which must have zero mean). */
+    void solvePoisson(CellField& rhsInPressureOut);
 
 private:
     const ChannelTransforms& transforms_;
     const Parallel& parallel_;
     GridArray inverseSymbol_;  // 1/(Lc symbol * transform normalisation), per (mode, level)
-    CellField divergence_, pressure_;
+    CellField pressure_;
     SpectralArray spectrum_;
 };
 

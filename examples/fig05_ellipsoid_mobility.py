@@ -26,6 +26,8 @@ make the theory match at each aspect ratio.
     PYTHONPATH=build/python /usr/bin/python3 examples/fig05_ellipsoid_mobility.py --output out/fig05          # ~8 min
     PYTHONPATH=build/python /usr/bin/python3 examples/fig05_ellipsoid_mobility.py --quick --output out/fig05  # seconds
 
+--protocol-check 24 first compares the probe's rigid rotation with the Appendix B relaxation of the level-4 shell.
+
 Writes fig05_ellipsoid_mobility.png and .csv; prints the table and the run time.
 """
 import argparse
@@ -41,21 +43,30 @@ matplotlib.use('Agg')
 import matplotlib.pyplot as plt
 
 from openmmselm import hydrodynamics as hd
-from openmmselm.mobility import unboundedRigidMobility
-from openmmselm.models import WATER_VISCOSITY, ShellParameters, addShell
+from openmmselm.mobility import SteadyProbe, measureMobility, rigidBodyResponse, unboundedRigidMobility
+from openmmselm.models import WATER_VISCOSITY, ShellParameters, addShell, channelSystem, waterIntegrator
 
 MU = WATER_VISCOSITY
 SEMI_MAJOR = 5.0
+
+# OpenMM platform of every Context; Reference: single-threaded, as fast as CPU on these grids and polite on a
+# shared machine (--platform CPU to use the threaded kernel).
+PLATFORM = ['Reference']
 
 
 def options():
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--output', default='fig05_output', help='directory for the PNG and CSV')
+    parser.add_argument('--platform', default='Reference', help='OpenMM platform (Reference or CPU)')
     parser.add_argument('--quick', action='store_true', help='CI size: level 3, H = 16, 24, 32, two aspect ratios')
     parser.add_argument('--aspect-ratios', type=float, nargs='+', help='p = c/a values (default 1, 0.9, ..., 0.3)')
     parser.add_argument('--heights', type=int, nargs='+', help='channel widths H in cells (default 24 32 40 48 64)')
     parser.add_argument('--level', type=int, help='icosphere refinement level (default 4, Table 1)')
+    parser.add_argument('--protocol-check', type=int, metavar='CELLS',
+                        help='also run the Appendix B protocol (bonded shell, T = 0, Table 1 step) for the sphere\'s '
+                             'rotation in a CELLS^3 channel and compare it with the rigid probe (30 s at 24)')
     args = parser.parse_args()
+    PLATFORM[0] = args.platform
     if args.quick:
         args.aspect_ratios = args.aspect_ratios or [1.0, 0.5]
         args.heights = args.heights or [16, 24, 32]
@@ -86,7 +97,7 @@ def ellipsoidMobility(p, args):
 
     translation, rotation = fitPowers(args.heights)
     return unboundedRigidMobility(addBody, params.drag, heights=args.heights, translationPowers=translation,
-                                  rotationPowers=rotation, platform='CPU')
+                                  rotationPowers=rotation, platform=PLATFORM[0])
 
 
 def theory(p, deltaT, deltaR):
@@ -119,10 +130,36 @@ def fittedThickness(p, mobility, kind):
     return optimize.brentq(mismatch, 0.0, 3.0, xtol=1e-10)
 
 
+def protocolCheck(cells, level):
+    """The sphere's rotational mobility about x in a cells^3 channel: the Appendix B relaxation of the bonded
+    shell (temperature 0, Table 1's step and bonds, the paper's unit torque and 1e-6 step-to-step stop)
+    against the rigid-body solve from the probe."""
+    params = ShellParameters(level=level)
+    system = channelSystem((cells,) * 3)
+    shell = addShell(system, (cells / 2,) * 3, params=params)
+    integrator = waterIntegrator((cells,) * 3, params.stepSize, params.drag, 0)
+    start = time.time()
+    # The paper's unit torque: with 2562 nodes a 1e-3 load puts ~1e-7 kJ/mol/nm on a node, and the bond forces'
+    # round-off (1e-16 K d ~ 2e-12 per bond) would then hold the step-to-step change above 1e-6.
+    relaxed = measureMobility(system, shell.positions, shell.indices, integrator, (1, 0, 0), kind='rotation', load=1.0,
+                              maxSteps=30000, platform=PLATFORM[0])
+    seconds = time.time() - start
+    probe = SteadyProbe(system, shell.positions, integrator, PLATFORM[0])
+    start = time.time()
+    rigid = rigidBodyResponse(probe, [shell.indices], [[0, 0, 0, 1, 0, 0]])
+    print('Appendix B protocol vs rigid probe (sphere, rotation about x, %d^3 channel): %.6e vs %.6e ps/(Da nm^2), '
+          'relative difference %+.1e; protocol %d steps in %.0f s (stopped at a relative change %.1e per step), '
+          'probe %d CG iterations in %.1f s' % (cells, relaxed.mobility, rigid.velocity[0, 3],
+                                               relaxed.mobility / rigid.velocity[0, 3] - 1, relaxed.steps, seconds,
+                                               relaxed.relativeChange, rigid.iterations, time.time() - start))
+
+
 def main():
     args = options()
     os.makedirs(args.output, exist_ok=True)
     start = time.time()
+    if args.protocol_check:
+        protocolCheck(args.protocol_check, args.level)
     results = {}
     for p in sorted(args.aspect_ratios, reverse=True):
         result = ellipsoidMobility(p, args)

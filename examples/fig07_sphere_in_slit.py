@@ -43,10 +43,15 @@ MU = WATER_VISCOSITY
 RADIUS = 5.0
 WIDTH = 30
 
+# OpenMM platform of every Context; Reference: single-threaded, as fast as CPU on these grids and polite on a
+# shared machine (--platform CPU to use the threaded kernel).
+PLATFORM = ['Reference']
+
 
 def options():
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--output', default='fig07_output')
+    parser.add_argument('--platform', default='Reference', help='OpenMM platform (Reference or CPU)')
     parser.add_argument('--quick', action='store_true', help='CI size: level 3, period 48 nm, three heights')
     parser.add_argument('--period', type=int, help='periodic length in x and y, cells (default 120)')
     parser.add_argument('--heights', type=float, nargs='+', help='centre-to-wall distances l (nm)')
@@ -55,6 +60,7 @@ def options():
                         help='the shell\'s unbounded hydrodynamic radius (nm); default: extrapolated here')
     parser.add_argument('--check-period', type=int, help='a second period (cells) for a few heights (default 60)')
     args = parser.parse_args()
+    PLATFORM[0] = args.platform
     if args.quick:
         args.period = args.period or 48
         args.heights = args.heights or [6.5, 10.0, 15.0]
@@ -80,7 +86,7 @@ def unboundedRadius(args):
 
     heights = args.unbounded_heights
     result = unboundedRigidMobility(addBody, params.drag, heights=heights, columns=(0, 2),
-                                    translationPowers=(1, 3, 4)[:len(heights) - 2], platform='CPU')
+                                    translationPowers=(1, 3, 4)[:len(heights) - 2], platform=PLATFORM[0])
     mobility = (result.mobility[0, 0] + result.mobility[2, 2]) / 2
     return hd.stokesRadius(mobility, MU), result
 
@@ -89,7 +95,7 @@ def slitMobilities(l, period, params):
     """Parallel (x) and perpendicular (z) mobility (ps/Da) of the rigid shell centred at height l, force only."""
     system = channelSystem((period, period, WIDTH))
     shell = addShell(system, (period / 2, period / 2, l), radius=RADIUS, params=params)
-    probe = SteadyProbe(system, shell.positions, waterIntegrator((period, period, WIDTH), 0.01, params.drag, 0), 'CPU')
+    probe = SteadyProbe(system, shell.positions, waterIntegrator((period, period, WIDTH), 0.01, params.drag, 0), PLATFORM[0])
     parallel = rigidBodyResponse(probe, [shell.indices], [[1, 0, 0, 0, 0, 0]])
     perpendicular = rigidBodyResponse(probe, [shell.indices], [[0, 0, 1, 0, 0, 0]])
     secondMoment = np.mean((shell.positions[:, 2] - l) ** 2)
@@ -183,8 +189,7 @@ def plot(rows, radius, M0, path):
                 label='LSA, first order (%s)' % ('9/16' if direction == 'parallel' else '9/8'))
         ax.plot(grid, hd.lsaMobility(M0, radius, grid, WIDTH, direction, 'higher-order') / M0, '--', color=colour,
                 label='LSA, %s' % ('Faxen 5th order' if direction == 'parallel' else 'Brenner exact'))
-    ax.plot(l, [r['LSA_parallel_as_printed'] / M0 for r in rows], ':', color='C0', label='Eq. (62) as printed')
-    ax.plot(l, [r['LSA_perpendicular_as_printed'] / M0 for r in rows], ':', color='C3', label='Eq. (63) as printed')
+    # (Eqs. 62-63 as printed are these two first-order curves with the labels swapped; the CSV keeps them.)
     ax.set_xlabel('distance of the centre to the wall l (nm)')
     ax.set_ylabel('M / M0')
     ax.set_title('sphere r = 5 nm (a = %.2f nm) in a %d nm slit' % (radius, WIDTH))

@@ -3,8 +3,9 @@ b = c = 2.5 nm) in x and z as it approaches a wall, its axis parallel (along x) 
 to the wall.
 
 The particle is Table 1's level-4 shell scaled to the ellipsoid (water reading of
-../shared/paper/NOTES.md); the channel is 30 nm between the walls and 120 nm periodic in x and y (Sec. 5.2.2),
-h = 1 nm. The distance d to the wall is the gap between the ellipsoid's surface and the wall at z = 0, from
+../shared/paper/NOTES.md); the channel is 30 nm between the walls (Sec. 5.2.2) and 90 nm periodic in x and y
+(the paper's 120 nm costs twice as much; after the correction below the period's effect is ~ exp(-pi L/H),
+3e-4 at 90 nm), h = 1 nm. The distance d to the wall is the gap between the ellipsoid's surface and the wall at z = 0, from
 2 to 10 nm (its centre at d + 2.5 nm lying along the wall, d + 5 nm standing on it). The four mobilities of
 the rigid shell (force only or torque only, the others free: what the Appendix B protocol measures) come
 from the direct steady probe: M_xx, M_zz (ps/Da), and the rotational M_rot,x, M_rot,z (ps/(Da nm^2)).
@@ -18,7 +19,7 @@ M_inf, the shell's unbounded mobility, is extrapolated as in fig05. This far-fie
 hold when the gap is large against the body; near contact lubrication takes over.
 
 Finite size: the periodic images' exact excess is subtracted from M_xx (hydrodynamics.lateralPeriodicCorrection)
-and from M_rot,x (lateralPeriodicRotationCorrection, < 0.1% here); the z responses have none.
+and from M_rot,x (lateralPeriodicRotationCorrection, < 0.2% here); the z responses have none.
 
     PYTHONPATH=build/python /usr/bin/python3 examples/fig08_ellipsoid_near_wall.py --output out/fig08          # ~4 min
     PYTHONPATH=build/python /usr/bin/python3 examples/fig08_ellipsoid_near_wall.py --quick --output out/fig08  # seconds
@@ -46,18 +47,24 @@ WIDTH = 30
 # Body x axis -> lab: along the wall (identity) or standing on it (body x -> lab z).
 ORIENTATIONS = {'parallel': np.eye(3), 'perpendicular': np.array([[0.0, 0, -1], [0, 1, 0], [1, 0, 0]])}
 QUANTITIES = ('M_xx', 'M_zz', 'Mrot_x', 'Mrot_z')
-# Load column (F, T order) and the wall coefficient of each quantity, and whether its axis is along the wall.
+# The load column (order Fx, Fy, Fz, Tx, Ty, Tz) whose diagonal response each quantity is.
 LOADS = {'M_xx': 0, 'M_zz': 2, 'Mrot_x': 3, 'Mrot_z': 5}
+
+# OpenMM platform of every Context; Reference: single-threaded, as fast as CPU on these grids and polite on a
+# shared machine (--platform CPU to use the threaded kernel).
+PLATFORM = ['Reference']
 
 
 def options():
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--output', default='fig08_output')
+    parser.add_argument('--platform', default='Reference', help='OpenMM platform (Reference or CPU)')
     parser.add_argument('--quick', action='store_true', help='CI size: level 3, period 48 nm, three gaps')
-    parser.add_argument('--period', type=int, help='periodic length in x and y, cells (default 120)')
+    parser.add_argument('--period', type=int, help='periodic length in x and y, cells (default 90)')
     parser.add_argument('--gaps', type=float, nargs='+', help='surface-to-wall distances d (nm), default 2 ... 10')
     parser.add_argument('--level', type=int, help='icosphere level (default 4)')
     args = parser.parse_args()
+    PLATFORM[0] = args.platform
     if args.quick:
         args.period = args.period or 48
         args.gaps = args.gaps or [2.0, 5.0, 10.0]
@@ -65,8 +72,8 @@ def options():
         args.unbounded_heights = (24, 32, 48)
     else:
         args.unbounded_heights = (24, 32, 40, 48, 64)
-    args.period = args.period or 120
-    args.gaps = args.gaps or [2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 10.0]
+    args.period = args.period or 90
+    args.gaps = args.gaps or [2.0, 3.0, 4.0, 6.0, 8.0, 10.0]
     args.level = 4 if args.level is None else args.level
     return args
 
@@ -82,7 +89,7 @@ def unboundedMobilities(args):
     heights = args.unbounded_heights
     result = unboundedRigidMobility(addBody, params.drag, heights=heights, columns=(0, 2, 3, 5),
                                     translationPowers=(1, 3, 4)[:len(heights) - 2],
-                                    rotationPowers=(3, 5)[:len(heights) - 2], platform='CPU')
+                                    rotationPowers=(3, 5)[:len(heights) - 2], platform=PLATFORM[0])
     m = result.mobility
     return dict(axial=m[0, 0], transverse=m[2, 2], spin=m[3, 3], tumble=m[5, 5]), result
 
@@ -116,7 +123,7 @@ def wallMobilities(orientation, gap, args):
     L = args.period
     system = channelSystem((L, L, WIDTH))
     shell = addShell(system, (L / 2, L / 2, z0), semiAxes=SEMI_AXES, orientation=rotation, params=params)
-    probe = SteadyProbe(system, shell.positions, waterIntegrator((L, L, WIDTH), 0.01, params.drag, 0), 'CPU')
+    probe = SteadyProbe(system, shell.positions, waterIntegrator((L, L, WIDTH), 0.01, params.drag, 0), PLATFORM[0])
     values, iterations = {}, 0
     for quantity, column in LOADS.items():
         load = np.zeros(6)

@@ -16,11 +16,12 @@ from the xx and yy components, so the curves are those of the unbounded slit.
 Stochastic part: default schemes (Crank-Nicolson fluid, midpoint exchange), in a smaller box (default
 32 x 32 x 20 nm, for speed) with its own probe; weak harmonic tethers hold each trimer's centroid near its
 place (k = 5 kJ/mol/nm^2 along the wall, 10 across; their effect on dX over dt, k M dt, is below 1e-3) and a
-soft bead wall at z < 0.5 nm guards the channel (how often it acts is printed). The trimers rotate freely;
-2 kT M is averaged along the trajectory (the probe at the start of every interval). Standard errors are
-batch means over time (20 batches).
+soft bead wall at z < 0.5 nm guards the channel (the lowest bead height is printed). The trimers rotate
+freely; 2 kT M is averaged along the trajectory (the probe at the start of every interval), and so is the
+step response chi (12 configurations of the run, each by a +-load pair of temperature-0 runs from it).
+Standard errors are batch means over time (20 batches).
 
-What to expect (see README of this note): the fluid is water, with viscous time a^2/nu of a few ps and the
+What to expect: the fluid is water, with viscous time a^2/nu of a few ps and the
 channel's H^2/(pi^2 nu) = 40 ps, so at dt = 5 ps the steady Stokes flow has not formed and D is well below
 2 kT M. The fluctuation-dissipation theorem gives the finite-lag relation exactly: <dX_a dX_b>(t) = 2 kT
 chi_ab(t), chi the mean displacement at time t per unit force switched on at 0 (openmmselm.mobility.stepResponse);
@@ -59,10 +60,15 @@ LAG = 50                      # Table 2: dt = 50 steps
 STRIDE = 10                   # frames every 10 steps; intervals start at every frame (overlapping windows)
 AXES = 'xyz'
 
+# OpenMM platform of every Context; Reference: single-threaded, as fast as CPU on these grids and polite on a
+# shared machine (--platform CPU to use the threaded kernel).
+PLATFORM = ['Reference']
+
 
 def options():
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--output', default='fig10_output')
+    parser.add_argument('--platform', default='Reference', help='OpenMM platform (Reference or CPU)')
     parser.add_argument('--quick', action='store_true', help='CI size: a 24 x 24 x 20 box, one stochastic run of 2000 steps')
     parser.add_argument('--heights', type=float, nargs='+', default=[2.0, 10.0], help='trimer heights z0 (nm)')
     parser.add_argument('--separations', type=float, nargs='+', help='separations of the stochastic runs (nm)')
@@ -71,6 +77,7 @@ def options():
     parser.add_argument('--scheme', default='crank-nicolson', help='fluid scheme of the stochastic runs')
     parser.add_argument('--seed', type=int, default=2018)
     args = parser.parse_args()
+    PLATFORM[0] = args.platform
     if args.quick:
         args.deterministic_box = 24
         args.curve = [3.0, 5.0, 8.0]
@@ -127,7 +134,9 @@ def deterministicCurves(args):
         excess = hd.lateralPeriodicCorrection(z0, WIDTH, box, MU)
         for s in args.curve:
             system, trimers = pairSystem(box, z0, s)
-            probe = SteadyProbe(system, trimers.positions.reshape(-1, 3), waterIntegrator((box, box, WIDTH), PARAMS.stepSize, PARAMS.drag, 0), 'CPU')
+            integrator = waterIntegrator((box, box, WIDTH), PARAMS.stepSize, PARAMS.drag, 0)
+            integrator.setFluidScheme(args.scheme)      # 'steady-stokes' has no slip: its M lacks the F/drag term
+            probe = SteadyProbe(system, trimers.positions.reshape(-1, 3), integrator, PLATFORM[0])
             M11, M12 = pairMobility(probe, trimers)
             row = dict(z0=z0, separation=s, box=box, lateral_excess=excess)
             for k, axis in enumerate(AXES):
@@ -138,19 +147,20 @@ def deterministicCurves(args):
     return rows
 
 
-def inertialResponse(system, trimers, integrator):
-    """chi_ab(dt) (mean displacement of trimer a after LAG steps per unit force on trimer b, per axis): (2, 3)
-    for a = 1 (self) and a = 2 (pair), the load on trimer 1."""
+def inertialResponse(system, positions, trimers, integrator):
+    """chi_ab(dt) at the given positions (mean displacement of trimer a after LAG steps per unit force on trimer 1,
+    per axis), shape (2, 3): a = 1 (self) and a = 2 (pair)."""
     chi = np.empty((2, 3))
     for k, direction in enumerate(np.eye(3)):
-        response = stepResponse(system, trimers.positions.reshape(-1, 3), [trimers.indices[0], trimers.indices[1]],
-                                integrator, direction, LAG, platform='CPU')
+        response = stepResponse(system, positions, [trimers.indices[0], trimers.indices[1]], integrator, direction, LAG,
+                                platform=PLATFORM[0])
         chi[:, k] = response[LAG - 1, :, k]
     return chi
 
 
-def stochasticRun(z0, separation, args, seed):
-    """One tethered pair: D11, D12 (paper convention) with SEs, 2 kT <M> along the run, and 2 kT chi(dt)/dt."""
+def stochasticRun(z0, separation, args, seed, chiSamples=12):
+    """One tethered pair: D11, D12 (paper convention) with SEs, and along the run 2 kT <M> (the probe at the start
+    of every interval) and 2 kT <chi(dt)>/dt (the step response from chiSamples configurations of the run)."""
     box = args.box
     system, trimers = pairSystem(box, z0, separation, tethered=True)
     integrator = waterIntegrator((box, box, WIDTH), PARAMS.stepSize, PARAMS.drag, PARAMS.temperature)
@@ -158,23 +168,21 @@ def stochasticRun(z0, separation, args, seed):
     integrator.setRandomNumberSeed(seed)
     deltaT = LAG * PARAMS.stepSize
 
-    probe0 = SteadyProbe(system, trimers.positions.reshape(-1, 3), integrator, 'CPU')
-    M11start, M12start = pairMobility(probe0, trimers)
-    chi = inertialResponse(system, trimers, integrator)
-    del probe0
-
-    context = mm.Context(system, integrator, mm.Platform.getPlatformByName('CPU'))
+    context = mm.Context(system, integrator, mm.Platform.getPlatformByName(PLATFORM[0]))
     context.setPositions(trimers.positions.reshape(-1, 3))
     context.setVelocitiesToTemperature(PARAMS.temperature, seed)
     probe = SteadyProbe.ofContext(context, integrator)
     integrator.step(1000)                 # the fluid starts in equilibrium; let the trimers' velocities settle too
-    frames, selfMobility, pairMobilityAlong, lowest = [], [], [], np.inf
+    frames, selfMobility, pairMobilityAlong, chis, lowest = [], [], [], [], np.inf
+    chiEvery = max(LAG, (args.steps // chiSamples) // LAG * LAG)
     start = time.time()
     for step in range(0, args.steps, STRIDE):
         if step % LAG == 0:
             M11, M12 = pairMobility(probe, trimers)
             selfMobility.append(np.diag(M11))
             pairMobilityAlong.append(np.diag(M12))
+        if step % chiEvery == 0:
+            chis.append(inertialResponse(system, probe.positions, trimers, integrator))
         integrator.step(STRIDE)
         x = context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(unit.nanometer)
         frames.append([x[trimers.indices[0]].mean(axis=0), x[trimers.indices[1]].mean(axis=0)])
@@ -187,13 +195,17 @@ def stochasticRun(z0, separation, args, seed):
     pairSamples = d[:, 0] * d[:, 1] / deltaT
     D11, D12 = batchMean(selfSamples, 20), batchMean(pairSamples, 20)
     meanM11, meanM12 = np.mean(selfMobility, axis=0), np.mean(pairMobilityAlong, axis=0)
-    # chi scales with the configuration's mobility: carry the start's chi/M over to the run's mean M.
-    chiSelf = chi[0] * meanM11 / np.diag(M11start)
-    chiPair = chi[1] * meanM12 / np.diag(M12start)
+    # Paired differences D - 2 kT M, M probed at (or just before) each interval's start: the trimers' slow
+    # rotation changes both alike, so the difference's batch-means SE is the honest one for D = 2 kT M.
+    probed = np.arange(len(d)) * STRIDE // LAG
+    excess11 = batchMean(selfSamples - 2 * KT * np.asarray(selfMobility)[probed], 20)
+    excess12 = batchMean(pairSamples - 2 * KT * np.asarray(pairMobilityAlong)[probed], 20)
+    chi = np.mean(chis, axis=0)
     return dict(D11=D11, D12=D12, twoKTM11=2 * KT * meanM11, twoKTM12=2 * KT * meanM12,
-                twoKTchi11=2 * KT * chiSelf / deltaT, twoKTchi12=2 * KT * chiPair / deltaT,
-                inertialFactor11=chi[0] / (deltaT * np.diag(M11start)), inertialFactor12=chi[1] / (deltaT * np.diag(M12start)),
-                seconds=seconds, lowestBead=lowest, intervals=len(d))
+                twoKTchi11=2 * KT * chi[0] / deltaT, twoKTchi12=2 * KT * chi[1] / deltaT,
+                inertialFactor11=chi[0] / (deltaT * meanM11), inertialFactor12=chi[1] / (deltaT * meanM12),
+                excess11=excess11, excess12=excess12,
+                seconds=seconds, lowestBead=lowest, intervals=len(d), chiSamples=len(chis))
 
 
 def main():
@@ -228,24 +240,32 @@ def main():
                     row['2kTchi%s_%s' % (name, c)] = result['twoKTchi' + name][k]
                     row['z_vs_chi_D%s_%s' % (name, c)] = (D.value[k] - result['twoKTchi' + name][k]) / D.standardError[k]
                     row['D%s_over_2kTM_%s' % (name, c)] = D.value[k] / result['twoKTM' + name][k]
+                    excess = result['excess' + name]
+                    row['z_vs_M_D%s_%s' % (name, c)] = excess.value[k] / excess.standardError[k]
                     row['inertial_factor%s_%s' % (name, c)] = result['inertialFactor' + name][k]
             runs.append(row)
             print('\nz0 = %.0f nm, s = %.1f nm: %d steps of %s in %.0f s (lowest bead z = %.2f nm)' % (
                 z0, s, args.steps, args.scheme, result['seconds'], result['lowestBead']))
-            print('   %4s  %11s %9s  %10s  %10s %7s  %7s' % ('', 'D (nm^2/ps)', 'SE', '2kT chi/dt', '2kT M', '(D-2kTchi)/SE', 'D/2kTM'))
+            print('   %4s  %11s %9s  %10s  %10s %13s  %7s %12s' % ('', 'D (nm^2/ps)', 'SE', '2kT chi/dt', '2kT M',
+                                                                  '(D-2kTchi)/SE', 'D/2kTM', '(D-2kTM)/SE'))
             for k, axis in enumerate(AXES):
                 for name in ('11', '12'):
                     c = axis * 2
-                    print('   D%s_%s  %11.4e %9.2e  %10.4e  %10.4e %+7.2f  %7.3f' % (
+                    print('   D%s_%s  %11.4e %9.2e  %10.4e  %10.4e %+13.2f  %7.3f %+12.2f' % (
                         name, c, row['D%s_%s' % (name, c)], row['SE_D%s_%s' % (name, c)], row['2kTchi%s_%s' % (name, c)],
-                        row['2kTM%s_%s' % (name, c)], row['z_vs_chi_D%s_%s' % (name, c)], row['D%s_over_2kTM_%s' % (name, c)]))
+                        row['2kTM%s_%s' % (name, c)], row['z_vs_chi_D%s_%s' % (name, c)], row['D%s_over_2kTM_%s' % (name, c)],
+                        row['z_vs_M_D%s_%s' % (name, c)]))
             print(flush=True)
     writeCsv(os.path.join(args.output, 'fig10_pair_diffusivity.csv'), runs)
     worst = max((abs(r['z_vs_chi_D%s_%s' % (n, a * 2)]) for r in runs for n in ('11', '12') for a in AXES))
     print('Generalised Stokes-Einstein D = 2 kT chi(dt)/dt: largest deviation %.2f standard errors over %d components' % (
         worst, 6 * len(runs)))
-    print('Stokes-Einstein with the steady mobility, D/(2kT M) at dt = %g ps: self xx %s' % (
-        LAG * PARAMS.stepSize, ', '.join('%.2f' % r['D11_over_2kTM_xx'] for r in runs)))
+    zM = np.array([r['z_vs_M_D%s_%s' % (n, a * 2)] for r in runs for n in ('11', '12') for a in AXES])
+    zChi = np.array([r['z_vs_chi_D%s_%s' % (n, a * 2)] for r in runs for n in ('11', '12') for a in AXES])
+    print('  (rms %.2f, mean %+.2f standard errors)' % (np.sqrt(np.mean(zChi ** 2)), zChi.mean()))
+    print('Stokes-Einstein with the steady mobility, D/(2kT M) at dt = %g ps: self xx %s; paired (D - 2kT M)/SE: '
+          'rms %.2f, mean %+.2f, largest %.2f' % (LAG * PARAMS.stepSize, ', '.join('%.2f' % r['D11_over_2kTM_xx'] for r in runs),
+                                                  np.sqrt(np.mean(zM ** 2)), zM.mean(), np.abs(zM).max()))
     plot(curves, runs, args, os.path.join(args.output, 'fig10_pair_mobility_diffusivity.png'))
     print('\nwrote fig10_pair_mobility.csv, fig10_pair_diffusivity.csv and fig10_pair_mobility_diffusivity.png in %s; '
           'run time %.0f s' % (args.output, time.time() - start))

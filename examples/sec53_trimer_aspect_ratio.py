@@ -41,18 +41,25 @@ from openmmselm.models import WATER_VISCOSITY, TrimerParameters, addTrimers, cha
 MU = WATER_VISCOSITY
 PAPER_P = 0.6
 
+# OpenMM platform of every Context; Reference: single-threaded, as fast as CPU on these grids and polite on a
+# shared machine (--platform CPU to use the threaded kernel).
+PLATFORM = ['Reference']
+
 
 def options():
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--output', default='sec53_output')
+    parser.add_argument('--platform', default='Reference', help='OpenMM platform (Reference or CPU)')
     parser.add_argument('--quick', action='store_true', help='CI size: H = 12, 16, 24')
     parser.add_argument('--heights', type=int, nargs='+', help='channel widths (cells), default 16 24 32 48 64')
     args = parser.parse_args()
+    PLATFORM[0] = args.platform
     args.heights = args.heights or ([12, 16, 24] if args.quick else [16, 24, 32, 48, 64])
     return args
 
 
 def powers(heights):
+    """The inverse powers of H fitted for translation and rotation, as many as the sizes allow."""
     return (1, 3, 4)[:len(heights) - 2], (3, 5)[:len(heights) - 2]
 
 
@@ -68,20 +75,19 @@ def beadAdder(system, center):
 
 def instantUnbounded(heights):
     """The instant (centroid) mobility along and across the axis, with the same finite-size treatment."""
-    from openmmselm.hydrodynamics import extrapolateInverseSize, lateralPeriodicCorrection
     drag = TrimerParameters().drag
     values = []
     for H in heights:
         L = int(round(1.5 * H))
         system = channelSystem((L, L, H))
         trimer = addTrimers(system, (L / 2, L / 2, H / 2), (1, 0, 0))
-        probe = SteadyProbe(system, trimer.positions.reshape(-1, 3), waterIntegrator((L, L, H), 0.01, drag, 0), 'CPU')
+        probe = SteadyProbe(system, trimer.positions.reshape(-1, 3), waterIntegrator((L, L, H), 0.01, drag, 0), PLATFORM[0])
         m = centroidMobility(probe, [trimer.indices[0]])
-        excess = lateralPeriodicCorrection(H / 2, H, L, MU)
+        excess = hd.lateralPeriodicCorrection(H / 2, H, L, MU)
         values.append([m[0, 0] - excess, m[1, 1] - excess, m[2, 2]])
     values = np.array(values)
     translation, _ = powers(heights)
-    return [extrapolateInverseSize(heights, values[:, k], translation)[0] for k in range(3)]
+    return [hd.extrapolateInverseSize(heights, values[:, k], translation)[0] for k in range(3)]
 
 
 def inversions(axial, transverse, tumble, beadRadius):
@@ -108,10 +114,10 @@ def main():
     drag = TrimerParameters().drag
     translation, rotation = powers(args.heights)
     bead = unboundedRigidMobility(beadAdder, drag, heights=args.heights, columns=(0, 2), translationPowers=translation,
-                                  rotationPowers=rotation, platform='CPU')
+                                  rotationPowers=rotation, platform=PLATFORM[0])
     beadRadius = hd.stokesRadius((bead.mobility[0, 0] + bead.mobility[2, 2]) / 2, MU)
     rigid = unboundedRigidMobility(trimerAdder, drag, heights=args.heights, columns=(0, 1, 2, 4, 5),
-                                   translationPowers=translation, rotationPowers=rotation, platform='CPU')
+                                   translationPowers=translation, rotationPowers=rotation, platform=PLATFORM[0])
     m = rigid.mobility
     rigidValues = dict(axial=m[0, 0], transverse=(m[1, 1] + m[2, 2]) / 2, tumble=(m[4, 4] + m[5, 5]) / 2)
     instant = instantUnbounded(args.heights)

@@ -1,4 +1,16 @@
-"""The mobility protocol of Wang, Lei & Atzberger (2018), Appendix B.
+"""Mobility of particle models: the protocol of Wang, Lei & Atzberger (2018), Appendix B, and faster routes
+from the direct steady probe (SELMChannelIntegrator.computeSteadyVelocities).
+
+    measureMobility          the Appendix B relaxation (below)
+    SteadyProbe              the probe at fixed positions (or on a running Context)
+    rigidBodyResponse/Mobility  rigid bodies of nodes: the node forces that keep them rigid, by projected CG
+    centroidMobility         bead clusters (trimers): mean bead velocity per force split over a cluster (Eq. 65)
+    unboundedRigidMobility   a body's unbounded-fluid mobility, finite size removed (lateral images exactly,
+                             walls by extrapolation in 1/H)
+    stepResponse             the displacement under a force switched on from rest (generalised Stokes-Einstein)
+    batchMean                means of time series with batch-means standard errors
+
+Appendix B:
 
 (I)   Apply a constant force F_j to each control node j such that the total force sum_j F_j, or the
       total torque sum_j r_j x F_j about the nodes' centroid, is the load in the chosen direction.
@@ -25,6 +37,7 @@ under the relative velocity changes: about 4e-8 per step for the 42-node shell o
 a total force of 1e-3 kJ/mol/nm.
 """
 import copy
+import time
 from typing import NamedTuple
 
 import numpy as np
@@ -443,10 +456,12 @@ def centroidMobility(probe, groups):
 def stepResponse(system, positions, groups, integrator, direction, steps, load=1e-3, loaded=0, platform=None):
     """The deterministic displacement response to a force switched on at time 0, from rest (fluid and particles).
 
-    system, positions, integrator: as measureMobility (a temperature-0 copy of integrator runs); groups: bead
+    system, positions, integrator: as measureMobility (temperature-0 copies of integrator run); groups: bead
     groups (e.g. trimers); a total force load * direction (kJ/mol/nm) is split equally over group `loaded`.
     Returns chi, shape (steps, G, 3): chi[n - 1, a] = the mean displacement of group a's beads after n steps
-    per unit force (nm per kJ/mol/nm, i.e. ps^2/Da).
+    per unit force (nm per kJ/mol/nm, i.e. ps^2/Da). Two runs, under +load and -load, and their difference:
+    from a configuration that is not at rest (a thermally bent trimer) the bonds move the beads even without a
+    load, and the difference removes that motion exactly in linear response.
 
     It is the generalised Stokes-Einstein relation's kernel: by the fluctuation-dissipation theorem the
     equilibrium displacement correlation at lag t is <dX_a(t) dX_b(t)> = 2 kT chi_ab(t) (Kubo), so
@@ -457,15 +472,19 @@ def stepResponse(system, positions, groups, integrator, direction, steps, load=1
     positions = _positionArray(positions)
     forces = np.zeros((len(groups[loaded]), 3))
     forces[:] = load * _unit(direction) / len(groups[loaded])
-    context = _loadedContext(system, positions, groups[loaded], forces, integrator, 1e-6, platform)
-    stepper = context.getIntegrator()
     start = np.array([positions[g].mean(axis=0) for g in groups])
-    chi = np.empty((steps, len(groups), 3))
-    for n in range(steps):
-        stepper.step(1)
-        now = context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(unit.nanometer)
-        chi[n] = (np.array([now[g].mean(axis=0) for g in groups]) - start) / load
-    return chi
+    displaced = []
+    for sign in (1.0, -1.0):
+        context = _loadedContext(system, positions, groups[loaded], sign * forces, integrator, 1e-6, platform)
+        stepper = context.getIntegrator()
+        moved = np.empty((steps, len(groups), 3))
+        for n in range(steps):
+            stepper.step(1)
+            now = context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(unit.nanometer)
+            moved[n] = np.array([now[g].mean(axis=0) for g in groups]) - start
+        displaced.append(moved)
+        del context
+    return (displaced[0] - displaced[1]) / (2 * load)
 
 
 # --- diffusivities from trajectories ------------------------------------------------------------------
@@ -540,7 +559,6 @@ def unboundedRigidMobility(addBody, drag, heights=(24, 32, 40, 48, 64), aspect=1
     drag: the integrator's per-node drag (Da/ps); water, default schemes, h = gridSpacing.
     Returns an UnboundedMobility.
     """
-    import time
     from .hydrodynamics import extrapolateInverseSize, lateralPeriodicCorrection
     from .models import WATER_VISCOSITY, channelSystem, waterIntegrator
     start = time.time()
@@ -554,9 +572,9 @@ def unboundedRigidMobility(addBody, drag, heights=(24, 32, 40, 48, 64), aspect=1
         H, L = cellsZ * gridSpacing, cellsXY * gridSpacing
         body = addBody(system, (L / 2, L / 2, H / 2))
         indices, positions = body[0], body[1]
-        all_positions = np.zeros((system.getNumParticles(), 3))
-        all_positions[np.asarray(indices)] = positions
-        probe = SteadyProbe(system, all_positions, waterIntegrator((cellsXY, cellsXY, cellsZ), 0.01, drag, 0,
+        allPositions = np.zeros((system.getNumParticles(), 3))
+        allPositions[np.asarray(indices)] = positions
+        probe = SteadyProbe(system, allPositions, waterIntegrator((cellsXY, cellsXY, cellsZ), 0.01, drag, 0,
                                                                    gridSpacing), platform)
         mobility, its = rigidBodyMobility(probe, [indices], columns, tolerance)
         measured[n] = mobility
@@ -571,9 +589,8 @@ def unboundedRigidMobility(addBody, drag, heights=(24, 32, 40, 48, 64), aspect=1
     residual = np.full((6, 6), np.nan)
     for i in range(6):
         for j in columns:
-            powers = translationPowers if max(i, j) < 3 else rotationPowers
-            if min(i, j) < 3 <= max(i, j):
-                powers = translationPowers      # couplings: zero at mid-channel by symmetry; fit anyway
+            # Translation-rotation couplings vanish at mid-channel by symmetry; they are fitted like translations.
+            powers = rotationPowers if min(i, j) >= 3 else translationPowers
             value, _, rms = extrapolateInverseSize([h * gridSpacing for h in heights], corrected[:, i, j], powers)
             extrapolated[i, j] = value
             residual[i, j] = rms / abs(value) if value != 0 else np.inf

@@ -5,7 +5,7 @@
 Scenes: (i) fluid only, 60 x 30 x 20; (ii) the dilute (100 trimers) and (iii) the dense (1050 trimers, 3150 beads)
 channel of Sec. 5.5 with WCA, bonds, walls and the field (openmmselm.rods); (iv) the dense scene at 2x and 4x the
 volume. For each: ms per step and simulated ns per wall-second for the Reference kernel, the CPU kernel on 1 and
-2 threads, and OpenMM's LangevinIntegrator on the CPU platform (2 threads) with the same System and dt; the step
+2 threads, and OpenMM's LangevinIntegrator on the CPU platform (1 and 2 threads) with the same System and dt; the step
 profile (OpenMM forces, noise, exchange, fluid, coupling) and the FFTW transform lower bound of the CPU kernel;
 the peak memory of each process; the growth exponent of the cost over the dense scenes; and the cost when a scene
 needs less (temperature 0, all particles fixed, the quasi-steady scheme). Writes scenes.csv and scenes.md.
@@ -30,8 +30,9 @@ SCENES = {
     'dense x2 (120x30x20)': dict(gridSize=(120, 30, 20), numTrimers=2100),
     'dense x4 (120x60x20)': dict(gridSize=(120, 60, 20), numTrimers=4200),
 }
-CONFIGS = ['Reference', 'CPU 1 thread', 'CPU 2 threads', 'Langevin CPU 2 threads']
-REDUCED = ['CPU 2 threads, T = 0', 'CPU 2 threads, all fixed', 'CPU 2 threads, steady-stokes']
+CONFIGS = ['Reference', 'CPU 1 thread', 'CPU 2 threads', 'Langevin CPU 1 thread', 'Langevin CPU 2 threads']
+REDUCED = ['CPU 1 thread, T = 0', 'CPU 1 thread, all fixed', 'CPU 1 thread, steady-stokes', 'CPU 1 thread, exchange tolerance 1e-6']
+BLOCKS = 5  # timed blocks per configuration
 BEAD_MOBILITY = 8.78e-5  # rods.freeSpaceBeadMobility(), measured once (ps/Da)
 
 
@@ -63,6 +64,8 @@ def runOne(sceneName, config, steps):
             integrator.setTemperature(0.0)
         if 'steady-stokes' in config:
             integrator.setFluidScheme('steady-stokes')
+        if 'tolerance' in config:
+            integrator.setExchangeTolerance(float(config.split()[-1]))
         if 'all fixed' in config:
             for i in range(system.getNumParticles()):
                 system.setParticleMass(i, 0.0)
@@ -72,10 +75,16 @@ def runOne(sceneName, config, steps):
     context.setPositions(positions)
     context.setVelocitiesToTemperature(params.trimer.temperature * unit.kelvin, 1)
     integrator.step(5)  # plans, neighbour lists and caches warm
-    began = time.time()
-    integrator.step(steps)
-    seconds = (time.time() - began) / steps
-    result = dict(scene=sceneName, config=config, steps=steps, ms_per_step=1e3 * seconds, ns_per_wall_second=dt * 1e-3 / seconds,
+    # The host is shared: time BLOCKS blocks and keep the fastest (the least disturbed), and the median.
+    blockSteps = max(1, steps // BLOCKS)
+    blocks = []
+    for _ in range(BLOCKS):
+        began = time.time()
+        integrator.step(blockSteps)
+        blocks.append((time.time() - began) / blockSteps)
+    seconds = min(blocks)
+    result = dict(scene=sceneName, config=config, steps=blockSteps * BLOCKS, ms_per_step=1e3 * seconds,
+                  ms_per_step_median=1e3 * float(np.median(blocks)), ns_per_wall_second=dt * 1e-3 / seconds,
                   cells=int(np.prod(params.gridSize)), beads=3 * SCENES[sceneName]['numTrimers'],
                   peak_memory_MB=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)
     if not config.startswith('Langevin'):
@@ -104,8 +113,8 @@ def stepsFor(sceneName, config, quick):
 
 
 def table(rows):
-    lines = ['| scene | configuration | ms/step | sim. ns per wall s | peak MB | forces | noise | exchange (CG it.) | fluid | coupling | '
-             'transforms (lower bound) | step / (transforms + forces) |',
+    lines = ['| scene | configuration | ms/step (best block; median) | sim. ns per wall s | peak MB | forces | noise | exchange (CG it.) | '
+             'fluid | coupling | transforms (lower bound) | step / (transforms + forces) |',
              '|---|---|---|---|---|---|---|---|---|---|---|---|']
     for r in rows:
         if 'error' in r:
@@ -114,39 +123,41 @@ def table(rows):
         p = lambda k: ('%.2f' % r[k]) if k in r else ''
         bound = ''
         if 'profile_transforms_ms' in r:
-            bound = '%.1f' % (r['ms_per_step'] / (r['profile_transforms_ms'] + r['profile_forces_ms']))
+            bound = '%.1f' % (r['profile_step_ms'] / (r['profile_transforms_ms'] + r['profile_forces_ms']))
         iterations = (' (%d)' % r['exchange_iterations']) if 'exchange_iterations' in r else ''
-        lines.append('| %s | %s | %.2f | %.3g | %.0f | %s | %s | %s%s | %s | %s | %s | %s |' % (
-            r['scene'], r['config'], r['ms_per_step'], r['ns_per_wall_second'], r['peak_memory_MB'], p('profile_forces_ms'),
-            p('profile_noise_ms'), p('profile_exchange_ms'), iterations, p('profile_fluid_ms'), p('profile_coupling_ms'),
-            p('profile_transforms_ms'), bound))
+        lines.append('| %s | %s | %.2f; %.2f | %.3g | %.0f | %s | %s | %s%s | %s | %s | %s | %s |' % (
+            r['scene'], r['config'], r['ms_per_step'], r['ms_per_step_median'], r['ns_per_wall_second'], r['peak_memory_MB'],
+            p('profile_forces_ms'), p('profile_noise_ms'), p('profile_exchange_ms'), iterations, p('profile_fluid_ms'),
+            p('profile_coupling_ms'), p('profile_transforms_ms'), bound))
     return '\n'.join(lines)
 
 
 def summary(rows):
     by = {(r['scene'], r['config']): r for r in rows if 'error' not in r}
     out = []
-    fluid = 'fluid 60x30x20'
+    fluid, dense = 'fluid 60x30x20', 'dense (1050 trimers)'
     if (fluid, 'CPU 1 thread') in by and (fluid, 'CPU 2 threads') in by:
         out.append('Fluid only against LAMMPS fix lb/fluid (30 ms/step on 1 core, 17 ms on 2 ranks): %.1fx faster on 1 thread, %.1fx on 2.' % (
             30.0 / by[(fluid, 'CPU 1 thread')]['ms_per_step'], 17.0 / by[(fluid, 'CPU 2 threads')]['ms_per_step']))
-    dense = 'dense (1050 trimers)'
-    if (dense, 'CPU 2 threads') in by and (dense, 'Langevin CPU 2 threads') in by:
-        s, l = by[(dense, 'CPU 2 threads')], by[(dense, 'Langevin CPU 2 threads')]
-        out.append('Dense scene, CPU 2 threads: %.2f ms/step, %.1fx LangevinIntegrator (%.2f ms); %.1fx its transform lower bound plus the '
-                   'OpenMM force time (%.2f + %.2f ms).' % (s['ms_per_step'], s['ms_per_step'] / l['ms_per_step'], l['ms_per_step'],
-                                                            s['ms_per_step'] / (s['profile_transforms_ms'] + s['profile_forces_ms']),
-                                                            s['profile_transforms_ms'], s['profile_forces_ms']))
-    for config in ('CPU 2 threads', 'Langevin CPU 2 threads'):
+    for threads in ('1 thread', '2 threads'):
+        key, langevin = (dense, 'CPU ' + threads), (dense, 'Langevin CPU ' + threads)
+        if key in by and langevin in by:
+            s, l = by[key], by[langevin]
+            out.append('Dense scene, CPU %s: %.2f ms/step, %.1fx LangevinIntegrator on %s (%.2f ms); the step is %.1fx its transform lower '
+                       'bound plus the OpenMM force time (%.2f + %.2f ms, profile averages).' % (
+                           threads, s['ms_per_step'], s['ms_per_step'] / l['ms_per_step'], threads, l['ms_per_step'],
+                           s['profile_step_ms'] / (s['profile_transforms_ms'] + s['profile_forces_ms']), s['profile_transforms_ms'],
+                           s['profile_forces_ms']))
+    for config in ('CPU 1 thread', 'CPU 2 threads', 'Langevin CPU 1 thread', 'Langevin CPU 2 threads'):
         sizes = [n for n in ('dense (1050 trimers)', 'dense x2 (120x30x20)', 'dense x4 (120x60x20)') if (n, config) in by]
         if len(sizes) >= 2:
             cells = np.log([by[(n, config)]['cells'] for n in sizes])
             times = np.log([by[(n, config)]['ms_per_step'] for n in sizes])
             out.append('%s: cost grows as (cells and beads)^%.2f over the dense scenes x1, x2, x4.' % (config, np.polyfit(cells, times, 1)[0]))
     for n in (dense, 'dense x4 (120x60x20)'):
-        if (n, 'CPU 2 threads') in by:
+        if (n, 'CPU 1 thread') in by:
             out.append('Peak memory of the %s scene (CPU kernel, whole process including OpenMM and Python): %.0f MB.' % (
-                n, by[(n, 'CPU 2 threads')]['peak_memory_MB']))
+                n, by[(n, 'CPU 1 thread')]['peak_memory_MB']))
     return out
 
 

@@ -105,7 +105,8 @@ def trappedBeads(setting, options):
     system = channelSystem(lengths, [BEAD_MASS] * 8, centres, K)
     integrator = integratorFor(setting, lengths)
     c = context(system, integrator, centres, options.platform, options.threads)
-    c.setVelocitiesToTemperature(298.15, 2)
+    if setting['fluid'] != 'steady-stokes':
+        c.setVelocitiesToTemperature(298.15, 2)
     integrator.step(stepsFor(50.0, setting['dt']))
     x2, v2 = [], []
     for _ in range(stepsFor(options.trapTime, setting['dt'])):
@@ -178,7 +179,8 @@ def freeDiffusion(setting, options):
         forces[i, 0] = 1.0
         mobility.append(integrator.computeSteadyVelocities(forces)[i, 0])
     expected = KT * np.mean(mobility)
-    c.setVelocitiesToTemperature(298.15, 3)
+    if setting['fluid'] != 'steady-stokes':
+        c.setVelocitiesToTemperature(298.15, 3)
     lagSteps = max(1, int(round(50.0 / setting['dt'])))
     origins = max(10, int(options.diffusionTime / 50.0))
     displacements = []
@@ -209,6 +211,8 @@ def settings(quick):
     add('paper: euler-maruyama fluid + explicit exchange', dt=0.1 / 6, fluid='euler-maruyama', exchange='explicit')
     add('euler-maruyama fluid', dt=0.1, fluid='euler-maruyama')
     add('stochastic-stress forcing', dt=0.5, forcing='stochastic-stress')
+    for dt in ((0.5, 2.0) if not quick else (0.5,)):
+        add('steady-stokes (overdamped)', dt=dt, fluid='steady-stokes')
     for kernel in ('peskin3', 'peskin6'):
         add(kernel, dt=0.5, kernel=kernel)
     if not quick:
@@ -260,8 +264,13 @@ def main():
         began = time.time()
         row = dict(label=s['label'], fluid=s['fluid'], exchange=s['exchange'], forcing=s['forcing'], kernel=s['kernel'], dt=s['dt'], h=s['h'])
         try:
-            (row['fluid_ke_err'], row['fluid_ke_err_se']) = fluidEquipartition(s, options)
-            (row['x2_err'], row['x2_err_se']), (row['v2_err'], row['v2_err_se']) = trappedBeads(s, options)
+            # The quasi-steady scheme has no fluid or particle inertia: no fluid energy, no velocity distribution.
+            inertial = s['fluid'] != 'steady-stokes'
+            if inertial:
+                (row['fluid_ke_err'], row['fluid_ke_err_se']) = fluidEquipartition(s, options)
+            (row['x2_err'], row['x2_err_se']), v2 = trappedBeads(s, options)
+            if inertial:
+                (row['v2_err'], row['v2_err_se']) = v2
             for key, (error, ratio) in steadyMobilities(s, options).items():
                 name = 'mob_' + key.replace(' ', '_')
                 row[name + '_err'], row[name + '_wall_ratio'] = error, ratio

@@ -12,7 +12,7 @@ omega0 dt < 2, so the paper's own step, omega0 dt = 1.70 (3.7 steps per period),
 shows what the paper's step gives for the usual full-step velocity of BAOAB, v + dt/2 F/m, whose variance is
 kT/m (1 - omega0^2 dt^2 / 4): only 53% of the right standard deviation.
 
-    PYTHONPATH=build/python /usr/bin/python3 examples/harmonic_trap.py            # about 6 minutes on 2 cores
+    PYTHONPATH=build/python /usr/bin/python3 examples/harmonic_trap.py            # about 3 minutes on 2 cores
     PYTHONPATH=build/python /usr/bin/python3 examples/harmonic_trap.py --steps 2000   # a quick look
 
 Prints the measured standard deviations with standard errors next to the theory (1 nm, 0.01136 nm/ps),

@@ -101,13 +101,16 @@ def main(argv=None):
     parser.add_argument('--quick', action='store_true', help='small channel, short runs (a few minutes in all)')
     parser.add_argument('--steps', type=int, help='recorded steps of every run (overrides the protocol)')
     parser.add_argument('--equilibrate', type=int, help='steps before recording (overrides the protocol)')
+    parser.add_argument('--record-interval', type=int, help='steps between recorded frames (overrides the protocol)')
     parser.add_argument('--dry-run', action='store_true', help='print the commands, run nothing')
     parser.add_argument('--estimate', action='store_true', help='write the scenes, measure ms/step, print run times')
     parser.add_argument('--scenes-only', action='store_true')
     parser.add_argument('--report-only', action='store_true', help='build the report from existing recordings')
     parser.add_argument('--only', nargs='*', help='labels (DENSITY-INTEGRATOR-MODE) to run; default all eight')
     args = parser.parse_args(argv)
-    protocol = QUICK if args.quick else FULL
+    protocol = dict(QUICK if args.quick else FULL)
+    if args.record_interval:
+        protocol['interval'] = args.record_interval
     output = args.output
     runs = [runArguments(d, i, m, protocol, args.steps, args.equilibrate)
             for d in DENSITIES for i in INTEGRATORS for m in MODES]

@@ -42,13 +42,16 @@ def readXml(path):
         return mm.XmlSerializer.deserialize(f.read())
 
 
-def simulationFromXml(systemXml, integratorXml, stateXml, platform='CPU', seed=None):
+def simulationFromXml(systemXml, integratorXml, stateXml, platform='CPU', seed=None, threads=None):
     """A Simulation whose System, Integrator and starting State come from XML files; seed, if given, replaces
-    the integrator's random number seed (before the Context exists: a Context reads it when it is made)."""
+    the integrator's random number seed (before the Context exists: a Context reads it when it is made);
+    threads, if given, is the CPU platform's Threads property."""
     system, integrator = readXml(systemXml), readXml(integratorXml)
     if seed is not None:
         integrator.setRandomNumberSeed(int(seed))
-    simulation = app.Simulation(anonymousTopology(system.getNumParticles()), system, integrator, mm.Platform.getPlatformByName(platform))
+    properties = {'Threads': str(int(threads))} if threads is not None and platform == 'CPU' else None
+    simulation = app.Simulation(anonymousTopology(system.getNumParticles()), system, integrator, mm.Platform.getPlatformByName(platform),
+                                properties)
     simulation.context.setState(readXml(stateXml))
     return simulation
 
@@ -93,6 +96,7 @@ def main(argv=None):
     parser.add_argument('state')
     parser.add_argument('--steps', type=int, required=True)
     parser.add_argument('--platform', default='CPU')
+    parser.add_argument('--threads', type=int, help="the CPU platform's Threads (default: every core)")
     parser.add_argument('--report-interval', type=int, default=1000)
     parser.add_argument('--log')
     parser.add_argument('--dcd')
@@ -111,7 +115,7 @@ def main(argv=None):
     parser.add_argument('--record-precision', choices=('double', 'single'), default='double')
     args = parser.parse_args(argv)
     parameters = parseParameterSettings(args.set)
-    simulation = simulationFromXml(args.system, args.integrator, args.state, args.platform, args.seed)
+    simulation = simulationFromXml(args.system, args.integrator, args.state, args.platform, args.seed, args.threads)
     applyParameters(simulation, parameters)
     if args.equilibrate:
         addReporters(simulation, args.equilibrate, args.report_interval)

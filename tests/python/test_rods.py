@@ -255,7 +255,8 @@ def test_runner_sets_parameters_seed_equilibration_and_lagged_frames(tinySceneDi
     prefix = str(tmp_path / 'lag')
     simulation = runner.main([d + '/system.xml', d + '/selm.xml', d + '/state.xml', '--steps', '40', '--equilibrate', '7',
                               '--set', 'fieldForce=0', '--seed', '99', '--report-interval', '100', '--record', prefix,
-                              '--record-interval', '10', '--record-lag', '5'])
+                              '--record-interval', '10', '--record-lag', '5', '--threads', '1'])
+    assert simulation.context.getPlatform().getPropertyValue(simulation.context, 'Threads') == '1'
     assert simulation.context.getParameter('fieldForce') == 0.0
     assert simulation.integrator.getRandomNumberSeed() == 99
     tr = loadTrajectory(prefix)

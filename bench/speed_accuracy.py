@@ -41,6 +41,11 @@ def batchMeans(samples, batches=20):
     return float(samples.mean()), float(means.std(ddof=1) / np.sqrt(batches))
 
 
+def snapped(lengths, h):
+    """The scene's box rounded to whole cells of the setting's spacing (the box must be N h)."""
+    return tuple(round(L / h) * h for L in lengths)
+
+
 def channelSystem(lengths, masses, positions=None, trapStiffness=None):
     system = mm.System()
     system.setDefaultPeriodicBoxVectors(mm.Vec3(lengths[0], 0, 0), mm.Vec3(0, lengths[1], 0), mm.Vec3(0, 0, lengths[2]))
@@ -78,7 +83,7 @@ def context(system, integrator, positions, platform, threads):
 
 def fluidEquipartition(setting, options):
     """Fluid kinetic energy per divergence-free mode / (kT/2) - 1, fluid alone (one fixed particle)."""
-    lengths = (12.0, 12.0, 8.0)
+    lengths = snapped((12.0, 12.0, 8.0), setting['h'])
     system = channelSystem(lengths, [0.0])
     integrator = integratorFor(setting, lengths)
     c = context(system, integrator, [(1.0, 1.0, 1.0)], options.platform, options.threads)
@@ -99,7 +104,7 @@ def stepsFor(simulatedTime, dt, cap=60000):
 def trappedBeads(setting, options):
     """<x^2> K/kT - 1 and <v^2> m/kT - 1 of 8 beads in traps (K = 1000 kJ/mol/nm^2, m = 2000 Da: omega0 = 0.7/ps, and
     positions relax in about 14 ps), over a fixed simulated time."""
-    lengths = (12.0, 12.0, 8.0)
+    lengths = snapped((12.0, 12.0, 8.0), setting['h'])
     centres = [(3 + 6 * (i % 2), 3 + 6 * (i // 2 % 2), 2.5 + 3 * (i // 4)) for i in range(8)]
     K = 1000.0
     system = channelSystem(lengths, [BEAD_MASS] * 8, centres, K)
@@ -123,7 +128,7 @@ def steadyMobilities(setting, options):
     """Stepped steady mobility of one blob at l = 2h and 5h from the bottom wall, along x and z, against the probe
     of the same discretisation; also the wall ratios M(l)/M(mid-channel) from the probe."""
     h = setting['h']
-    lengths = (16.0, 16.0, 12.0)
+    lengths = snapped((16.0, 16.0, 12.0), setting['h'])
     results = {}
     for l in (2, 5):
         for axis, name in ((0, 'parallel'), (2, 'perpendicular')):
@@ -160,7 +165,7 @@ def freeDiffusion(setting, options):
     short enough that a blob stays near its height) against kT times their self-mobility parallel to the walls
     from the probe at the starting positions; returns the error with its SE and ms per step."""
     h = setting['h']
-    lengths = (32.0, 32.0, 10.0)
+    lengths = snapped((32.0, 32.0, 10.0), setting['h'])
     n = 16
     start = np.array([(4 + 8 * (i % 4), 4 + 8 * (i // 4), 2.0 + 6.0 * ((i * 7) % n) / (n - 1)) for i in range(n)])
     # Walls 1.5 h thick in WCA-free harmonic form keep a blob off them; free elsewhere.

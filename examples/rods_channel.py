@@ -17,10 +17,11 @@ The full runs (the paper's 1e6 steps, dt = 0.1 ps: 100 ns each), per density D a
                  --equilibrate 20000 --record runs/D-I-driven --record-interval 200 --record-precision single
                  [SELM: --fluid-interval 100] --report-interval 10000 --log runs/D-I-driven.log
     equilibrium  the same with --set fieldForce=0 --record-lag 5 [SELM: --fluid-interval 10]
-Measured speeds on this machine (CPU platform, 2 cores shared with other work; --estimate measures them):
-SELM 11-14 ms/step dilute, 32-41 ms/step dense; Langevin 0.25-0.35 and 1.4-1.5 ms/step. So one run of
-1.02e6 steps takes about 3.8 h (dilute SELM), 9-12 h (dense SELM), 5 min (dilute Langevin), 26 min (dense
-Langevin): all eight one after the other 27-32 h. The --quick version takes about 2.5 minutes.
+Measured speeds on this machine (CPU platform, 1 thread each, two runs side by side; --estimate measures them):
+SELM 9.8 ms/step dilute, 21 ms/step dense; Langevin 0.17 and 1.5 ms/step. So one run of 1.02e6 steps takes
+about 2.8 h (dilute SELM), 6 h (dense SELM), 3 min (dilute Langevin, measured), 25 min (dense Langevin): all
+eight one after the other about 18.5 h, or 9.5 h as two streams on 2 cores (OPENMM_CPU_THREADS=1 each).
+The --quick version takes about 2.5 minutes.
 The 20000 steps (2 ns) before recording let the driven flow spin up (over (1 + M_beads/M_fluid) Lz^2/(pi^2 nu):
 52 ps dilute, 155 ps dense, the beads' excess mass being 0.27 and 2.8 times the fluid's) and the rods relax
 from their random placement. Frames every 200 steps (20 ps) in single precision make about 0.6 GB per dense

@@ -279,17 +279,34 @@ def _middleHalf(values):
 # Fig. 14
 # ----------------------------------------------------------------------------------------------
 
+# <theta^2> = 4 D_r tau holds while the axis has not yet felt the sphere's curvature: at 0.3 rad^2 the exact
+# curve of rotational diffusion lies 2.6% below the line (0.8% at 0.1; it saturates at pi^2/2 - 2 for random
+# axes), so a slope fitted up to there is a few percent low instead of meaningless.
+SMALL_ANGLE_MSA = 0.3
+
+
+def smallAngleLimit(curve):
+    """The longest lag (ps) for the MSA fit: the whole curve, or the last lag with <theta^2> <= SMALL_ANGLE_MSA
+    if that leaves at least 4 lags in the window [t_max/4, t_max]."""
+    small = curve.lag_times[curve.mean <= SMALL_ANGLE_MSA]
+    if len(small) == 0 or small.max() >= curve.lag_times.max():
+        return None
+    t_max = small.max()
+    return t_max if ((curve.lag_times >= t_max / 4) & (curve.lag_times <= t_max)).sum() >= 4 else None
+
+
 def diffusionAnalysis(run, n_lags=30, n_sigma=4.0):
     """Fig. 14 for one run: {'msd_x' | 'msd_z' | 'msa': (LagCurve, SlopeFit, LinearityCheck)} over lags up to
     a quarter of the run, and 'D_x', 'D_z' (nm^2/ps), 'D_r' (1/ps) as (value, error). A driven run's drift is
-    removed (analysis.translational_msd remove_drift)."""
+    removed (analysis.translational_msd remove_drift). The MSA is fitted where the angles are still small
+    (smallAngleLimit), the MSDs over the last quarter of the lags."""
     lags = A.log_spaced_lags(len(run.times), n_lags)
     centres, drift = run.centres, run.mode == 'driven'
     result = {}
     for key, curve in (('msd_x', A.translational_msd(centres, run.times, lags, 0, remove_drift=drift)),
                        ('msd_z', A.translational_msd(centres, run.times, lags, 2, remove_drift=drift)),
                        ('msa', A.angular_msd(run.axes, run.times, lags))):
-        fit = A.fit_linear_growth(curve)
+        fit = A.fit_linear_growth(curve, t_max=smallAngleLimit(curve) if key == 'msa' else None)
         result[key] = (curve, fit, A.linearity_check(curve, fit, n_sigma))
     result['D_x'] = A.diffusion_coefficient(result['msd_x'][1])
     result['D_z'] = A.diffusion_coefficient(result['msd_z'][1])

@@ -447,3 +447,36 @@ def test_example_quick_version_writes_scenes_runs_and_report(tmp_path):
     commands = [line for line in dry.stdout.splitlines() if line.startswith('python3 -m openmmselm.run')]
     assert len(commands) == 8 and all('--steps 1000000' in c for c in commands)
     assert sum('--set fieldForce=0' in c for c in commands) == 4
+
+
+def test_rotational_diffusion_is_fitted_while_the_angles_are_small():
+    """Axes diffusing on the sphere with D_r = 0.01/ps, followed until <theta^2> saturates (4 D_r tau reaches 50 at
+    a quarter of the run): the fit over the last quarter of the lags would be meaningless; the small-angle window
+    (<theta^2> <= 0.3 rad^2) gives D_r within 6% (the curve's own bend there costs about 4%, and 400 axes over
+    5000 frames have a statistical error near 1%)."""
+    from openmmselm import analysis as A
+    rng = np.random.default_rng(7)
+    Dr, dt, frames, rods_ = 0.01, 1.0, 1000 * 5, 400
+    u = np.empty((frames, rods_, 3))
+    u[0] = rng.normal(size=(rods_, 3))
+    u[0] /= np.linalg.norm(u[0], axis=1, keepdims=True)
+    for t in range(1, frames):
+        # A small isotropic rotation: add a tangent Gaussian step of variance 2 D_r dt per direction, renormalise.
+        step = rng.normal(scale=np.sqrt(2 * Dr * dt / 10), size=(rods_, 3))
+        v = u[t - 1]
+        for _ in range(10):
+            tangent = step - (step * v).sum(axis=1, keepdims=True) * v
+            v = v + tangent
+            v /= np.linalg.norm(v, axis=1, keepdims=True)
+            step = rng.normal(scale=np.sqrt(2 * Dr * dt / 10), size=(rods_, 3))
+        u[t] = v
+    times = np.arange(frames) * dt
+    curve = A.angular_msd(u, times, A.log_spaced_lags(frames, 30))
+    assert curve.mean.max() > 2.5                                   # saturated at the longest lags
+    naive = A.rotational_diffusion_coefficient(A.fit_linear_growth(curve))[0]
+    assert naive < 0.2 * Dr
+    limit = rodreport.smallAngleLimit(curve)
+    assert limit is not None
+    fitted = A.rotational_diffusion_coefficient(A.fit_linear_growth(curve, t_max=limit))[0]
+    print("D_r fitted %.5f, naive %.5f, window up to %.1f ps" % (fitted, naive, limit))
+    assert fitted == pytest.approx(Dr, rel=0.06)

@@ -150,8 +150,9 @@ def main(argv=None):
              'M0 = 8.78e-5 ps/Da the free-space bead mobility. See openmmselm.rods and openmmselm.rodreport.'
              % ('QUICK version: 24 x 24 x 12 nm channel, 40 and 200 trimers, %d recorded steps per run'
                 % (args.steps or protocol['steps']) if args.quick else
-                'the 60 x 30 x 20 nm channel, 100 and 1050 trimers, %d recorded steps per run'
-                % (args.steps or protocol['steps'])))
+                ('the 60 x 30 x 20 nm channel, 100 and 1050 trimers, %s'
+                 % ('the recorded steps of each run as listed under Run times' if args.report_only and not args.steps
+                    else '%d recorded steps per run' % (args.steps or protocol['steps'])))))
     page, _ = rodreport.buildRodReport(labels, os.path.join(output, 'report'), intro=intro)
     print('wrote', page)
     return page

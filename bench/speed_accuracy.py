@@ -26,9 +26,10 @@ import openmm as mm
 import openmm.unit as unit
 
 import openmmselm
+from openmmselm.models import BOLTZMANN, WATER_DENSITY, WATER_VISCOSITY
 
-KT = unit.MOLAR_GAS_CONSTANT_R.value_in_unit(unit.kilojoule_per_mole / unit.kelvin) * 298.15
-RHO = MU = 602.2  # water, Da/nm^3 and Da/(nm ps)
+KT = BOLTZMANN * 298.15
+RHO, MU = WATER_DENSITY, WATER_VISCOSITY
 DRAG = 6 * np.pi * MU * 1.25  # a blob's own Stokes drag (radius about 1.25 h at h = 1 nm)
 BEAD_MASS = 2000.0
 
@@ -129,7 +130,16 @@ def steadyMobilities(setting, options):
     of the same discretisation; also the wall ratios M(l)/M(mid-channel) from the probe."""
     h = setting['h']
     lengths = snapped((16.0, 16.0, 12.0), setting['h'])
-    results = {}
+    results, bulk = {}, {}
+    for axis in (0, 2):
+        # The mid-channel reference of the wall ratio: one probe per axis.
+        force = np.zeros(3)
+        force[axis] = 1e-3
+        mid = channelSystem(lengths, [1e4])
+        midIntegrator = integratorFor(setting, lengths, temperature=0.0)
+        midContext = context(mid, midIntegrator, [(8.0 + 0.3 * h, 8.0 - 0.2 * h, 0.5 * lengths[2])], options.platform, options.threads)
+        bulk[axis] = midIntegrator.computeSteadyVelocities([force])[0][axis] / 1e-3
+        del midContext
     for l in (2, 5):
         for axis, name in ((0, 'parallel'), (2, 'perpendicular')):
             position = (8.0 + 0.3 * h, 8.0 - 0.2 * h, l * h)
@@ -144,11 +154,6 @@ def steadyMobilities(setting, options):
             integrator = integratorFor(setting, lengths, temperature=0.0)
             c = context(system, integrator, [position], options.platform, options.threads)
             probe = integrator.computeSteadyVelocities([force])[0][axis] / 1e-3
-            mid = channelSystem(lengths, [1e4])
-            midIntegrator = integratorFor(setting, lengths, temperature=0.0)
-            midContext = context(mid, midIntegrator, [(position[0], position[1], 0.5 * lengths[2])], options.platform, options.threads)
-            bulk = midIntegrator.computeSteadyVelocities([force])[0][axis] / 1e-3
-            del midContext
             previous, stepped = None, None
             for _ in range(20000):
                 integrator.step(10)
@@ -156,7 +161,7 @@ def steadyMobilities(setting, options):
                 if previous is not None and abs(stepped - previous) < 1e-7 * abs(stepped):
                     break
                 previous = stepped
-            results['%s %dh' % (name, l)] = (stepped / probe - 1, probe / bulk)
+            results['%s %dh' % (name, l)] = (stepped / probe - 1, probe / bulk[axis])
     return results
 
 
@@ -164,7 +169,6 @@ def freeDiffusion(setting, options):
     """D = <dx^2 + dy^2>/(4 tau) of 16 free blobs over lags tau = 50 ps (far longer than their velocity correlations,
     short enough that a blob stays near its height) against kT times their self-mobility parallel to the walls
     from the probe at the starting positions; returns the error with its SE and ms per step."""
-    h = setting['h']
     lengths = snapped((32.0, 32.0, 10.0), setting['h'])
     n = 16
     start = np.array([(4 + 8 * (i % 4), 4 + 8 * (i // 4), 2.0 + 6.0 * ((i * 7) % n) / (n - 1)) for i in range(n)])

@@ -43,7 +43,7 @@ matplotlib.use('Agg')
 import matplotlib.pyplot as plt
 
 from openmmselm import hydrodynamics as hd
-from openmmselm.mobility import SteadyProbe, measureMobility, rigidBodyResponse, unboundedRigidMobility
+from openmmselm.mobility import SteadyProbe, measureMobility, rigidBodyResponse, unboundedRigidMobility, wallSeriesPowers
 from openmmselm.models import WATER_VISCOSITY, ShellParameters, addShell, channelSystem, waterIntegrator
 
 MU = WATER_VISCOSITY
@@ -79,13 +79,6 @@ def options():
     return args
 
 
-def fitPowers(heights):
-    """As many inverse powers of H as the sizes allow, in the order of the wall series' terms."""
-    translation = (1, 3, 4)[:max(1, min(3, len(heights) - 2))]
-    rotation = (3, 5)[:max(1, min(2, len(heights) - 2))]
-    return translation, rotation
-
-
 def ellipsoidMobility(p, args):
     """The unbounded 6x6 rigid mobility of the shell with semi-axes (5, 5p, 5p), axis along x."""
     params = ShellParameters(level=args.level)
@@ -95,9 +88,7 @@ def ellipsoidMobility(p, args):
         shell = addShell(system, center, semiAxes=semiAxes, params=params)
         return shell.indices, shell.positions
 
-    translation, rotation = fitPowers(args.heights)
-    return unboundedRigidMobility(addBody, params.drag, heights=args.heights, translationPowers=translation,
-                                  rotationPowers=rotation, platform=PLATFORM[0])
+    return unboundedRigidMobility(addBody, params.drag, heights=args.heights, platform=PLATFORM[0])
 
 
 def theory(p, deltaT, deltaR):
@@ -222,7 +213,7 @@ def main():
     print('delta_fit: the thickness added to both semi-axes that makes the theory match; it grows as the body thins '
           '(a line of nodes would have the 4-point blob\'s radius, about 1.25 h).')
     print('\nFinite size: lateral images subtracted exactly, walls extrapolated in 1/H over H = %s nm (powers %s / %s); '
-          'largest relative fit residual %.1e' % (list(args.heights), *fitPowers(args.heights),
+          'largest relative fit residual %.1e' % (list(args.heights), *wallSeriesPowers(len(args.heights)),
                                                   max(r['fit_residual_max'] for r in rows)))
 
     csvPath = os.path.join(args.output, 'fig05_ellipsoid_mobility.csv')

@@ -65,7 +65,6 @@ def options():
         args.period = args.period or 48
         args.heights = args.heights or [6.5, 10.0, 15.0]
         args.level = 3 if args.level is None else args.level
-        args.check_period = args.check_period or 60
         args.unbounded_heights = (24, 32, 48)
     else:
         args.unbounded_heights = (24, 32, 40, 48, 64)
@@ -86,7 +85,7 @@ def unboundedRadius(args):
 
     heights = args.unbounded_heights
     result = unboundedRigidMobility(addBody, params.drag, heights=heights, columns=(0, 2),
-                                    translationPowers=(1, 3, 4)[:len(heights) - 2], platform=PLATFORM[0])
+                                    platform=PLATFORM[0])
     mobility = (result.mobility[0, 0] + result.mobility[2, 2]) / 2
     return hd.stokesRadius(mobility, MU), result
 
@@ -98,8 +97,7 @@ def slitMobilities(l, period, params):
     probe = SteadyProbe(system, shell.positions, waterIntegrator((period, period, WIDTH), 0.01, params.drag, 0), PLATFORM[0])
     parallel = rigidBodyResponse(probe, [shell.indices], [[1, 0, 0, 0, 0, 0]])
     perpendicular = rigidBodyResponse(probe, [shell.indices], [[0, 0, 1, 0, 0, 0]])
-    secondMoment = np.mean((shell.positions[:, 2] - l) ** 2)
-    excess = hd.lateralPeriodicCorrection(l, WIDTH, period, MU, radius=np.sqrt(3 * secondMoment))
+    excess = hd.lateralPeriodicCorrection(shell.positions[:, 2], WIDTH, period, MU)
     return dict(parallel=parallel.velocity[0, 0], parallelCorrected=parallel.velocity[0, 0] - excess,
                 perpendicular=perpendicular.velocity[0, 2], rotationUnderParallelForce=parallel.velocity[0, 4],
                 iterations=parallel.iterations + perpendicular.iterations)

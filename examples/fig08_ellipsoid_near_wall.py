@@ -88,8 +88,7 @@ def unboundedMobilities(args):
 
     heights = args.unbounded_heights
     result = unboundedRigidMobility(addBody, params.drag, heights=heights, columns=(0, 2, 3, 5),
-                                    translationPowers=(1, 3, 4)[:len(heights) - 2],
-                                    rotationPowers=(3, 5)[:len(heights) - 2], platform=PLATFORM[0])
+                                    platform=PLATFORM[0])
     m = result.mobility
     return dict(axial=m[0, 0], transverse=m[2, 2], spin=m[3, 3], tumble=m[5, 5]), result
 
@@ -131,8 +130,7 @@ def wallMobilities(orientation, gap, args):
         response = rigidBodyResponse(probe, [shell.indices], [load])
         values[quantity] = response.velocity[0, column]
         iterations += response.iterations
-    secondMoment = np.mean((shell.positions[:, 2] - z0) ** 2)
-    values['M_xx'] -= hd.lateralPeriodicCorrection(z0, WIDTH, L, MU, radius=np.sqrt(3 * secondMoment))
+    values['M_xx'] -= hd.lateralPeriodicCorrection(shell.positions[:, 2], WIDTH, L, MU)
     values['Mrot_x'] -= hd.lateralPeriodicRotationCorrection(z0, WIDTH, L, MU)
     nearest = shell.positions[:, 2].min()
     return z0, values, iterations, nearest

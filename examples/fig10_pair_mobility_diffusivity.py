@@ -50,12 +50,12 @@ import matplotlib.pyplot as plt
 
 from openmmselm import hydrodynamics as hd
 from openmmselm.mobility import SteadyProbe, batchMean, centroidMobility, stepResponse
-from openmmselm.models import WATER_VISCOSITY, TrimerParameters, addTrimers, channelSystem, waterIntegrator
+from openmmselm.models import BOLTZMANN, WATER_VISCOSITY, TrimerParameters, addTrimers, channelSystem, waterIntegrator
 
 MU = WATER_VISCOSITY
 WIDTH = 20
 PARAMS = TrimerParameters()
-KT = unit.MOLAR_GAS_CONSTANT_R.value_in_unit(unit.kilojoule_per_mole / unit.kelvin) * PARAMS.temperature
+KT = BOLTZMANN * PARAMS.temperature
 LAG = 50                      # Table 2: dt = 50 steps
 STRIDE = 10                   # frames every 10 steps; intervals start at every frame (overlapping windows)
 AXES = 'xyz'
@@ -70,7 +70,7 @@ def options():
     parser.add_argument('--output', default='fig10_output')
     parser.add_argument('--platform', default='Reference', help='OpenMM platform (Reference or CPU)')
     parser.add_argument('--quick', action='store_true', help='CI size: a 24 x 24 x 20 box, one stochastic run of 2000 steps')
-    parser.add_argument('--heights', type=float, nargs='+', default=[2.0, 10.0], help='trimer heights z0 (nm)')
+    parser.add_argument('--heights', type=float, nargs='+', help='trimer heights z0 (nm); default 2 10 (--quick: 10)')
     parser.add_argument('--separations', type=float, nargs='+', help='separations of the stochastic runs (nm)')
     parser.add_argument('--steps', type=int, help='steps per stochastic run (default 24000)')
     parser.add_argument('--box', type=int, help='x and y cells of the stochastic runs (default 32)')
@@ -82,12 +82,13 @@ def options():
         args.deterministic_box = 24
         args.curve = [3.0, 5.0, 8.0]
         args.separations = args.separations or [4.0]
-        args.heights = [10.0] if args.heights == [2.0, 10.0] else args.heights
+        args.heights = args.heights or [10.0]
         args.steps = args.steps or 2000
         args.box = args.box or 24
     else:
         args.deterministic_box = 60
         args.curve = [2.5, 3.0, 3.5, 4.0, 5.0, 6.0, 7.0, 8.0, 10.0, 12.0, 15.0, 20.0]
+    args.heights = args.heights or [2.0, 10.0]
     args.separations = args.separations or [3.0, 5.0, 8.0]
     args.steps = args.steps or 24000
     args.box = args.box or 32

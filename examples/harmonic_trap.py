@@ -29,8 +29,9 @@ import openmm.app as app
 import openmm.unit as unit
 
 import openmmselm
+from openmmselm.models import BOLTZMANN
 
-BOLTZ = unit.MOLAR_GAS_CONSTANT_R.value_in_unit(unit.kilojoule_per_mole / unit.kelvin)
+BOLTZ = BOLTZMANN
 
 
 class TrapSampler:

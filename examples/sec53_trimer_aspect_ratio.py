@@ -35,7 +35,7 @@ matplotlib.use('Agg')
 import matplotlib.pyplot as plt
 
 from openmmselm import hydrodynamics as hd
-from openmmselm.mobility import SteadyProbe, centroidMobility, unboundedRigidMobility
+from openmmselm.mobility import SteadyProbe, centroidMobility, unboundedRigidMobility, wallSeriesPowers
 from openmmselm.models import WATER_VISCOSITY, TrimerParameters, addTrimers, channelSystem, waterIntegrator
 
 MU = WATER_VISCOSITY
@@ -56,11 +56,6 @@ def options():
     PLATFORM[0] = args.platform
     args.heights = args.heights or ([12, 16, 24] if args.quick else [16, 24, 32, 48, 64])
     return args
-
-
-def powers(heights):
-    """The inverse powers of H fitted for translation and rotation, as many as the sizes allow."""
-    return (1, 3, 4)[:len(heights) - 2], (3, 5)[:len(heights) - 2]
 
 
 def trimerAdder(system, center):
@@ -86,7 +81,7 @@ def instantUnbounded(heights):
         excess = hd.lateralPeriodicCorrection(H / 2, H, L, MU)
         values.append([m[0, 0] - excess, m[1, 1] - excess, m[2, 2]])
     values = np.array(values)
-    translation, _ = powers(heights)
+    translation, _ = wallSeriesPowers(len(heights))
     return [hd.extrapolateInverseSize(heights, values[:, k], translation)[0] for k in range(3)]
 
 
@@ -112,12 +107,10 @@ def main():
     os.makedirs(args.output, exist_ok=True)
     start = time.time()
     drag = TrimerParameters().drag
-    translation, rotation = powers(args.heights)
-    bead = unboundedRigidMobility(beadAdder, drag, heights=args.heights, columns=(0, 2), translationPowers=translation,
-                                  rotationPowers=rotation, platform=PLATFORM[0])
+    bead = unboundedRigidMobility(beadAdder, drag, heights=args.heights, columns=(0, 2), platform=PLATFORM[0])
     beadRadius = hd.stokesRadius((bead.mobility[0, 0] + bead.mobility[2, 2]) / 2, MU)
     rigid = unboundedRigidMobility(trimerAdder, drag, heights=args.heights, columns=(0, 1, 2, 4, 5),
-                                   translationPowers=translation, rotationPowers=rotation, platform=PLATFORM[0])
+                                   platform=PLATFORM[0])
     m = rigid.mobility
     rigidValues = dict(axial=m[0, 0], transverse=(m[1, 1] + m[2, 2]) / 2, tumble=(m[4, 4] + m[5, 5]) / 2)
     instant = instantUnbounded(args.heights)

@@ -276,14 +276,14 @@ def hasimotoCorrection(a, L):
     return 1 - HASIMOTO_COEFFICIENT * x + 4.19 * x ** 3
 
 
-def lateralPeriodicCorrection(height, width, period, viscosity, radius=0.0):
+def lateralPeriodicCorrection(heights, width, period, viscosity):
     """The excess translational mobility (ps/Da) parallel to the walls of a slit channel (walls z = 0 and
     z = width = H) periodic in x and y with the same period L, over the unbounded-in-x,y slit:
 
-        Delta M = 3 <z (H - z)>^2 / (2 mu H^3 L^2),  <z (H - z)> = z0 (H - z0) - a^2/3,
+        Delta M = 3 <z (H - z)>^2 / (2 mu H^3 L^2),
 
-    z0 = height, a = radius (the mean over a sphere's surface, which is uniform in z; 0 for a point force).
-    Subtract it from a measured mobility. Exact up to the images' exponentially screened shear modes,
+    <> the mean over heights: the height of a point force, or the heights of the nodes a body's load is spread
+    over equally (for a sphere's surface <z (H - z)> = z0 (H - z0) - a^2/3). Subtract it from a measured mobility. Exact up to the images' exponentially screened shear modes,
     ~ (6 pi a/H) exp(-pi L/H) relative (1e-2 at L = 1.5 H, 2e-3 at 2 H, 4e-6 at 4 H, the paper's 120/30); the
     perpendicular mobility has no 1/L^2 term (it converges like exp(-pi L/H)). At a fixed aspect L/H the
     screened remainder scales with a/H like the walls' own corrections, so an extrapolation in 1/H removes it.
@@ -297,8 +297,8 @@ def lateralPeriodicCorrection(height, width, period, viscosity, radius=0.0):
     z0 (H - z0)/(2 mu) and profile 6 z0 (H - z0)/H^3 this is the formula. (The blob checks in
     tests/python/test_hydrodynamics.py confirm it to 1e-4.)
     """
-    z0, H = float(height), float(width)
-    mean = z0 * (H - z0) - radius ** 2 / 3
+    z, H = np.asarray(heights, dtype=float), float(width)
+    mean = float(np.mean(z * (H - z)))
     return 3 * mean ** 2 / (2 * viscosity * H ** 3 * period ** 2)
 
 

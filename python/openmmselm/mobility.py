@@ -160,7 +160,6 @@ def measureMobility(system, positions, nodes, integrator, direction, kind='trans
     previous, change = None, np.inf
     for steps in range(interval, maxSteps + 1, interval):
         stepper.step(interval)
-        state = context.getState(getPositions=True)
         velocities = stepper.getStepAveragedVelocities()
         if previous is not None:
             change = max(_relativeChange(previous[group], velocities[group]) for group in groups)
@@ -171,7 +170,7 @@ def measureMobility(system, positions, nodes, integrator, direction, kind='trans
         raise RuntimeError('measureMobility: no steady state after %d steps (relative velocity change %.3g, '
                            'tolerance %g)' % (maxSteps, change, tolerance))
 
-    final = state.getPositions(asNumpy=True).value_in_unit(unit.nanometer)
+    final = context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(unit.nanometer)
     if kind == 'translation':
         response = velocities[responseNodes].mean(axis=0) / load
     else:
@@ -470,8 +469,7 @@ def stepResponse(system, positions, groups, integrator, direction, steps, load=1
     """
     groups = [np.asarray(g, dtype=int).ravel() for g in groups]
     positions = _positionArray(positions)
-    forces = np.zeros((len(groups[loaded]), 3))
-    forces[:] = load * _unit(direction) / len(groups[loaded])
+    forces = translationLoad(positions[groups[loaded]], direction, load)
     start = np.array([positions[g].mean(axis=0) for g in groups])
     displaced = []
     for sign in (1.0, -1.0):
@@ -541,8 +539,15 @@ class UnboundedMobility(NamedTuple):
     seconds: float
 
 
+def wallSeriesPowers(numHeights):
+    """The inverse powers of H fitted for translation and for rotation from numHeights channel sizes: as many
+    terms of the wall series (1/H, 1/H^3, 1/H^4; rotation 1/H^3, 1/H^5) as leave one size spare, at least one."""
+    terms = numHeights - 2
+    return (1, 3, 4)[:max(1, min(3, terms))], (3, 5)[:max(1, min(2, terms))]
+
+
 def unboundedRigidMobility(addBody, drag, heights=(24, 32, 40, 48, 64), aspect=1.5, columns=(0, 1, 2, 3, 4, 5),
-                           translationPowers=(1, 3, 4), rotationPowers=(3, 5), gridSpacing=1.0, platform=None,
+                           translationPowers=None, rotationPowers=None, gridSpacing=1.0, platform=None,
                            tolerance=1e-8):
     """A body's unbounded-fluid rigid mobility, extrapolated from slit channels of growing size at fixed shape.
 
@@ -554,7 +559,7 @@ def unboundedRigidMobility(addBody, drag, heights=(24, 32, 40, 48, 64), aspect=1
         is subtracted (the perpendicular and rotational ones are zero at mid-channel), <> over the nodes;
         what it leaves (the images' screened shear modes, ~ exp(-pi L/H)) scales like a/H at fixed L/H;
     (2) what remains is the two walls', a series in a/H: fitted as M(H) = M_inf + sum_k c_k / H^k with
-        translationPowers (no 1/H^2 term for a body at the centre of a symmetric slit: Faxen's mid-plane series
+        translationPowers (default wallSeriesPowers; no 1/H^2 term for a body at the centre of a symmetric slit: Faxen's mid-plane series
         is 1 - 1.004 x + 0.418 x^3 + ..., x = 2a/H) and rotationPowers (rotlet images start at 1/H^3).
     drag: the integrator's per-node drag (Da/ps); water, default schemes, h = gridSpacing.
     Returns an UnboundedMobility.
@@ -563,6 +568,9 @@ def unboundedRigidMobility(addBody, drag, heights=(24, 32, 40, 48, 64), aspect=1
     from .models import WATER_VISCOSITY, channelSystem, waterIntegrator
     start = time.time()
     heights = tuple(int(h) for h in heights)
+    defaultTranslation, defaultRotation = wallSeriesPowers(len(heights))
+    translationPowers = defaultTranslation if translationPowers is None else translationPowers
+    rotationPowers = defaultRotation if rotationPowers is None else rotationPowers
     measured = np.full((len(heights), 6, 6), np.nan)
     corrected = measured.copy()
     iterations = []
@@ -579,8 +587,7 @@ def unboundedRigidMobility(addBody, drag, heights=(24, 32, 40, 48, 64), aspect=1
         mobility, its = rigidBodyMobility(probe, [indices], columns, tolerance)
         measured[n] = mobility
         corrected[n] = mobility
-        secondMoment = np.mean((np.asarray(positions)[:, 2] - H / 2) ** 2)
-        excess = lateralPeriodicCorrection(H / 2, H, L, WATER_VISCOSITY, radius=np.sqrt(3 * secondMoment))
+        excess = lateralPeriodicCorrection(np.asarray(positions)[:, 2], H, L, WATER_VISCOSITY)
         for axis in (0, 1):
             corrected[n, axis, axis] -= excess
         iterations.append(its)

@@ -20,8 +20,12 @@ from typing import NamedTuple
 
 import numpy as np
 import openmm as mm
+import openmm.unit as unit
 
 #: Density of water at 298 K (Da/nm^3), i.e. 1000 kg/m^3.
+# The molar gas constant in kJ/(mol K): kT = BOLTZMANN * T in OpenMM's energy unit.
+BOLTZMANN = unit.MOLAR_GAS_CONSTANT_R.value_in_unit(unit.kilojoule_per_mole / unit.kelvin)
+
 WATER_DENSITY = 602.2
 #: Viscosity of water at 298 K (Da/(nm ps)), i.e. 1 mPa s.
 WATER_VISCOSITY = 602.2

@@ -215,5 +215,8 @@ def loadTrajectory(prefix):
                 parts.setdefault(key, []).append(data[key])
     trajectory = Trajectory({key: np.concatenate(values) for key, values in parts.items()})
     metaPath = prefix + '_meta.json'
-    trajectory.meta = json.load(open(metaPath)) if os.path.exists(metaPath) else {}
+    trajectory.meta = {}
+    if os.path.exists(metaPath):
+        with open(metaPath) as f:
+            trajectory.meta = json.load(f)
     return trajectory

@@ -42,6 +42,7 @@ import openmm as mm
 import openmm.unit as unit
 
 from . import analysis as A
+from .models import BOLTZMANN
 from .recorder import loadTrajectory
 from .report import ReportSection, build_report
 
@@ -49,7 +50,7 @@ __all__ = ['RodRun', 'loadRun', 'parseLabel', 'trimmedProfile', 'velocityProfile
            'pairAngleZScores', 'diffusionAnalysis', 'fluidAutocorrelationAnalysis', 'displacementCorrelationAnalysis',
            'slabEquipartitionVariance', 'drivingForce', 'wallShearForce', 'momentumBalance', 'buildRodReport', 'main']
 
-KT_PER_KELVIN = unit.MOLAR_GAS_CONSTANT_R.value_in_unit(unit.kilojoule_per_mole / unit.kelvin)
+KT_PER_KELVIN = BOLTZMANN
 
 
 class RodRun(NamedTuple):

@@ -47,7 +47,7 @@ The scene (RodSceneParameters; the numbers are Table 2 in the water reading of s
                  A Langevin bead therefore drifts and diffuses as an isolated SELM bead far from walls would.
                  Matching beads does not match rods: the three blobs of a trimer overlap (1 nm apart, radius
                  1.26 nm), so a SELM trimer is more mobile than the 3 m gamma of a Langevin one
-                 (freeSpaceTrimerMobility gives both).
+                 (mobility.centroidMobility measures it).
 
 Force groups: 0 bonds, 1 WCA between trimers, 2 walls, 3 field (Context.getState(groups={g})).
 """
@@ -62,16 +62,17 @@ import openmm as mm
 import openmm.unit as unit
 
 from . import models
+from .hydrodynamics import extrapolateInverseSize
 from .models import TrimerParameters
 
 __all__ = ['KT_298', 'RodSceneParameters', 'RodScene', 'diluteParameters', 'denseParameters',
            'placeTrimers', 'buildRodSystem', 'buildSELMIntegrator', 'buildLangevinIntegrator',
            'buildRodScene', 'writeSceneXml', 'readSceneMetadata', 'trimersFromSystem', 'channelHeightFromSystem',
-           'freeSpaceBeadMobility', 'freeSpaceTrimerMobility', 'langevinFriction', 'wcaEnergy', 'wallEnergy',
+           'freeSpaceBeadMobility', 'langevinFriction', 'wcaEnergy', 'wallEnergy',
            'FORCE_GROUPS', 'SCENE_FILES']
 
 #: kT at 298.15 K in kJ/mol (OpenMM's gas constant).
-KT_298 = unit.MOLAR_GAS_CONSTANT_R.value_in_unit(unit.kilojoule_per_mole / unit.kelvin) * 298.15
+KT_298 = models.BOLTZMANN * 298.15
 
 #: Force group of each force of the scene.
 FORCE_GROUPS = {'TrimerBonds': 0, 'TrimerWCA': 1, 'ChannelWalls': 2, 'DrivingField': 3}
@@ -327,7 +328,7 @@ def buildLangevinIntegrator(params):
 def maxwellVelocities(params, numParticles, rng=None):
     """Bead velocities (nm/ps), (numParticles, 3), Gaussian with variance kT/m per component."""
     rng = np.random.default_rng(params.placementSeed + 1) if rng is None else rng
-    kT = unit.MOLAR_GAS_CONSTANT_R.value_in_unit(unit.kilojoule_per_mole / unit.kelvin) * params.trimer.temperature
+    kT = models.BOLTZMANN * params.trimer.temperature
     return rng.normal(scale=np.sqrt(kT / params.trimer.beadMass), size=(numParticles, 3))
 
 
@@ -462,7 +463,7 @@ def _probeContext(boxSize, numParticles, viscosity, drag, spacing, mass=19200.0)
 def _extrapolate(boxSizes, values):
     """The 1/L -> 0 value of a quadratic in 1/L through the values at boxSizes (Hasimoto's and the walls'
     leading corrections are both O(a/L))."""
-    return float(np.polyval(np.polyfit(1.0 / np.asarray(boxSizes, dtype=float), values, 2), 0.0))
+    return extrapolateInverseSize(boxSizes, values, powers=(1, 2))[0]
 
 
 @functools.lru_cache(maxsize=None)
@@ -492,21 +493,4 @@ def freeSpaceBeadMobility(viscosity=models.WATER_VISCOSITY, drag=TrimerParameter
     perpendicular = _extrapolate(boxSizes, [table[L][1] for L in boxSizes])
     mobility = 0.5 * (parallel + perpendicular)
     return (mobility, parallel, perpendicular, table) if detail else mobility
-
-
-def freeSpaceTrimerMobility(params=None, boxSizes=(32, 48, 64)):
-    """Free-space translational mobilities (ps/Da) of one SELM trimer, along its axis and across it:
-    the mean bead velocity per unit total force (equal force on each bead), extrapolated in 1/L as
-    freeSpaceBeadMobility. Returns {'along': ..., 'across': ..., 'langevin': 1/(3 m gamma)}: the Langevin
-    trimer's mobility, the same in every direction, for comparison."""
-    params = diluteParameters() if params is None else params
-    along, across = [], []
-    for L in boxSizes:
-        context, integrator, side = _probeContext(L, 3, params.fluidViscosity, params.trimer.drag, params.gridSpacing)
-        centre = np.full(3, side / 2) + 0.3 * params.gridSpacing
-        context.setPositions(models.trimerGeometry(centre, [1.0, 0, 0], params.trimer).reshape(-1, 3))
-        along.append(integrator.computeSteadyVelocities(np.tile([1.0 / 3, 0, 0], (3, 1)))[:, 0].mean())
-        across.append(integrator.computeSteadyVelocities(np.tile([0, 1.0 / 3, 0], (3, 1)))[:, 1].mean())
-    return {'along': _extrapolate(boxSizes, along), 'across': _extrapolate(boxSizes, across),
-            'langevin': 1.0 / (3 * params.trimer.beadMass * langevinFriction(params))}
 

@@ -16,11 +16,11 @@ import pytest
 from openmmselm import hydrodynamics as hd
 from openmmselm.mobility import (SteadyProbe, batchMean, centroidMobility, rigidBodyResponse, stepResponse,
                                  unboundedRigidMobility)
-from openmmselm.models import (WATER_VISCOSITY, ShellParameters, TrimerParameters, addShell, addTrimers,
+from openmmselm.models import (BOLTZMANN, WATER_VISCOSITY, ShellParameters, TrimerParameters, addShell, addTrimers,
                                channelSystem, waterIntegrator)
 
 MU = WATER_VISCOSITY
-KT = unit.MOLAR_GAS_CONSTANT_R.value_in_unit(unit.kilojoule_per_mole / unit.kelvin) * TrimerParameters().temperature
+KT = BOLTZMANN * TrimerParameters().temperature
 EXAMPLES = os.path.join(os.path.dirname(__file__), '..', '..', 'examples')
 
 
@@ -170,7 +170,7 @@ def test_small_shell_in_a_channel_is_stokes_with_faxens_midplane_correction(smal
     shell = addShell(system, (period / 2, period / 2, cells / 2), params=SMALL_SHELL)
     probe = SteadyProbe(system, shell.positions, waterIntegrator((period, period, cells), 0.1, SMALL_SHELL.drag, 0), 'Reference')
     response = rigidBodyResponse(probe, [shell.indices], [[1, 0, 0, 0, 0, 0]])
-    excess = hd.lateralPeriodicCorrection(cells / 2, cells, period, MU, radius=SMALL_SHELL.radius)
+    excess = hd.lateralPeriodicCorrection(shell.positions[:, 2], cells, period, MU)
     x = 2 * radius / cells
     assert response.velocity[0, 0] - excess == pytest.approx(hd.stokesMobility(radius, MU) * hd.faxenMidplaneParallel(x), rel=5e-3)
 

@@ -54,9 +54,8 @@ void ThermalForcingInModeSpace(benchmark::State& state) {
     SpectralArray spectra[3];
     for (int c = 0; c < 3; c++)
         spectra[c] = transforms.makeSpectrum(p.grid.columnLength(c));
-    FaceField scratch(p.grid);
     for (auto _ : state)
-        forcing.addModes(normals.data(), 1.0, transforms, spectra, scratch);
+        forcing.addModes(normals.data(), 1.0, spectra);
 }
 
 void CrankNicolsonFluidStep(benchmark::State& state) {

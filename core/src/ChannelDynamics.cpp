@@ -269,26 +269,15 @@ void ChannelDynamics::stepInertial(std::vector<Vec3>& positions, std::vector<Vec
 void ChannelDynamics::stepOverdamped(std::vector<Vec3>& positions, std::vector<Vec3>& velocities, const std::vector<Vec3>& forces) {
     const double dt = params_.timeStep, kT = params_.kT();
     const std::size_t n = coupled_.size();
-    midpoints_.resize(n);
-    coupledForces_.resize(n);
-    for (std::size_t p = 0; p < n; p++) {
-        const int i = coupled_[p];
-        checkInsideChannel(i, positions[i], "at the start of the step");
-        midpoints_[p] = positions[i];
-        coupledForces_[p] = forces[i];
-    }
-    coupling_->locate(midpoints_);
+    gatherCoupled(positions, forces, "at the start of the step");
     work_.setZero();
     coupling_->spread(coupledForces_, work_);
-    if (const ForcingRequest* g = requestThermalForcing(FluidForcing)) {
-        g->generator->generate(g->normals, g->scale, thermalForcing_);
-        addScaled(work_, 1.0, thermalForcing_);
-    }
+    const ForcingRequest* g = requestThermalForcing(FluidForcing);
     const bool drift = params_.thermalDrift && kT > 0.0 && n > 0;
     const double delta = 1e-4 * grid_.h;
     if (drift) {
         fillNormals(DriftDirection, particleNormals_);
-        std::vector<Vec3>& direction = coupledForces_;  // reused: W, then (kT/delta) W
+        std::vector<Vec3>& direction = coupledForces_;  // reused for W (the forces are spread already)
         for (std::size_t p = 0; p < n; p++)
             direction[p] = Vec3(particleNormals_[3 * p], particleNormals_[3 * p + 1], particleNormals_[3 * p + 2]);
         shifted_.resize(n);
@@ -305,7 +294,7 @@ void ChannelDynamics::stepOverdamped(std::vector<Vec3>& positions, std::vector<V
             shifted_[p] = -shifted_[p];
         couplingMinus_->spread(shifted_, work_);
     }
-    steadySolver().solve(work_, fluid_);
+    solveSteadyWithForcing(g);
     coupling_->interpolate(fluid_, interpolated_);
     coupledVelocities_ = interpolated_;
     if (drift) {
@@ -326,16 +315,38 @@ void ChannelDynamics::stepOverdamped(std::vector<Vec3>& positions, std::vector<V
     }
 }
 
-void ChannelDynamics::steadyVelocities(const std::vector<Vec3>& positions, const std::vector<Vec3>& forces, std::vector<Vec3>& velocities) {
+void ChannelDynamics::gatherCoupled(const std::vector<Vec3>& positions, const std::vector<Vec3>& forces, const char* when) {
     const std::size_t n = coupled_.size();
     midpoints_.resize(n);
     coupledForces_.resize(n);
     for (std::size_t p = 0; p < n; p++) {
-        checkInsideChannel(coupled_[p], positions[coupled_[p]], "in the steady-velocity probe");
-        midpoints_[p] = positions[coupled_[p]];
-        coupledForces_[p] = forces[coupled_[p]];
+        const int i = coupled_[p];
+        checkInsideChannel(i, positions[i], when);
+        midpoints_[p] = positions[i];
+        coupledForces_[p] = forces[i];
     }
     coupling_->locate(midpoints_);
+}
+
+void ChannelDynamics::solveSteadyWithForcing(const ForcingRequest* g) {
+    ChannelStokesSolver& solver = steadySolver();
+    if (g != nullptr && g->generator->generatesModes()) {
+        // The forcing straight into the solver's mode buffers: no real-space field, no extra xy transforms.
+        solver.toModes(work_);
+        g->generator->addModes(g->normals, g->scale, solver.modes());
+        solver.solveModesInto(fluid_);
+        return;
+    }
+    if (g != nullptr) {
+        g->generator->generate(g->normals, g->scale, thermalForcing_);
+        addScaled(work_, 1.0, thermalForcing_);
+    }
+    solver.solve(work_, fluid_);
+}
+
+void ChannelDynamics::steadyVelocities(const std::vector<Vec3>& positions, const std::vector<Vec3>& forces, std::vector<Vec3>& velocities) {
+    const std::size_t n = coupled_.size();
+    gatherCoupled(positions, forces, "in the steady-velocity probe");
     secondForcing_.setZero();
     coupling_->spread(coupledForces_, secondForcing_);
     steadySolver().solve(secondForcing_, secondForcing_);

@@ -139,19 +139,16 @@ void BackwardEulerExchange::apply(const std::vector<double>& inverseMass, std::v
     iterations_ = 0;
     if (n == 0)
         return;
-    coupling_.interpolate(u, interpolated_);
-    rhs_.resize(n);
-    for (std::size_t p = 0; p < n; p++)
-        rhs_[p] = (v[p] - interpolated_[p]) * (-x_);
+    eulerMaruyamaImpulse(coupling_, x_, std::sqrt(2.0 * kT_ * x_), v, u, noise, interpolated_, rhs_);
     if (noise.particle != nullptr) {
         unpack(noise.slipFluid, whiteFluid_);
         projection_.project(whiteFluid_);
         coupling_.interpolate(whiteFluid_, interpolated_);
+        // The equilibrium slip's sample s (particle and fluid parts), which the backward-Euler update needs besides the impulse.
         const double fluidAmplitude = std::sqrt(kT_ / (density_ * cellVolume_));
-        const double impulseAmplitude = std::sqrt(2.0 * kT_ * x_);
         for (std::size_t p = 0; p < n; p++) {
             const Vec3 s = normal3(noise.slipParticle, p) * std::sqrt(kT_ * inverseMass[p]) + interpolated_[p] * fluidAmplitude;
-            rhs_[p] += normal3(noise.particle, p) * impulseAmplitude + s * x_;
+            rhs_[p] += s * x_;
         }
     }
     iterations_ = solver_.solve(inverseMass, x_, rhs_, impulse_, fluidShare_);

@@ -29,18 +29,26 @@ void EulerMaruyamaFluid::advance(FaceField& u, const ForcingRequest* forcing) {
 
 CrankNicolsonStokesFluid::CrankNicolsonStokesFluid(const ChannelParameters& p, const ChannelTransforms& transforms, const Parallel& parallel)
     : grid_(p.grid), parallel_(parallel), rhoOverDt_(p.fluidDensity / p.timeStep), halfViscosity_(0.5 * p.fluidViscosity),
-      transforms_(transforms), solver_(transforms, rhoOverDt_, halfViscosity_, parallel), scratch_(p.grid) {}
+      solver_(transforms, rhoOverDt_, halfViscosity_, parallel), scratch_(p.grid) {}
 
 double CrankNicolsonStokesFluid::stabilityLimit() const { return std::numeric_limits<double>::infinity(); }
 
 void CrankNicolsonStokesFluid::advance(FaceField& u, const ForcingRequest* forcing) {
-    // The right-hand side (rho/dt + mu/2 Lf) u + g is assembled mode by mode: one xy transform of u, and the
-    // forcing generated straight in mode space.
+    if (forcing != nullptr && !forcing->generator->generatesModes()) {
+        // A real-space generator: the right-hand side (rho/dt + mu/2 Lf) u + g in real space (O(N)), then one
+        // xy transform of it.
+        forcing->generator->generate(forcing->normals, forcing->scale, scratch_);
+        StaggeredOperators::applyFaceLaplacian(grid_, u, halfViscosity_, scratch_, 1.0, parallel_);
+        addScaled(scratch_, rhoOverDt_, u);
+        solver_.solve(scratch_, u);
+        return;
+    }
+    // Otherwise mode by mode: one xy transform of u, and the forcing generated straight in mode space.
     solver_.toModes(u);
     SpectralArray* modes = solver_.modes();
     solver_.modeSolver().applyHelmholtz(rhoOverDt_, halfViscosity_, modes[0], modes[1], modes[2]);
     if (forcing != nullptr)
-        forcing->generator->addModes(forcing->normals, forcing->scale, transforms_, modes, scratch_);
+        forcing->generator->addModes(forcing->normals, forcing->scale, modes);
     solver_.solveModesInto(u);
 }
 

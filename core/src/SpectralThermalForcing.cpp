@@ -71,7 +71,7 @@ void SpectralThermalForcing::generate(const double* normals, double scale, FaceF
     }
 }
 
-void SpectralThermalForcing::addModes(const double* normals, double scale, const ChannelTransforms& transforms, SpectralArray* spectra, FaceField&) {
+void SpectralThermalForcing::addModes(const double* normals, double scale, SpectralArray* spectra) {
     const ChannelGrid& g = transforms_.grid();
     // r2c of the synthesised field is Nx Ny times its c2r input (which is Hermitian by construction).
     const double xyScale = (double) g.nx * g.ny;

@@ -11,17 +11,8 @@ std::unique_ptr<ThermalForcing> ThermalForcing::create(ThermalForcingType type, 
     return std::make_unique<SpectralThermalForcing>(transforms);
 }
 
-void ThermalForcing::addModes(const double* normals, double scale, const ChannelTransforms& transforms, SpectralArray* spectra, FaceField& scratch) {
-    const ChannelGrid& g = transforms.grid();
-    generate(normals, scale, scratch);
-    for (int c = 0; c < 3; c++) {
-        SpectralArray& modes = modeScratch_[c];
-        if (modes.size() != g.numModes() * g.columnLength(c))
-            modes = transforms.makeSpectrum(g.columnLength(c));
-        transforms.forwardXY(g.columnLength(c), scratch[c].data(), modes.data());
-        for (std::size_t i = 0; i < modes.size(); i++)
-            spectra[c][i] += modes[i];
-    }
+void ThermalForcing::addModes(const double*, double, SpectralArray*) {
+    throw OpenMM::OpenMMException("SELM: this thermal forcing generator has no mode-space form (generatesModes() is false)");
 }
 
 std::string ThermalForcing::name(ThermalForcingType type) { return type == ThermalForcingType::Spectral ? "spectral" : "stochastic-stress"; }

@@ -55,13 +55,18 @@ TEST(EquilibriumExactness, CrankNicolsonStokesKeepsTheFluidCovarianceAtEveryStep
     ChannelTransforms transforms(g);
     PressureProjection projection(transforms);
     const Eigen::MatrixXd P = projectionMatrix(g, projection);
-    // Both generators: the spectral one enters the mode-space solve directly, the stochastic stresses via r2c.
+    // Both generators: the spectral one enters the mode-space solve directly, the stochastic stresses join the
+    // right-hand side in real space; both paths must advance u by the same map T.
     for (ThermalForcingType type : {ThermalForcingType::Spectral, ThermalForcingType::StochasticStress}) {
         auto forcing = ThermalForcing::create(type, transforms);
         for (double nuDtOverH2 : {1e-3, 0.15, 10.0, 1e4}) {
             ChannelParameters p = waterChannel(g, nuDtOverH2 * g.h * g.h / (602.2 / 602.2));
             CrankNicolsonStokesFluid scheme(p, transforms);
             const FluidOnlyMaps m = fluidMaps(p, scheme, *forcing);
+            const std::vector<double> zeros(forcing->numNormals(), 0.0);
+            const ForcingRequest silent{forcing.get(), zeros.data(), 1.0};
+            const Eigen::MatrixXd forcedT = faceMatrix(g, [&](FaceField& u) { scheme.advance(u, &silent); });
+            EXPECT_LT(relativeError(forcedT, m.T), 1e-12) << ThermalForcing::name(type);
             const Eigen::MatrixXd C = p.kT() / (p.fluidDensity * g.cellVolume()) * P;
             EXPECT_LT(relativeError(m.T * C * m.T.transpose() + m.B * m.B.transpose(), C), 1e-12)
                 << ThermalForcing::name(type) << ", nu dt/h^2 = " << nuDtOverH2;

@@ -13,6 +13,12 @@
 
 namespace SELM {
 
+/** How a platform kernel runs the core: threads, and how FFTW plans are chosen. */
+struct Execution {
+    int threads = 1;                                                                     ///< 1: serial (the Reference kernel)
+    ChannelTransforms::Planning planning = ChannelTransforms::Planning::Deterministic;  ///< Measured: faster plans, chosen by timing
+};
+
 /**
  * The SELM time step in a slit channel: fluid state, particles' coupling and the splitting, independent
  * of OpenMM's plumbing (a platform kernel hands it positions, velocities and forces).
@@ -33,12 +39,6 @@ namespace SELM {
  * The quasi-steady scheme ("steady-stokes") replaces all of this by Brownian dynamics with the fluid's
  * steady Stokes response; see stepOverdamped() in ChannelDynamics.cpp.
  */
-/** How a platform kernel runs the core: threads, and how FFTW plans are chosen. */
-struct Execution {
-    int threads = 1;                                                                     ///< 1: serial (the Reference kernel)
-    ChannelTransforms::Planning planning = ChannelTransforms::Planning::Deterministic;  ///< Measured: faster plans, chosen by timing
-};
-
 class ChannelDynamics {
 public:
     ChannelDynamics(const ChannelParameters& parameters, const std::vector<double>& masses, std::uint64_t seed, const Execution& execution = Execution());
@@ -102,6 +102,10 @@ private:
     const ForcingRequest* requestThermalForcing(std::uint32_t stream);
     void fillNormals(std::uint32_t stream, std::vector<double>& out);
     void checkInsideChannel(int particle, const OpenMM::Vec3& r, const char* when) const;
+    /** The coupled particles' positions and forces into midpoints_ and coupledForces_ (checked inside the channel), kernels located there. */
+    void gatherCoupled(const std::vector<OpenMM::Vec3>& positions, const std::vector<OpenMM::Vec3>& forces, const char* when);
+    /** fluid_ <- the steady Stokes flow of the force density work_ plus the thermal forcing g (if any). */
+    void solveSteadyWithForcing(const ForcingRequest* g);
     void checkFinite(const std::vector<OpenMM::Vec3>& positions, const std::vector<OpenMM::Vec3>& velocities) const;
 
     Parallel parallel_;

@@ -68,7 +68,6 @@ private:
     ChannelGrid grid_;
     const Parallel& parallel_;
     double rhoOverDt_, halfViscosity_;
-    const ChannelTransforms& transforms_;
     ChannelStokesSolver solver_;
     FaceField scratch_;
 };

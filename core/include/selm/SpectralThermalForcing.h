@@ -18,7 +18,8 @@ public:
     std::size_t numNormals() const override { return transforms_.grid().numFaces(); }
     void generate(const double* normals, double scale, FaceField& g) override;
     /** Straight into the mode space: the z synthesis of the Hermitian coefficients, no xy transform at all. */
-    void addModes(const double* normals, double scale, const ChannelTransforms& transforms, SpectralArray* spectra, FaceField& scratch) override;
+    bool generatesModes() const override { return true; }
+    void addModes(const double* normals, double scale, SpectralArray* spectra) override;
 
 private:
     /** spectrum_ for component c <- the c2r input of g's xy synthesis, level by level (sine coefficients along z). */

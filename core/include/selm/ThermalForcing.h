@@ -26,19 +26,19 @@ public:
     virtual std::size_t numNormals() const = 0;
     /** g <- scale * H normals. */
     virtual void generate(const double* normals, double scale, FaceField& g) = 0;
+    /** Whether addModes is available: the generator can write g's xy spectra without forming g in real space. */
+    virtual bool generatesModes() const { return false; }
     /**
      * spectra[c] += the xy spectra (unnormalised r2c of ChannelTransforms) of the same g, for solvers that work
-     * mode by mode. The default generates g in real space and transforms it; scratch is a face field.
+     * mode by mode; only where generatesModes() (otherwise solvers add g in real space: transforming it here
+     * would cost three extra xy transforms).
      */
-    virtual void addModes(const double* normals, double scale, const ChannelTransforms& transforms, SpectralArray* spectra, FaceField& scratch);
+    virtual void addModes(const double* normals, double scale, SpectralArray* spectra);
 
     static std::unique_ptr<ThermalForcing> create(ThermalForcingType type, const ChannelTransforms& transforms);
     static std::string name(ThermalForcingType type);
     static ThermalForcingType parse(const std::string& name);
     static std::vector<std::string> names() { return {"spectral", "stochastic-stress"}; }
-
-protected:
-    SpectralArray modeScratch_[3];  // for the default addModes
 };
 
 } // namespace SELM

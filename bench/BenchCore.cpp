@@ -1,6 +1,6 @@
 // Google Benchmark of the core's pieces on the paper's 60 x 30 x 20 channel (Sec. 5.5), with 3150 beads for
 // the coupling: random numbers, thermal forcing, Crank-Nicolson Stokes step, projection, interpolation and
-// spreading, the drag exchange, and whole steps. Threads: the benchmark argument; FFTW plans: measured.
+// spreading (of independent beads and of trimers), the drag exchange, and whole steps. Threads: the benchmark argument; FFTW plans: measured.
 //   build/bench/BenchCore --benchmark_min_time=0.5
 #include "selm/ChannelDynamics.h"
 #include "selm/SpectralThermalForcing.h"
@@ -26,6 +26,23 @@ std::vector<Vec3> randomBeads(int n) {
     std::vector<Vec3> x(n);
     for (Vec3& r : x)
         r = Vec3(60 * uniform(rng), 30 * uniform(rng), 1 + 18 * uniform(rng));
+    return x;
+}
+
+// Trimers as in Sec. 5.5: three beads 1 nm apart on a line of random direction (overlap ignored), so that
+// neighbours in column order write the same grid columns, as they do in the dense scene.
+std::vector<Vec3> randomTrimers(int numTrimers) {
+    std::mt19937 rng(2);
+    std::uniform_real_distribution<double> uniform(0, 1);
+    std::normal_distribution<double> normal;
+    std::vector<Vec3> x;
+    for (int t = 0; t < numTrimers; t++) {
+        const Vec3 centre(60 * uniform(rng), 30 * uniform(rng), 2 + 16 * uniform(rng));
+        Vec3 d(normal(rng), normal(rng), normal(rng));
+        d *= 1.0 / std::sqrt(d.dot(d));
+        for (int b = -1; b <= 1; b++)
+            x.push_back(centre + d * b);
+    }
     return x;
 }
 
@@ -79,11 +96,10 @@ void Projection(benchmark::State& state) {
         projection.project(u);
 }
 
-void InterpolateAndSpread(benchmark::State& state) {
+void InterpolateAndSpread(benchmark::State& state, const std::vector<Vec3>& beads) {
     const ChannelParameters p = denseChannel();
     Parallel parallel((int) state.range(0));
     KernelCoupling coupling(p.grid, PeskinKernel(), parallel);
-    const std::vector<Vec3> beads = randomBeads(3150);
     coupling.locate(beads);
     FaceField u(p.grid);
     std::vector<Vec3> v;
@@ -92,6 +108,9 @@ void InterpolateAndSpread(benchmark::State& state) {
         coupling.spread(v, u);
     }
 }
+
+void InterpolateAndSpreadBeads(benchmark::State& state) { InterpolateAndSpread(state, randomBeads(3150)); }
+void InterpolateAndSpreadTrimers(benchmark::State& state) { InterpolateAndSpread(state, randomTrimers(1050)); }
 
 void Step(benchmark::State& state, int beads, double temperature) {
     ChannelParameters p = denseChannel();
@@ -116,7 +135,8 @@ BENCHMARK(RandomNormals)->Unit(benchmark::kMillisecond);
 BENCHMARK(ThermalForcingInModeSpace)->Unit(benchmark::kMillisecond);
 BENCHMARK(CrankNicolsonFluidStep)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 BENCHMARK(Projection)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
-BENCHMARK(InterpolateAndSpread)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(InterpolateAndSpreadBeads)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(InterpolateAndSpreadTrimers)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 BENCHMARK(FluidOnlyStep)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 BENCHMARK(DenseStep)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 BENCHMARK(DenseStepAtZeroTemperature)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);

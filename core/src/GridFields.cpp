@@ -1,12 +1,13 @@
 #include "selm/GridFields.h"
+#include "selm/Vectorised.h"
 #include <cmath>
 
 namespace SELM {
 
-void addScaled(FaceField& self, double a, const FaceField& x) {
+SELM_VECTORISED void addScaled(FaceField& self, double a, const FaceField& x) {
     for (int c = 0; c < 3; c++) {
-        double* s = self[c].data();
-        const double* xs = x[c].data();
+        double* __restrict s = self[c].data();
+        const double* __restrict xs = x[c].data();
         const std::size_t n = self[c].size();
         for (std::size_t i = 0; i < n; i++)
             s[i] += a * xs[i];

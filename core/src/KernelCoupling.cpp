@@ -1,6 +1,11 @@
 #include "selm/KernelCoupling.h"
 #include "selm/StepProfile.h"
+#include "selm/Vectorised.h"
+#include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <type_traits>
+#include <utility>
 
 namespace SELM {
 
@@ -15,19 +20,23 @@ __attribute__((always_inline)) inline double gather(const double* f, std::size_t
               const double* wz, int nzPoints) {
     if constexpr (WZ > 0) {
         // Sum the z-runs of all columns with their xy weights first (a vector of WZ), then one dot with wz.
-        double run[WZ] = {};
+        double run[WXY][WZ] = {};
         for (int a = 0; a < WXY; a++) {
             const double* row = f + ix[a] * rowStride;
             for (int b = 0; b < WXY; b++) {
                 const double* col = row + iy[b] * columnStride;
                 const double wxy = wx[a] * wy[b];
                 for (int m = 0; m < WZ; m++)
-                    run[m] += wxy * col[m];
+                    run[a][m] += wxy * col[m];
             }
         }
         double sum = 0.0;
-        for (int m = 0; m < WZ; m++)
-            sum += wz[m] * run[m];
+        for (int m = 0; m < WZ; m++) {
+            double total = 0.0;
+            for (int a = 0; a < WXY; a++)
+                total += run[a][m];
+            sum += wz[m] * total;
+        }
         return sum;
     } else {
         double sum = 0.0;
@@ -50,32 +59,104 @@ __attribute__((always_inline)) inline double gather(const double* f, std::size_t
 template <int WXY, int WZ>
 __attribute__((always_inline)) inline void scatter(double* f, std::size_t rowStride, std::size_t columnStride, const int* ix, const double* wx, const int* iy, const double* wy,
              const double* wz, int nzPoints, double F) {
+    // The z weights in a local copy: the compiler then knows the grid stores cannot change them, and vectorises
+    // each column's update into one load, multiply-add and store.
+    double w[PeskinKernel::MaxWidth];
+    const int n = (WZ > 0 ? WZ : nzPoints);
+    for (int m = 0; m < n; m++)
+        w[m] = F * wz[m];
     for (int a = 0; a < WXY; a++) {
         double* row = f + ix[a] * rowStride;
-        const double fx = F * wx[a];
         for (int b = 0; b < WXY; b++) {
             double* col = row + iy[b] * columnStride;
-            const double fxy = fx * wy[b];
-            const int n = (WZ > 0 ? WZ : nzPoints);
+            const double wxy = wx[a] * wy[b];
             for (int m = 0; m < n; m++)
-                col[m] += fxy * wz[m];
+                col[m] += wxy * w[m];
         }
     }
 }
 
-// The common case (4-point kernel, all four z points in the channel), compiled for AVX2 and FMA as well as for
-// the baseline and picked at load time (so results can differ in the last bits between machines with and without
-// them; on one machine they do not change).
-__attribute__((target_clones("arch=x86-64-v3", "default"))) double gather444(const double* f, std::size_t rowStride, std::size_t columnStride,
-                                                                                  const int* ix, const double* wx, const int* iy, const double* wy,
-                                                                                  const double* wz) {
-    return gather<4, 4>(f, rowStride, columnStride, ix, wx, iy, wy, wz, 4);
+// The common case (the 4-point kernel on columns of at least four points): a column's four z points are one vector
+// of four doubles (GCC vector extensions, unaligned access through memcpy).
+// The helpers are inlined into the clones, so the ABI note GCC gives for vector returns does not apply.
+#pragma GCC diagnostic ignored "-Wpsabi"
+typedef double ZRun __attribute__((vector_size(4 * sizeof(double))));
+inline ZRun loadRun(const double* p) {
+    ZRun v;
+    std::memcpy(&v, p, sizeof v);
+    return v;
+}
+inline void storeRun(double* p, ZRun v) { std::memcpy(p, &v, sizeof v); }
+
+__attribute__((always_inline)) inline double gather444(const double* f, std::size_t rowStride, std::size_t columnStride, const int* ix,
+                                                      const double* wx, const int* iy, const double* wy, const double* wz) {
+    // One accumulator per x row: four independent chains of multiply-adds instead of one chain of sixteen.
+    ZRun run[4] = {};
+    for (int a = 0; a < 4; a++) {
+        const double* row = f + ix[a] * rowStride;
+        for (int b = 0; b < 4; b++)
+            run[a] += (wx[a] * wy[b]) * loadRun(row + iy[b] * columnStride);
+    }
+    const ZRun total = ((run[0] + run[1]) + (run[2] + run[3])) * loadRun(wz);
+    return (total[0] + total[1]) + (total[2] + total[3]);
 }
 
-__attribute__((target_clones("arch=x86-64-v3", "default"))) void scatter444(double* f, std::size_t rowStride, std::size_t columnStride,
-                                                                                const int* ix, const double* wx, const int* iy, const double* wy,
-                                                                                const double* wz, double F) {
-    scatter<4, 4>(f, rowStride, columnStride, ix, wx, iy, wy, wz, 4, F);
+__attribute__((always_inline)) inline void scatter444(double* f, std::size_t rowStride, std::size_t columnStride, const int* ix,
+                                                     const double* wx, const int* iy, const double* wy, const double* wz, double F) {
+    const ZRun w = F * loadRun(wz);
+    for (int a = 0; a < 4; a++) {
+        double* row = f + ix[a] * rowStride;
+        for (int b = 0; b < 4; b++) {
+            double* col = row + iy[b] * columnStride;
+            storeRun(col, loadRun(col) + (wx[a] * wy[b]) * w);
+        }
+    }
+}
+
+// A face field's components and strides. Value: double, or const double for the field interpolated.
+template <class Value>
+struct GridView {
+    Value* comp[3];
+    std::size_t rowStride[3], columnStride[3];
+};
+
+template <class Field, class Value = std::remove_reference_t<decltype(*std::declval<Field&>()[0].data())>>
+GridView<Value> gridView(Field& f, const ChannelGrid& g) {
+    GridView<Value> view;
+    for (int c = 0; c < 3; c++) {
+        view.comp[c] = f[c].data();
+        view.columnStride[c] = g.columnLength(c);
+        view.rowStride[c] = g.ny * view.columnStride[c];
+    }
+    return view;
+}
+
+// Whole runs of particles with the 4-point kernel, all three components each (SELM_VECTORISED: AVX2 and baseline
+// variants). The stencils are in column order; ranks, when given, pick which of them (a slab's), otherwise ranks
+// 0..count-1.
+SELM_VECTORISED void gatherRun444(const GridView<const double>& u, const KernelCoupling::ParticleStencil* stencils, const int* order,
+                                  std::size_t begin, std::size_t end, Vec3* out) {
+    for (std::size_t n = begin; n < end; n++) {
+        const KernelCoupling::ParticleStencil& s = stencils[n];
+        Vec3& result = out[order[n]];
+        for (int c = 0; c < 3; c++) {
+            const KernelCoupling::Axis &ax = KernelCoupling::xAxis(s, c), &ay = KernelCoupling::yAxis(s, c), &az = KernelCoupling::zAxis(s, c);
+            result[c] = gather444(u.comp[c] + az.index[0], u.rowStride[c], u.columnStride[c], ax.index, ax.weight, ay.index, ay.weight, az.weight);
+        }
+    }
+}
+
+SELM_VECTORISED void scatterRun444(const GridView<double>& f, const KernelCoupling::ParticleStencil* stencils, const int* order,
+                                   const int* ranks, std::size_t count, const Vec3* force, double invVolume) {
+    for (std::size_t i = 0; i < count; i++) {
+        const std::size_t n = (ranks != nullptr ? (std::size_t) ranks[i] : i);
+        const KernelCoupling::ParticleStencil& s = stencils[n];
+        const Vec3& F = force[order[n]];
+        for (int c = 0; c < 3; c++) {
+            const KernelCoupling::Axis &ax = KernelCoupling::xAxis(s, c), &ay = KernelCoupling::yAxis(s, c), &az = KernelCoupling::zAxis(s, c);
+            scatter444(f.comp[c] + az.index[0], f.rowStride[c], f.columnStride[c], ax.index, ax.weight, ay.index, ay.weight, az.weight, F[c] * invVolume);
+        }
+    }
 }
 
 template <int WXY>
@@ -97,7 +178,7 @@ void scatterAny(double* f, std::size_t rowStride, std::size_t columnStride, cons
 } // namespace
 
 KernelCoupling::KernelCoupling(const ChannelGrid& grid, const PeskinKernel& kernel, const Parallel& parallel)
-    : grid_(grid), kernel_(kernel), parallel_(parallel) {
+    : grid_(grid), kernel_(kernel), parallel_(parallel), unrolled_(kernel.width() == 4 && grid.nz - 1 >= 4) {
     // Slabs at least one kernel wide: a kernel centred in slab s reaches at most into s-1 and s+1, so slabs
     // two apart never share a face.
     slabWidth_ = kernel.width();
@@ -136,19 +217,33 @@ void KernelCoupling::locateAxis(double coordinate, int n, bool periodic, int len
     }
     for (int m = 0; m < axis.count; m++)
         axis.weight[m] /= sum;
+    // Where the column holds a whole kernel, widen a stencil cut by a wall back to the full width with zero
+    // weights on points inside the column, so that every particle takes the unrolled path (0 * value adds
+    // nothing, and the points written belong to the particle's own column).
+    if (axis.count < width && length >= width) {
+        const int first = axis.index[0], start = std::min(first, length - width);
+        double kept[W];
+        std::copy(axis.weight, axis.weight + axis.count, kept);
+        for (int m = 0; m < width; m++) {
+            const int k = start + m;
+            axis.index[m] = k;
+            axis.weight[m] = (k >= first && k < first + axis.count) ? kept[k - first] : 0.0;
+        }
+        axis.count = width;
+    }
 }
 
 void KernelCoupling::locate(const std::vector<Vec3>& positions) {
     const Stopwatch watch(seconds_);
     const ChannelGrid& g = grid_;
-    stencils_.resize(positions.size());
+    located_.resize(positions.size());
     parallel_.forRange(positions.size(), [&](std::size_t begin, std::size_t end, int) {
         for (std::size_t p = begin; p < end; p++) {
             double x = positions[p][0] / g.h, y = positions[p][1] / g.h;
             x -= g.nx * std::floor(x / g.nx);
             y -= g.ny * std::floor(y / g.ny);
             const double z = positions[p][2] / g.h;
-            ParticleStencil& s = stencils_[p];
+            ParticleStencil& s = located_[p];
             locateAxis(x, g.nx, true, g.nx, s.x[0]);
             locateAxis(x - 0.5, g.nx, true, g.nx, s.x[1]);
             locateAxis(y, g.ny, true, g.ny, s.y[0]);
@@ -159,20 +254,28 @@ void KernelCoupling::locate(const std::vector<Vec3>& positions) {
     });
     // Counting sort by the column (i, j) of each particle's x and y stencil.
     columnCounts_.assign(g.numColumns() + 1, 0);
-    for (const ParticleStencil& s : stencils_)
+    for (const ParticleStencil& s : located_)
         columnCounts_[s.x[0].index[1] * g.ny + s.y[0].index[1] + 1]++;
     for (std::size_t c = 1; c < columnCounts_.size(); c++)
         columnCounts_[c] += columnCounts_[c - 1];
-    order_.resize(stencils_.size());
-    for (std::size_t p = 0; p < stencils_.size(); p++)
-        order_[columnCounts_[stencils_[p].x[0].index[1] * g.ny + stencils_[p].y[0].index[1]]++] = (int) p;
+    order_.resize(located_.size());
+    for (std::size_t p = 0; p < located_.size(); p++)
+        order_[columnCounts_[located_[p].x[0].index[1] * g.ny + located_[p].y[0].index[1]]++] = (int) p;
+    // The stencils in that order too: the loops read them sequentially (they are several hundred bytes each, and
+    // a dense scene's do not fit in the L2 cache).
+    stencils_.resize(located_.size());
+    rank_.resize(located_.size());
+    for (std::size_t n = 0; n < order_.size(); n++) {
+        stencils_[n] = located_[order_[n]];
+        rank_[order_[n]] = (int) n;
+    }
     if (parallel_.numThreads() > 1 && numSlabs_ >= 2) {
         for (auto& list : slabParticles_)
             list.clear();
-        for (int p : order_) {
-            double x = positions[p][0] / g.h;
+        for (std::size_t n = 0; n < order_.size(); n++) {
+            double x = positions[order_[n]][0] / g.h;
             x -= g.nx * std::floor(x / g.nx);
-            slabParticles_[std::min(numSlabs_ - 1, (int) x / slabWidth_)].push_back(p);
+            slabParticles_[std::min(numSlabs_ - 1, (int) x / slabWidth_)].push_back((int) n);
         }
     }
 }
@@ -182,18 +285,23 @@ void KernelCoupling::interpolate(const FaceField& u, std::vector<Vec3>& out) con
     const ChannelGrid& g = grid_;
     const int width = kernel_.width();
     out.resize(stencils_.size());
+    if (unrolled_) {
+        const auto view = gridView(u, g);
+        parallel_.forRange(stencils_.size(), [&](std::size_t begin, std::size_t end, int) {
+            gatherRun444(view, stencils_.data(), order_.data(), begin, end, out.data());
+        });
+        return;
+    }
     parallel_.forRange(stencils_.size(), [&](std::size_t begin, std::size_t end, int) {
         for (std::size_t n = begin; n < end; n++) {
             const int p = order_[n];
-            const ParticleStencil& s = stencils_[p];
+            const ParticleStencil& s = stencils_[n];
             for (int c = 0; c < 3; c++) {
                 const Axis &ax = xAxis(s, c), &ay = yAxis(s, c), &az = zAxis(s, c);
                 const std::size_t len = g.columnLength(c), rowStride = g.ny * len;
                 const double* f = u[c].data() + az.index[0];
                 double sum;
-                if (width == 4 && az.count == 4)
-                    sum = gather444(f, rowStride, len, ax.index, ax.weight, ay.index, ay.weight, az.weight);
-                else if (width == 4)
+                if (width == 4)
                     sum = gatherAny<4>(f, rowStride, len, ax.index, ax.weight, ay.index, ay.weight, az.weight, az.count);
                 else if (width == 3)
                     sum = gatherAny<3>(f, rowStride, len, ax.index, ax.weight, ay.index, ay.weight, az.weight, az.count);
@@ -205,9 +313,9 @@ void KernelCoupling::interpolate(const FaceField& u, std::vector<Vec3>& out) con
     });
 }
 
-void KernelCoupling::spreadParticle(std::size_t p, const Vec3& force, FaceField& f) const {
+void KernelCoupling::spreadParticle(std::size_t n, const Vec3& force, FaceField& f) const {
     const ChannelGrid& g = grid_;
-    const ParticleStencil& s = stencils_[p];
+    const ParticleStencil& s = stencils_[n];
     const double invVolume = 1.0 / g.cellVolume();
     const int width = kernel_.width();
     for (int c = 0; c < 3; c++) {
@@ -215,9 +323,7 @@ void KernelCoupling::spreadParticle(std::size_t p, const Vec3& force, FaceField&
         const std::size_t len = g.columnLength(c), rowStride = g.ny * len;
         double* out = f[c].data() + az.index[0];
         const double F = force[c] * invVolume;
-        if (width == 4 && az.count == 4)
-            scatter444(out, rowStride, len, ax.index, ax.weight, ay.index, ay.weight, az.weight, F);
-        else if (width == 4)
+        if (width == 4)
             scatterAny<4>(out, rowStride, len, ax.index, ax.weight, ay.index, ay.weight, az.weight, az.count, F);
         else if (width == 3)
             scatterAny<3>(out, rowStride, len, ax.index, ax.weight, ay.index, ay.weight, az.weight, az.count, F);
@@ -228,20 +334,31 @@ void KernelCoupling::spreadParticle(std::size_t p, const Vec3& force, FaceField&
 
 void KernelCoupling::spread(const std::vector<Vec3>& force, FaceField& f) const {
     const Stopwatch watch(seconds_);
+    const double invVolume = 1.0 / grid_.cellVolume();
+    const auto view = gridView(f, grid_);
     if (parallel_.numThreads() == 1 || numSlabs_ < 2) {
-        for (int p : order_)
-            spreadParticle(p, force[p], f);
+        if (unrolled_) {
+            scatterRun444(view, stencils_.data(), order_.data(), nullptr, order_.size(), force.data(), invVolume);
+            return;
+        }
+        for (std::size_t n = 0; n < order_.size(); n++)
+            spreadParticle(n, force[order_[n]], f);
         return;
     }
     for (const std::vector<int>& slabs : colours_)
         parallel_.forEachItem(slabs.size(), [&](std::size_t item, int) {
-            for (int p : slabParticles_[slabs[item]])
-                spreadParticle(p, force[p], f);
+            const std::vector<int>& ranks = slabParticles_[slabs[item]];
+            if (unrolled_) {
+                scatterRun444(view, stencils_.data(), order_.data(), ranks.data(), ranks.size(), force.data(), invVolume);
+                return;
+            }
+            for (int n : ranks)
+                spreadParticle(n, force[order_[n]], f);
         });
 }
 
 double KernelCoupling::sumSquaredWeights(int p, int c) const {
-    const ParticleStencil& s = stencils_[p];
+    const ParticleStencil& s = stencils_[rank_[p]];
     double result = 1.0;
     for (const Axis* axis : {&xAxis(s, c), &yAxis(s, c), &zAxis(s, c)}) {
         double sq = 0.0;

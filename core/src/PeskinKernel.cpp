@@ -80,9 +80,24 @@ void PeskinKernel::weights(double x, int& first, double* w) const {
         sixPointWeights(x - base, w);
         return;
     }
-    first = (int) std::floor(x - 0.5 * width_) + 1;
-    for (int m = 0; m < width_; m++)
-        w[m] = phi(x - (first + m));
+    // The square roots of the inner and outer branches are the same at every point of a stencil, so one
+    // evaluation gives all the weights (the per-point phi would take one per point).
+    if (type_ == Type::FourPoint) {
+        const double base = std::floor(x), r = x - base;  // distances r+1, r, 1-r, 2-r
+        const double q = std::sqrt(1.0 + 4.0 * r - 4.0 * r * r);
+        first = (int) base - 1;
+        w[0] = (3.0 - 2.0 * r - q) / 8.0;
+        w[1] = (3.0 - 2.0 * r + q) / 8.0;
+        w[2] = (1.0 + 2.0 * r + q) / 8.0;
+        w[3] = (1.0 + 2.0 * r - q) / 8.0;
+        return;
+    }
+    first = (int) std::floor(x - 0.5);
+    const double t = x - (first + 1);  // in [-1/2, 1/2): distances 1+t, t, 1-t
+    const double q = std::sqrt(1.0 - 3.0 * t * t);
+    w[0] = (2.0 - 3.0 * t - q) / 6.0;
+    w[1] = (1.0 + q) / 3.0;
+    w[2] = (2.0 + 3.0 * t - q) / 6.0;
 }
 
 } // namespace SELM

@@ -1,4 +1,5 @@
 #include "selm/RandomStream.h"
+#include "selm/Vectorised.h"
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -109,10 +110,10 @@ double slowNormal(std::uint64_t bits, SideUniforms& side) {
 }
 
 // Philox over many consecutive blocks at once, in structure-of-arrays form so that the compiler runs the rounds
-// of several blocks side by side in vector registers (built for AVX2 as well as the baseline, picked at load
-// time; integer arithmetic, so the numbers are the same either way).
+// of several blocks side by side in vector registers (built for AVX-512 and AVX2 as well as the baseline, picked at
+// load time; integer arithmetic, so the numbers are the same either way).
 constexpr std::size_t PhiloxLanes = 256;
-__attribute__((target_clones("arch=x86-64-v3", "default"))) void philoxBlocks(std::uint32_t firstBlock, std::size_t numBlocks, std::uint32_t stream,
+SELM_VECTORISED_INTEGER void philoxBlocks(std::uint32_t firstBlock, std::size_t numBlocks, std::uint32_t stream,
                                                                                   std::uint32_t s0, std::uint32_t s1, std::uint32_t key0,
                                                                                   std::uint32_t key1, std::uint64_t* words) {
     std::uint32_t c0[PhiloxLanes], c1[PhiloxLanes], c2[PhiloxLanes], c3[PhiloxLanes];

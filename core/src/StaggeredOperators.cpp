@@ -1,30 +1,65 @@
 #include "selm/StaggeredOperators.h"
+#include "selm/Vectorised.h"
 
 namespace SELM {
 namespace StaggeredOperators {
 
-void divergence(const ChannelGrid& g, const FaceField& u, CellField& div, const Parallel& parallel) {
+namespace {
+
+// The divergence on the cells of one x row (all j and k). __restrict: the output cannot alias the faces, so the
+// z loops vectorise.
+SELM_VECTORISED void divergenceRow(const ChannelGrid& g, const FaceField& u, double* __restrict div, int i) {
     const int nx = g.nx, ny = g.ny, nz = g.nz;
     const double invh = 1.0 / g.h;
-    div.resize(g.numCells());
-    parallel.forRange(nx, [&](std::size_t begin, std::size_t end, int) {
-    for (int i = (int) begin; i < (int) end; i++) {
-        const int ip = (i + 1) % nx;
-        for (int j = 0; j < ny; j++) {
-            const int jp = (j + 1) % ny;
-            const double* u0 = &u[0][g.index(0, i, j, 0)];
-            const double* u1 = &u[0][g.index(0, ip, j, 0)];
-            const double* v0 = &u[1][g.index(1, i, j, 0)];
-            const double* v1 = &u[1][g.index(1, i, jp, 0)];
-            const double* w = &u[2][g.index(2, i, j, 0)];
-            double* d = &div[g.cell(i, j, 0)];
-            for (int k = 0; k < nz; k++) {
-                const double wTop = (k < nz - 1 ? w[k] : 0.0);
-                const double wBottom = (k > 0 ? w[k - 1] : 0.0);
-                d[k] = invh * (u1[k] - u0[k] + v1[k] - v0[k] + wTop - wBottom);
-            }
+    const int ip = (i + 1) % nx;
+    for (int j = 0; j < ny; j++) {
+        const int jp = (j + 1) % ny;
+        const double* __restrict u0 = &u[0][g.index(0, i, j, 0)];
+        const double* __restrict u1 = &u[0][g.index(0, ip, j, 0)];
+        const double* __restrict v0 = &u[1][g.index(1, i, j, 0)];
+        const double* __restrict v1 = &u[1][g.index(1, i, jp, 0)];
+        const double* __restrict w = &u[2][g.index(2, i, j, 0)];
+        double* __restrict d = div + g.cell(i, j, 0);
+        // The wall cells apart (no w face beyond the walls), so that the interior loop is branch-free.
+        if (nz == 1) {
+            d[0] = invh * (u1[0] - u0[0] + v1[0] - v0[0]);
+            continue;
         }
+        d[0] = invh * (u1[0] - u0[0] + v1[0] - v0[0] + w[0] - 0.0);
+        for (int k = 1; k < nz - 1; k++)
+            d[k] = invh * (u1[k] - u0[k] + v1[k] - v0[k] + w[k] - w[k - 1]);
+        d[nz - 1] = invh * (u1[nz - 1] - u0[nz - 1] + v1[nz - 1] - v0[nz - 1] + 0.0 - w[nz - 2]);
     }
+}
+
+// out += (scale/h) G p on the faces of one x row.
+SELM_VECTORISED void addGradientRow(const ChannelGrid& g, const double* __restrict p, double a, FaceField& out, int i) {
+    const int nx = g.nx, ny = g.ny, nz = g.nz;
+    const int im = (i + nx - 1) % nx;
+    for (int j = 0; j < ny; j++) {
+        const int jm = (j + ny - 1) % ny;
+        const double* __restrict pc = p + g.cell(i, j, 0);
+        const double* __restrict pxm = p + g.cell(im, j, 0);
+        const double* __restrict pym = p + g.cell(i, jm, 0);
+        double* __restrict gu = &out[0][g.index(0, i, j, 0)];
+        double* __restrict gv = &out[1][g.index(1, i, j, 0)];
+        double* __restrict gw = &out[2][g.index(2, i, j, 0)];
+        for (int k = 0; k < nz; k++)
+            gu[k] += a * (pc[k] - pxm[k]);
+        for (int k = 0; k < nz; k++)
+            gv[k] += a * (pc[k] - pym[k]);
+        for (int k = 0; k < nz - 1; k++)
+            gw[k] += a * (pc[k + 1] - pc[k]);
+    }
+}
+
+} // namespace
+
+void divergence(const ChannelGrid& g, const FaceField& u, CellField& div, const Parallel& parallel) {
+    div.resize(g.numCells());
+    parallel.forRange(g.nx, [&](std::size_t begin, std::size_t end, int) {
+        for (int i = (int) begin; i < (int) end; i++)
+            divergenceRow(g, u, div.data(), i);
     });
 }
 
@@ -37,27 +72,10 @@ void gradient(const ChannelGrid& g, const CellField& p, FaceField& grad, const P
 }
 
 void addGradient(const ChannelGrid& g, const CellField& p, double scale, FaceField& out, const Parallel& parallel) {
-    const int nx = g.nx, ny = g.ny, nz = g.nz;
     const double a = scale / g.h;
-    parallel.forRange(nx, [&](std::size_t begin, std::size_t end, int) {
-        for (int i = (int) begin; i < (int) end; i++) {
-            const int im = (i + nx - 1) % nx;
-            for (int j = 0; j < ny; j++) {
-                const int jm = (j + ny - 1) % ny;
-                const double* pc = &p[g.cell(i, j, 0)];
-                const double* pxm = &p[g.cell(im, j, 0)];
-                const double* pym = &p[g.cell(i, jm, 0)];
-                double* gu = &out[0][g.index(0, i, j, 0)];
-                double* gv = &out[1][g.index(1, i, j, 0)];
-                double* gw = &out[2][g.index(2, i, j, 0)];
-                for (int k = 0; k < nz; k++) {
-                    gu[k] += a * (pc[k] - pxm[k]);
-                    gv[k] += a * (pc[k] - pym[k]);
-                }
-                for (int k = 0; k < nz - 1; k++)
-                    gw[k] += a * (pc[k + 1] - pc[k]);
-            }
-        }
+    parallel.forRange(g.nx, [&](std::size_t begin, std::size_t end, int) {
+        for (int i = (int) begin; i < (int) end; i++)
+            addGradientRow(g, p.data(), a, out, i);
     });
 }
 

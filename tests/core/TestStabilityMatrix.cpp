@@ -101,8 +101,9 @@ void noisyCase(ChannelParameters p, int n, double mass, double margin, int steps
     // away from them.
     const double K = std::min(2.0 * mass / (p.timeStep * p.timeStep), kT / std::pow(0.05 * p.grid.h, 2));
     const double width = std::sqrt(kT / K);
-    if (n > 0)
+    if (n > 0) {
         ASSERT_LE(width, 0.15 * p.grid.h) << "this case cannot hold its beads: " << describe(p, mass);
+    }
     const std::vector<Vec3> anchors = trickyBeads(p.grid, n, margin, 6 * width);
     std::vector<Vec3> x = anchors, v(n), f(n);
     for (int s = 0; s < steps; s++) {

@@ -50,7 +50,7 @@ struct FaceField {
     std::size_t size() const { return comp[0].size() + comp[1].size() + comp[2].size(); }
 };
 
-/** this += a * x, component by component. */
+/** this += a * x, component by component (self and x are different fields). */
 void addScaled(FaceField& self, double a, const FaceField& x);
 /** Sum over every face of a_f b_f (no volume factor). */
 double dot(const FaceField& a, const FaceField& b);

@@ -44,32 +44,38 @@ public:
     /** Wall-clock seconds spent in locate, interpolate and spread so far (for the step profile). */
     double seconds() const { return seconds_; }
 
-private:
     static constexpr int W = PeskinKernel::MaxWidth;
-    // 1D weights and indices along one direction, at one of the two staggered offsets.
+    /** 1D weights and indices along one direction, at one of the two staggered offsets. */
     struct Axis {
         int index[W];
         double weight[W];
-        int count;  // W for x and y; along z the points inside the channel, a contiguous range from index[0]
+        int count;  // W for x and y; along z the points from index[0] on (W unless the column is shorter than the kernel)
     };
+    /** Every weight one particle needs. */
     struct ParticleStencil {
         Axis x[2], y[2], z[2];  // [0]: points at integer positions, [1]: at half-integer ones (in units of h)
     };
-    void locateAxis(double coordinate, int n, bool periodic, int length, Axis& axis) const;
     // The axes component c uses: u at (i, j+1/2, k+1/2), v at (i+1/2, j, k+1/2), w at (i+1/2, j+1/2, k+1).
-    const Axis& xAxis(const ParticleStencil& s, int c) const { return s.x[c == 0 ? 0 : 1]; }
-    const Axis& yAxis(const ParticleStencil& s, int c) const { return s.y[c == 1 ? 0 : 1]; }
-    const Axis& zAxis(const ParticleStencil& s, int c) const { return s.z[c == 2 ? 0 : 1]; }
-    void spreadParticle(std::size_t p, const OpenMM::Vec3& force, FaceField& f) const;
+    static const Axis& xAxis(const ParticleStencil& s, int c) { return s.x[c == 0 ? 0 : 1]; }
+    static const Axis& yAxis(const ParticleStencil& s, int c) { return s.y[c == 1 ? 0 : 1]; }
+    static const Axis& zAxis(const ParticleStencil& s, int c) { return s.z[c == 2 ? 0 : 1]; }
+
+private:
+    void locateAxis(double coordinate, int n, bool periodic, int length, Axis& axis) const;
+    // n: the particle's rank in the column order.
+    void spreadParticle(std::size_t n, const OpenMM::Vec3& force, FaceField& f) const;
 
     ChannelGrid grid_;
     PeskinKernel kernel_;
     const Parallel& parallel_;
-    std::vector<ParticleStencil> stencils_;
+    std::vector<ParticleStencil> located_;   // by particle index, as locate computes them
+    std::vector<ParticleStencil> stencils_;  // in column order: stencils_[n] belongs to particle order_[n]
     std::vector<int> order_;  // particles sorted by the grid column they sit in: neighbours in memory share cache lines
+    std::vector<int> rank_;   // the inverse of order_
     std::vector<int> columnCounts_;
+    bool unrolled_;  // the 4-point kernel, and every column holds a whole one: the vectorised runs apply
     int slabWidth_, numSlabs_;
-    std::vector<std::vector<int>> slabParticles_;  // particle indices by x slab, for the coloured spreading
+    std::vector<std::vector<int>> slabParticles_;  // column-order ranks by x slab, for the coloured spreading
     std::vector<std::vector<int>> colours_;        // the slabs of each colour: no two share a face
     mutable double seconds_ = 0.0;
 };

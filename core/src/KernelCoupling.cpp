@@ -237,6 +237,7 @@ void KernelCoupling::locate(const std::vector<Vec3>& positions) {
     const Stopwatch watch(seconds_);
     const ChannelGrid& g = grid_;
     located_.resize(positions.size());
+    squaredWeightSums_.resize(positions.size());
     parallel_.forRange(positions.size(), [&](std::size_t begin, std::size_t end, int) {
         for (std::size_t p = begin; p < end; p++) {
             double x = positions[p][0] / g.h, y = positions[p][1] / g.h;
@@ -250,6 +251,16 @@ void KernelCoupling::locate(const std::vector<Vec3>& positions) {
             locateAxis(y - 0.5, g.ny, true, g.ny, s.y[1]);
             locateAxis(z - 1.0, 0, false, g.nz - 1, s.z[0]);  // w: interior z-faces at (k+1) h
             locateAxis(z - 0.5, 0, false, g.nz, s.z[1]);      // u, v: levels at (k+1/2) h
+            for (int c = 0; c < 3; c++) {
+                double product = 1.0;
+                for (const Axis* axis : {&xAxis(s, c), &yAxis(s, c), &zAxis(s, c)}) {
+                    double sq = 0.0;
+                    for (int m = 0; m < axis->count; m++)
+                        sq += axis->weight[m] * axis->weight[m];
+                    product *= sq;
+                }
+                squaredWeightSums_[p][c] = product;
+            }
         }
     });
     // Counting sort by the column (i, j) of each particle's x and y stencil.
@@ -357,16 +368,6 @@ void KernelCoupling::spread(const std::vector<Vec3>& force, FaceField& f) const 
         });
 }
 
-double KernelCoupling::sumSquaredWeights(int p, int c) const {
-    const ParticleStencil& s = stencils_[rank_[p]];
-    double result = 1.0;
-    for (const Axis* axis : {&xAxis(s, c), &yAxis(s, c), &zAxis(s, c)}) {
-        double sq = 0.0;
-        for (int m = 0; m < axis->count; m++)
-            sq += axis->weight[m] * axis->weight[m];
-        result *= sq;
-    }
-    return result;
-}
+double KernelCoupling::sumSquaredWeights(int p, int c) const { return squaredWeightSums_[p][c]; }
 
 } // namespace SELM

@@ -108,3 +108,63 @@ TEST(KernelCoupling, WallRenormalisationKeepsUnitWeightAndInterpolatesConstantsE
     }
     }
 }
+
+// Gamma and Lambda against their definition, face by face (periodic images in x and y, the z weights of each
+// component renormalised over its points inside the channel), for beads in the bulk and at every distance from
+// both walls. The coupling pads stencils cut by a wall to the full width and takes a vectorised path for the
+// 4-point kernel; this checks both against the plain sum.
+TEST(KernelCoupling, InterpolationAndSpreadingMatchTheirDefinitionAtEveryWallDistance) {
+    for (PeskinKernel::Type type : {PeskinKernel::Type::ThreePoint, PeskinKernel::Type::FourPoint, PeskinKernel::Type::SixPoint}) {
+        const PeskinKernel kernel(type);
+        const ChannelGrid g(9, 7, 10, 0.8);
+        const double Lx = g.nx * g.h, Ly = g.ny * g.h, Lz = g.nz * g.h;
+        std::mt19937 rng(5);
+        std::uniform_real_distribution<double> uniform(0, 1);
+        std::normal_distribution<double> normal;
+        std::vector<Vec3> X;
+        for (double z : {0.02, 0.4, 0.9, 1.3, 1.7, 2.2, 2.9, 3.6, 5.0})
+            for (double zz : {z * g.h, Lz - z * g.h})
+                X.push_back(Vec3(Lx * (2 * uniform(rng) - 0.5), Ly * uniform(rng), zz));
+        KernelCoupling coupling(g, kernel);
+        coupling.locate(X);
+        FaceField u(g);
+        for (int c = 0; c < 3; c++)
+            for (double& x : u[c])
+                x = normal(rng);
+        std::vector<Vec3> F(X.size());
+        for (Vec3& f : F)
+            f = Vec3(normal(rng), normal(rng), normal(rng));
+        std::vector<Vec3> Gu;
+        coupling.interpolate(u, Gu);
+        FaceField spread(g);
+        coupling.spread(F, spread);
+        FaceField expectedSpread(g);
+        auto periodicPhi = [&](double d, double period) {
+            d -= period * std::round(d / period);
+            return kernel.phi(d / g.h);
+        };
+        for (std::size_t p = 0; p < X.size(); p++)
+            for (int c = 0; c < 3; c++) {
+                // Face positions of component c: u at (i, j+1/2, k+1/2) h, v at (i+1/2, j, k+1/2) h, w at (i+1/2, j+1/2, k+1) h.
+                const double ox = (c == 0 ? 0.0 : 0.5), oy = (c == 1 ? 0.0 : 0.5), oz = (c == 2 ? 1.0 : 0.5);
+                const int len = g.columnLength(c);
+                double zNorm = 0.0;
+                for (int k = 0; k < len; k++)
+                    zNorm += kernel.phi(X[p][2] / g.h - (k + oz));
+                double expected = 0.0;
+                for (int i = 0; i < g.nx; i++)
+                    for (int j = 0; j < g.ny; j++)
+                        for (int k = 0; k < len; k++) {
+                            const double w = periodicPhi(X[p][0] - (i + ox) * g.h, Lx) * periodicPhi(X[p][1] - (j + oy) * g.h, Ly) *
+                                             kernel.phi(X[p][2] / g.h - (k + oz)) / zNorm;
+                            const std::size_t f = g.index(c, i, j, k);
+                            expected += w * u[c][f];
+                            expectedSpread[c][f] += w * F[p][c] / g.cellVolume();
+                        }
+                EXPECT_NEAR(Gu[p][c], expected, 1e-13) << kernel.name() << " particle " << p << " component " << c;
+            }
+        for (int c = 0; c < 3; c++)
+            for (std::size_t f = 0; f < spread[c].size(); f++)
+                ASSERT_NEAR(spread[c][f], expectedSpread[c][f], 1e-12) << kernel.name() << " component " << c << " face " << f;
+    }
+}

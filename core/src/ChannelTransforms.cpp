@@ -48,7 +48,8 @@ ChannelTransforms::ChannelTransforms(const ChannelGrid& grid, Planning planning,
         fftw_iodim transform{len, 2, 2};
         fftw_iodim loops[2] = {{(int) grid.numModes(), 2 * len, 2 * len}, {2, 1, 1}};
         const fftw_r2r_kind kind = (s == 0 ? rodft01 : rodft00);
-        (s == 0 ? dst3Modes_ : dst1Modes_) = fftw_plan_guru_r2r(1, &transform, 2, loops, data, data, &kind, flags);
+        // No buffering: a buffered plan for these strided transforms allocates its buffer at every execution.
+        (s == 0 ? dst3Modes_ : dst1Modes_) = fftw_plan_guru_r2r(1, &transform, 2, loops, data, data, &kind, flags | FFTW_NO_BUFFERING);
     }
     for (void* p : {r2c_[0], r2c_[1], c2r_[0], c2r_[1], dct2_, dct3_, dst3_, dst1_, dst3Modes_, dst1Modes_})
         if (p == nullptr)

@@ -14,12 +14,21 @@ SELM_VECTORISED void addScaled(FaceField& self, double a, const FaceField& x) {
     }
 }
 
-double dot(const FaceField& a, const FaceField& b) {
-    double sum = 0.0;
-    for (int c = 0; c < 3; c++)
-        for (std::size_t i = 0; i < a[c].size(); i++)
-            sum += a[c][i] * b[c][i];
-    return sum;
+SELM_VECTORISED double dot(const FaceField& a, const FaceField& b) {
+    // Four partial sums, so that the additions do not wait on each other and the loop vectorises (the
+    // summation order is fixed, so the result does not vary from run to run).
+    double partial[4] = {0.0, 0.0, 0.0, 0.0};
+    for (int c = 0; c < 3; c++) {
+        const double* x = a[c].data();
+        const double* y = b[c].data();
+        const std::size_t n = a[c].size(), whole = n - n % 4;
+        for (std::size_t i = 0; i < whole; i += 4)
+            for (int k = 0; k < 4; k++)
+                partial[k] += x[i + k] * y[i + k];
+        for (std::size_t i = whole; i < n; i++)
+            partial[i % 4] += x[i] * y[i];
+    }
+    return (partial[0] + partial[1]) + (partial[2] + partial[3]);
 }
 
 double maxAbs(const FaceField& a) {

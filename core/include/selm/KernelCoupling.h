@@ -20,7 +20,10 @@ namespace SELM {
  *
  * locate() computes the weights once per configuration: six 1D weight sets per particle (the x, y and z
  * points of the three components sit at two offsets per direction), shared by the components, and sorts the
- * particles by grid column (a counting sort), so that interpolation and spreading walk the grid in order. With a
+ * particles by grid column (a counting sort), keeping the stencils in that order, so that interpolation and
+ * spreading walk the grid and the stencils in order. A z stencil cut by a wall is padded back to the kernel's
+ * width with zero weights on points of the same column (where the column is long enough), so every particle of
+ * the 4-point kernel takes the vectorised path (SELM_VECTORISED). With a
  * Parallel of several threads, interpolation runs over particles and spreading over slabs of the grid
  * along x that no two kernels of the same colour share (particles binned by slab), so results do not
  * depend on the number of threads.

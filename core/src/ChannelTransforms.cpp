@@ -40,16 +40,15 @@ ChannelTransforms::ChannelTransforms(const ChannelGrid& grid, Planning planning,
     dct3_ = fftw_plan_many_r2r(1, &nz, howmanyColumns, cols.data(), nullptr, 1, nz, cols.data(), nullptr, 1, nz, &redft01, flags);
     dst3_ = fftw_plan_many_r2r(1, &nz, howmanyColumns, cols.data(), nullptr, 1, nz, cols.data(), nullptr, 1, nz, &rodft01, flags);
     dst1_ = fftw_plan_many_r2r(1, &nw, howmanyColumns, cols.data(), nullptr, 1, nw, cols.data(), nullptr, 1, nw, &rodft00, flags);
-    // Spectra: for every mode and for its real and imaginary parts, a transform along the z levels (stride 2).
+    // Spectra split into real columns (the real and the imaginary parts of each mode's levels, one after the other),
+    // so that the z transforms run on contiguous columns: FFTW's strided r2r algorithms allocate a buffer at every
+    // execution, which a step must not do.
     for (int s = 0; s < 2; s++) {
         const int len = (s == 0 ? nz : nw);
-        SpectralArray spec(grid.numModes() * len);
-        double* data = reinterpret_cast<double*>(spec.data());
-        fftw_iodim transform{len, 2, 2};
-        fftw_iodim loops[2] = {{(int) grid.numModes(), 2 * len, 2 * len}, {2, 1, 1}};
+        GridArray split(2 * grid.numModes() * len);
         const fftw_r2r_kind kind = (s == 0 ? rodft01 : rodft00);
-        // No buffering: a buffered plan for these strided transforms allocates its buffer at every execution.
-        (s == 0 ? dst3Modes_ : dst1Modes_) = fftw_plan_guru_r2r(1, &transform, 2, loops, data, data, &kind, flags | FFTW_NO_BUFFERING);
+        (s == 0 ? dst3Modes_ : dst1Modes_) =
+            fftw_plan_many_r2r(1, &len, 2 * (int) grid.numModes(), split.data(), nullptr, 1, len, split.data(), nullptr, 1, len, &kind, flags);
     }
     for (void* p : {r2c_[0], r2c_[1], c2r_[0], c2r_[1], dct2_, dct3_, dst3_, dst1_, dst3Modes_, dst1Modes_})
         if (p == nullptr)
@@ -92,15 +91,14 @@ void ChannelTransforms::sineSynthesisZ(int component, double* data) const {
     fftw_execute_r2r(asPlan(component == 2 ? dst1_ : dst3_), data, data);
 }
 
-void ChannelTransforms::sineSynthesisZModes(int component, Complex* spectrum) const {
+void ChannelTransforms::sineSynthesisZModes(int component, double* splitModes) const {
     counts_[component == 2 ? SineIModes : SineIIIModes]++;
-    double* data = reinterpret_cast<double*>(spectrum);
-    fftw_execute_r2r(asPlan(component == 2 ? dst1Modes_ : dst3Modes_), data, data);
+    fftw_execute_r2r(asPlan(component == 2 ? dst1Modes_ : dst3Modes_), splitModes, splitModes);
 }
 
 std::array<double, ChannelTransforms::NumKinds> ChannelTransforms::timePerExecution(int repeats) const {
     const ChannelGrid& g = grid_;
-    GridArray real(g.numCells());
+    GridArray real(g.numCells()), split(2 * g.numModes() * g.nz);
     SpectralArray spectrum(g.numModes() * g.nz);
     std::array<double, NumKinds> seconds{};
     const Counts saved = counts_;
@@ -109,6 +107,7 @@ std::array<double, ChannelTransforms::NumKinds> ChannelTransforms::timePerExecut
         for (int r = 0; r < repeats; r++) {
             std::fill(real.begin(), real.end(), 0.0);
             std::fill(spectrum.begin(), spectrum.end(), Complex());
+            std::fill(split.begin(), split.end(), 0.0);
             const auto start = std::chrono::steady_clock::now();
             switch (kind) {
             case ForwardXY: forwardXY(g.nz, real.data(), spectrum.data()); break;
@@ -119,8 +118,8 @@ std::array<double, ChannelTransforms::NumKinds> ChannelTransforms::timePerExecut
             case CosineInverse: cosineInverseZ(real.data()); break;
             case SineIII: sineSynthesisZ(0, real.data()); break;
             case SineI: sineSynthesisZ(2, real.data()); break;
-            case SineIIIModes: sineSynthesisZModes(0, spectrum.data()); break;
-            case SineIModes: sineSynthesisZModes(2, spectrum.data()); break;
+            case SineIIIModes: sineSynthesisZModes(0, split.data()); break;
+            case SineIModes: sineSynthesisZModes(2, split.data()); break;
             }
             best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
         }

@@ -26,6 +26,8 @@ SpectralThermalForcing::SpectralThermalForcing(const ChannelTransforms& transfor
     }
     spectrum_[0] = transforms.makeSpectrum(g.nz);
     spectrum_[1] = transforms.makeSpectrum(g.nz - 1);
+    splitModes_[0].resize(2 * g.numModes() * g.nz);
+    splitModes_[1].resize(2 * g.numModes() * (g.nz - 1));
 }
 
 void SpectralThermalForcing::fillCoefficients(int c, const double*& normals, double scale) {
@@ -77,11 +79,19 @@ void SpectralThermalForcing::addModes(const double* normals, double scale, Spect
     const double xyScale = (double) g.nx * g.ny;
     for (int c = 0; c < 3; c++) {
         fillCoefficients(c, normals, scale * xyScale);
-        SpectralArray& spec = spectrum_[c == 2 ? 1 : 0];
-        transforms_.sineSynthesisZModes(c, spec.data());
+        const Complex* spec = spectrum_[c == 2 ? 1 : 0].data();
+        double* split = splitModes_[c == 2 ? 1 : 0].data();
+        const std::size_t len = g.columnLength(c), numModes = g.numModes();
+        for (std::size_t m = 0; m < numModes; m++)
+            for (std::size_t l = 0; l < len; l++) {
+                split[2 * m * len + l] = spec[m * len + l].real();
+                split[(2 * m + 1) * len + l] = spec[m * len + l].imag();
+            }
+        transforms_.sineSynthesisZModes(c, split);
         Complex* target = spectra[c].data();
-        for (std::size_t i = 0; i < spec.size(); i++)
-            target[i] += spec[i];
+        for (std::size_t m = 0; m < numModes; m++)
+            for (std::size_t l = 0; l < len; l++)
+                target[m * len + l] += Complex(split[2 * m * len + l], split[(2 * m + 1) * len + l]);
     }
 }
 

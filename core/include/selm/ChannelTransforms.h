@@ -45,8 +45,12 @@ public:
     void cosineInverseZ(double* cells) const;
     /** Component 0, 1: DST-III of length Nz; component 2: DST-I of length Nz-1. In place. */
     void sineSynthesisZ(int component, double* data) const;
-    /** The same synthesis along z applied to the real and imaginary parts of a stack of xy spectra. In place. */
-    void sineSynthesisZModes(int component, Complex* spectrum) const;
+    /**
+     * The same synthesis along z of the modes of a stack of xy spectra, split into real columns: column 2m holds
+     * the real parts of mode m's levels, column 2m+1 the imaginary parts (2 numModes() columns of the
+     * component's length, from SimdAllocator). In place.
+     */
+    void sineSynthesisZModes(int component, double* splitModes) const;
 
     /** The transforms, for counting and timing them (the lower bound of a step is their summed time). */
     enum Kind { ForwardXY, ForwardXYw, InverseXY, InverseXYw, CosineForward, CosineInverse, SineIII, SineI, SineIIIModes, SineIModes, NumKinds };

@@ -27,6 +27,7 @@ private:
     const ChannelTransforms& transforms_;
     std::array<GridArray, 3> amplitude_;  // sqrt(symbol) and transform normalisations, per (mode, level)
     SpectralArray spectrum_[2];           // column lengths Nz and Nz-1
+    GridArray splitModes_[2];             // the same, split into real and imaginary columns for the z synthesis
 };
 
 } // namespace SELM

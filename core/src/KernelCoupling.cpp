@@ -78,15 +78,16 @@ __attribute__((always_inline)) inline void scatter(double* f, std::size_t rowStr
 
 // The common case (the 4-point kernel on columns of at least four points): a column's four z points are one vector
 // of four doubles (GCC vector extensions, unaligned access through memcpy).
-// The helpers are inlined into the clones, so the ABI note GCC gives for vector returns does not apply.
+// The helpers are always inlined into the clones (also without optimisation), so the ABI note GCC gives for vector
+// returns does not apply.
 #pragma GCC diagnostic ignored "-Wpsabi"
 typedef double ZRun __attribute__((vector_size(4 * sizeof(double))));
-inline ZRun loadRun(const double* p) {
+__attribute__((always_inline)) inline ZRun loadRun(const double* p) {
     ZRun v;
     std::memcpy(&v, p, sizeof v);
     return v;
 }
-inline void storeRun(double* p, ZRun v) { std::memcpy(p, &v, sizeof v); }
+__attribute__((always_inline)) inline void storeRun(double* p, ZRun v) { std::memcpy(p, &v, sizeof v); }
 
 __attribute__((always_inline)) inline double gather444(const double* f, std::size_t rowStride, std::size_t columnStride, const int* ix,
                                                       const double* wx, const int* iy, const double* wy, const double* wz) {
@@ -275,14 +276,13 @@ void KernelCoupling::locate(const std::vector<Vec3>& positions) {
     // The stencils in that order too: the loops read them sequentially (they are several hundred bytes each, and
     // a dense scene's do not fit in the L2 cache).
     stencils_.resize(located_.size());
-    rank_.resize(located_.size());
-    for (std::size_t n = 0; n < order_.size(); n++) {
+    for (std::size_t n = 0; n < order_.size(); n++)
         stencils_[n] = located_[order_[n]];
-        rank_[order_[n]] = (int) n;
-    }
     if (parallel_.numThreads() > 1 && numSlabs_ >= 2) {
-        for (auto& list : slabParticles_)
+        for (auto& list : slabParticles_) {
             list.clear();
+            list.reserve(positions.size());  // once: a slab never needs more, so later steps do not allocate
+        }
         for (std::size_t n = 0; n < order_.size(); n++) {
             double x = positions[order_[n]][0] / g.h;
             x -= g.nx * std::floor(x / g.nx);

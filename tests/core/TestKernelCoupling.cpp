@@ -114,6 +114,8 @@ TEST(KernelCoupling, WallRenormalisationKeepsUnitWeightAndInterpolatesConstantsE
 // both walls. The coupling pads stencils cut by a wall to the full width and takes a vectorised path for the
 // 4-point kernel; this checks both against the plain sum.
 TEST(KernelCoupling, InterpolationAndSpreadingMatchTheirDefinitionAtEveryWallDistance) {
+    const Parallel twoThreads(2);  // the coloured, slab-by-slab spreading as well as the serial one
+    for (const Parallel* parallel : {&Parallel::serial(), &twoThreads})
     for (PeskinKernel::Type type : {PeskinKernel::Type::ThreePoint, PeskinKernel::Type::FourPoint, PeskinKernel::Type::SixPoint}) {
         const PeskinKernel kernel(type);
         const ChannelGrid g(9, 7, 10, 0.8);
@@ -125,7 +127,7 @@ TEST(KernelCoupling, InterpolationAndSpreadingMatchTheirDefinitionAtEveryWallDis
         for (double z : {0.02, 0.4, 0.9, 1.3, 1.7, 2.2, 2.9, 3.6, 5.0})
             for (double zz : {z * g.h, Lz - z * g.h})
                 X.push_back(Vec3(Lx * (2 * uniform(rng) - 0.5), Ly * uniform(rng), zz));
-        KernelCoupling coupling(g, kernel);
+        KernelCoupling coupling(g, kernel, *parallel);
         coupling.locate(X);
         FaceField u(g);
         for (int c = 0; c < 3; c++)

@@ -112,6 +112,9 @@ long allocationsPerSteps(const Case& c, int steps) {
 
 } // namespace
 
+std::vector<double>* volatile escape = nullptr;
+FaceField* volatile escapeField = nullptr;
+
 TEST(NoAllocationInStep, TheInterposedHeapSeesAllocations) {
     // The counter works: a new vector allocates twice (the object and its storage), a FaceField's aligned arrays
     // once per component, and a DCT-II plan of FFTW allocates its scratch inside the execution.
@@ -122,6 +125,8 @@ TEST(NoAllocationInStep, TheInterposedHeapSeesAllocations) {
     counting = true;
     std::vector<double>* probe = new std::vector<double>(100);
     FaceField* field = new FaceField(ChannelGrid(4, 4, 4, 1.0));
+    escape = probe;  // the allocations may not be elided
+    escapeField = field;
     fftw_execute(dct);
     counting = false;
     EXPECT_EQ(allocations.load(), 2 + 1 + 3);

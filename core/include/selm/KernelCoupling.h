@@ -74,7 +74,6 @@ private:
     std::vector<ParticleStencil> located_;   // by particle index, as locate computes them
     std::vector<ParticleStencil> stencils_;  // in column order: stencils_[n] belongs to particle order_[n]
     std::vector<int> order_;  // particles sorted by the grid column they sit in: neighbours in memory share cache lines
-    std::vector<int> rank_;   // the inverse of order_
     std::vector<OpenMM::Vec3> squaredWeightSums_;  // sumSquaredWeights by particle and component
     std::vector<int> columnCounts_;
     bool unrolled_;  // the 4-point kernel, and every column holds a whole one: the vectorised runs apply

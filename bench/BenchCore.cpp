@@ -2,6 +2,7 @@
 // the coupling: random numbers, thermal forcing, Crank-Nicolson Stokes step, projection, interpolation and
 // spreading (of independent beads and of trimers), the drag exchange, and whole steps. Threads: the benchmark argument; FFTW plans: measured.
 //   build/bench/BenchCore --benchmark_min_time=0.5
+#include "RandomTrimers.h"
 #include "selm/ChannelDynamics.h"
 #include "selm/SpectralThermalForcing.h"
 #include <benchmark/benchmark.h>
@@ -26,23 +27,6 @@ std::vector<Vec3> randomBeads(int n) {
     std::vector<Vec3> x(n);
     for (Vec3& r : x)
         r = Vec3(60 * uniform(rng), 30 * uniform(rng), 1 + 18 * uniform(rng));
-    return x;
-}
-
-// Trimers as in Sec. 5.5: three beads 1 nm apart on a line of random direction (overlap ignored), so that
-// neighbours in column order write the same grid columns, as they do in the dense scene.
-std::vector<Vec3> randomTrimers(int numTrimers) {
-    std::mt19937 rng(2);
-    std::uniform_real_distribution<double> uniform(0, 1);
-    std::normal_distribution<double> normal;
-    std::vector<Vec3> x;
-    for (int t = 0; t < numTrimers; t++) {
-        const Vec3 centre(60 * uniform(rng), 30 * uniform(rng), 2 + 16 * uniform(rng));
-        Vec3 d(normal(rng), normal(rng), normal(rng));
-        d *= 1.0 / std::sqrt(d.dot(d));
-        for (int b = -1; b <= 1; b++)
-            x.push_back(centre + d * b);
-    }
     return x;
 }
 

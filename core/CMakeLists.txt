@@ -9,6 +9,7 @@ add_library(SELMCore OBJECT
     src/FluidScheme.cpp
     src/GridFields.cpp
     src/KernelCoupling.cpp
+    src/Lanczos.cpp
     src/ModeStokesSolver.cpp
     src/Parallel.cpp
     src/PeskinKernel.cpp

@@ -8,12 +8,6 @@ namespace SELM {
 using OpenMM::Vec3;
 
 namespace {
-double dotv(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
-    double s = 0.0;
-    for (std::size_t i = 0; i < a.size(); i++)
-        s += a[i].dot(b[i]);
-    return s;
-}
 Vec3 normal3(const double* xi, std::size_t p) { return Vec3(xi[3 * p], xi[3 * p + 1], xi[3 * p + 2]); }
 
 // The Euler-Maruyama impulse -x r + sqrt(2 kT x) xi of the drag and the particle noise (the explicit exchange's
@@ -69,7 +63,7 @@ int ImpulseSolver::solve(const std::vector<double>& inverseMass, double c, const
     const std::size_t n = b.size();
     dp.assign(n, Vec3());
     fluidShare.setZero();
-    const double rhsNorm = std::sqrt(dotv(b, b));
+    const double rhsNorm = std::sqrt(dot(b, b));
     if (rhsNorm == 0.0)
         return 0;
     diagonal_.resize(n);
@@ -82,19 +76,19 @@ int ImpulseSolver::solve(const std::vector<double>& inverseMass, double c, const
         for (int k = 0; k < 3; k++)
             precond_[p][k] = residual_[p][k] / diagonal_[p][k];
     direction_ = precond_;
-    double rz = dotv(residual_, precond_);
+    double rz = dot(residual_, precond_);
     const int maxIterations = 10000;
     for (int iteration = 1;; iteration++) {
         response_.apply(inverseMass, direction_, product_, directionShare_);
         for (std::size_t p = 0; p < n; p++)
             product_[p] = direction_[p] + product_[p] * c;
-        const double alpha = rz / dotv(direction_, product_);
+        const double alpha = rz / dot(direction_, product_);
         for (std::size_t p = 0; p < n; p++) {
             dp[p] += direction_[p] * alpha;
             residual_[p] -= product_[p] * alpha;
         }
         addScaled(fluidShare, alpha, directionShare_);
-        const double residualNorm = std::sqrt(dotv(residual_, residual_));
+        const double residualNorm = std::sqrt(dot(residual_, residual_));
         if (!std::isfinite(residualNorm))
             throw OpenMM::OpenMMException("SELMChannelIntegrator: the drag exchange produced a non-finite residual; the state is not finite");
         if (residualNorm <= tolerance_ * rhsNorm)
@@ -108,7 +102,7 @@ int ImpulseSolver::solve(const std::vector<double>& inverseMass, double c, const
         for (std::size_t p = 0; p < n; p++)
             for (int k = 0; k < 3; k++)
                 precond_[p][k] = residual_[p][k] / diagonal_[p][k];
-        const double rzNew = dotv(residual_, precond_);
+        const double rzNew = dot(residual_, precond_);
         const double beta = rzNew / rz;
         rz = rzNew;
         for (std::size_t p = 0; p < n; p++)

@@ -31,6 +31,13 @@ SELM_VECTORISED double dot(const FaceField& a, const FaceField& b) {
     return (partial[0] + partial[1]) + (partial[2] + partial[3]);
 }
 
+double dot(const std::vector<OpenMM::Vec3>& a, const std::vector<OpenMM::Vec3>& b) {
+    double s = 0.0;
+    for (std::size_t i = 0; i < a.size(); i++)
+        s += a[i].dot(b[i]);
+    return s;
+}
+
 double maxAbs(const FaceField& a) {
     double m = 0.0;
     for (int c = 0; c < 3; c++)

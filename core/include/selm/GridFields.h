@@ -2,6 +2,7 @@
 #define SELM_GRID_FIELDS_H_
 
 #include "selm/ChannelGrid.h"
+#include <openmm/Vec3.h>
 #include <algorithm>
 #include <array>
 #include <cstddef>
@@ -54,6 +55,8 @@ struct FaceField {
 void addScaled(FaceField& self, double a, const FaceField& x);
 /** Sum over every face of a_f b_f (no volume factor). */
 double dot(const FaceField& a, const FaceField& b);
+/** Sum over particles of a_p . b_p (particle vectors: impulses, slips, Krylov vectors). */
+double dot(const std::vector<OpenMM::Vec3>& a, const std::vector<OpenMM::Vec3>& b);
 /** Largest |value| over all faces; NaN if any value is NaN. */
 double maxAbs(const FaceField& a);
 /** Copies a flat vector (u, then v, then w) into a face field and back; used by tests and checkpoints. */

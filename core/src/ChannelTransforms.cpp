@@ -35,9 +35,7 @@ ChannelTransforms::ChannelTransforms(const ChannelGrid& grid, Planning planning,
     }
     GridArray cols(grid.numCells());
     const int nz = grid.nz, nw = grid.nz - 1;
-    const fftw_r2r_kind redft10 = FFTW_REDFT10, redft01 = FFTW_REDFT01, rodft01 = FFTW_RODFT01, rodft00 = FFTW_RODFT00;
-    dct2_ = fftw_plan_many_r2r(1, &nz, howmanyColumns, cols.data(), nullptr, 1, nz, cols.data(), nullptr, 1, nz, &redft10, flags);
-    dct3_ = fftw_plan_many_r2r(1, &nz, howmanyColumns, cols.data(), nullptr, 1, nz, cols.data(), nullptr, 1, nz, &redft01, flags);
+    const fftw_r2r_kind rodft01 = FFTW_RODFT01, rodft00 = FFTW_RODFT00;
     dst3_ = fftw_plan_many_r2r(1, &nz, howmanyColumns, cols.data(), nullptr, 1, nz, cols.data(), nullptr, 1, nz, &rodft01, flags);
     dst1_ = fftw_plan_many_r2r(1, &nw, howmanyColumns, cols.data(), nullptr, 1, nw, cols.data(), nullptr, 1, nw, &rodft00, flags);
     // Spectra split into real columns (the real and the imaginary parts of each mode's levels, one after the other),
@@ -50,14 +48,14 @@ ChannelTransforms::ChannelTransforms(const ChannelGrid& grid, Planning planning,
         (s == 0 ? dst3Modes_ : dst1Modes_) =
             fftw_plan_many_r2r(1, &len, 2 * (int) grid.numModes(), split.data(), nullptr, 1, len, split.data(), nullptr, 1, len, &kind, flags);
     }
-    for (void* p : {r2c_[0], r2c_[1], c2r_[0], c2r_[1], dct2_, dct3_, dst3_, dst1_, dst3Modes_, dst1Modes_})
+    for (void* p : {r2c_[0], r2c_[1], c2r_[0], c2r_[1], dst3_, dst1_, dst3Modes_, dst1Modes_})
         if (p == nullptr)
             throw OpenMM::OpenMMException("SELM: FFTW could not create a plan for this grid");
 }
 
 ChannelTransforms::~ChannelTransforms() {
     std::lock_guard<std::mutex> lock(plannerMutex());
-    for (void* p : {r2c_[0], r2c_[1], c2r_[0], c2r_[1], dct2_, dct3_, dst3_, dst1_, dst3Modes_, dst1Modes_})
+    for (void* p : {r2c_[0], r2c_[1], c2r_[0], c2r_[1], dst3_, dst1_, dst3Modes_, dst1Modes_})
         if (p != nullptr)
             fftw_destroy_plan(asPlan(p));
 }
@@ -74,16 +72,6 @@ void ChannelTransforms::forwardXY(int columnLength, const double* in, Complex* o
 void ChannelTransforms::inverseXY(int columnLength, Complex* in, double* out) const {
     counts_[slot(columnLength) == 0 ? InverseXY : InverseXYw]++;
     fftw_execute_dft_c2r(asPlan(c2r_[slot(columnLength)]), asFftw(in), out);
-}
-
-void ChannelTransforms::cosineForwardZ(double* cells) const {
-    counts_[CosineForward]++;
-    fftw_execute_r2r(asPlan(dct2_), cells, cells);
-}
-
-void ChannelTransforms::cosineInverseZ(double* cells) const {
-    counts_[CosineInverse]++;
-    fftw_execute_r2r(asPlan(dct3_), cells, cells);
 }
 
 void ChannelTransforms::sineSynthesisZ(int component, double* data) const {
@@ -114,8 +102,6 @@ std::array<double, ChannelTransforms::NumKinds> ChannelTransforms::timePerExecut
             case ForwardXYw: forwardXY(g.nz - 1, real.data(), spectrum.data()); break;
             case InverseXY: inverseXY(g.nz, spectrum.data(), real.data()); break;
             case InverseXYw: inverseXY(g.nz - 1, spectrum.data(), real.data()); break;
-            case CosineForward: cosineForwardZ(real.data()); break;
-            case CosineInverse: cosineInverseZ(real.data()); break;
             case SineIII: sineSynthesisZ(0, real.data()); break;
             case SineI: sineSynthesisZ(2, real.data()); break;
             case SineIIIModes: sineSynthesisZModes(0, split.data()); break;

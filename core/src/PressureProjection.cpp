@@ -1,35 +1,105 @@
 #include "selm/PressureProjection.h"
 #include "selm/LaplacianSymbols.h"
 #include "selm/StaggeredOperators.h"
+#include <cmath>
 
 namespace SELM {
 
 PressureProjection::PressureProjection(const ChannelTransforms& transforms, const Parallel& parallel) : transforms_(transforms), parallel_(parallel) {
     const ChannelGrid& g = transforms.grid();
-    // r2c followed by c2r multiplies by Nx Ny; REDFT10 followed by REDFT01 by 2 Nz.
-    const double normalisation = 2.0 * g.nz * g.nx * g.ny;
-    inverseSymbol_.resize(g.numModes() * g.nz);
-    for (int kx = 0; kx < g.nx; kx++)
-        for (int ky = 0; ky < g.nyHalf(); ky++) {
-            const double kappa2 = LaplacianSymbols::horizontal(g, kx, ky);
-            for (int n = 0; n < g.nz; n++) {
-                const double lambda = kappa2 + LaplacianSymbols::vertical(g, n);
-                const std::size_t idx = ((std::size_t) kx * g.nyHalf() + ky) * g.nz + n;
-                inverseSymbol_[idx] = (lambda > 0.0 ? -1.0 / (lambda * normalisation) : 0.0);
-            }
+    const int nz = g.nz;
+    const double ih2 = 1.0 / (g.h * g.h), scale = -1.0 / ((double) g.nx * g.ny);
+    numGroups_ = (g.numModes() - 1 + Lanes - 1) / Lanes;
+    multipliers_.assign(numGroups_ * nz * Lanes, 0.0);
+    scaledInversePivots_.assign(numGroups_ * nz * Lanes, 0.0);
+    for (std::size_t mode = 1; mode < g.numModes(); mode++) {
+        const int kx = (int) (mode / g.nyHalf()), ky = (int) (mode % g.nyHalf());
+        const double kappa2 = LaplacianSymbols::horizontal(g, kx, ky);
+        const std::size_t group = (mode - 1) / Lanes, lane = (mode - 1) % Lanes;
+        // kappa^2 + T with T the Neumann second difference (w = 0 on the walls): diagonal 2/h^2, 1/h^2 in the wall rows.
+        double pivot = 0.0;
+        for (int k = 0; k < nz; k++) {
+            const double diagonal = kappa2 + ih2 * ((k > 0) + (k < nz - 1));
+            const double l = (k > 0 ? -ih2 / pivot : 0.0);
+            pivot = diagonal + l * ih2;
+            multipliers_[(group * nz + k) * Lanes + lane] = l;
+            scaledInversePivots_[(group * nz + k) * Lanes + lane] = scale / pivot;
         }
+    }
+    // Padded lanes get the identity, so their dummy columns stay finite.
+    for (std::size_t slot = g.numModes() - 1; slot < numGroups_ * Lanes; slot++)
+        for (int k = 0; k < nz; k++)
+            scaledInversePivots_[((slot / Lanes) * nz + k) * Lanes + slot % Lanes] = 1.0;
+    // T^+ = sum over the DCT-II levels n >= 1 of c_n c_n^T / (lambda_n |c_n|^2), c_n(k) = cos(pi n (k + 1/2) / Nz).
+    meanModeInverse_.assign((std::size_t) nz * nz, 0.0);
+    for (int n = 1; n < nz; n++) {
+        const double weight = scale / (LaplacianSymbols::vertical(g, n) * 0.5 * nz);
+        for (int i = 0; i < nz; i++)
+            for (int j = 0; j < nz; j++)
+                meanModeInverse_[(std::size_t) i * nz + j] += weight * std::cos(M_PI * n * (i + 0.5) / nz) * std::cos(M_PI * n * (j + 0.5) / nz);
+    }
     pressure_.resize(g.numCells());
     spectrum_ = transforms.makeSpectrum(g.nz);
+    padding_.assign((std::size_t) Lanes * nz, Complex());
+    meanColumn_.assign(nz, Complex());
+}
+
+void PressureProjection::solveModes(std::size_t firstGroup, std::size_t endGroup) {
+    const ChannelGrid& g = transforms_.grid();
+    const int nz = g.nz;
+    const std::size_t numModes = g.numModes();
+    for (std::size_t group = firstGroup; group < endGroup; group++) {
+        double* column[Lanes];
+        for (int j = 0; j < Lanes; j++) {
+            const std::size_t mode = 1 + group * Lanes + j;
+            column[j] = reinterpret_cast<double*>(mode < numModes ? &spectrum_[mode * nz] : &padding_[(std::size_t) j * nz]);
+        }
+        const double* l = &multipliers_[group * nz * Lanes];
+        const double* d = &scaledInversePivots_[group * nz * Lanes];
+        // Forward elimination and the pivots, then back substitution; the lanes' recurrences interleave.
+        double re[Lanes], im[Lanes];
+        for (int j = 0; j < Lanes; j++) {
+            re[j] = column[j][0];
+            im[j] = column[j][1];
+            column[j][0] = re[j] * d[j];
+            column[j][1] = im[j] * d[j];
+        }
+        for (int k = 1; k < nz; k++)
+            for (int j = 0; j < Lanes; j++) {
+                re[j] = column[j][2 * k] - l[k * Lanes + j] * re[j];
+                im[j] = column[j][2 * k + 1] - l[k * Lanes + j] * im[j];
+                column[j][2 * k] = re[j] * d[k * Lanes + j];
+                column[j][2 * k + 1] = im[j] * d[k * Lanes + j];
+            }
+        for (int j = 0; j < Lanes; j++) {
+            re[j] = column[j][2 * (nz - 1)];
+            im[j] = column[j][2 * (nz - 1) + 1];
+        }
+        for (int k = nz - 2; k >= 0; k--)
+            for (int j = 0; j < Lanes; j++) {
+                re[j] = column[j][2 * k] - l[(k + 1) * Lanes + j] * re[j];
+                im[j] = column[j][2 * k + 1] - l[(k + 1) * Lanes + j] * im[j];
+                column[j][2 * k] = re[j];
+                column[j][2 * k + 1] = im[j];
+            }
+    }
 }
 
 void PressureProjection::solvePoisson(CellField& p) {
     const ChannelGrid& g = transforms_.grid();
-    transforms_.cosineForwardZ(p.data());
-    transforms_.forwardXY(g.nz, p.data(), spectrum_.data());
-    for (std::size_t i = 0; i < spectrum_.size(); i++)
-        spectrum_[i] *= inverseSymbol_[i];
-    transforms_.inverseXY(g.nz, spectrum_.data(), p.data());
-    transforms_.cosineInverseZ(p.data());
+    const int nz = g.nz;
+    transforms_.forwardXY(nz, p.data(), spectrum_.data());
+    parallel_.forRange(numGroups_, [&](std::size_t begin, std::size_t end, int) { solveModes(begin, end); });
+    Complex *column = spectrum_.data(), *rhs = meanColumn_.data();
+    for (int k = 0; k < nz; k++)
+        rhs[k] = column[k];
+    for (int i = 0; i < nz; i++) {
+        Complex sum = 0.0;
+        for (int j = 0; j < nz; j++)
+            sum += meanModeInverse_[(std::size_t) i * nz + j] * rhs[j];
+        column[i] = sum;
+    }
+    transforms_.inverseXY(nz, spectrum_.data(), p.data());
 }
 
 void PressureProjection::project(FaceField& u) {

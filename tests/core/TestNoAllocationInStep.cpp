@@ -1,7 +1,7 @@
 // The plugin allocates nothing inside a step (issue 4): every buffer and FFTW plan is made when the dynamics is
 // built. The heap functions are interposed in this executable (its definitions win over libc's for every library,
 // FFTW's and libstdc++'s operator new included) and count the calls made while steps run, by the library that
-// called: FFTW's DCT and DST algorithms allocate a scratch buffer inside every execution of a plan (FFTW's own
+// called: FFTW's DST and some of its multi-dimensional algorithms allocate a scratch buffer inside every execution of a plan (FFTW's own
 // design, reported but not counted against the plugin); anything else is the plugin's (or the C++ library's on
 // its behalf) and must be zero.
 #include "selm/ChannelDynamics.h"

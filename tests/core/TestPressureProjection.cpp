@@ -1,4 +1,4 @@
-// The exact projection P = I - G Lc^+ D (Eq. 28) by FFT in x, y and DCT-II in z.
+// The exact projection P = I - G Lc^+ D (Eq. 28): FFT in x, y and one tridiagonal Neumann solve in z per mode.
 #include "LinearMaps.h"
 #include "selm/PressureProjection.h"
 #include "selm/StaggeredOperators.h"
@@ -46,4 +46,35 @@ TEST(PressureProjection, RemovesGradientsAndKeepsDivergenceFreeFields) {
     StaggeredOperators::gradient(g, p, grad);
     projection.project(grad);
     EXPECT_LT(maxAbs(grad), 1e-13);
+}
+
+TEST(PressureProjection, SolvesThePoissonProblemWithZeroMean) {
+    // Odd sizes leave padded lanes in the groups of modes; Nz = 2 is the smallest channel.
+    for (const ChannelGrid& g : {ChannelGrid(7, 5, 6, 0.9), ChannelGrid(4, 4, 2, 1.0), ChannelGrid(3, 8, 9, 1.3)}) {
+        ChannelTransforms transforms(g);
+        PressureProjection projection(transforms);
+        std::mt19937 rng(11);
+        std::normal_distribution<double> normal;
+        CellField rhs(g.numCells());
+        double mean = 0.0;
+        for (double& x : rhs)
+            mean += (x = normal(rng));
+        mean /= rhs.size();
+        for (double& x : rhs)
+            x -= mean;
+        CellField p = rhs;
+        projection.solvePoisson(p);
+        FaceField grad;
+        StaggeredOperators::gradient(g, p, grad);
+        CellField lcp;
+        StaggeredOperators::divergence(g, grad, lcp);
+        double err = 0.0, scale = 0.0, pMean = 0.0;
+        for (std::size_t i = 0; i < rhs.size(); i++) {
+            err = std::max(err, std::abs(lcp[i] - rhs[i]));
+            scale = std::max(scale, std::abs(rhs[i]));
+            pMean += p[i];
+        }
+        EXPECT_LT(err, 1e-12 * scale);
+        EXPECT_LT(std::abs(pMean / p.size()), 1e-13 * scale);
+    }
 }

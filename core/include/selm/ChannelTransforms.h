@@ -16,8 +16,7 @@ using SpectralArray = std::vector<Complex, SimdAllocator<Complex>>;
 /**
  * Every FFTW transform the channel needs (Appendix A), planned once for the grid:
  *  - DFT in x and y of a stack of z-columns (r2c / c2r, unnormalised), for column lengths Nz and Nz-1;
- *  - along z: DCT-II / DCT-III (REDFT10 / REDFT01) of cell columns, for the pressure with Neumann walls;
- *    DST-III (RODFT01, the inverse of DST-II) of u, v columns and DST-I (RODFT00) of w columns, to
+ *  - along z: DST-III (RODFT01, the inverse of DST-II) of u, v columns and DST-I (RODFT00) of w columns, to
  *    synthesise fields that are odd about the walls.
  * Plans are executed on the caller's arrays (FFTW new-array execute), so every array passed in must
  * come from SimdAllocator and have the size of the grid component it stands for.
@@ -41,8 +40,6 @@ public:
     void forwardXY(int columnLength, const double* in, Complex* out) const;
     /** Destroys its input, as FFTW's multi-dimensional c2r does. */
     void inverseXY(int columnLength, Complex* in, double* out) const;
-    void cosineForwardZ(double* cells) const;
-    void cosineInverseZ(double* cells) const;
     /** Component 0, 1: DST-III of length Nz; component 2: DST-I of length Nz-1. In place. */
     void sineSynthesisZ(int component, double* data) const;
     /**
@@ -53,7 +50,7 @@ public:
     void sineSynthesisZModes(int component, double* splitModes) const;
 
     /** The transforms, for counting and timing them (the lower bound of a step is their summed time). */
-    enum Kind { ForwardXY, ForwardXYw, InverseXY, InverseXYw, CosineForward, CosineInverse, SineIII, SineI, SineIIIModes, SineIModes, NumKinds };
+    enum Kind { ForwardXY, ForwardXYw, InverseXY, InverseXYw, SineIII, SineI, SineIIIModes, SineIModes, NumKinds };
     using Counts = std::array<std::uint64_t, NumKinds>;
     /** How many of each transform have been executed so far. */
     const Counts& executionCounts() const { return counts_; }
@@ -66,8 +63,6 @@ private:
     ChannelGrid grid_;
     void* r2c_[2];
     void* c2r_[2];
-    void* dct2_;
-    void* dct3_;
     void* dst3_;
     void* dst1_;
     void* dst3Modes_;

@@ -9,9 +9,11 @@ namespace SELM {
 
 /**
  * The exact discrete projection P = I - G Lc^+ D of Eq. (28) onto discretely divergence-free fields.
- * Lc = D G is diagonalised by the DFT in x, y and the DCT-II in z (Neumann walls, Eq. 34), so Lc^+ is
- * a division in that basis; the constant pressure (the only null mode) is dropped. P is symmetric and
- * idempotent to round-off.
+ * Lc = D G splits by the DFT in x, y into one tridiagonal Neumann problem in z per horizontal mode (Eq. 34 is
+ * its diagonalisation by the DCT-II): kappa^2 + T, SPD except for the mean mode, whose only null vector is the
+ * constant pressure. Each mode is solved with its LDL^T factor, made once: O(Nz) a mode, where the DCT pair
+ * costs O(Nz log Nz) and more in practice. The mean mode applies T^+ (built from the DCT-II basis).
+ * P is symmetric and idempotent to round-off.
  */
 class PressureProjection {
 public:
@@ -22,11 +24,19 @@ public:
     void solvePoisson(CellField& rhsInPressureOut);
 
 private:
+    /** Modes are solved in groups whose z-recurrences run side by side (they are independent). */
+    static constexpr int Lanes = 4;
+    void solveModes(std::size_t firstGroup, std::size_t endGroup);
+
     const ChannelTransforms& transforms_;
     const Parallel& parallel_;
-    GridArray inverseSymbol_;  // 1/(Lc symbol * transform normalisation), per (mode, level)
+    std::size_t numGroups_;
+    // Per group of Lanes modes (from mode 1 on; padded lanes solve a dummy column), level by level:
+    // the LDL^T multipliers and -1/(pivot * Nx Ny) (the sign of Lc and the normalisation of the xy transforms).
+    GridArray multipliers_, scaledInversePivots_;
+    GridArray meanModeInverse_;  // Nz x Nz: -T^+/(Nx Ny) for the mean mode
     CellField pressure_;
-    SpectralArray spectrum_;
+    SpectralArray spectrum_, padding_, meanColumn_;
 };
 
 } // namespace SELM

@@ -62,7 +62,7 @@ void ThermalForcingInModeSpace(benchmark::State& state) {
 void CrankNicolsonFluidStep(benchmark::State& state) {
     const ChannelParameters p = denseChannel();
     Parallel parallel((int) state.range(0));
-    ChannelTransforms transforms(p.grid, ChannelTransforms::Planning::Measured, (int) state.range(0));
+    ChannelTransforms transforms(p.grid, ChannelTransforms::Planning::Measured, parallel);
     PressureProjection projection(transforms, parallel);
     CrankNicolsonStokesFluid fluid(p, transforms, parallel);
     FaceField u(p.grid);
@@ -73,7 +73,7 @@ void CrankNicolsonFluidStep(benchmark::State& state) {
 void Projection(benchmark::State& state) {
     const ChannelParameters p = denseChannel();
     Parallel parallel((int) state.range(0));
-    ChannelTransforms transforms(p.grid, ChannelTransforms::Planning::Measured, (int) state.range(0));
+    ChannelTransforms transforms(p.grid, ChannelTransforms::Planning::Measured, parallel);
     PressureProjection projection(transforms, parallel);
     FaceField u(p.grid);
     for (auto _ : state)

@@ -14,7 +14,7 @@ using OpenMM::Vec3;
 
 ChannelDynamics::ChannelDynamics(const ChannelParameters& parameters, const std::vector<double>& masses, std::uint64_t seed, const Execution& execution)
     : parallel_(execution.threads), params_(parameters), grid_(parameters.grid),
-      transforms_((parameters.validate(), parameters.grid), execution.planning, execution.threads), projection_(transforms_, parallel_), random_(seed),
+      transforms_((parameters.validate(), parameters.grid), execution.planning, parallel_), projection_(transforms_, parallel_), random_(seed),
       fluid_(parameters.grid), thermalForcing_(parameters.grid), secondForcing_(parameters.grid), work_(parameters.grid) {
     for (std::size_t i = 0; i < masses.size(); i++) {
         if (masses[i] < 0.0 || !std::isfinite(masses[i])) {

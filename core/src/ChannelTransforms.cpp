@@ -15,15 +15,40 @@ std::mutex& plannerMutex() {
 }
 fftw_plan asPlan(void* p) { return static_cast<fftw_plan>(p); }
 fftw_complex* asFftw(Complex* c) { return reinterpret_cast<fftw_complex*>(c); }
+
+// The team of the transforms executing on this thread. FFTW's callback is global to the process; the team is
+// the executing object's, so each Context's transforms run on its own threads.
+thread_local const Parallel* executingTeam = nullptr;
+
+struct ExecutingOn {
+    explicit ExecutingOn(const Parallel& team) : previous(executingTeam) { executingTeam = &team; }
+    ~ExecutingOn() { executingTeam = previous; }
+    const Parallel* previous;
+};
+
+void teamLoop(void* (*work)(char*), char* jobData, std::size_t jobSize, int numJobs, void*) {
+    const Parallel* team = executingTeam;
+    if (team == nullptr || team->numThreads() == 1) {
+        for (int j = 0; j < numJobs; j++)
+            work(jobData + j * jobSize);
+        return;
+    }
+    team->forEachItem((std::size_t) numJobs, [&](std::size_t j, int) { work(jobData + j * jobSize); });
+}
 } // namespace
 
-ChannelTransforms::ChannelTransforms(const ChannelGrid& grid, Planning planning, int numThreads) : grid_(grid) {
+ChannelTransforms::ChannelTransforms(const ChannelGrid& grid, Planning planning, const Parallel& parallel) : grid_(grid), parallel_(parallel) {
     const unsigned flags = (planning == Planning::Measured ? FFTW_MEASURE : FFTW_ESTIMATE);
     static_assert(sizeof(Complex) == sizeof(fftw_complex), "std::complex<double> must match fftw_complex");
     std::lock_guard<std::mutex> lock(plannerMutex());
-    static bool threadsReady = (fftw_init_threads() != 0);
-    if (threadsReady)
-        fftw_plan_with_nthreads(numThreads > 0 ? numThreads : 1);
+    static const bool threadsReady = [] {
+        if (fftw_init_threads() == 0)
+            return false;
+        fftw_threads_set_callback(teamLoop, nullptr);
+        return true;
+    }();
+    fftw_plan_with_nthreads(threadsReady ? parallel.numThreads() : 1);
+    const ExecutingOn team(parallel);  // measured planning times the plans on the team
     const int n2[2] = {grid.nx, grid.ny};
     const int howmanyColumns = (int) grid.numColumns();
     for (int s = 0; s < 2; s++) {
@@ -66,21 +91,25 @@ SpectralArray ChannelTransforms::makeSpectrum(int columnLength) const { return S
 
 void ChannelTransforms::forwardXY(int columnLength, const double* in, Complex* out) const {
     counts_[slot(columnLength) == 0 ? ForwardXY : ForwardXYw]++;
+    const ExecutingOn team(parallel_);
     fftw_execute_dft_r2c(asPlan(r2c_[slot(columnLength)]), const_cast<double*>(in), asFftw(out));
 }
 
 void ChannelTransforms::inverseXY(int columnLength, Complex* in, double* out) const {
     counts_[slot(columnLength) == 0 ? InverseXY : InverseXYw]++;
+    const ExecutingOn team(parallel_);
     fftw_execute_dft_c2r(asPlan(c2r_[slot(columnLength)]), asFftw(in), out);
 }
 
 void ChannelTransforms::sineSynthesisZ(int component, double* data) const {
     counts_[component == 2 ? SineI : SineIII]++;
+    const ExecutingOn team(parallel_);
     fftw_execute_r2r(asPlan(component == 2 ? dst1_ : dst3_), data, data);
 }
 
 void ChannelTransforms::sineSynthesisZModes(int component, double* splitModes) const {
     counts_[component == 2 ? SineIModes : SineIIIModes]++;
+    const ExecutingOn team(parallel_);
     fftw_execute_r2r(asPlan(component == 2 ? dst1Modes_ : dst3Modes_), splitModes, splitModes);
 }
 

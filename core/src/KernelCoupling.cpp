@@ -278,6 +278,17 @@ void KernelCoupling::locate(const std::vector<Vec3>& positions) {
     stencils_.resize(located_.size());
     for (std::size_t n = 0; n < order_.size(); n++)
         stencils_[n] = located_[order_[n]];
+    if (parallel_.numThreads() > 1) {
+        rank_.resize(order_.size());
+        for (std::size_t n = 0; n < order_.size(); n++)
+            rank_[order_[n]] = (int) n;
+        if (identity_.size() != order_.size()) {
+            identity_.resize(order_.size());
+            for (std::size_t n = 0; n < order_.size(); n++)
+                identity_[n] = (int) n;
+        }
+        inColumnOrder_.resize(order_.size());
+    }
     if (parallel_.numThreads() > 1 && numSlabs_ >= 2) {
         for (auto& list : slabParticles_) {
             list.clear();
@@ -298,8 +309,18 @@ void KernelCoupling::interpolate(const FaceField& u, std::vector<Vec3>& out) con
     out.resize(stencils_.size());
     if (unrolled_) {
         const auto view = gridView(u, g);
+        if (parallel_.numThreads() == 1) {
+            gatherRun444(view, stencils_.data(), order_.data(), 0, stencils_.size(), out.data());
+            return;
+        }
+        // Threads write in column order, each to its own contiguous range, and read back by particle: written
+        // straight to out[order[n]], neighbouring particles of different threads share cache lines.
         parallel_.forRange(stencils_.size(), [&](std::size_t begin, std::size_t end, int) {
-            gatherRun444(view, stencils_.data(), order_.data(), begin, end, out.data());
+            gatherRun444(view, stencils_.data(), identity_.data(), begin, end, inColumnOrder_.data());
+        });
+        parallel_.forRange(stencils_.size(), [&](std::size_t begin, std::size_t end, int) {
+            for (std::size_t p = begin; p < end; p++)
+                out[p] = inColumnOrder_[rank_[p]];
         });
         return;
     }

@@ -1,10 +1,112 @@
 #include "selm/Parallel.h"
+#include <chrono>
+#include <condition_variable>
+#include <exception>
+#include <mutex>
+#include <thread>
+#include <vector>
 
 namespace SELM {
 
+namespace {
+inline void cpuRelax() {
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#else
+    std::this_thread::yield();
+#endif
+}
+// How long an idle worker spins before it sleeps: longer than the gaps between a step's loops, much shorter
+// than OpenMM's force computation between steps.
+constexpr std::chrono::microseconds SpinTime(200);
+} // namespace
+
+struct Parallel::Team {
+    explicit Team(int numThreads) : remaining(0) {
+        for (int t = 1; t < numThreads; t++)
+            workers.emplace_back([this, t] { work(t); });
+    }
+    ~Team() {
+        {
+            std::lock_guard<std::mutex> lock(mutex);
+            stop = true;
+            generation.fetch_add(1);
+        }
+        wake.notify_all();
+        for (std::thread& w : workers)
+            w.join();
+    }
+
+    void run(Task& t) {
+        task = &t;
+        failure = nullptr;
+        remaining.store((int) workers.size());
+        // Seq-cst publication, then the sleepers check: a worker either sees the new generation before it sleeps
+        // or is counted as a sleeper here (Dekker's pattern), so no wake-up is lost.
+        generation.fetch_add(1);
+        if (sleepers.load() > 0) {
+            { std::lock_guard<std::mutex> lock(mutex); }
+            wake.notify_all();
+        }
+        try {
+            t.execute(0);
+        } catch (...) {
+            record(std::current_exception());
+        }
+        for (unsigned spins = 0; remaining.load(std::memory_order_acquire) > 0; spins++)
+            if (spins < 4096)
+                cpuRelax();
+            else
+                std::this_thread::yield();  // a worker lost its core; do not compete with it
+        if (failure)
+            std::rethrow_exception(failure);
+    }
+
+    void work(int thread) {
+        unsigned long seen = 0;  // the generation at construction: a loop run before this thread starts is not missed
+        for (;;) {
+            const auto start = std::chrono::steady_clock::now();
+            for (unsigned spins = 0; generation.load(std::memory_order_acquire) == seen; spins++) {
+                cpuRelax();
+                if (spins % 64 == 63 && std::chrono::steady_clock::now() - start > SpinTime) {
+                    std::unique_lock<std::mutex> lock(mutex);
+                    sleepers.fetch_add(1);
+                    wake.wait(lock, [&] { return generation.load() != seen; });
+                    sleepers.fetch_sub(1);
+                    break;
+                }
+            }
+            seen = generation.load();
+            if (stop)
+                return;
+            try {
+                task->execute(thread);
+            } catch (...) {
+                record(std::current_exception());
+            }
+            remaining.fetch_sub(1, std::memory_order_release);
+        }
+    }
+
+    void record(std::exception_ptr e) {
+        std::lock_guard<std::mutex> lock(failureMutex);
+        if (!failure)
+            failure = e;
+    }
+
+    std::vector<std::thread> workers;
+    std::atomic<unsigned long> generation{0};
+    std::atomic<int> remaining, sleepers{0};
+    Task* task = nullptr;
+    bool stop = false;
+    std::mutex mutex, failureMutex;
+    std::condition_variable wake;
+    std::exception_ptr failure;
+};
+
 Parallel::Parallel(int numThreads) : numThreads_(numThreads > 1 ? numThreads : 1) {
     if (numThreads_ > 1)
-        pool_ = std::make_unique<OpenMM::ThreadPool>(numThreads_);
+        team_ = std::make_unique<Team>(numThreads_);
 }
 
 Parallel::~Parallel() = default;
@@ -14,9 +116,12 @@ const Parallel& Parallel::serial() {
     return instance;
 }
 
-void Parallel::run(OpenMM::ThreadPool::Task& task) const {
-    pool_->execute(task);
-    pool_->waitForThreads();
+void Parallel::run(Task& task) const {
+    if (!team_) {
+        task.execute(0);
+        return;
+    }
+    team_->run(task);
 }
 
 } // namespace SELM

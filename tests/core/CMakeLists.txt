@@ -3,10 +3,10 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 set(CORE_TESTS TestStaggeredOperators TestPressureProjection TestThermalForcing TestKernelCoupling TestModeStokesSolver
     TestEquilibriumExactness TestRandomStream TestFluidEquipartition TestSteadyDrift TestOverdampedStokes TestStabilityMatrix
-    TestNoAllocationInStep)
+    TestNoAllocationInStep TestParallel)
 foreach(test ${CORE_TESTS})
     add_executable(${test} ${test}.cpp)
     target_link_libraries(${test} PRIVATE OpenMMSELM Eigen3::Eigen GTest::gtest_main)
     set_target_properties(${test} PROPERTIES BUILD_RPATH "${SELM_PACKAGE_DIR}")
-    gtest_discover_tests(${test} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS core)
+    gtest_discover_tests(${test} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS core TIMEOUT 600)
 endforeach()

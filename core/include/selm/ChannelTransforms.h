@@ -2,6 +2,7 @@
 #define SELM_CHANNEL_TRANSFORMS_H_
 
 #include "selm/GridFields.h"
+#include "selm/Parallel.h"
 #include <array>
 #include <complex>
 #include <cstdint>
@@ -28,7 +29,11 @@ public:
      * trajectories; measured planning (FFTW_MEASURE) picks faster plans by timing them.
      */
     enum class Planning { Deterministic, Measured };
-    explicit ChannelTransforms(const ChannelGrid& grid, Planning planning = Planning::Deterministic, int numThreads = 1);
+    /**
+     * With a team of several threads the plans are FFTW's threaded ones, and FFTW runs their loops on the team
+     * (fftw_threads_set_callback), so that a step has one set of threads and one cheap hand-off.
+     */
+    explicit ChannelTransforms(const ChannelGrid& grid, Planning planning = Planning::Deterministic, const Parallel& parallel = Parallel::serial());
     ~ChannelTransforms();
     ChannelTransforms(const ChannelTransforms&) = delete;
     ChannelTransforms& operator=(const ChannelTransforms&) = delete;
@@ -61,6 +66,7 @@ private:
     int slot(int columnLength) const;
     mutable Counts counts_{};
     ChannelGrid grid_;
+    const Parallel& parallel_;
     void* r2c_[2];
     void* c2r_[2];
     void* dst3_;

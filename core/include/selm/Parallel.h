@@ -4,15 +4,20 @@
 #include <atomic>
 #include <cstddef>
 #include <memory>
-#include <openmm/internal/ThreadPool.h>
 
 namespace SELM {
 
 /**
- * Loops of the numerics core over threads of an OpenMM::ThreadPool, or serially. Work is split into
- * contiguous ranges by thread; loops whose results must not depend on the thread count write disjoint
- * outputs (no reductions across threads). The loop bodies are passed by reference (templates, no
- * std::function), so a parallel loop allocates nothing.
+ * Loops of the numerics core over a team of threads, or serially. Work is split into contiguous ranges by
+ * thread; loops whose results must not depend on the thread count write disjoint outputs (no reductions
+ * across threads). The loop bodies are passed by reference (templates, no std::function), so a parallel
+ * loop allocates nothing.
+ *
+ * A step runs some 100 short parallel loops (several per conjugate-gradient iteration, each tens of
+ * microseconds of work). OpenMM's ThreadPool hands work over through a condition variable, about 25 us a
+ * hand-off on a virtual machine, which cost more than the loops gained. This team's workers wait for the next
+ * loop spinning for a short while (0.5 us a hand-off) and then sleep, so that between steps, while OpenMM
+ * computes forces on its own threads, they take no core. The calling thread is member 0 of the team.
  */
 class Parallel {
 public:
@@ -26,7 +31,7 @@ public:
     /** body(begin, end, thread) for the contiguous share of [0, n) of each thread. */
     template <class Body>
     void forRange(std::size_t n, const Body& body) const {
-        if (!pool_ || n < 2) {
+        if (!team_ || n < 2) {
             body(std::size_t(0), n, 0);
             return;
         }
@@ -37,7 +42,7 @@ public:
     /** body(item, thread) for items handed out one at a time (uneven work). */
     template <class Body>
     void forEachItem(std::size_t n, const Body& body) const {
-        if (!pool_ || n < 2) {
+        if (!team_ || n < 2) {
             for (std::size_t i = 0; i < n; i++)
                 body(i, 0);
             return;
@@ -49,11 +54,19 @@ public:
     /** A shared serial instance, for objects used without threads. */
     static const Parallel& serial();
 
+    /** One loop's work for every member of the team. */
+    struct Task {
+        virtual ~Task() = default;
+        virtual void execute(int thread) = 0;
+    };
+    /** Runs task.execute(t) on every member t and returns when all are done (exceptions reach the caller). */
+    void run(Task& task) const;
+
 private:
     template <class Body>
-    struct RangeTask : OpenMM::ThreadPool::Task {
+    struct RangeTask : Task {
         RangeTask(std::size_t n, int threads, const Body& body) : n(n), threads(threads), body(body) {}
-        void execute(OpenMM::ThreadPool&, int thread) override {
+        void execute(int thread) override {
             const std::size_t begin = n * thread / threads, end = n * (thread + 1) / threads;
             if (begin < end)
                 body(begin, end, thread);
@@ -63,9 +76,9 @@ private:
         const Body& body;
     };
     template <class Body>
-    struct ItemTask : OpenMM::ThreadPool::Task {
+    struct ItemTask : Task {
         ItemTask(std::size_t n, const Body& body) : n(n), next(0), body(body) {}
-        void execute(OpenMM::ThreadPool&, int thread) override {
+        void execute(int thread) override {
             for (std::size_t i = next++; i < n; i = next++)
                 body(i, thread);
         }
@@ -73,10 +86,10 @@ private:
         std::atomic<std::size_t> next;
         const Body& body;
     };
-    void run(OpenMM::ThreadPool::Task& task) const;
+    struct Team;
 
     int numThreads_;
-    std::unique_ptr<OpenMM::ThreadPool> pool_;
+    std::unique_ptr<Team> team_;
 };
 
 } // namespace SELM

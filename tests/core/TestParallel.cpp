@@ -1,0 +1,84 @@
+// The thread team every parallel loop of the core runs on: each index once, on the thread its range names;
+// exceptions reach the caller; workers that went to sleep between loops are woken (no lost wake-up); FFTW's
+// threaded plans, run on the team, give the serial transforms' results.
+#include "selm/ChannelTransforms.h"
+#include "selm/Parallel.h"
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <gtest/gtest.h>
+#include <stdexcept>
+#include <thread>
+#include <vector>
+
+using namespace SELM;
+
+TEST(Parallel, CoversEveryIndexOnceInContiguousRanges) {
+    for (int threads : {1, 2, 3}) {
+        const Parallel team(threads);
+        for (std::size_t n : {0, 1, 2, 5, 1000}) {
+            std::vector<int> hits(n, 0), owner(n, -1);
+            team.forRange(n, [&](std::size_t begin, std::size_t end, int thread) {
+                for (std::size_t i = begin; i < end; i++) {
+                    hits[i]++;
+                    owner[i] = thread;
+                }
+            });
+            for (int t = 0; t < (n >= 2 ? threads : 1); t++) {
+                const std::size_t begin = (n >= 2 ? n * t / threads : 0), end = (n >= 2 ? n * (t + 1) / threads : n);
+                for (std::size_t i = begin; i < end; i++) {
+                    EXPECT_EQ(hits[i], 1);
+                    EXPECT_EQ(owner[i], t) << "index " << i << " of " << n;
+                }
+            }
+            std::vector<std::atomic<int>> items(n);
+            team.forEachItem(n, [&](std::size_t i, int) { items[i]++; });
+            for (std::size_t i = 0; i < n; i++)
+                EXPECT_EQ(items[i].load(), 1);
+        }
+    }
+}
+
+TEST(Parallel, ExceptionsReachTheCaller) {
+    const Parallel team(2);
+    for (int thrower : {0, 1}) {
+        EXPECT_THROW(team.forRange(10, [&](std::size_t, std::size_t, int thread) {
+            if (thread == thrower)
+                throw std::runtime_error("in the loop");
+        }),
+                     std::runtime_error);
+        // The team is usable afterwards.
+        std::atomic<int> sum(0);
+        team.forRange(10, [&](std::size_t begin, std::size_t end, int) { sum += (int) (end - begin); });
+        EXPECT_EQ(sum.load(), 10);
+    }
+}
+
+TEST(Parallel, WakesWorkersThatWentToSleep) {
+    const Parallel team(2);
+    std::atomic<int> calls(0);
+    for (int round = 0; round < 200; round++) {
+        if (round % 2 == 0)
+            std::this_thread::sleep_for(std::chrono::microseconds(400));  // longer than the workers spin
+        team.forRange(2, [&](std::size_t begin, std::size_t end, int) { calls += (int) (end - begin); });
+    }
+    EXPECT_EQ(calls.load(), 400);
+}
+
+TEST(Parallel, FftwThreadedPlansOnTheTeamMatchSerialOnes) {
+    const ChannelGrid g(60, 30, 20, 1.0);
+    const Parallel team(2);
+    ChannelTransforms serial(g), threaded(g, ChannelTransforms::Planning::Deterministic, team);
+    GridArray in(g.numCells());
+    for (std::size_t i = 0; i < in.size(); i++)
+        in[i] = std::sin(0.37 * i) + 0.1 * std::cos(1.3 * i);
+    SpectralArray a = serial.makeSpectrum(g.nz), b = threaded.makeSpectrum(g.nz);
+    serial.forwardXY(g.nz, in.data(), a.data());
+    threaded.forwardXY(g.nz, in.data(), b.data());
+    double err = 0.0, scale = 0.0;
+    for (std::size_t i = 0; i < a.size(); i++) {
+        err = std::max(err, std::abs(a[i] - b[i]));
+        scale = std::max(scale, std::abs(a[i]));
+    }
+    EXPECT_LT(err, 1e-12 * scale);
+}

@@ -198,8 +198,10 @@ void KernelCoupling::locateAxis(double coordinate, int n, bool periodic, int len
     kernel_.weights(coordinate, first, w);
     const int width = kernel_.width();
     if (periodic) {
+        // The coordinate lies in [0, n] (wrapped by the caller), so a stencil leaves the box by less than one period.
         for (int m = 0; m < width; m++) {
-            axis.index[m] = ((first + m) % n + n) % n;
+            const int k = first + m;
+            axis.index[m] = (k < 0 ? k + n : (k >= n ? k - n : k));
             axis.weight[m] = w[m];
         }
         axis.count = width;

@@ -198,10 +198,11 @@ void KernelCoupling::locateAxis(double coordinate, int n, bool periodic, int len
     kernel_.weights(coordinate, first, w);
     const int width = kernel_.width();
     if (periodic) {
-        // The coordinate lies in [0, n] (wrapped by the caller), so a stencil leaves the box by less than one period.
+        // Most stencils lie inside the box; the others wrap (the integer modulo is slow, so only for them).
+        const bool inside = (first >= 0 && first + width <= n);
         for (int m = 0; m < width; m++) {
             const int k = first + m;
-            axis.index[m] = (k < 0 ? k + n : (k >= n ? k - n : k));
+            axis.index[m] = (inside ? k : ((k % n) + n) % n);
             axis.weight[m] = w[m];
         }
         axis.count = width;

@@ -19,14 +19,32 @@ inline void cpuRelax() {
 // How long an idle worker spins before it sleeps: longer than the gaps between a step's loops, much shorter
 // than OpenMM's force computation between steps.
 constexpr std::chrono::microseconds SpinTime(200);
+
+// Set while this thread executes a task of a team: a loop started from inside a loop (FFTW hands the threads of a
+// threaded plan on to its sub-plans) runs serially on the thread that started it, instead of re-entering a team
+// that is busy.
+thread_local bool insideTask = false;
+
+struct InsideTask {
+    InsideTask() : previous(insideTask) { insideTask = true; }
+    ~InsideTask() { insideTask = previous; }
+    bool previous;
+};
 } // namespace
 
 struct Parallel::Team {
     explicit Team(int numThreads) : remaining(0) {
-        for (int t = 1; t < numThreads; t++)
-            workers.emplace_back([this, t] { work(t); });
+        try {
+            for (int t = 1; t < numThreads; t++)
+                workers.emplace_back([this, t] { work(t); });
+        } catch (...) {
+            stopWorkers();  // the threads already started must not outlive the team
+            throw;
+        }
     }
-    ~Team() {
+    ~Team() { stopWorkers(); }
+
+    void stopWorkers() {
         {
             std::lock_guard<std::mutex> lock(mutex);
             stop = true;
@@ -49,6 +67,7 @@ struct Parallel::Team {
             wake.notify_all();
         }
         try {
+            const InsideTask inside;
             t.execute(0);
         } catch (...) {
             record(std::current_exception());
@@ -58,8 +77,11 @@ struct Parallel::Team {
                 cpuRelax();
             else
                 std::this_thread::yield();  // a worker lost its core; do not compete with it
-        if (failure)
-            std::rethrow_exception(failure);
+        if (failure) {
+            std::exception_ptr e = failure;
+            failure = nullptr;
+            std::rethrow_exception(e);
+        }
     }
 
     void work(int thread) {
@@ -80,6 +102,7 @@ struct Parallel::Team {
             if (stop)
                 return;
             try {
+                const InsideTask inside;
                 task->execute(thread);
             } catch (...) {
                 record(std::current_exception());
@@ -117,8 +140,9 @@ const Parallel& Parallel::serial() {
 }
 
 void Parallel::run(Task& task) const {
-    if (!team_) {
-        task.execute(0);
+    if (!team_ || insideTask) {
+        for (int t = 0; t < numThreads_; t++)
+            task.execute(t);
         return;
     }
     team_->run(task);

@@ -9,39 +9,35 @@ PressureProjection::PressureProjection(const ChannelTransforms& transforms, cons
     const ChannelGrid& g = transforms.grid();
     const int nz = g.nz;
     const double ih2 = 1.0 / (g.h * g.h), scale = -1.0 / ((double) g.nx * g.ny);
-    numGroups_ = (g.numModes() - 1 + Lanes - 1) / Lanes;
+    numGroups_ = (g.numModes() + Lanes - 1) / Lanes;
     multipliers_.assign(numGroups_ * nz * Lanes, 0.0);
     scaledInversePivots_.assign(numGroups_ * nz * Lanes, 0.0);
-    for (std::size_t mode = 1; mode < g.numModes(); mode++) {
+    for (std::size_t mode = 0; mode < numGroups_ * Lanes; mode++) {
+        const std::size_t group = mode / Lanes, lane = mode % Lanes;
+        if (mode >= g.numModes()) {
+            // Padded lanes get the identity, so their dummy columns stay finite.
+            for (int k = 0; k < nz; k++)
+                scaledInversePivots_[(group * nz + k) * Lanes + lane] = 1.0;
+            continue;
+        }
         const int kx = (int) (mode / g.nyHalf()), ky = (int) (mode % g.nyHalf());
         const double kappa2 = LaplacianSymbols::horizontal(g, kx, ky);
-        const std::size_t group = (mode - 1) / Lanes, lane = (mode - 1) % Lanes;
         // kappa^2 + T with T the Neumann second difference (w = 0 on the walls): diagonal 2/h^2, 1/h^2 in the wall rows.
+        // The mean mode's T is singular (constant null vector); T + e0 e0^T/h^2 is not, and since its right-hand
+        // side sums to zero its solution is T^+ rhs plus a constant, which solvePoisson removes.
         double pivot = 0.0;
         for (int k = 0; k < nz; k++) {
-            const double diagonal = kappa2 + ih2 * ((k > 0) + (k < nz - 1));
+            const double pin = (mode == 0 && k == 0 ? ih2 : 0.0);
+            const double diagonal = kappa2 + ih2 * ((k > 0) + (k < nz - 1)) + pin;
             const double l = (k > 0 ? -ih2 / pivot : 0.0);
             pivot = diagonal + l * ih2;
             multipliers_[(group * nz + k) * Lanes + lane] = l;
             scaledInversePivots_[(group * nz + k) * Lanes + lane] = scale / pivot;
         }
     }
-    // Padded lanes get the identity, so their dummy columns stay finite.
-    for (std::size_t slot = g.numModes() - 1; slot < numGroups_ * Lanes; slot++)
-        for (int k = 0; k < nz; k++)
-            scaledInversePivots_[((slot / Lanes) * nz + k) * Lanes + slot % Lanes] = 1.0;
-    // T^+ = sum over the DCT-II levels n >= 1 of c_n c_n^T / (lambda_n |c_n|^2), c_n(k) = cos(pi n (k + 1/2) / Nz).
-    meanModeInverse_.assign((std::size_t) nz * nz, 0.0);
-    for (int n = 1; n < nz; n++) {
-        const double weight = scale / (LaplacianSymbols::vertical(g, n) * 0.5 * nz);
-        for (int i = 0; i < nz; i++)
-            for (int j = 0; j < nz; j++)
-                meanModeInverse_[(std::size_t) i * nz + j] += weight * std::cos(M_PI * n * (i + 0.5) / nz) * std::cos(M_PI * n * (j + 0.5) / nz);
-    }
     pressure_.resize(g.numCells());
     spectrum_ = transforms.makeSpectrum(g.nz);
     padding_.assign((std::size_t) Lanes * nz, Complex());
-    meanColumn_.assign(nz, Complex());
 }
 
 void PressureProjection::solveModes(std::size_t firstGroup, std::size_t endGroup) {
@@ -51,7 +47,7 @@ void PressureProjection::solveModes(std::size_t firstGroup, std::size_t endGroup
     for (std::size_t group = firstGroup; group < endGroup; group++) {
         double* column[Lanes];
         for (int j = 0; j < Lanes; j++) {
-            const std::size_t mode = 1 + group * Lanes + j;
+            const std::size_t mode = group * Lanes + j;
             column[j] = reinterpret_cast<double*>(mode < numModes ? &spectrum_[mode * nz] : &padding_[(std::size_t) j * nz]);
         }
         const double* l = &multipliers_[group * nz * Lanes];
@@ -90,15 +86,13 @@ void PressureProjection::solvePoisson(CellField& p) {
     const int nz = g.nz;
     transforms_.forwardXY(nz, p.data(), spectrum_.data());
     parallel_.forRange(numGroups_, [&](std::size_t begin, std::size_t end, int) { solveModes(begin, end); });
-    Complex *column = spectrum_.data(), *rhs = meanColumn_.data();
+    // The mean pressure is arbitrary; zero it (the mean mode's levels average to it).
+    Complex mean = 0.0;
     for (int k = 0; k < nz; k++)
-        rhs[k] = column[k];
-    for (int i = 0; i < nz; i++) {
-        Complex sum = 0.0;
-        for (int j = 0; j < nz; j++)
-            sum += meanModeInverse_[(std::size_t) i * nz + j] * rhs[j];
-        column[i] = sum;
-    }
+        mean += spectrum_[k];
+    mean /= (double) nz;
+    for (int k = 0; k < nz; k++)
+        spectrum_[k] -= mean;
     transforms_.inverseXY(nz, spectrum_.data(), p.data());
 }
 

@@ -1,6 +1,6 @@
 // The thread team every parallel loop of the core runs on: each index once, on the thread its range names;
-// exceptions reach the caller; workers that went to sleep between loops are woken (no lost wake-up); FFTW's
-// threaded plans, run on the team, give the serial transforms' results.
+// exceptions reach the caller; workers that went to sleep between loops are woken (no lost wake-up); loops
+// started inside loops run serially; FFTW's threaded plans, run on the team, give the serial transforms' results.
 #include "selm/ChannelTransforms.h"
 #include "selm/Parallel.h"
 #include <atomic>
@@ -65,20 +65,42 @@ TEST(Parallel, WakesWorkersThatWentToSleep) {
     EXPECT_EQ(calls.load(), 400);
 }
 
-TEST(Parallel, FftwThreadedPlansOnTheTeamMatchSerialOnes) {
-    const ChannelGrid g(60, 30, 20, 1.0);
-    const Parallel team(2);
-    ChannelTransforms serial(g), threaded(g, ChannelTransforms::Planning::Deterministic, team);
-    GridArray in(g.numCells());
-    for (std::size_t i = 0; i < in.size(); i++)
-        in[i] = std::sin(0.37 * i) + 0.1 * std::cos(1.3 * i);
-    SpectralArray a = serial.makeSpectrum(g.nz), b = threaded.makeSpectrum(g.nz);
-    serial.forwardXY(g.nz, in.data(), a.data());
-    threaded.forwardXY(g.nz, in.data(), b.data());
-    double err = 0.0, scale = 0.0;
-    for (std::size_t i = 0; i < a.size(); i++) {
-        err = std::max(err, std::abs(a[i] - b[i]));
-        scale = std::max(scale, std::abs(a[i]));
+TEST(Parallel, LoopsInsideLoopsRunSerially) {
+    // Each member of a three-thread team starts a loop of its own on the same team (FFTW's threaded plans hand
+    // their threads on to sub-plans like this); every inner index runs once per outer member.
+    const Parallel team(3);
+    for (int round = 0; round < 200; round++) {
+        std::vector<std::atomic<int>> hits(3 * 17);
+        team.forRange(3, [&](std::size_t begin, std::size_t end, int) {
+            for (std::size_t outer = begin; outer < end; outer++)
+                team.forEachItem(17, [&](std::size_t i, int) { hits[outer * 17 + i]++; });
+        });
+        for (std::size_t i = 0; i < hits.size(); i++)
+            ASSERT_EQ(hits[i].load(), 1) << "round " << round << ", index " << i;
     }
-    EXPECT_LT(err, 1e-12 * scale);
+}
+
+TEST(Parallel, FftwThreadedPlansOnTheTeamMatchSerialOnes) {
+    // 2 threads on the paper's grid; 3 threads on grids whose threaded plans nest loops.
+    for (const auto& [g, threads] : {std::pair<ChannelGrid, int>(ChannelGrid(60, 30, 20, 1.0), 2), {ChannelGrid(8, 8, 4, 1.0), 3},
+                                     {ChannelGrid(48, 48, 24, 1.0), 3}}) {
+        const Parallel team(threads);
+        ChannelTransforms serial(g), threaded(g, ChannelTransforms::Planning::Deterministic, team);
+        for (int length : {g.nz, g.nz - 1}) {
+            GridArray in(g.numColumns() * length);
+            for (std::size_t i = 0; i < in.size(); i++)
+                in[i] = std::sin(0.37 * i) + 0.1 * std::cos(1.3 * i);
+            SpectralArray a = serial.makeSpectrum(length), b = threaded.makeSpectrum(length);
+            serial.forwardXY(length, in.data(), a.data());
+            for (int repeat = 0; repeat < 50; repeat++) {
+                threaded.forwardXY(length, in.data(), b.data());
+                double err = 0.0, scale = 0.0;
+                for (std::size_t i = 0; i < a.size(); i++) {
+                    err = std::max(err, std::abs(a[i] - b[i]));
+                    scale = std::max(scale, std::abs(a[i]));
+                }
+                ASSERT_LT(err, 1e-12 * scale) << g.nx << "x" << g.ny << "x" << g.nz << ", column length " << length;
+            }
+        }
+    }
 }

@@ -18,6 +18,9 @@ namespace SELM {
  * hand-off on a virtual machine, which cost more than the loops gained. This team's workers wait for the next
  * loop spinning for a short while (0.5 us a hand-off) and then sleep, so that between steps, while OpenMM
  * computes forces on its own threads, they take no core. The calling thread is member 0 of the team.
+ * One thread at a time starts loops on a team. A loop started from inside a loop body (FFTW's threaded plans do
+ * this) runs serially, its members' shares one after the other, so its body must not use the thread index for
+ * per-thread scratch that the outer loop uses too.
  */
 class Parallel {
 public:
@@ -59,7 +62,10 @@ public:
         virtual ~Task() = default;
         virtual void execute(int thread) = 0;
     };
-    /** Runs task.execute(t) on every member t and returns when all are done (exceptions reach the caller). */
+    /**
+     * Runs task.execute(t) for every member t and returns when all are done (exceptions reach the caller). Inside
+     * another task, or without workers, the members' shares run one after the other on the calling thread.
+     */
     void run(Task& task) const;
 
 private:

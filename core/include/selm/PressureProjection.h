@@ -11,8 +11,8 @@ namespace SELM {
  * The exact discrete projection P = I - G Lc^+ D of Eq. (28) onto discretely divergence-free fields.
  * Lc = D G splits by the DFT in x, y into one tridiagonal Neumann problem in z per horizontal mode (Eq. 34 is
  * its diagonalisation by the DCT-II): kappa^2 + T, SPD except for the mean mode, whose only null vector is the
- * constant pressure. Each mode is solved with its LDL^T factor, made once: O(Nz) a mode, where the DCT pair
- * costs O(Nz log Nz) and more in practice. The mean mode applies T^+ (built from the DCT-II basis).
+ * constant pressure (pinned at the first level, then the mean removed). Each mode is solved with its LDL^T
+ * factor, made once: O(Nz) a mode, where the DCT pair costs O(Nz log Nz) and more in practice.
  * P is symmetric and idempotent to round-off.
  */
 class PressureProjection {
@@ -31,12 +31,11 @@ private:
     const ChannelTransforms& transforms_;
     const Parallel& parallel_;
     std::size_t numGroups_;
-    // Per group of Lanes modes (from mode 1 on; padded lanes solve a dummy column), level by level:
+    // Per group of Lanes modes (padded lanes solve a dummy column), level by level:
     // the LDL^T multipliers and -1/(pivot * Nx Ny) (the sign of Lc and the normalisation of the xy transforms).
     GridArray multipliers_, scaledInversePivots_;
-    GridArray meanModeInverse_;  // Nz x Nz: -T^+/(Nx Ny) for the mean mode
     CellField pressure_;
-    SpectralArray spectrum_, padding_, meanColumn_;
+    SpectralArray spectrum_, padding_;
 };
 
 } // namespace SELM

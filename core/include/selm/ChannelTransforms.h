@@ -31,7 +31,8 @@ public:
     enum class Planning { Deterministic, Measured };
     /**
      * With a team of several threads the plans are FFTW's threaded ones, and FFTW runs their loops on the team
-     * (fftw_threads_set_callback), so that a step has one set of threads and one cheap hand-off.
+     * (fftw_threads_set_callback), so that a step has one set of threads and one cheap hand-off. The team must
+     * outlive the transforms.
      */
     explicit ChannelTransforms(const ChannelGrid& grid, Planning planning = Planning::Deterministic, const Parallel& parallel = Parallel::serial());
     ~ChannelTransforms();

@@ -38,7 +38,7 @@ public:
     void locate(const std::vector<OpenMM::Vec3>& positions);
     std::size_t numParticles() const { return stencils_.size(); }
 
-    /** out_p = Gamma u at particle p. */
+    /** out_p = Gamma u at particle p. With threads it uses a buffer of the coupling's: one call at a time. */
     void interpolate(const FaceField& u, std::vector<OpenMM::Vec3>& out) const;
     /** f += Lambda F. */
     void spread(const std::vector<OpenMM::Vec3>& force, FaceField& f) const;

@@ -1,5 +1,6 @@
 #include "selm/ModeStokesSolver.h"
 #include "selm/LaplacianSymbols.h"
+#include <algorithm>
 #include <cmath>
 
 namespace SELM {
@@ -7,9 +8,9 @@ namespace SELM {
 ModeStokesSolver::ModeStokesSolver(const ChannelGrid& grid, const Parallel& parallel)
     : grid_(grid), parallel_(parallel), modes_(grid.numModes()), scratch_(parallel.numThreads()) {
     for (Scratch& s : scratch_) {
-        s.rs.resize(grid.nz);
-        s.rt.resize(grid.nz);
-        s.rw.resize(grid.nz);
+        s.rs.resize((std::size_t) Lanes * grid.nz);
+        s.rt.resize((std::size_t) Lanes * grid.nz);
+        s.rw.resize((std::size_t) Lanes * grid.nz);
     }
 }
 
@@ -50,9 +51,37 @@ void ModeStokesSolver::configure(double alpha, double beta) {
 
 void ModeStokesSolver::solve(SpectralArray& su, SpectralArray& sv, SpectralArray& sw) const {
     const int nz = grid_.nz, nw = nz - 1;
-    parallel_.forRange(modes_.size(), [&](std::size_t begin, std::size_t end, int thread) {
-        for (std::size_t mi = begin; mi < end; mi++)
-            solveMode(modes_[mi], &su[mi * nz], &sv[mi * nz], &sw[mi * nw], scratch_[thread]);
+    const std::size_t numGroups = (modes_.size() + Lanes - 1) / Lanes;
+    parallel_.forRange(numGroups, [&](std::size_t begin, std::size_t end, int thread) {
+        Scratch& scratch = scratch_[thread];
+        for (std::size_t group = begin; group < end; group++) {
+            const std::size_t first = group * Lanes;
+            bool together = (first + Lanes <= modes_.size());
+            for (int j = 0; j < Lanes && together; j++)
+                together = (modes_[first + j].kappa2 > 0.0);
+            if (!together) {  // the mean mode, or the last modes
+                for (std::size_t mi = first; mi < std::min(first + Lanes, modes_.size()); mi++)
+                    solveMode(modes_[mi], &su[mi * nz], &sv[mi * nz], &sw[mi * nw], scratch, 0);
+                continue;
+            }
+            // Lanes modes' solves side by side: their recurrences are independent chains that overlap.
+            const BandedLDLT *vertical[Lanes], *horizontal[Lanes];
+            Complex *w[Lanes], *rt[Lanes];
+            for (int j = 0; j < Lanes; j++) {
+                const std::size_t mi = first + j;
+                prepareMode(modes_[mi], &su[mi * nz], &sv[mi * nz], &sw[mi * nw], scratch, j);
+                vertical[j] = &modes_[mi].vertical;
+                horizontal[j] = &modes_[mi].horizontal;
+                w[j] = &scratch.rw[(std::size_t) j * nz];
+                rt[j] = &scratch.rt[(std::size_t) j * nz];
+            }
+            BandedLDLT::solveTogether<Lanes>(vertical, w);
+            BandedLDLT::solveTogether<Lanes>(horizontal, rt);
+            for (int j = 0; j < Lanes; j++) {
+                const std::size_t mi = first + j;
+                finishMode(modes_[mi], &su[mi * nz], &sv[mi * nz], &sw[mi * nw], scratch, j);
+            }
+        }
     });
 }
 
@@ -79,9 +108,8 @@ void ModeStokesSolver::applyHelmholtz(double a, double b, SpectralArray& su, Spe
     });
 }
 
-void ModeStokesSolver::solveMode(const Mode& m, Complex* ru, Complex* rv, Complex* rw, Scratch& scratch) const {
-    const int nz = grid_.nz, nw = nz - 1;
-    const double invh = 1.0 / grid_.h;
+void ModeStokesSolver::solveMode(const Mode& m, Complex* ru, Complex* rv, Complex* rw, Scratch& scratch, int lane) const {
+    const int nw = grid_.nz - 1;
     if (m.kappa2 == 0.0) {
         m.horizontal.solve(ru);
         m.horizontal.solve(rv);
@@ -89,7 +117,16 @@ void ModeStokesSolver::solveMode(const Mode& m, Complex* ru, Complex* rv, Comple
             rw[k] = 0.0;
         return;
     }
-    Complex *rs = scratch.rs.data(), *rt = scratch.rt.data(), *w = scratch.rw.data();
+    prepareMode(m, ru, rv, rw, scratch, lane);
+    m.vertical.solve(&scratch.rw[(std::size_t) lane * grid_.nz]);
+    m.horizontal.solve(&scratch.rt[(std::size_t) lane * grid_.nz]);
+    finishMode(m, ru, rv, rw, scratch, lane);
+}
+
+void ModeStokesSolver::prepareMode(const Mode& m, const Complex* ru, const Complex* rv, const Complex* rw, Scratch& scratch, int lane) const {
+    const int nz = grid_.nz, nw = nz - 1;
+    const double invh = 1.0 / grid_.h;
+    Complex *rs = &scratch.rs[(std::size_t) lane * nz], *rt = &scratch.rt[(std::size_t) lane * nz], *w = &scratch.rw[(std::size_t) lane * nz];
     const Complex a = m.a, b = m.b, ca = std::conj(a), cb = std::conj(b);
     for (int k = 0; k < nz; k++) {
         rs[k] = a * ru[k] + b * rv[k];
@@ -97,8 +134,13 @@ void ModeStokesSolver::solveMode(const Mode& m, Complex* ru, Complex* rv, Comple
     }
     for (int k = 0; k < nw; k++)
         w[k] = m.kappa2 * rw[k] - invh * (rs[k] - rs[k + 1]);
-    m.vertical.solve(w);
-    m.horizontal.solve(rt);
+}
+
+void ModeStokesSolver::finishMode(const Mode& m, Complex* ru, Complex* rv, Complex* rw, const Scratch& scratch, int lane) const {
+    const int nz = grid_.nz, nw = nz - 1;
+    const double invh = 1.0 / grid_.h;
+    const Complex *rt = &scratch.rt[(std::size_t) lane * nz], *w = &scratch.rw[(std::size_t) lane * nz];
+    const Complex a = m.a, b = m.b, ca = std::conj(a), cb = std::conj(b);
     const double inv = 1.0 / m.kappa2;
     for (int k = 0; k < nz; k++) {
         const Complex above = (k < nw ? w[k] : 0.0), below = (k > 0 ? w[k - 1] : 0.0);

@@ -27,7 +27,43 @@ public:
             solveGeneral(x);
     }
 
+    /**
+     * Solves Lanes systems at once, factors[j] x[j] = b[j] in place; the factors must share size and bandwidth.
+     * The recurrences of a solve are chains of dependent multiply-adds; run side by side they overlap.
+     */
+    template <int Lanes, class T>
+    static void solveTogether(const BandedLDLT* const* factors, T* const* x) {
+        const int b = factors[0]->b_;
+        if (b == 1)
+            solveBandTogether<1, Lanes>(factors, x);
+        else if (b == 2)
+            solveBandTogether<2, Lanes>(factors, x);
+        else
+            for (int j = 0; j < Lanes; j++)
+                factors[j]->solve(x[j]);
+    }
+
 private:
+    template <int B, int Lanes, class T>
+    static void solveBandTogether(const BandedLDLT* const* factors, T* const* x) {
+        const int n = factors[0]->n_;
+        const double* f[Lanes];
+        for (int j = 0; j < Lanes; j++)
+            f[j] = factors[j]->factor_.data();
+        for (int i = 1; i < n; i++)
+            for (int j = 0; j < Lanes; j++) {
+                const double* row = f[j] + (std::size_t) i * (B + 1);
+                for (int d = 1; d <= B && d <= i; d++)
+                    x[j][i] -= row[d] * x[j][i - d];
+            }
+        for (int i = 0; i < n; i++)
+            for (int j = 0; j < Lanes; j++)
+                x[j][i] *= f[j][(std::size_t) i * (B + 1)];
+        for (int i = n - 2; i >= 0; i--)
+            for (int j = 0; j < Lanes; j++)
+                for (int d = 1; d <= B && i + d < n; d++)
+                    x[j][i] -= f[j][(std::size_t) (i + d) * (B + 1) + d] * x[j][i + d];
+    }
     template <int B, class T>
     void solveBand(T* x) const {
         const double* f = factor_.data();

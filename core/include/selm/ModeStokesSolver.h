@@ -42,10 +42,14 @@ private:
         BandedLDLT horizontal;  // A, size Nz
         BandedLDLT vertical;    // kappa^2 A_w + Dz^T A Dz, size Nz-1
     };
+    static constexpr int Lanes = 4;  // modes solved side by side
     struct Scratch {
-        std::vector<Complex> rs, rt, rw;
+        std::vector<Complex> rs, rt, rw;  // Lanes columns each
     };
-    void solveMode(const Mode& m, Complex* ru, Complex* rv, Complex* rw, Scratch& scratch) const;
+    void solveMode(const Mode& m, Complex* ru, Complex* rv, Complex* rw, Scratch& scratch, int lane) const;
+    // A mode's solve around its two banded solves: the right-hand sides of t and w into the scratch, then u from them.
+    void prepareMode(const Mode& m, const Complex* ru, const Complex* rv, const Complex* rw, Scratch& scratch, int lane) const;
+    void finishMode(const Mode& m, Complex* ru, Complex* rv, Complex* rw, const Scratch& scratch, int lane) const;
     ChannelGrid grid_;
     const Parallel& parallel_;
     double alpha_ = 0.0, beta_ = 0.0;

@@ -133,13 +133,13 @@ GridView<Value> gridView(Field& f, const ChannelGrid& g) {
 }
 
 // Whole runs of particles with the 4-point kernel, all three components each (SELM_VECTORISED: AVX2 and baseline
-// variants). The stencils are in column order; ranks, when given, pick which of them (a slab's), otherwise ranks
-// 0..count-1.
+// variants). The stencils are in column order; the gather writes particle order[n]'s value (or, without order, the
+// n-th in column order); ranks, when given, pick which stencils the scatter spreads (a slab's), otherwise all.
 SELM_VECTORISED void gatherRun444(const GridView<const double>& u, const KernelCoupling::ParticleStencil* stencils, const int* order,
                                   std::size_t begin, std::size_t end, Vec3* out) {
     for (std::size_t n = begin; n < end; n++) {
         const KernelCoupling::ParticleStencil& s = stencils[n];
-        Vec3& result = out[order[n]];
+        Vec3& result = out[order != nullptr ? order[n] : n];
         for (int c = 0; c < 3; c++) {
             const KernelCoupling::Axis &ax = KernelCoupling::xAxis(s, c), &ay = KernelCoupling::yAxis(s, c), &az = KernelCoupling::zAxis(s, c);
             result[c] = gather444(u.comp[c] + az.index[0], u.rowStride[c], u.columnStride[c], ax.index, ax.weight, ay.index, ay.weight, az.weight);
@@ -285,11 +285,6 @@ void KernelCoupling::locate(const std::vector<Vec3>& positions) {
         rank_.resize(order_.size());
         for (std::size_t n = 0; n < order_.size(); n++)
             rank_[order_[n]] = (int) n;
-        if (identity_.size() != order_.size()) {
-            identity_.resize(order_.size());
-            for (std::size_t n = 0; n < order_.size(); n++)
-                identity_[n] = (int) n;
-        }
         inColumnOrder_.resize(order_.size());
     }
     if (parallel_.numThreads() > 1 && numSlabs_ >= 2) {
@@ -319,7 +314,7 @@ void KernelCoupling::interpolate(const FaceField& u, std::vector<Vec3>& out) con
         // Threads write in column order, each to its own contiguous range, and read back by particle: written
         // straight to out[order[n]], neighbouring particles of different threads share cache lines.
         parallel_.forRange(stencils_.size(), [&](std::size_t begin, std::size_t end, int) {
-            gatherRun444(view, stencils_.data(), identity_.data(), begin, end, inColumnOrder_.data());
+            gatherRun444(view, stencils_.data(), nullptr, begin, end, inColumnOrder_.data());
         });
         parallel_.forRange(stencils_.size(), [&](std::size_t begin, std::size_t end, int) {
             for (std::size_t p = begin; p < end; p++)

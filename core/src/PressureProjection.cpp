@@ -1,91 +1,57 @@
 #include "selm/PressureProjection.h"
 #include "selm/LaplacianSymbols.h"
 #include "selm/StaggeredOperators.h"
+#include <algorithm>
 #include <cmath>
 
 namespace SELM {
 
-PressureProjection::PressureProjection(const ChannelTransforms& transforms, const Parallel& parallel) : transforms_(transforms), parallel_(parallel) {
+PressureProjection::PressureProjection(const ChannelTransforms& transforms, const Parallel& parallel)
+    : transforms_(transforms), parallel_(parallel), modes_(transforms.grid().numModes()) {
     const ChannelGrid& g = transforms.grid();
     const int nz = g.nz;
-    const double ih2 = 1.0 / (g.h * g.h), scale = -1.0 / ((double) g.nx * g.ny);
-    numGroups_ = (g.numModes() + Lanes - 1) / Lanes;
-    multipliers_.assign(numGroups_ * nz * Lanes, 0.0);
-    scaledInversePivots_.assign(numGroups_ * nz * Lanes, 0.0);
-    for (std::size_t mode = 0; mode < numGroups_ * Lanes; mode++) {
-        const std::size_t group = mode / Lanes, lane = mode % Lanes;
-        if (mode >= g.numModes()) {
-            // Padded lanes get the identity, so their dummy columns stay finite.
-            for (int k = 0; k < nz; k++)
-                scaledInversePivots_[(group * nz + k) * Lanes + lane] = 1.0;
-            continue;
-        }
+    // The factors carry the xy transforms' normalisation Nx Ny, so a solve returns the normalised pressure.
+    const double ih2 = 1.0 / (g.h * g.h), normalisation = (double) g.nx * g.ny;
+    for (std::size_t mode = 0; mode < modes_.size(); mode++) {
         const int kx = (int) (mode / g.nyHalf()), ky = (int) (mode % g.nyHalf());
         const double kappa2 = LaplacianSymbols::horizontal(g, kx, ky);
-        // kappa^2 + T with T the Neumann second difference (w = 0 on the walls): diagonal 2/h^2, 1/h^2 in the wall rows.
-        // The mean mode's T is singular (constant null vector); T + e0 e0^T/h^2 is not, and since its right-hand
-        // side sums to zero its solution is T^+ rhs plus a constant, which solvePoisson removes.
-        double pivot = 0.0;
-        for (int k = 0; k < nz; k++) {
-            const double pin = (mode == 0 && k == 0 ? ih2 : 0.0);
-            const double diagonal = kappa2 + ih2 * ((k > 0) + (k < nz - 1)) + pin;
-            const double l = (k > 0 ? -ih2 / pivot : 0.0);
-            pivot = diagonal + l * ih2;
-            multipliers_[(group * nz + k) * Lanes + lane] = l;
-            scaledInversePivots_[(group * nz + k) * Lanes + lane] = scale / pivot;
-        }
+        // -Lc = kappa^2 + T, T the Neumann second difference (w = 0 on the walls): diagonal 2/h^2, 1/h^2 in the wall
+        // rows. The mean mode's T is singular (constant null vector); T + e0 e0^T/h^2 is not, and since its
+        // right-hand side sums to zero its solution is T^+ rhs plus a constant, which the solve removes.
+        modes_[mode].factor(nz, 1, [&](int i, int j) {
+            if (i != j)
+                return -ih2 * normalisation;
+            const double pin = (mode == 0 && i == 0 ? ih2 : 0.0);
+            return (kappa2 + ih2 * ((i > 0) + (i < nz - 1)) + pin) * normalisation;
+        });
     }
     pressure_.resize(g.numCells());
     spectrum_ = transforms.makeSpectrum(g.nz);
-    padding_.assign((std::size_t) Lanes * nz, Complex());
 }
 
-void PressureProjection::solveModes(std::size_t firstGroup, std::size_t endGroup) {
-    const ChannelGrid& g = transforms_.grid();
-    const int nz = g.nz;
-    const std::size_t numModes = g.numModes();
-    for (std::size_t group = firstGroup; group < endGroup; group++) {
-        double* column[Lanes];
-        for (int j = 0; j < Lanes; j++) {
-            const std::size_t mode = group * Lanes + j;
-            column[j] = reinterpret_cast<double*>(mode < numModes ? &spectrum_[mode * nz] : &padding_[(std::size_t) j * nz]);
-        }
-        const double* l = &multipliers_[group * nz * Lanes];
-        const double* d = &scaledInversePivots_[group * nz * Lanes];
-        // Forward elimination and the pivots, then back substitution; the lanes' recurrences interleave.
-        double re[Lanes], im[Lanes];
-        for (int j = 0; j < Lanes; j++) {
-            re[j] = column[j][0];
-            im[j] = column[j][1];
-            column[j][0] = re[j] * d[j];
-            column[j][1] = im[j] * d[j];
-        }
-        for (int k = 1; k < nz; k++)
-            for (int j = 0; j < Lanes; j++) {
-                re[j] = column[j][2 * k] - l[k * Lanes + j] * re[j];
-                im[j] = column[j][2 * k + 1] - l[k * Lanes + j] * im[j];
-                column[j][2 * k] = re[j] * d[k * Lanes + j];
-                column[j][2 * k + 1] = im[j] * d[k * Lanes + j];
-            }
-        for (int j = 0; j < Lanes; j++) {
-            re[j] = column[j][2 * (nz - 1)];
-            im[j] = column[j][2 * (nz - 1) + 1];
-        }
-        for (int k = nz - 2; k >= 0; k--)
-            for (int j = 0; j < Lanes; j++) {
-                re[j] = column[j][2 * k] - l[(k + 1) * Lanes + j] * re[j];
-                im[j] = column[j][2 * k + 1] - l[(k + 1) * Lanes + j] * im[j];
-                column[j][2 * k] = re[j];
-                column[j][2 * k + 1] = im[j];
-            }
-    }
-}
-
-void PressureProjection::solvePoisson(CellField& p) {
+void PressureProjection::solveNegatedPoisson(CellField& p) {
     const ChannelGrid& g = transforms_.grid();
     const int nz = g.nz;
     transforms_.forwardXY(nz, p.data(), spectrum_.data());
-    parallel_.forRange(numGroups_, [&](std::size_t begin, std::size_t end, int) { solveModes(begin, end); });
+    // Groups of Lanes modes whose z-recurrences run side by side (they are independent chains).
+    const std::size_t numGroups = (modes_.size() + Lanes - 1) / Lanes;
+    parallel_.forRange(numGroups, [&](std::size_t begin, std::size_t end, int) {
+        for (std::size_t group = begin; group < end; group++) {
+            const std::size_t first = group * Lanes;
+            if (first + Lanes > modes_.size()) {
+                for (std::size_t mode = first; mode < modes_.size(); mode++)
+                    modes_[mode].solve(&spectrum_[mode * nz]);
+                continue;
+            }
+            const BandedLDLT* factors[Lanes];
+            Complex* columns[Lanes];
+            for (int j = 0; j < Lanes; j++) {
+                factors[j] = &modes_[first + j];
+                columns[j] = &spectrum_[(first + j) * nz];
+            }
+            BandedLDLT::solveTogether<Lanes>(factors, columns);
+        }
+    });
     // The mean pressure is arbitrary; zero it (the mean mode's levels average to it).
     Complex mean = 0.0;
     for (int k = 0; k < nz; k++)
@@ -96,11 +62,18 @@ void PressureProjection::solvePoisson(CellField& p) {
     transforms_.inverseXY(nz, spectrum_.data(), p.data());
 }
 
+void PressureProjection::solvePoisson(CellField& p) {
+    solveNegatedPoisson(p);
+    for (double& x : p)
+        x = -x;
+}
+
 void PressureProjection::project(FaceField& u) {
+    // P u = u - G Lc^+ D u = u + G (-Lc)^+ D u.
     const ChannelGrid& g = transforms_.grid();
     StaggeredOperators::divergence(g, u, pressure_, parallel_);
-    solvePoisson(pressure_);
-    StaggeredOperators::addGradient(g, pressure_, -1.0, u, parallel_);
+    solveNegatedPoisson(pressure_);
+    StaggeredOperators::addGradient(g, pressure_, 1.0, u, parallel_);
 }
 
 } // namespace SELM

@@ -1,4 +1,5 @@
 // The Peskin kernel and the coupling operators Gamma (interpolation) and Lambda (spreading), Eqs. (9)-(10).
+#include "RandomFields.h"
 #include "selm/KernelCoupling.h"
 #include <gtest/gtest.h>
 #include <random>
@@ -59,14 +60,9 @@ TEST(KernelCoupling, SpreadingIsTheAdjointOfInterpolation) {
     std::vector<Vec3> X = {Vec3(3.3, 2.1, 2.2), Vec3(0.05, 6.2, 0.09), Vec3(7.1, 0.01, 4.41), Vec3(-1.3, 13.0, 1.0)};
     coupling.locate(X);
     std::mt19937 rng(11);
-    std::normal_distribution<double> normal;
-    FaceField u(g), spread(g);
-    for (int c = 0; c < 3; c++)
-        for (double& x : u[c])
-            x = normal(rng);
-    std::vector<Vec3> F(X.size());
-    for (Vec3& f : F)
-        f = Vec3(normal(rng), normal(rng), normal(rng));
+    const FaceField u = SELM::Test::randomFaceField(g, rng);
+    FaceField spread(g);
+    const std::vector<Vec3> F = SELM::Test::randomVectors(X.size(), rng);
     coupling.spread(F, spread);
     std::vector<Vec3> Gu;
     coupling.interpolate(u, Gu);
@@ -122,20 +118,14 @@ TEST(KernelCoupling, InterpolationAndSpreadingMatchTheirDefinitionAtEveryWallDis
         const double Lx = g.nx * g.h, Ly = g.ny * g.h, Lz = g.nz * g.h;
         std::mt19937 rng(5);
         std::uniform_real_distribution<double> uniform(0, 1);
-        std::normal_distribution<double> normal;
         std::vector<Vec3> X;
         for (double z : {0.02, 0.4, 0.9, 1.3, 1.7, 2.2, 2.9, 3.6, 5.0})
             for (double zz : {z * g.h, Lz - z * g.h})
                 X.push_back(Vec3(Lx * (2 * uniform(rng) - 0.5), Ly * uniform(rng), zz));
         KernelCoupling coupling(g, kernel, *parallel);
         coupling.locate(X);
-        FaceField u(g);
-        for (int c = 0; c < 3; c++)
-            for (double& x : u[c])
-                x = normal(rng);
-        std::vector<Vec3> F(X.size());
-        for (Vec3& f : F)
-            f = Vec3(normal(rng), normal(rng), normal(rng));
+        const FaceField u = SELM::Test::randomFaceField(g, rng);
+        const std::vector<Vec3> F = SELM::Test::randomVectors(X.size(), rng);
         std::vector<Vec3> Gu;
         coupling.interpolate(u, Gu);
         FaceField spread(g);

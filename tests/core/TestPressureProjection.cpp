@@ -1,5 +1,6 @@
 // The exact projection P = I - G Lc^+ D (Eq. 28): FFT in x, y and one tridiagonal Neumann solve in z per mode.
 #include "LinearMaps.h"
+#include "RandomFields.h"
 #include "selm/PressureProjection.h"
 #include "selm/StaggeredOperators.h"
 #include <gtest/gtest.h>
@@ -18,11 +19,7 @@ TEST(PressureProjection, IsSymmetricIdempotentAndDivergenceFree) {
         // Its rank is the number of divergence-free modes: every face minus the rank Nx Ny Nz - 1 of D.
         EXPECT_NEAR(P.trace(), (double) g.numDivergenceFreeModes(), 1e-10);
         std::mt19937 rng(3);
-        std::normal_distribution<double> normal;
-        FaceField u(g);
-        for (int c = 0; c < 3; c++)
-            for (double& x : u[c])
-                x = normal(rng);
+        FaceField u = randomFaceField(g, rng);
         projection.project(u);
         CellField div;
         StaggeredOperators::divergence(g, u, div);

@@ -74,8 +74,8 @@ private:
     std::vector<ParticleStencil> located_;   // by particle index, as locate computes them
     std::vector<ParticleStencil> stencils_;  // in column order: stencils_[n] belongs to particle order_[n]
     std::vector<int> order_;  // particles sorted by the grid column they sit in: neighbours in memory share cache lines
-    // With threads: each particle's rank in that order, 0..N-1, and the interpolated values in that order.
-    std::vector<int> rank_, identity_;
+    // With threads: each particle's rank in that order, and the interpolated values in that order.
+    std::vector<int> rank_;
     mutable std::vector<OpenMM::Vec3> inColumnOrder_;
     std::vector<OpenMM::Vec3> squaredWeightSums_;  // sumSquaredWeights by particle and component
     std::vector<int> columnCounts_;

@@ -1,6 +1,7 @@
 #ifndef SELM_PRESSURE_PROJECTION_H_
 #define SELM_PRESSURE_PROJECTION_H_
 
+#include "selm/BandedLDLT.h"
 #include "selm/ChannelTransforms.h"
 #include "selm/GridFields.h"
 #include "selm/Parallel.h"
@@ -24,18 +25,15 @@ public:
     void solvePoisson(CellField& rhsInPressureOut);
 
 private:
-    /** Modes are solved in groups whose z-recurrences run side by side (they are independent). */
-    static constexpr int Lanes = 4;
-    void solveModes(std::size_t firstGroup, std::size_t endGroup);
+    static constexpr int Lanes = 4;  // modes solved side by side
+    /** p <- (-Lc)^+ rhs, the positive operator's solve (the projection's sign is folded into its gradient). */
+    void solveNegatedPoisson(CellField& rhsInPressureOut);
 
     const ChannelTransforms& transforms_;
     const Parallel& parallel_;
-    std::size_t numGroups_;
-    // Per group of Lanes modes (padded lanes solve a dummy column), level by level:
-    // the LDL^T multipliers and -1/(pivot * Nx Ny) (the sign of Lc and the normalisation of the xy transforms).
-    GridArray multipliers_, scaledInversePivots_;
+    std::vector<BandedLDLT> modes_;  // per horizontal mode: Nx Ny (kappa^2 + T), the mean mode pinned
     CellField pressure_;
-    SpectralArray spectrum_, padding_;
+    SpectralArray spectrum_;
 };
 
 } // namespace SELM

@@ -17,10 +17,11 @@ The full runs (the paper's 1e6 steps, dt = 0.1 ps: 100 ns each), per density D a
                  --equilibrate 20000 --record runs/D-I-driven --record-interval 200 --record-precision single
                  [SELM: --fluid-interval 100] --report-interval 10000 --log runs/D-I-driven.log
     equilibrium  the same with --set fieldForce=0 --record-lag 5 [SELM: --fluid-interval 10]
-Measured speeds on this machine (CPU platform, 1 thread each, two runs side by side; --estimate measures them):
-SELM 9.8 ms/step dilute, 21 ms/step dense; Langevin 0.17 and 1.5 ms/step. So one run of 1.02e6 steps takes
-about 2.8 h (dilute SELM), 6 h (dense SELM), 3 min (dilute Langevin, measured), 25 min (dense Langevin): all
-eight one after the other about 18.5 h, or 9.5 h as two streams on 2 cores (OPENMM_CPU_THREADS=1 each).
+Measured on this machine (CPU platform, 1 thread each, two runs side by side; --estimate measures speeds): the
+two dilute SELM runs took 1 h 41 min (5.9 ms/step); Langevin 0.17 ms/step dilute (3 min a run) and about
+1.4 ms/step dense (25 min). Dense SELM ran at 15-21 ms/step side by side on earlier code; at the 8.3 ms/step
+the CPU kernel now takes alone (bench/results/scenes.md), a dense SELM run is about 2.4 h, so the two take
+about 5 h side by side on the 2 cores at best (OPENMM_CPU_THREADS=1 each).
 The --quick version takes about 2.5 minutes.
 The 20000 steps (2 ns) before recording let the driven flow spin up (over (1 + M_beads/M_fluid) Lz^2/(pi^2 nu):
 52 ps dilute, 155 ps dense, the beads' excess mass being 0.27 and 2.8 times the fluid's) and the rods relax

@@ -501,10 +501,11 @@ def buildRodReport(runs, output, title='Collective drift-diffusion of rods (Sec.
                'C(0) centre layer': _pm((acf.c0[nz // 2], acf.c0_sem[nz // 2])),
                'tau_c wall layer (ps)': float(res['tau'][0]), 'tau_c centre layer (ps)': float(res['tau'][nz // 2])}
         for t in (0.5, 2.0):
-            lag = int(round(t / (acf.lag_times[1] - acf.lag_times[0])))
+            # The nearest recorded lag after 0 (0.5 ps may fall between records), named by its own time.
+            lag = max(1, int(round(t / (acf.lag_times[1] - acf.lag_times[0]))))
             if lag < len(acf.lag_times):
                 for name, k in (('wall', 0), ('centre', nz // 2)):
-                    row['C(%g ps)/C(0) %s layer' % (t, name)] = _pm((acf.normalised[lag, k], acf.sem[lag, k]))
+                    row['C(%.3g ps)/C(0) %s layer' % (acf.lag_times[lag], name)] = _pm((acf.normalised[lag, k], acf.sem[lag, k]))
         fig15[r.label] = row
         sections.append(ReportSection('Fig. 15: fluid velocity autocorrelation across the channel, %s' % r.title,
                                       images=[image], numbers={r.label: row}, csv_files=[csv], csv_max_rows=12,

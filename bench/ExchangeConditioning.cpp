@@ -3,10 +3,8 @@
 // extreme eigenvalues by Lanczos (80 steps, full reorthogonalisation), the condition number kappa, and the
 // conjugate-gradient bound (sqrt kappa - 1)/(sqrt kappa + 1) on the residual's fall per iteration.
 //   build/bench/ExchangeConditioning [numTrimers ...]      (default: 100 and 1050, the dilute and dense scenes)
-#include "RandomTrimers.h"
-#include "selm/ChannelTransforms.h"
+#include "ExchangeScene.h"
 #include "selm/Lanczos.h"
-#include "selm/SlipResponse.h"
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -20,26 +18,20 @@ namespace {
 using Vectors = std::vector<Vec3>;
 
 void report(int numTrimers) {
-    const ChannelGrid grid(60, 30, 20, 1.0);
-    const double density = 602.2, mass = 19200.0, drag = 6 * M_PI * 602.2 * 5.0, dt = 0.1, c = 0.5 * drag * dt;  // midpoint: c = x/2
-    ChannelTransforms transforms(grid);
-    PressureProjection projection(transforms);
-    KernelCoupling coupling(grid, PeskinKernel());
-    coupling.locate(randomTrimers(numTrimers));
-    const std::size_t n = coupling.numParticles();
-    SlipResponse response(coupling, projection, density);
-    const std::vector<double> inverseMass(n, 1.0 / mass);
+    ExchangeScene scene(numTrimers);
+    const double c = ExchangeScene::c;
+    const std::size_t n = scene.coupling.numParticles();
     Vectors scale(n);  // D^-1/2, D the ImpulseSolver's Jacobi diagonal
     for (std::size_t p = 0; p < n; p++)
         for (int k = 0; k < 3; k++)
-            scale[p][k] = 1.0 / std::sqrt(1.0 + c * (1.0 / mass + (2.0 / 3.0) * coupling.sumSquaredWeights((int) p, k) / density));
-    FaceField share(grid);
+            scale[p][k] = 1.0 / std::sqrt(scene.jacobi((int) p, k));
+    FaceField share(scene.grid);
     Vectors scaled(n), product;
     auto apply = [&](const Vectors& q, Vectors& out) {  // D^-1/2 (I + c W) D^-1/2 q
         for (std::size_t p = 0; p < n; p++)
             for (int k = 0; k < 3; k++)
                 scaled[p][k] = q[p][k] * scale[p][k];
-        response.apply(inverseMass, scaled, product, share);
+        scene.response.apply(scene.inverseMass, scaled, product, share);
         out.resize(n);
         for (std::size_t p = 0; p < n; p++)
             for (int k = 0; k < 3; k++)

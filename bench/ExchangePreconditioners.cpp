@@ -10,10 +10,8 @@
 // of B^-1/2 A B^-1/2 (Lanczos). It then locates the top of the spectrum: the participation number of the top
 // eigenvector (how many beads it moves) and the Rayleigh quotient of a uniform translation (an extended mode).
 //   build/bench/ExchangePreconditioners [numTrimers]
-#include "RandomTrimers.h"
-#include "selm/ChannelTransforms.h"
+#include "ExchangeScene.h"
 #include "selm/Lanczos.h"
-#include "selm/SlipResponse.h"
 #include <Eigen/Dense>
 #include <cmath>
 #include <cstdio>
@@ -96,30 +94,23 @@ std::vector<Vec3> unflatten(const Vector& x) {
 
 int main(int argc, char** argv) {
     const int numTrimers = (argc > 1 ? std::atoi(argv[1]) : 1050);
-    const ChannelGrid grid(60, 30, 20, 1.0);
-    const double density = 602.2, mass = 19200.0, drag = 6 * M_PI * 602.2 * 5.0, dt = 0.1, c = 0.5 * drag * dt;  // midpoint: c = x/2
-    ChannelTransforms transforms(grid);
-    PressureProjection projection(transforms);
-    KernelCoupling coupling(grid, PeskinKernel());
-    coupling.locate(randomTrimers(numTrimers));
-    const int numBeads = (int) coupling.numParticles(), n = 3 * numBeads;
-    SlipResponse response(coupling, projection, density);
-    const std::vector<double> inverseMass(numBeads, 1.0 / mass);
-
+    ExchangeScene scene(numTrimers);
+    const double c = ExchangeScene::c, mass = ExchangeScene::mass, density = ExchangeScene::density;
+    const int numBeads = scene.numBeads(), n = 3 * numBeads;
     // A column by column, and the local matrix's trimer blocks (localBlocks(i, j - first) for i, j in the trimer
     // whose first row is first).
     Matrix A(n, n), localBlocks = Matrix::Zero(n, 9);
-    FaceField share(grid), spread(grid);
+    FaceField share(scene.grid), spread(scene.grid);
     std::vector<Vec3> unit(numBeads), product, interpolated;
     for (int j = 0; j < n; j++) {
         unit.assign(numBeads, Vec3());
         unit[j / 3][j % 3] = 1.0;
-        response.apply(inverseMass, unit, product, share);
+        scene.response.apply(scene.inverseMass, unit, product, share);
         A.col(j) = flatten(product) * c;
         A(j, j) += 1.0;
         spread.setZero();
-        coupling.spread(unit, spread);
-        coupling.interpolate(spread, interpolated);
+        scene.coupling.spread(unit, spread);
+        scene.coupling.interpolate(spread, interpolated);
         const Vector column = flatten(interpolated) * ((2.0 / 3.0) * c / density);
         const int first = (j / 9) * 9;
         localBlocks.block(first, j - first, 9, 1) = column.segment(first, 9);
@@ -144,9 +135,7 @@ int main(int argc, char** argv) {
     };
     auto scalar = [](double x) { return Matrix::Constant(1, 1, x); };
     report("none", 1, [&](int) { return scalar(1.0); });
-    report("Jacobi (the ImpulseSolver's)", 1, [&](int i) {
-        return scalar(1.0 + c * (1.0 / mass + (2.0 / 3.0) * coupling.sumSquaredWeights(i / 3, i % 3) / density));
-    });
+    report("Jacobi (the ImpulseSolver's)", 1, [&](int i) { return scalar(scene.jacobi(i / 3, i % 3)); });
     report("exact diagonal", 1, [&](int i) { return scalar(A(i, i)); });
     report("exact 3 x 3 bead blocks", 3, [&](int s) { return Matrix(A.block(s, s, 3, 3)); });
     report("exact 9 x 9 trimer blocks", 9, [&](int s) { return Matrix(A.block(s, s, 9, 9)); });

@@ -69,7 +69,7 @@ int ImpulseSolver::solve(const std::vector<double>& inverseMass, double c, const
     diagonal_.resize(n);
     for (std::size_t p = 0; p < n; p++)
         for (int k = 0; k < 3; k++)
-            diagonal_[p][k] = 1.0 + c * (inverseMass[p] + (2.0 / 3.0) * coupling_.sumSquaredWeights((int) p, k) / (density_ * cellVolume_));
+            diagonal_[p][k] = jacobiDiagonal(c, inverseMass[p], coupling_.sumSquaredWeights((int) p, k), density_, cellVolume_);
     residual_ = b;
     precond_.resize(n);
     for (std::size_t p = 0; p < n; p++)

@@ -64,6 +64,13 @@ private:
 class ImpulseSolver {
 public:
     ImpulseSolver(const ChannelParameters& p, const KernelCoupling& coupling, PressureProjection& projection);
+    /**
+     * The preconditioner's entry for one particle and component: 1 + c (1/m + (2/3) sum w^2 / (rho h^3)), given
+     * 1/m and sum w^2 (KernelCoupling::sumSquaredWeights).
+     */
+    static double jacobiDiagonal(double c, double inverseMass, double squaredWeightSum, double density, double cellVolume) {
+        return 1.0 + c * (inverseMass + (2.0 / 3.0) * squaredWeightSum / (density * cellVolume));
+    }
     /** Returns the number of iterations; dp and fluidShare = P Lambda dp are outputs. */
     int solve(const std::vector<double>& inverseMass, double c, const std::vector<OpenMM::Vec3>& b, std::vector<OpenMM::Vec3>& dp, FaceField& fluidShare);
 

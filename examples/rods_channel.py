@@ -17,6 +17,9 @@ The full runs (the paper's 1e6 steps, dt = 0.1 ps: 100 ns each), per density D a
                  --equilibrate 20000 --record runs/D-I-driven --record-interval 200 --record-precision single
                  [SELM: --fluid-interval 100] --report-interval 10000 --log runs/D-I-driven.log
     equilibrium  the same with --set fieldForce=0 --record-lag 5 [SELM: --fluid-interval 10]
+and --resume on each: Ctrl-C or SIGTERM stops a run with a resume point (one is also written with every chunk
+of 1000 frames), and the same command continues it, bit for bit for SELM (see openmmselm.run); so does running
+this script again. Delete OUTPUT/runs to start afresh.
 Measured on this machine (CPU platform, 1 thread each, two runs side by side; --estimate measures speeds): the
 two dilute SELM runs took 1 h 41 min (5.9 ms/step); Langevin 0.17 ms/step dilute (3 min a run) and about
 1.4 ms/step dense (25 min). Dense SELM ran at 15-21 ms/step side by side on earlier code; at the 8.3 ms/step
@@ -46,11 +49,11 @@ INTEGRATORS = ('selm', 'langevin')
 MODES = ('driven', 'equilibrium')
 
 FULL = dict(steps=1000000, equilibrateDriven=20000, equilibrateEquilibrium=20000, interval=200, fluidDriven=100,
-            fluidEquilibrium=10, lag=5, precision='single', report=10000)
+            fluidEquilibrium=10, lag=5, precision='single', report=10000, resume=True)
 # The quick version: a 24 x 24 x 12 nm channel at the two number densities (dilute doubled so that 40 rods
 # give pair statistics), shorter runs.
 QUICK = dict(steps=4000, equilibrateDriven=2000, equilibrateEquilibrium=300, interval=10, fluidDriven=5,
-             fluidEquilibrium=5, lag=5, precision='double', report=1000)
+             fluidEquilibrium=5, lag=5, precision='double', report=1000, resume=False)
 QUICK_SCENES = {'dilute': dict(gridSize=(24, 24, 12), numTrimers=40),
                 'dense': dict(gridSize=(24, 24, 12), numTrimers=200)}
 
@@ -74,6 +77,8 @@ def runArguments(density, integrator, mode, protocol, steps=None, equilibrate=No
         args += ['--set', 'fieldForce=0', '--record-lag', str(protocol['lag'])]
     if integrator == 'selm':
         args += ['--fluid-interval', str(protocol['fluidDriven' if mode == 'driven' else 'fluidEquilibrium'])]
+    if protocol['resume']:
+        args.append('--resume')
     return label, args
 
 

@@ -18,6 +18,13 @@ velocity u_x and u_y in each of the Nz cell layers (nm/ps; layer k centred at z 
 
 The data go to PREFIX_00000.npz, PREFIX_00001.npz, ... each holding up to `chunk` frames, so a long run
 keeps at most one chunk in memory and a crash loses at most one; PREFIX_meta.json says what was recorded.
+A resumable recorder also writes, with every chunk, PREFIX_resume.npz: a Context checkpoint at that step (for
+SELMChannelIntegrator it carries the fluid and the random state) and the frames still waiting for their lagged
+partner. resume(simulation) continues from it; with SELMChannelIntegrator the continued recording is bit for bit
+the one an uninterrupted run would have made (tested on Reference and CPU). OpenMM 7.7's CPU LangevinIntegrator
+does not checkpoint its random streams (openmm/openmm#4716), so its continuation is another valid noise history.
+A checkpoint belongs to its platform and machine: resume where the run started. suspend() writes the held
+frames and a resume point at the current step.
 Arrays of a chunk:
     steps (F,), times (F,) ps, positions (F, N, 3) nm, velocities (F, N, 3) nm/ps,
     lag_steps (F,), lag_positions (F, N, 3)                   [with lag]
@@ -45,9 +52,11 @@ class TrajectoryRecorder:
     precision:     'double' or 'single' for positions and velocities (single halves the files; unwrapped
                    positions of a few hundred nm keep about 1e-5 nm)
     metadata:      extra JSON-ready entries for PREFIX_meta.json
+    resumable:     write PREFIX_resume.npz with every chunk (see resume() and suspend())
     """
 
-    def __init__(self, prefix, interval=100, lag=0, fluidInterval=0, chunk=1000, precision='double', metadata=None):
+    def __init__(self, prefix, interval=100, lag=0, fluidInterval=0, chunk=1000, precision='double', metadata=None,
+                 resumable=False):
         if interval < 0 or fluidInterval < 0 or lag < 0:
             raise ValueError('TrajectoryRecorder: intervals and lag must be >= 0')
         if lag and not (interval and lag < interval):
@@ -56,15 +65,24 @@ class TrajectoryRecorder:
         if precision not in ('double', 'single'):
             raise ValueError("TrajectoryRecorder: precision must be 'double' or 'single'")
         self.prefix, self.interval, self.lag, self.fluidInterval, self.chunk = prefix, interval, lag, fluidInterval, chunk
+        self.precision, self.resumable = precision, resumable
         self.dtype = np.float64 if precision == 'double' else np.float32
         self.metadata = dict(metadata or {})
         self._chunkIndex = 0
         self._metaWritten = False
+        self._simulation = None
+        # Wall seconds and steps timed in earlier segments of a resumed run; this segment's clock starts at its
+        # first record (so set-up is not timed).
+        self._timedBefore, self._clock = (0.0, 0), None
         self._reset()
-        directory = os.path.dirname(os.path.abspath(prefix))
-        os.makedirs(directory, exist_ok=True)
-        for old in glob.glob(glob.escape(prefix) + '_[0-9][0-9][0-9][0-9][0-9].npz'):
-            os.remove(old)
+        os.makedirs(os.path.dirname(os.path.abspath(prefix)), exist_ok=True)
+
+    @property
+    def resumePath(self):
+        return self.prefix + '_resume.npz'
+
+    def _chunkPaths(self):
+        return sorted(glob.glob(glob.escape(self.prefix) + '_[0-9][0-9][0-9][0-9][0-9].npz'))
 
     def _reset(self):
         self._frames = {'steps': [], 'times': [], 'positions': [], 'velocities': [], 'lag_steps': [], 'lag_positions': []}
@@ -97,8 +115,10 @@ class TrajectoryRecorder:
     def report(self, simulation, state):
         step = simulation.currentStep
         integrator = simulation.integrator
+        self._simulation = simulation
         if not self._metaWritten:
-            self._writeMeta(simulation)
+            self._start(simulation)
+        if self._clock is None:
             self._clock = (time.time(), step)
         self._lastStep, self._lastTime = step, time.time()
         if self.interval and step % self.interval == 0:
@@ -141,10 +161,17 @@ class TrajectoryRecorder:
 
     # -- output ----------------------------------------------------------------------------------
 
+    def _start(self, simulation):
+        """A fresh recording: remove an earlier one's chunks and resume point, write PREFIX_meta.json."""
+        for old in self._chunkPaths() + [self.resumePath]:
+            if os.path.exists(old):
+                os.remove(old)
+        self._writeMeta(simulation)
+
     def _writeMeta(self, simulation):
         integrator = simulation.integrator
         meta = {'interval': self.interval, 'lag': self.lag, 'fluidInterval': self.fluidInterval, 'chunk': self.chunk,
-                'integrator': type(integrator).__name__,
+                'precision': self.precision, 'integrator': type(integrator).__name__,
                 'stepSize': integrator.getStepSize().value_in_unit(unit.picosecond),
                 'numParticles': simulation.system.getNumParticles(),
                 'velocities': 'getStepAveragedVelocities' if hasattr(integrator, 'getStepAveragedVelocities')
@@ -162,7 +189,8 @@ class TrajectoryRecorder:
             json.dump(self.metadata, f, indent=1)
 
     def flush(self):
-        """Write what is held as the next chunk file (frames without their lag partner yet are kept)."""
+        """Write what is held as the next chunk file (frames without their lag partner yet are kept), then, if
+        resumable, the resume point."""
         frames = {k: v for k, v in self._frames.items()}
         keep = {k: [] for k in frames}
         if self.lag:
@@ -181,20 +209,77 @@ class TrajectoryRecorder:
         self._reset()
         for key, values in keep.items():
             self._frames[key] = values
+        if self.resumable and self._simulation is not None:
+            self._writeResumePoint(self._simulation)
+
+    def _timed(self):
+        """(wall seconds, steps) timed so far, over every segment of the run."""
+        seconds, steps = self._timedBefore
+        if self._clock is not None:
+            seconds, steps = seconds + self._lastTime - self._clock[0], steps + self._lastStep - self._clock[1]
+        return seconds, steps
+
+    def _writeResumePoint(self, simulation):
+        seconds, steps = self._timed()
+        arrays = {'checkpoint': np.frombuffer(simulation.context.createCheckpoint(), dtype=np.uint8),
+                  'chunkIndex': self._chunkIndex, 'step': simulation.currentStep,
+                  'timedSeconds': seconds, 'timedSteps': steps}
+        for key, values in self._frames.items():
+            arrays['pending_' + key] = np.asarray(values)
+        # Written aside and renamed, so a crash while writing leaves the previous resume point whole.
+        partial = self.prefix + '_resume.partial.npz'
+        np.savez(partial, **arrays)
+        os.replace(partial, self.resumePath)
+
+    def resume(self, simulation):
+        """Continue the recording from PREFIX_resume.npz: load its checkpoint into simulation's Context, take
+        back the frames waiting for their partner, and remove chunks written after it (a crash between a chunk
+        and its resume point). Returns False, changing nothing, when there is no resume point. ValueError when
+        the recording was made with other settings or another integrator than this recorder's."""
+        if not os.path.exists(self.resumePath):
+            return False
+        with open(self.prefix + '_meta.json') as f:
+            meta = json.load(f)
+        mine = {'interval': self.interval, 'lag': self.lag, 'fluidInterval': self.fluidInterval, 'chunk': self.chunk,
+                'precision': self.precision, 'integrator': type(simulation.integrator).__name__}
+        differ = {key: (meta.get(key), value) for key, value in mine.items() if meta.get(key) != value}
+        if differ:
+            raise ValueError('TrajectoryRecorder.resume: %s was recorded with other settings (recorded, requested): %s'
+                             % (self.prefix, differ))
+        with np.load(self.resumePath) as data:
+            simulation.context.loadCheckpoint(data['checkpoint'].tobytes())
+            self._chunkIndex = int(data['chunkIndex'])
+            self._timedBefore = (float(data['timedSeconds']), int(data['timedSteps']))
+            self._reset()
+            for key in self._frames:
+                self._frames[key] = list(data['pending_' + key])
+        for path in self._chunkPaths()[self._chunkIndex:]:
+            os.remove(path)
+        meta.update({key: value for key, value in self.metadata.items() if key not in meta})
+        meta['resumedAtSteps'] = meta.get('resumedAtSteps', []) + [simulation.currentStep]
+        self.metadata, self._metaWritten, self._simulation = meta, True, simulation
+        self._lastStep, self._lastTime = simulation.currentStep, time.time()
+        self._dumpMeta()
+        return True
+
+    def suspend(self):
+        """Write the held frames and (if resumable) a resume point at the current step, and the timing so far to
+        PREFIX_meta.json; recording can go on afterwards, or a later recorder can resume() from here."""
+        self.flush()
+        seconds, steps = self._timed()
+        if self._metaWritten and steps > 0:
+            self.metadata.update(timedSteps=steps, secondsPerStep=seconds / steps, recordedThrough=self._lastStep)
+            self._dumpMeta()
 
     def close(self):
-        """Write the last chunk (lagged frames whose partner never came are dropped with their frame) and add
-        the wall-clock time per step between the first and the last record to PREFIX_meta.json
-        ('secondsPerStep', 'timedSteps')."""
-        if self._metaWritten and self._lastStep > self._clock[1]:
-            steps = self._lastStep - self._clock[1]
-            self.metadata.update(timedSteps=steps, secondsPerStep=(self._lastTime - self._clock[0]) / steps)
-            self._dumpMeta()
+        """Write the last chunk and the wall-clock time per step between the first and the last record to
+        PREFIX_meta.json ('secondsPerStep', 'timedSteps'). Lagged frames whose partner never came are dropped
+        from the recording (the resume point keeps them, for a run that is extended later)."""
+        self.suspend()
         if self.lag:
             complete = len(self._frames['lag_steps'])
             for key in ('steps', 'times', 'positions', 'velocities'):
                 self._frames[key] = self._frames[key][:complete]
-        self.flush()
 
 
 class Trajectory(dict):

@@ -5,7 +5,7 @@
         [--checkpoint run.chk --checkpoint-interval 10000] [--final-state final.xml]
         [--set NAME=VALUE ...] [--seed N] [--equilibrate STEPS]
         [--record PREFIX --record-interval 100 --record-lag 5 --fluid-interval 5 --record-chunk 1000
-         --record-precision double]
+         --record-precision double] [--resume]
 
 The integrator XML may hold a SELMChannelIntegrator or any OpenMM integrator (LangevinIntegrator for the
 comparison without hydrodynamics). Progress (step, time, speed, remaining time) goes to stdout and to the log.
@@ -17,9 +17,17 @@ random number seed (SELMChannelIntegrator.setRandomNumberSeed, LangevinIntegrato
 recorded. --record writes a rod trajectory (openmmselm.recorder.TrajectoryRecorder): frames of unwrapped
 positions and step-averaged velocities every --record-interval steps, positions --record-lag steps after each
 frame (for displacement correlations), slab-averaged fluid velocity every --fluid-interval steps (SELM only).
+
+A recorded run can be stopped and continued. Ctrl-C (SIGINT) or SIGTERM stops it within --stop-check steps:
+the held frames are written, with a resume point (PREFIX_resume.npz: a checkpoint carrying, for SELM, the fluid
+and the random state), and the runner exits with status 130. A resume point is also written with every chunk,
+so a crash loses at most a chunk's worth of steps. The same command with --resume continues from the last
+resume point (without equilibrating again; the log and DCD are appended to) until --steps recorded steps are
+done, which also extends a finished run whose --steps is raised; with no resume point it starts afresh.
 """
 import argparse
 import os
+import signal
 import sys
 
 import openmm as mm
@@ -56,14 +64,15 @@ def simulationFromXml(systemXml, integratorXml, stateXml, platform='CPU', seed=N
     return simulation
 
 
-def addReporters(simulation, totalSteps, reportInterval, log=None, dcd=None, dcdInterval=100, checkpoint=None, checkpointInterval=10000):
+def addReporters(simulation, totalSteps, reportInterval, log=None, dcd=None, dcdInterval=100, checkpoint=None, checkpointInterval=10000,
+                 append=False):
     columns = dict(step=True, time=True, potentialEnergy=True, kineticEnergy=True, temperature=True, progress=True, speed=True,
                    remainingTime=True, elapsedTime=True, totalSteps=totalSteps)
     simulation.reporters.append(app.StateDataReporter(sys.stdout, reportInterval, **columns))
     if log:
-        simulation.reporters.append(app.StateDataReporter(log, reportInterval, **columns))
+        simulation.reporters.append(app.StateDataReporter(log, reportInterval, append=append and os.path.exists(log), **columns))
     if dcd:
-        simulation.reporters.append(app.DCDReporter(dcd, dcdInterval, enforcePeriodicBox=False))
+        simulation.reporters.append(app.DCDReporter(dcd, dcdInterval, append=append and os.path.exists(dcd), enforcePeriodicBox=False))
     if checkpoint:
         simulation.reporters.append(app.CheckpointReporter(checkpoint, checkpointInterval))
 
@@ -89,7 +98,33 @@ def applyParameters(simulation, parameters):
         context.setParameter(name, value)
 
 
-def main(argv=None):
+class StopRequest:
+    """Turns SIGINT and SIGTERM into a request that the run loop honours between blocks of steps, so a stop never
+    falls inside a step or inside a reporter's record."""
+
+    def __init__(self):
+        self.requested = False
+
+    def install(self):
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(signum, self._request)
+
+    def _request(self, signum, frame):
+        self.requested = True
+
+
+def stepUntil(simulation, endStep, stop=None, block=100):
+    """Step to endStep in blocks of at most `block` steps; returns False if stop.requested ended it early."""
+    while simulation.currentStep < endStep:
+        if stop is not None and stop.requested:
+            return False
+        simulation.step(min(block, endStep - simulation.currentStep))
+    return True
+
+
+def main(argv=None, stop=None):
+    """Run the command line argv; returns the Simulation. stop: a StopRequest (the command installs one for
+    SIGINT and SIGTERM); when it ends the run early the recording is suspended with a resume point."""
     parser = argparse.ArgumentParser(description='Run an OpenMM scene (System, Integrator, State XML) with progress reporting.')
     parser.add_argument('system')
     parser.add_argument('integrator')
@@ -113,33 +148,69 @@ def main(argv=None):
     parser.add_argument('--fluid-interval', type=int, default=0)
     parser.add_argument('--record-chunk', type=int, default=1000)
     parser.add_argument('--record-precision', choices=('double', 'single'), default='double')
+    parser.add_argument('--resume', action='store_true',
+                        help="continue the recording --record from its resume point (PREFIX_resume.npz), if it has one")
+    parser.add_argument('--stop-check', type=int, default=100, help='steps between checks for a stop request (Ctrl-C, SIGTERM)')
     args = parser.parse_args(argv)
     parameters = parseParameterSettings(args.set)
+    if args.resume and not args.record:
+        raise ValueError('--resume continues a recording: it needs --record PREFIX')
+    if args.stop_check < 1:
+        raise ValueError('--stop-check must be >= 1 step, not %d' % args.stop_check)
     simulation = simulationFromXml(args.system, args.integrator, args.state, args.platform, args.seed, args.threads)
     applyParameters(simulation, parameters)
-    if args.equilibrate:
-        addReporters(simulation, args.equilibrate, args.report_interval)
-        simulation.step(args.equilibrate)
-        simulation.reporters = []
-    addReporters(simulation, simulation.currentStep + args.steps, args.report_interval, args.log, args.dcd, args.dcd_interval,
-                 args.checkpoint, args.checkpoint_interval)
-    recorder = None
+    recorder, resumed = None, False
     if args.record:
         from .recorder import TrajectoryRecorder
         recorder = TrajectoryRecorder(args.record, args.record_interval, args.record_lag, args.fluid_interval, args.record_chunk,
-                                      args.record_precision,
+                                      args.record_precision, resumable=True,
                                       metadata={'system': os.path.abspath(args.system), 'integratorXml': os.path.abspath(args.integrator),
-                                                'state': os.path.abspath(args.state), 'parameters': dict(simulation.context.getParameters()),
-                                                'seed': args.seed, 'equilibrate': args.equilibrate, 'steps': args.steps,
-                                                'firstStep': simulation.currentStep})
-        simulation.reporters.append(recorder)
-    simulation.step(args.steps)
+                                                'state': os.path.abspath(args.state), 'seed': args.seed,
+                                                'equilibrate': args.equilibrate})
+        resumed = args.resume and recorder.resume(simulation)
+    if resumed:
+        # The checkpoint carries the global parameters; a --set that disagrees would change the run halfway.
+        recorded = recorder.metadata['parameters']
+        changed = {name: (recorded.get(name), value) for name, value in parameters.items() if recorded.get(name) != value}
+        if changed:
+            raise ValueError('--resume: --set differs from the recording %s (recorded, requested): %s' % (args.record, changed))
+        firstStep = recorder.metadata['firstStep']
+        print('resuming %s at step %d of %d' % (args.record, simulation.currentStep - firstStep, args.steps), file=sys.stderr)
+    else:
+        if args.equilibrate:
+            addReporters(simulation, args.equilibrate, args.report_interval)
+            if not stepUntil(simulation, args.equilibrate, stop, args.stop_check):
+                print('stopped during equilibration (step %d): nothing recorded' % simulation.currentStep, file=sys.stderr)
+                simulation.stopped = True
+                return simulation
+            simulation.reporters = []
+        firstStep = simulation.currentStep
+        if recorder is not None:
+            recorder.metadata.update(parameters=dict(simulation.context.getParameters()), firstStep=firstStep)
     if recorder is not None:
-        recorder.close()
-    if args.final_state:
+        recorder.metadata['steps'] = args.steps
+    endStep = firstStep + args.steps
+    addReporters(simulation, endStep, args.report_interval, args.log, args.dcd, args.dcd_interval,
+                 args.checkpoint, args.checkpoint_interval, append=resumed)
+    if recorder is not None:
+        simulation.reporters.append(recorder)
+    finished = stepUntil(simulation, endStep, stop, args.stop_check)
+    if recorder is not None:
+        if finished:
+            recorder.close()
+        else:
+            recorder.suspend()
+            print('stopped at step %d of %d; %s_resume.npz holds the run: add --resume to the same command to continue'
+                  % (simulation.currentStep - firstStep, args.steps, args.record), file=sys.stderr)
+    if not finished and args.checkpoint:
+        simulation.saveCheckpoint(args.checkpoint)
+    if finished and args.final_state:
         simulation.saveState(args.final_state)
+    simulation.stopped = not finished
     return simulation
 
 
 if __name__ == '__main__':
-    main()
+    request = StopRequest()
+    request.install()
+    sys.exit(130 if main(stop=request).stopped else 0)

@@ -237,7 +237,8 @@ def test_recorded_velocities_are_the_step_averaged_ones(tinySceneDir, tmp_path, 
     runner.main([d + '/system.xml', '%s/%s.xml' % (d, integrator), d + '/state.xml', '--steps', '30', '--report-interval',
                  '100', '--record', prefix, '--record-interval', '1', '--record-chunk', '7', '--fluid-interval', '2'])
     tr = loadTrajectory(prefix)
-    assert len([f for f in os.listdir(tmp_path) if f.endswith('.npz')]) == 5        # 30 frames in chunks of 7
+    chunks = [f for f in os.listdir(tmp_path) if f.endswith('.npz') and f != 'rec_resume.npz']
+    assert len(chunks) == 5                                                       # 30 frames in chunks of 7
     np.testing.assert_array_equal(tr['steps'], np.arange(1, 31))
     assert tr['positions'].shape == tr['velocities'].shape == (30, 9, 3)
     # SELM's getStepAveragedVelocities and LangevinIntegrator's State velocity are both (X^n - X^{n-1})/dt.
@@ -268,6 +269,108 @@ def test_runner_sets_parameters_seed_equilibration_and_lagged_frames(tinySceneDi
         runner.main([d + '/system.xml', d + '/selm.xml', d + '/state.xml', '--steps', '1', '--set', 'noSuchParameter=1'])
     with pytest.raises(ValueError):
         TrajectoryRecorder(str(tmp_path / 'bad'), interval=5, lag=5)
+
+
+class StopAtCheck:
+    """A stop request that comes true at the n-th check of runner.stepUntil (a Ctrl-C between two blocks)."""
+
+    def __init__(self, n):
+        self.n = n
+
+    @property
+    def requested(self):
+        self.n -= 1
+        return self.n < 0
+
+
+def _recordingArgs(d, integrator, prefix, steps, extra=(), platform='Reference'):
+    return [d + '/system.xml', '%s/%s.xml' % (d, integrator), d + '/state.xml', '--steps', str(steps), '--platform',
+            platform, '--equilibrate', '3', '--report-interval', '1000', '--record', prefix, '--record-interval', '10',
+            '--record-lag', '5', '--record-chunk', '3', '--record-precision', 'single', '--stop-check', '7', '--seed', '11'] + list(extra)
+
+
+def _assertSameRecording(a, b):
+    assert sorted(a) == sorted(b)
+    for key in a:
+        np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+
+
+@pytest.mark.parametrize('integrator,platform', [('selm', 'Reference'), ('selm', 'CPU'), ('langevin', 'CPU')])
+def test_stopped_and_resumed_recording_is_the_uninterrupted_one(tinySceneDir, tmp_path, integrator, platform):
+    d = tinySceneDir
+    fluid = (['--fluid-interval', '4'] if integrator == 'selm' else []) + ['--platform', platform]
+    straight = str(tmp_path / 'straight')
+    runner.main(_recordingArgs(d, integrator, straight, 120, fluid))
+    # Checks come every 7 steps from step 3 (the end of equilibration, itself one check). Four checks pass and
+    # the fifth stops: at step 24, with the frame of step 20 waiting for its partner at 25. Resumed, the run
+    # stops again after four checks, at step 52, with the frame of 50 waiting; the resume points hold them.
+    stopped = str(tmp_path / 'stopped')
+    for resume, stopStep, waiting in ((False, 24, 20), (True, 52, 50)):
+        simulation = runner.main(_recordingArgs(d, integrator, stopped, 120, fluid + (['--resume'] if resume else [])),
+                                 stop=StopAtCheck(4))
+        assert simulation.stopped and simulation.currentStep == stopStep
+        with np.load(stopped + '_resume.npz') as point:
+            np.testing.assert_array_equal(point['pending_steps'], [waiting])
+            assert int(point['step']) == stopStep
+    partial = loadTrajectory(stopped)
+    assert partial['steps'][-1] <= simulation.currentStep and partial.meta['timedSteps'] > 0
+    resumed = runner.main(_recordingArgs(d, integrator, stopped, 120, fluid + ['--resume']))
+    assert not resumed.stopped and resumed.currentStep == 123
+    a, b = loadTrajectory(straight), loadTrajectory(stopped)
+    if integrator == 'selm':
+        _assertSameRecording(a, b)
+    else:
+        # OpenMM 7.7's CPU LangevinIntegrator does not checkpoint its random streams (openmm/openmm#4716): the
+        # continuation is another, equally valid, noise history. The recording is still complete and the same
+        # until the first stop.
+        for key in ('steps', 'lag_steps', 'times'):
+            np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+        np.testing.assert_array_equal(a['positions'][:2], b['positions'][:2])
+        assert not np.array_equal(a['positions'][-1], b['positions'][-1])
+    np.testing.assert_array_equal(b['steps'], np.arange(10, 121, 10)[:-1])     # 120's partner (125) never came
+    assert len(b.meta['resumedAtSteps']) == 2 and b.meta['firstStep'] == 3 and b.meta['steps'] == 120
+
+
+def test_resume_extends_a_finished_recording_and_refuses_other_settings(tinySceneDir, tmp_path):
+    d = tinySceneDir
+    straight, extended = str(tmp_path / 'straight'), str(tmp_path / 'extended')
+    runner.main(_recordingArgs(d, 'selm', straight, 100))
+    runner.main(_recordingArgs(d, 'selm', extended, 50))
+    assert loadTrajectory(extended)['steps'][-1] == 40               # 50's partner comes after the end...
+    runner.main(_recordingArgs(d, 'selm', extended, 100, ['--resume']))
+    _assertSameRecording(loadTrajectory(straight), loadTrajectory(extended))   # ...and is recorded in the extension
+    with pytest.raises(ValueError, match='interval'):
+        runner.main(_recordingArgs(d, 'selm', extended, 100, ['--resume', '--record-interval', '20']))
+    with pytest.raises(ValueError, match='fieldForce'):
+        runner.main(_recordingArgs(d, 'selm', extended, 100, ['--resume', '--set', 'fieldForce=0']))
+    with pytest.raises(ValueError, match='--record'):
+        runner.main([d + '/system.xml', d + '/selm.xml', d + '/state.xml', '--steps', '5', '--resume'])
+    # No resume point: --resume starts afresh.
+    fresh = str(tmp_path / 'fresh')
+    runner.main(_recordingArgs(d, 'selm', fresh, 100, ['--resume']))
+    _assertSameRecording(loadTrajectory(straight), loadTrajectory(fresh))
+
+
+def test_sigterm_stops_the_command_with_a_resume_point(tinySceneDir, tmp_path):
+    import subprocess
+    import sys
+    import time
+    d = tinySceneDir
+    prefix = str(tmp_path / 'long')
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
+    process = subprocess.Popen([sys.executable, '-m', 'openmmselm.run'] + _recordingArgs(d, 'selm', prefix, 10 ** 8),
+                               env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while not os.path.exists(prefix + '_resume.npz') and process.poll() is None and time.time() < deadline:
+        time.sleep(0.2)
+    process.terminate()
+    _, err = process.communicate(timeout=120)
+    assert process.returncode == 130, err
+    assert 'add --resume' in err
+    tr = loadTrajectory(prefix)
+    assert tr.meta['recordedThrough'] >= tr['steps'][-1] > 0
+    with np.load(prefix + '_resume.npz') as point:
+        assert int(point['step']) >= tr.meta['recordedThrough']
 
 
 # ----------------------------------------------------------------------------------------------
@@ -445,7 +548,7 @@ def test_example_quick_version_writes_scenes_runs_and_report(tmp_path):
     dry = subprocess.run([sys.executable, script, '--dry-run', '--output', str(tmp_path / 'full')], capture_output=True,
                          text=True, env=os.environ)
     commands = [line for line in dry.stdout.splitlines() if line.startswith('python3 -m openmmselm.run')]
-    assert len(commands) == 8 and all('--steps 1000000' in c for c in commands)
+    assert len(commands) == 8 and all('--steps 1000000' in c and c.endswith('--resume') for c in commands)
     assert sum('--set fieldForce=0' in c for c in commands) == 4
 
 

@@ -268,7 +268,8 @@ class TrajectoryRecorder:
         self.flush()
         seconds, steps = self._timed()
         if self._metaWritten and steps > 0:
-            self.metadata.update(timedSteps=steps, secondsPerStep=seconds / steps, recordedThrough=self._lastStep)
+            through = self._simulation.currentStep if self._simulation is not None else self._lastStep
+            self.metadata.update(timedSteps=steps, secondsPerStep=seconds / steps, recordedThrough=through)
             self._dumpMeta()
 
     def close(self):

@@ -383,8 +383,12 @@ def _speedNote(runs):
     for run in runs:
         meta = run.trajectory.meta
         if 'secondsPerStep' in meta:
-            notes.append('%s: %.2f ms/step over %d recorded steps (%d particles, %s).' % (
-                run.label, 1e3 * meta['secondsPerStep'], meta['timedSteps'], meta['numParticles'], meta['integrator']))
+            # A stopped or resumed run knows the step it recorded through; its clock skips each sitting's set-up.
+            recorded = meta['recordedThrough'] - meta['firstStep'] if 'recordedThrough' in meta else meta['timedSteps']
+            sittings = 1 + len(meta.get('resumedAtSteps', []))
+            notes.append('%s: %.2f ms/step over %d recorded steps%s (%d particles, %s).' % (
+                run.label, 1e3 * meta['secondsPerStep'], recorded,
+                ' in %d sittings' % sittings if sittings > 1 else '', meta['numParticles'], meta['integrator']))
     return notes
 
 

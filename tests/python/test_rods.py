@@ -329,6 +329,9 @@ def test_stopped_and_resumed_recording_is_the_uninterrupted_one(tinySceneDir, tm
         assert not np.array_equal(a['positions'][-1], b['positions'][-1])
     np.testing.assert_array_equal(b['steps'], np.arange(10, 121, 10)[:-1])     # 120's partner (125) never came
     assert len(b.meta['resumedAtSteps']) == 2 and b.meta['firstStep'] == 3 and b.meta['steps'] == 120
+    import types
+    note, = rodreport._speedNote([types.SimpleNamespace(label='run', trajectory=b)])
+    assert 'over 120 recorded steps in 3 sittings' in note, note
 
 
 def test_resume_extends_a_finished_recording_and_refuses_other_settings(tinySceneDir, tmp_path):

@@ -23,7 +23,8 @@ the held frames are written, with a resume point (PREFIX_resume.npz: a checkpoin
 and the random state), and the runner exits with status 130. A resume point is also written with every chunk,
 so a crash loses at most a chunk's worth of steps. The same command with --resume continues from the last
 resume point (without equilibrating again; the log and DCD are appended to) until --steps recorded steps are
-done, which also extends a finished run whose --steps is raised; with no resume point it starts afresh.
+done, which also extends a finished run whose --steps is raised; with no resume point it starts afresh. After a
+crash (no clean stop) the log and DCD repeat the steps between the last resume point and the crash.
 """
 import argparse
 import os

@@ -35,6 +35,7 @@ import argparse
 import dataclasses
 import os
 import shlex
+import signal
 import subprocess
 import sys
 import time
@@ -102,6 +103,22 @@ def measureSpeed(output, density, integrator, steps=50):
     return 1e3 * (time.time() - start) / steps
 
 
+def runChild(command, cwd):
+    """Run one runner process and return its exit status. It runs in a session of its own, and a Ctrl-C or SIGTERM
+    sent to this script is passed on to it once per signal and waited for, so it stops cleanly with its resume
+    point (subprocess.run would kill it 0.25 s after a Ctrl-C, before its next check for a stop)."""
+    child = subprocess.Popen(command, cwd=cwd, start_new_session=True)
+
+    def forward(signum, frame):
+        child.send_signal(signum)
+    previous = {signum: signal.signal(signum, forward) for signum in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        return child.wait()
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--output', default='rods_channel')
@@ -147,7 +164,12 @@ def main(argv=None):
         os.makedirs(os.path.join(output, 'runs'), exist_ok=True)
         for label, runArgs in runs:
             print('== %s' % label, flush=True)
-            subprocess.run([sys.executable, '-m', 'openmmselm.run'] + runArgs, cwd=output, check=True)
+            status = runChild([sys.executable, '-m', 'openmmselm.run'] + runArgs, output)
+            if status > 128:
+                print('%s stopped by a signal; run this script again to continue it' % label, file=sys.stderr)
+                raise SystemExit(status)
+            if status:
+                raise subprocess.CalledProcessError(status, 'openmmselm.run ' + ' '.join(runArgs))
     labels = {label: os.path.join(output, 'runs', label) for label, _ in runs}
     intro = ('Sec. 5.5 of Wang, Lei & Atzberger (2018) with OpenMM forces: %s. Water reading of Table 2 (rho = mu = '
              '602.2 in Da/nm^3, Da/(nm ps); bead 19 200 Da; K_short 24 000, K_long 6 000 Da/ps^2; drag 6 pi mu (5 nm); '

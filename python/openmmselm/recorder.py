@@ -185,8 +185,11 @@ class TrajectoryRecorder:
         self._metaWritten = True
 
     def _dumpMeta(self):
-        with open(self.prefix + '_meta.json', 'w') as f:
+        # Aside and renamed, like the resume point: a kill while writing must not leave half a JSON file.
+        partial = self.prefix + '_meta.partial.json'
+        with open(partial, 'w') as f:
             json.dump(self.metadata, f, indent=1)
+        os.replace(partial, self.prefix + '_meta.json')
 
     def flush(self):
         """Write what is held as the next chunk file (frames without their lag partner yet are kept), then, if
@@ -256,10 +259,10 @@ class TrajectoryRecorder:
         for path in self._chunkPaths()[self._chunkIndex:]:
             os.remove(path)
         meta.update({key: value for key, value in self.metadata.items() if key not in meta})
+        # Counted as a sitting in PREFIX_meta.json only when this one writes something (its first flush).
         meta['resumedAtSteps'] = meta.get('resumedAtSteps', []) + [simulation.currentStep]
         self.metadata, self._metaWritten, self._simulation = meta, True, simulation
         self._lastStep, self._lastTime = simulation.currentStep, time.time()
-        self._dumpMeta()
         return True
 
     def suspend(self):

@@ -384,7 +384,8 @@ def _speedNote(runs):
         meta = run.trajectory.meta
         if 'secondsPerStep' in meta:
             # A stopped or resumed run knows the step it recorded through; its clock skips each sitting's set-up.
-            recorded = meta['recordedThrough'] - meta['firstStep'] if 'recordedThrough' in meta else meta['timedSteps']
+            recorded = (meta['recordedThrough'] - meta['firstStep'] if 'recordedThrough' in meta and 'firstStep' in meta
+                        else meta['timedSteps'])
             sittings = 1 + len(meta.get('resumedAtSteps', []))
             notes.append('%s: %.2f ms/step over %d recorded steps%s (%d particles, %s).' % (
                 run.label, 1e3 * meta['secondsPerStep'], recorded,

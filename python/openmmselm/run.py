@@ -20,7 +20,8 @@ frame (for displacement correlations), slab-averaged fluid velocity every --flui
 
 A recorded run can be stopped and continued. Ctrl-C (SIGINT) or SIGTERM stops it within --stop-check steps:
 the held frames are written, with a resume point (PREFIX_resume.npz: a checkpoint carrying, for SELM, the fluid
-and the random state), and the runner exits with status 130. A resume point is also written with every chunk,
+and the random state), and the runner exits with status 128 + the signal's number (130, 143); a second signal
+stops it at once. A resume point is also written with every chunk,
 so a crash loses at most a chunk's worth of steps. The same command with --resume continues from the last
 resume point (without equilibrating again; the log and DCD are appended to) until --steps recorded steps are
 done, which also extends a finished run whose --steps is raised; with no resume point it starts afresh. After a
@@ -101,17 +102,25 @@ def applyParameters(simulation, parameters):
 
 class StopRequest:
     """Turns SIGINT and SIGTERM into a request that the run loop honours between blocks of steps, so a stop never
-    falls inside a step or inside a reporter's record."""
+    falls inside a step or inside a reporter's record. A second signal stops at once (KeyboardInterrupt)."""
 
     def __init__(self):
         self.requested = False
+        self.signal = None
 
     def install(self):
         for signum in (signal.SIGINT, signal.SIGTERM):
             signal.signal(signum, self._request)
 
     def _request(self, signum, frame):
-        self.requested = True
+        if self.requested:
+            raise KeyboardInterrupt
+        self.requested, self.signal = True, signum
+
+    @property
+    def exitStatus(self):
+        """The shell's status for a process ended by the signal: 128 + its number (130 for SIGINT, 143 SIGTERM)."""
+        return 128 + int(self.signal if self.signal is not None else signal.SIGINT)
 
 
 def stepUntil(simulation, endStep, stop=None, block=100):
@@ -180,7 +189,7 @@ def main(argv=None, stop=None):
     else:
         if args.equilibrate:
             addReporters(simulation, args.equilibrate, args.report_interval)
-            if not stepUntil(simulation, args.equilibrate, stop, args.stop_check):
+            if not stepUntil(simulation, simulation.currentStep + args.equilibrate, stop, args.stop_check):
                 print('stopped during equilibration (step %d): nothing recorded' % simulation.currentStep, file=sys.stderr)
                 simulation.stopped = True
                 return simulation
@@ -188,9 +197,16 @@ def main(argv=None, stop=None):
         firstStep = simulation.currentStep
         if recorder is not None:
             recorder.metadata.update(parameters=dict(simulation.context.getParameters()), firstStep=firstStep)
+    endStep = firstStep + args.steps
+    if resumed and endStep <= simulation.currentStep:
+        if endStep < simulation.currentStep:
+            raise ValueError('--resume: --steps %d is fewer than the %d steps %s already holds'
+                             % (args.steps, simulation.currentStep - firstStep, args.record))
+        print('%s already holds its %d steps: nothing to do' % (args.record, args.steps), file=sys.stderr)
+        simulation.stopped = False
+        return simulation
     if recorder is not None:
         recorder.metadata['steps'] = args.steps
-    endStep = firstStep + args.steps
     addReporters(simulation, endStep, args.report_interval, args.log, args.dcd, args.dcd_interval,
                  args.checkpoint, args.checkpoint_interval, append=resumed)
     if recorder is not None:
@@ -214,4 +230,4 @@ def main(argv=None, stop=None):
 if __name__ == '__main__':
     request = StopRequest()
     request.install()
-    sys.exit(130 if main(stop=request).stopped else 0)
+    sys.exit(request.exitStatus if main(stop=request).stopped else 0)

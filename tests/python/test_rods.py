@@ -344,8 +344,10 @@ def test_resume_extends_a_finished_recording_and_refuses_other_settings(tinyScen
     _assertSameRecording(loadTrajectory(straight), loadTrajectory(extended))   # ...and is recorded in the extension
     with pytest.raises(ValueError, match='interval'):
         runner.main(_recordingArgs(d, 'selm', extended, 100, ['--resume', '--record-interval', '20']))
+    before = loadTrajectory(extended).meta
     with pytest.raises(ValueError, match='fieldForce'):
         runner.main(_recordingArgs(d, 'selm', extended, 100, ['--resume', '--set', 'fieldForce=0']))
+    assert loadTrajectory(extended).meta == before                  # a refused resume is no sitting
     with pytest.raises(ValueError, match='--record'):
         runner.main([d + '/system.xml', d + '/selm.xml', d + '/state.xml', '--steps', '5', '--resume'])
     # No resume point: --resume starts afresh.
@@ -354,26 +356,75 @@ def test_resume_extends_a_finished_recording_and_refuses_other_settings(tinyScen
     _assertSameRecording(loadTrajectory(straight), loadTrajectory(fresh))
 
 
-def test_sigterm_stops_the_command_with_a_resume_point(tinySceneDir, tmp_path):
+def test_sigterm_stops_the_command_and_resume_completes_the_uninterrupted_recording(tinySceneDir, tmp_path):
     import subprocess
     import sys
     import time
     d = tinySceneDir
     prefix = str(tmp_path / 'long')
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
-    process = subprocess.Popen([sys.executable, '-m', 'openmmselm.run'] + _recordingArgs(d, 'selm', prefix, 10 ** 8),
+    process = subprocess.Popen([sys.executable, '-m', 'openmmselm.run'] + _recordingArgs(d, 'selm', prefix, 10 ** 6),
                                env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 120
     while not os.path.exists(prefix + '_resume.npz') and process.poll() is None and time.time() < deadline:
         time.sleep(0.2)
     process.terminate()
     _, err = process.communicate(timeout=120)
-    assert process.returncode == 130, err
+    assert process.returncode == 143, err                     # 128 + SIGTERM, like a process the signal ended
     assert 'add --resume' in err
-    tr = loadTrajectory(prefix)
-    assert tr.meta['recordedThrough'] >= tr['steps'][-1] > 0
+    stoppedAt = loadTrajectory(prefix).meta['recordedThrough']
     with np.load(prefix + '_resume.npz') as point:
-        assert int(point['step']) >= tr.meta['recordedThrough']
+        assert int(point['step']) == stoppedAt
+    # Wherever the signal fell, resuming to 40 steps beyond it gives the uninterrupted recording of that length.
+    steps = stoppedAt - 3 + 40
+    runner.main(_recordingArgs(d, 'selm', prefix, steps, ['--resume']))
+    straight = str(tmp_path / 'straight')
+    runner.main(_recordingArgs(d, 'selm', straight, steps))
+    _assertSameRecording(loadTrajectory(straight), loadTrajectory(prefix))
+    # Asking a finished recording for fewer steps than it holds is refused; for as many, nothing happens.
+    with pytest.raises(ValueError, match='fewer'):
+        runner.main(_recordingArgs(d, 'selm', prefix, steps - 10, ['--resume']))
+    before = loadTrajectory(prefix).meta
+    runner.main(_recordingArgs(d, 'selm', prefix, steps, ['--resume']))
+    assert loadTrajectory(prefix).meta == before
+
+
+def test_example_passes_a_ctrl_c_on_to_its_run_and_waits_for_the_clean_stop(tinySceneDir, tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+    d = tinySceneDir
+    prefix = str(tmp_path / 'child')
+    examples = os.path.join(os.path.dirname(__file__), '..', '..', 'examples')
+    script = ('import sys; sys.path.insert(0, %r); import rods_channel; '
+              'sys.exit(rods_channel.runChild([sys.executable, "-m", "openmmselm.run"] + %r, %r))'
+              % (examples, _recordingArgs(d, 'selm', prefix, 10 ** 6), str(tmp_path)))
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
+    parent = subprocess.Popen([sys.executable, '-c', script], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                              text=True)
+    deadline = time.time() + 120
+    while not os.path.exists(prefix + '_resume.npz') and parent.poll() is None and time.time() < deadline:
+        time.sleep(0.2)
+    parent.send_signal(signal.SIGINT)          # to the script only: its run is in a session of its own
+    _, err = parent.communicate(timeout=120)
+    assert parent.returncode == 130, err
+    meta = loadTrajectory(prefix).meta         # the run's clean stop wrote its timing and the step it reached
+    with np.load(prefix + '_resume.npz') as point:
+        assert meta['recordedThrough'] == int(point['step']) > 0
+
+
+def test_equilibration_counts_from_the_states_step(tinySceneDir, tmp_path):
+    d = tinySceneDir
+    later = str(tmp_path / 'later.xml')
+    runner.main([d + '/system.xml', d + '/selm.xml', d + '/state.xml', '--steps', '13', '--report-interval', '100',
+                 '--final-state', later])
+    prefix = str(tmp_path / 'rec')
+    runner.main([d + '/system.xml', d + '/selm.xml', later, '--steps', '20', '--equilibrate', '7', '--report-interval',
+                 '100', '--record', prefix, '--record-interval', '5'])
+    tr = loadTrajectory(prefix)
+    assert tr.meta['firstStep'] == 13 + 7
+    np.testing.assert_array_equal(tr['steps'], [25, 30, 35, 40])
 
 
 # ----------------------------------------------------------------------------------------------

@@ -21,10 +21,9 @@ and --resume on each: Ctrl-C or SIGTERM stops a run with a resume point (one is 
 of 1000 frames), and the same command continues it, bit for bit for SELM (see openmmselm.run); so does running
 this script again. Delete OUTPUT/runs to start afresh.
 Measured on this machine (CPU platform, 1 thread each, two runs side by side; --estimate measures speeds): the
-two dilute SELM runs took 1 h 41 min (5.9 ms/step); Langevin 0.17 ms/step dilute (3 min a run) and about
-1.4 ms/step dense (25 min). Dense SELM ran at 15-21 ms/step side by side on earlier code; at the 8.3 ms/step
-the CPU kernel now takes alone (bench/results/scenes.md), a dense SELM run is about 2.4 h, so the two take
-about 5 h side by side on the 2 cores at best (OPENMM_CPU_THREADS=1 each).
+two dilute SELM runs took 1 h 41 min (5.9 ms/step); Langevin 0.17 ms/step dilute (3 min a run) and 1.0 ms/step
+dense (17 min). The two dense SELM runs ran at 11.7 (driven) and 10.9 ms/step side by side (8.3 ms/step alone,
+bench/results/scenes.md; the two vCPUs slow each other), so the pair takes about 3.3 h (--threads 1 each).
 The --quick version takes about 2.5 minutes.
 The 20000 steps (2 ns) before recording let the driven flow spin up (over (1 + M_beads/M_fluid) Lz^2/(pi^2 nu):
 52 ps dilute, 155 ps dense, the beads' excess mass being 0.27 and 2.8 times the fluid's) and the rods relax

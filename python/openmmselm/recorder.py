@@ -168,14 +168,18 @@ class TrajectoryRecorder:
                 os.remove(old)
         self._writeMeta(simulation)
 
+    def _settings(self, integrator):
+        """What defines the recording: a resumed one must have the same."""
+        return {'interval': self.interval, 'lag': self.lag, 'fluidInterval': self.fluidInterval, 'chunk': self.chunk,
+                'precision': self.precision, 'integrator': type(integrator).__name__}
+
     def _writeMeta(self, simulation):
         integrator = simulation.integrator
-        meta = {'interval': self.interval, 'lag': self.lag, 'fluidInterval': self.fluidInterval, 'chunk': self.chunk,
-                'precision': self.precision, 'integrator': type(integrator).__name__,
-                'stepSize': integrator.getStepSize().value_in_unit(unit.picosecond),
-                'numParticles': simulation.system.getNumParticles(),
-                'velocities': 'getStepAveragedVelocities' if hasattr(integrator, 'getStepAveragedVelocities')
-                              else 'State velocities'}
+        meta = dict(self._settings(integrator),
+                    **{'stepSize': integrator.getStepSize().value_in_unit(unit.picosecond),
+                       'numParticles': simulation.system.getNumParticles(),
+                       'velocities': 'getStepAveragedVelocities' if hasattr(integrator, 'getStepAveragedVelocities')
+                                     else 'State velocities'})
         if hasattr(integrator, 'getGridSize'):
             meta['gridSize'] = list(integrator.getGridSize())
             meta['gridSpacing'] = integrator.getGridSpacing().value_in_unit(unit.nanometer)
@@ -185,11 +189,10 @@ class TrajectoryRecorder:
         self._metaWritten = True
 
     def _dumpMeta(self):
-        # Aside and renamed, like the resume point: a kill while writing must not leave half a JSON file.
-        partial = self.prefix + '_meta.partial.json'
-        with open(partial, 'w') as f:
-            json.dump(self.metadata, f, indent=1)
-        os.replace(partial, self.prefix + '_meta.json')
+        def write(path):
+            with open(path, 'w') as f:
+                json.dump(self.metadata, f, indent=1)
+        _replaceWhole(self.prefix + '_meta.json', self.prefix + '_meta.partial.json', write)
 
     def flush(self):
         """Write what is held as the next chunk file (frames without their lag partner yet are kept), then, if
@@ -229,10 +232,7 @@ class TrajectoryRecorder:
                   'timedSeconds': seconds, 'timedSteps': steps}
         for key, values in self._frames.items():
             arrays['pending_' + key] = np.asarray(values)
-        # Written aside and renamed, so a crash while writing leaves the previous resume point whole.
-        partial = self.prefix + '_resume.partial.npz'
-        np.savez(partial, **arrays)
-        os.replace(partial, self.resumePath)
+        _replaceWhole(self.resumePath, self.prefix + '_resume.partial.npz', lambda path: np.savez(path, **arrays))
 
     def resume(self, simulation):
         """Continue the recording from PREFIX_resume.npz: load its checkpoint into simulation's Context, take
@@ -243,9 +243,8 @@ class TrajectoryRecorder:
             return False
         with open(self.prefix + '_meta.json') as f:
             meta = json.load(f)
-        mine = {'interval': self.interval, 'lag': self.lag, 'fluidInterval': self.fluidInterval, 'chunk': self.chunk,
-                'precision': self.precision, 'integrator': type(simulation.integrator).__name__}
-        differ = {key: (meta.get(key), value) for key, value in mine.items() if meta.get(key) != value}
+        differ = {key: (meta.get(key), value) for key, value in self._settings(simulation.integrator).items()
+                  if meta.get(key) != value}
         if differ:
             raise ValueError('TrajectoryRecorder.resume: %s was recorded with other settings (recorded, requested): %s'
                              % (self.prefix, differ))
@@ -284,6 +283,12 @@ class TrajectoryRecorder:
             complete = len(self._frames['lag_steps'])
             for key in ('steps', 'times', 'positions', 'velocities'):
                 self._frames[key] = self._frames[key][:complete]
+
+
+def _replaceWhole(path, partial, write):
+    """write(partial), then rename it to path: a kill while writing leaves the previous file whole."""
+    write(partial)
+    os.replace(partial, path)
 
 
 class Trajectory(dict):

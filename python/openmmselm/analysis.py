@@ -663,21 +663,36 @@ class DisplacementCorrelation:
     """Phi(z; z0) = <dX_a dX_b^T> (nm^2) over pairs of rods a in slab z0, b in slab z at time 0.
 
     z: (n_slabs,) slab centres (nm); phi, sem: (n_slabs, n_slabs, 3, 3) indexed [z0, z, i, j];
-    pairs: (n_slabs, n_slabs) pair samples; lag_time: ps."""
+    pairs: (n_slabs, n_slabs) pair samples; lag_time: ps; self_msd: (n_slabs, 3, 3) <dX_a dX_a^T> of
+    single rods by slab at time 0 (the same displacements); rods: (n_slabs,) their samples."""
     z: np.ndarray
     phi: np.ndarray
     sem: np.ndarray
     pairs: np.ndarray
     lag_time: float
+    self_msd: np.ndarray
+    rods: np.ndarray
 
     @property
     def xx(self):
         """e1^T Phi e1: the along-channel component of Fig. 16, (n_slabs, n_slabs) [z0, z]."""
         return self.phi[:, :, 0, 0]
 
+    @property
+    def msd_x(self):
+        """<dx^2> of single rods over all slabs (nm^2): the scale of xx for rods that move as one."""
+        return float(np.sum(self.rods * self.self_msd[:, 0, 0]) / np.sum(self.rods))
+
+    def xx_coefficient(self):
+        """The correlation coefficient of two distinct rods' x displacements, xx / sqrt(<dx^2>(z0) <dx^2>(z)),
+        and its error (that of xx; the MSDs are far better known), both (n_slabs, n_slabs) [z0, z]."""
+        norm = np.sqrt(np.outer(self.self_msd[:, 0, 0], self.self_msd[:, 0, 0]))
+        return self.xx / norm, self.sem[:, :, 0, 0] / norm
+
     def columns(self):
         z0, z = np.meshgrid(self.z, self.z, indexing='ij')
-        cols = {'z0_nm': z0.ravel(), 'z_nm': z.ravel(), 'pairs': self.pairs.ravel()}
+        cols = {'z0_nm': z0.ravel(), 'z_nm': z.ravel(), 'pairs': self.pairs.ravel(),
+                'self_msd_xx_z0_nm2': np.repeat(self.self_msd[:, 0, 0], len(self.z))}
         for i, j in ((0, 0), (1, 1), (2, 2), (0, 2)):
             name = 'phi_%s%s_nm2' % ('xyz'[i], 'xyz'[j])
             cols[name] = self.phi[:, :, i, j].ravel()
@@ -761,9 +776,12 @@ def displacement_correlation(centres, times, Lz, n_slabs=10, lag=5, n_blocks=10,
                           for b in range(n_blocks)])
     block_pairs = np.stack([_pair_counts(n[labels == b], include_self) for b in range(n_blocks)])
     phi, sem = ratio_batch_mean(block_num, block_pairs[..., None, None])
+    rods = n.sum(axis=0)
+    with np.errstate(invalid='ignore', divide='ignore'):
+        self_msd = Q.sum(axis=0) / rods[:, None, None]
     edges = np.linspace(0.0, Lz, n_slabs + 1)
     return DisplacementCorrelation(0.5 * (edges[1:] + edges[:-1]), phi, sem, block_pairs.sum(0),
-                                   float(lag * dt))
+                                   float(lag * dt), self_msd, rods)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -886,9 +904,9 @@ def plot_velocity_autocorrelation(path, acf, slabs=None, title=''):
     return _save(fig, path)
 
 
-def plot_displacement_correlation(path, correlation, z0_slabs=None, scale=1.0, title=''):
+def plot_displacement_correlation(path, correlation, z0_slabs=None, scale=1.0, title='', ylabel=None):
     """Fig. 16: e1^T Phi(z; z0) e1 against z for the chosen z0 slab indices (default all), divided
-    by scale (e.g. a <v v> normalisation as in the paper)."""
+    by scale (e.g. a <v v> normalisation as in the paper); ylabel names what that gives."""
     z0_slabs = range(len(correlation.z)) if z0_slabs is None else z0_slabs
     fig, (ax,) = _figure()
     for k in z0_slabs:
@@ -896,7 +914,9 @@ def plot_displacement_correlation(path, correlation, z0_slabs=None, scale=1.0, t
                     fmt='o-', ms=3, capsize=2, label='z0 = %.3g nm' % correlation.z[k])
     ax.axhline(0, color='k', lw=0.5)
     ax.set_xlabel('z (nm, wall at 0)')
-    ax.set_ylabel('Φxx(z; z0) (nm²)' if scale == 1.0 else 'Φxx(z; z0) / %.3g' % scale)
+    if ylabel is None:
+        ylabel = 'Φxx(z; z0) (nm²)' if scale == 1.0 else 'Φxx(z; z0) / %.3g' % scale
+    ax.set_ylabel(ylabel)
     ax.set_title(title + (' ' if title else '') + '(τ = %.3g ps)' % correlation.lag_time)
     ax.legend(fontsize=7)
     return _save(fig, path)

@@ -30,7 +30,8 @@ What each figure uses
              of Figs. 15-16 in the water reading); integrated correlation time per layer.
     Fig. 16  equilibrium runs with lagged frames: Phi_xx(z; z0) of the displacements of pairs of distinct rods
              over tau = 5 steps, divided by C(0) tau^2 (what two rods carried by the same slab-averaged fluid
-             velocity would give).
+             velocity would give); and, from the frames, over one and five frame intervals as a correlation
+             coefficient of the two rods' x displacements (frameLagCorrelations).
 """
 import argparse
 import dataclasses
@@ -370,6 +371,16 @@ def displacementCorrelationAnalysis(run, lagSteps=5, n_slabs=None, n_blocks=10):
     return A.displacement_correlation(run.centres, run.times, run.Lz, n_slabs, lagSteps // interval, n_blocks)
 
 
+def frameLagCorrelations(run, lagFrames=(1, 5), n_slabs=None, n_blocks=10):
+    """Fig. 16 at lags of whole frame intervals (run.centres), where the hydrodynamic correlation of distinct
+    rods has had time to build: the coupling carries a rod's momentum into the fluid within m/Upsilon (0.34 ps for
+    Table 2's bead) and the fluid hands it on, so over the 5 steps of Fig. 16 rods have barely begun to move
+    together. Returns {lag in steps: analysis.DisplacementCorrelation} for the lags the recording holds."""
+    interval = run.trajectory.meta['interval']
+    return {k * interval: displacementCorrelationAnalysis(run, k * interval, n_slabs, n_blocks)
+            for k in lagFrames if k < len(run.centres) // n_blocks}
+
+
 # ----------------------------------------------------------------------------------------------
 # The report
 # ----------------------------------------------------------------------------------------------
@@ -543,6 +554,39 @@ def buildRodReport(runs, output, title='Collective drift-diffusion of rods (Sec.
                                               'tau = 5 steps, divided by C(0) tau^2. Without hydrodynamics (Langevin) '
                                               'distinct rods move independently and Phi is zero within its error.'))
     numbers['fig16'] = fig16
+
+    # Fig. 16 at frame lags
+    fig16f, fig16fImages = {}, []
+    for r in equilibrium:
+        correlations = frameLagCorrelations(r)
+        if not correlations:
+            continue
+        row = {}
+        for lagSteps, dc in correlations.items():
+            c = len(dc.z) // 2
+            coefficient, sem = dc.xx_coefficient()
+            tag = 'tau %g ps' % dc.lag_time
+            row['%s: <dx^2> (nm^2)' % tag] = dc.msd_x
+            row['%s: coefficient(centre, centre)' % tag] = _pm((coefficient[c, c], sem[c, c]))
+            row['%s: coefficient(wall, wall)' % tag] = _pm((coefficient[0, 0], sem[0, 0]))
+            row['%s: coefficient(wall, centre)' % tag] = _pm((coefficient[0, c], sem[0, c]))
+            A.save_csv(out('fig16_%s_lag%d.csv' % (r.label, lagSteps)), dc)
+        lagSteps, dc = max(correlations.items())
+        fig16fImages.append(A.plot_displacement_correlation(out('fig16_%s_lag%d.png' % (r.label, lagSteps)), dc,
+                                                            sorted({0, len(dc.z) // 2}), dc.msd_x, r.title,
+                                                            ylabel='Φxx(z; z0) / <dx²>'))
+        fig16f[r.label] = row
+    if fig16f:
+        sections.append(ReportSection('Fig. 16 at lags of whole frames: distinct rods move together with hydrodynamics',
+                                      images=fig16fImages, numbers=fig16f,
+                                      caption='Phi_xx of distinct rods over one and five frame intervals, as a '
+                                              'correlation coefficient Phi_xx(z; z0) / sqrt(<dx^2>(z0) <dx^2>(z)) '
+                                              '(the plot divides by the mean <dx^2>). With hydrodynamics a rod\'s '
+                                              'momentum passes through the fluid to the other rods, so their '
+                                              'displacements correlate; the coupling needs longer than the 5 steps '
+                                              'of Fig. 16 to build it. Without (Langevin) the coefficient is zero '
+                                              'within its error.'))
+    numbers['fig16frames'] = fig16f
 
     notes = _speedNote(runs)
     if notes:

@@ -287,6 +287,18 @@ def test_displacement_correlation_recovers_known_covariance():
     assert np.all(np.abs(phi.phi[:, :, 0, 1]) < 4 * phi.sem[:, :, 0, 1])
     assert np.all(np.abs(phi.phi[:, :, 1, 1]) < 4 * phi.sem[:, :, 1, 1])
     assert phi.lag_time == pytest.approx(0.25)
+    # Single rods: <dx^2> = lag (g_k^2 + sigma^2) per slab. Its error, from the per-origin slab mean
+    # g^2 G^2 + 2 g G e_mean + mean(e^2) (G ~ N(0, lag) shared, n_k rods), is
+    # lag sqrt(2 (g^4 + (2 g^2 + 1)/n_k) c / N_o), c = (2 lag^2 + 1)/(3 lag) for origins overlapping by lag - s.
+    n_origins = len(t) - lag
+    se = lag * np.sqrt(2 * (g ** 4 + (2 * g ** 2 + 1) / (phi.rods / n_origins)) * (2 * lag ** 2 + 1) / (3 * lag) / n_origins)
+    assert np.all(np.abs(phi.self_msd[:, 0, 0] - lag * (g ** 2 + 1)) < 4 * se), (phi.self_msd[:, 0, 0], se)
+    assert np.all(np.abs(phi.self_msd[:, 1, 1] - lag) < 4 * lag * np.sqrt(2 * (2 * lag ** 2 + 1) / (3 * lag) / phi.rods))
+    coefficient, coefficient_sem = phi.xx_coefficient()
+    np.testing.assert_allclose(coefficient * np.sqrt(np.outer(phi.self_msd[:, 0, 0], phi.self_msd[:, 0, 0])), phi.xx)
+    expected = np.outer(g, g) / np.sqrt(np.outer(g ** 2 + 1, g ** 2 + 1))
+    assert np.all(np.abs(coefficient - expected) < 4 * coefficient_sem + 4 * np.abs(expected) * np.max(se / (lag * (g ** 2 + 1))))
+    assert phi.msd_x == pytest.approx(np.sum(phi.rods * phi.self_msd[:, 0, 0]) / np.sum(phi.rods))
 
 
 def test_displacement_correlation_self_pairs_add_the_msd():

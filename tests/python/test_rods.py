@@ -575,6 +575,25 @@ def test_fig16_langevin_displacements_of_distinct_rods_are_uncorrelated(equilibr
             assert np.all(np.abs(dc.xx[i, j]) < 4 * dc.sem[i, j, 0, 0]), dc.xx / dc.sem[:, :, 0, 0]
 
 
+def test_fig16_at_frame_lags_langevin_rods_move_independently(equilibriumRuns):
+    for name, run in equilibriumRuns.items():
+        correlations = rodreport.frameLagCorrelations(run, lagFrames=(1, 5), n_slabs=4, n_blocks=20)
+        assert sorted(correlations) == [10, 50]
+        for lagSteps, dc in correlations.items():
+            assert dc.lag_time == pytest.approx(0.1 * lagSteps)
+            coefficient, sem = dc.xx_coefficient()
+            assert np.all(np.isfinite(coefficient)) and np.all(sem > 0)
+            # A rod's own <dx^2> over 1 and 5 ps: at least the ballistic start's, no more than a free bead's
+            # diffusion plus its thermal velocity's ballistic share, kT/(3m) tau^2 + 2 kT M0 tau.
+            kT_m = KT / (3 * run.scene['parameters']['trimer']['beadMass'])
+            assert 0 < dc.msd_x < kT_m * dc.lag_time ** 2 + 2 * KT * rods.freeSpaceBeadMobility() * dc.lag_time
+            if name == 'langevin':
+                # Distinct rods without hydrodynamics: coefficient 0 within 4 batch-means errors (20 blocks),
+                # every pair of slabs.
+                i, j = np.triu_indices(4)
+                assert np.all(np.abs(coefficient[i, j]) < 4 * sem[i, j]), coefficient / sem
+
+
 def test_report_page_has_every_figure(drivenRuns, equilibriumRuns, tmp_path):
     runs = list(drivenRuns.values()) + list(equilibriumRuns.values())
     page, numbers = rodreport.buildRodReport(runs, str(tmp_path))
@@ -584,6 +603,7 @@ def test_report_page_has_every_figure(drivenRuns, equilibriumRuns, tmp_path):
         pngs = [f for f in os.listdir(tmp_path) if f.startswith(figure) and f.endswith('.png')]
         assert pngs and all(p in html for p in pngs), figure
     assert 'class="missing"' not in html
+    assert set(numbers['fig16frames']) == {'dilute-selm-equilibrium', 'dilute-langevin-equilibrium'}
     assert numbers['fig12']['ci-selm-driven']['bead a/err'] > 4
 
 

@@ -36,9 +36,9 @@ __all__ = [
     'pair_angle_distribution', 'isotropy_test', 'log_spaced_lags', 'translational_msd',
     'angular_msd', 'fit_linear_growth', 'diffusion_coefficient', 'rotational_diffusion_coefficient',
     'linearity_check', 'autocovariance_fft', 'velocity_autocorrelation', 'correlation_time',
-    'slab_labels', 'displacement_correlation', 'save_csv', 'plot_velocity_profile',
+    'slab_labels', 'displacement_correlation', 'PairDiffusion', 'pair_diffusion', 'save_csv', 'plot_velocity_profile',
     'plot_com_density', 'plot_pair_angle_distribution', 'plot_msd', 'plot_velocity_autocorrelation',
-    'plot_displacement_correlation',
+    'plot_displacement_correlation', 'plot_pair_diffusion',
 ]
 
 
@@ -753,6 +753,26 @@ def _pair_counts(n, include_self):
     return total
 
 
+def _pair_block_sums(X, origins, lag, Lz, n_slabs, n_blocks, include_self, remove_slab_drift):
+    """Per time block: the pair sums of d_a d_b^T by slab pair, the pair counts, and per origin the single-rod
+    sums Q and counts n of the displacements over lag frames from the given origins."""
+    d = X[origins + lag] - X[origins]
+    slabs = slab_labels(X[origins, :, 2], Lz, n_slabs)
+    if remove_slab_drift:
+        d = _remove_slab_drift(d, slabs, n_slabs)
+    S, Q, n = _per_origin_slab_sums(d, slabs, n_slabs)
+    labels = block_labels(len(origins), n_blocks)
+    block_num = np.stack([_pair_sums(S[labels == b], Q[labels == b], include_self)
+                          for b in range(n_blocks)])
+    block_pairs = np.stack([_pair_counts(n[labels == b], include_self) for b in range(n_blocks)])
+    return block_num, block_pairs, Q, n
+
+
+def _slab_centres(Lz, n_slabs):
+    edges = np.linspace(0.0, Lz, n_slabs + 1)
+    return 0.5 * (edges[1:] + edges[:-1])
+
+
 def displacement_correlation(centres, times, Lz, n_slabs=10, lag=5, n_blocks=10, origin_stride=1,
                              include_self=False, remove_slab_drift=True):
     """Phi(z; z0) of rod-centre displacements dX = X(t + lag) - X(t) (lag in frames; 5 steps in
@@ -766,22 +786,46 @@ def displacement_correlation(centres, times, Lz, n_slabs=10, lag=5, n_blocks=10,
     if not 1 <= lag < len(X):
         raise ValueError('lag must be in 1..%d frames' % (len(X) - 1))
     origins = np.arange(0, len(X) - lag, origin_stride)
-    d = X[origins + lag] - X[origins]
-    slabs = slab_labels(X[origins, :, 2], Lz, n_slabs)
-    if remove_slab_drift:
-        d = _remove_slab_drift(d, slabs, n_slabs)
-    S, Q, n = _per_origin_slab_sums(d, slabs, n_slabs)
-    labels = block_labels(len(origins), n_blocks)
-    block_num = np.stack([_pair_sums(S[labels == b], Q[labels == b], include_self)
-                          for b in range(n_blocks)])
-    block_pairs = np.stack([_pair_counts(n[labels == b], include_self) for b in range(n_blocks)])
+    block_num, block_pairs, Q, n = _pair_block_sums(X, origins, lag, Lz, n_slabs, n_blocks, include_self,
+                                                    remove_slab_drift)
     phi, sem = ratio_batch_mean(block_num, block_pairs[..., None, None])
     rods = n.sum(axis=0)
     with np.errstate(invalid='ignore', divide='ignore'):
         self_msd = Q.sum(axis=0) / rods[:, None, None]
-    edges = np.linspace(0.0, Lz, n_slabs + 1)
-    return DisplacementCorrelation(0.5 * (edges[1:] + edges[:-1]), phi, sem, block_pairs.sum(0),
+    return DisplacementCorrelation(_slab_centres(Lz, n_slabs), phi, sem, block_pairs.sum(0),
                                    float(lag * dt), self_msd, rods)
+
+
+@dataclass
+class PairDiffusion:
+    """The long-time growth rate d Phi_xx(z; z0) / d tau of distinct rods' displacement covariance (nm^2/ps),
+    measured between two lags: 2 kT times the pair mobility averaged over the pairs (generalised
+    Stokes-Einstein). z: slab centres (nm); slope, sem: (n_slabs, n_slabs) [z0, z]; lag_times: the two lags (ps)."""
+    z: np.ndarray
+    slope: np.ndarray
+    sem: np.ndarray
+    lag_times: tuple
+
+    def columns(self):
+        z0, z = np.meshgrid(self.z, self.z, indexing='ij')
+        return {'z0_nm': z0.ravel(), 'z_nm': z.ravel(), 'slope_xx_nm2_per_ps': self.slope.ravel(),
+                'slope_xx_sem': self.sem.ravel()}
+
+
+def pair_diffusion(centres, times, Lz, n_slabs=10, lags=(10, 30), n_blocks=10):
+    """(Phi_xx(lag2) - Phi_xx(lag1)) / (tau2 - tau1) of distinct rods, both lags from the same origins and slab
+    assignments, so the pair counts are common and the slope is one ratio estimator with a batch-means error."""
+    X = _trajectory(centres)
+    dt = _uniform_times(times, len(X))
+    lag1, lag2 = lags
+    if not 1 <= lag1 < lag2 < len(X):
+        raise ValueError('lags must satisfy 1 <= lag1 < lag2 < %d frames, got %s' % (len(X), lags))
+    origins = np.arange(0, len(X) - lag2)
+    num1, pairs, _, _ = _pair_block_sums(X, origins, lag1, Lz, n_slabs, n_blocks, False, True)
+    num2, _, _, _ = _pair_block_sums(X, origins, lag2, Lz, n_slabs, n_blocks, False, True)
+    span = (lag2 - lag1) * dt
+    slope, sem = ratio_batch_mean((num2 - num1)[..., 0, 0] / span, pairs)
+    return PairDiffusion(_slab_centres(Lz, n_slabs), slope, sem, (float(lag1 * dt), float(lag2 * dt)))
 
 
 # ----------------------------------------------------------------------------------------------
@@ -900,6 +944,24 @@ def plot_velocity_autocorrelation(path, acf, slabs=None, title=''):
     ax.set_xlabel('τ (ps)')
     ax.set_ylabel('C(τ)/C(0)')
     ax.set_title(title)
+    ax.legend(fontsize=7)
+    return _save(fig, path)
+
+
+def plot_pair_diffusion(path, diffusion, z0_slabs, theory=None, title=''):
+    """Fig. 16's long-lag companion: d Phi_xx(z; z0)/d tau against z for the z0 slab indices, with theory(z0, z)
+    (nm^2/ps, vectorised in z) drawn as lines when given."""
+    fig, (ax,) = _figure()
+    fine = np.linspace(0.0, 1.5 * diffusion.z[-1] - 0.5 * diffusion.z[-2], 200)  # wall to wall
+    for k in z0_slabs:
+        line = ax.errorbar(diffusion.z, diffusion.slope[k], diffusion.sem[k], fmt='o', ms=3, capsize=2,
+                           label='z0 = %.3g nm' % diffusion.z[k])
+        if theory is not None:
+            ax.plot(fine, theory(diffusion.z[k], fine), '-', lw=1, color=line[0].get_color())
+    ax.axhline(0, color='k', lw=0.5)
+    ax.set_xlabel('z (nm, wall at 0)')
+    ax.set_ylabel('dΦxx(z; z0)/dτ (nm²/ps)')
+    ax.set_title(title + (' ' if title else '') + '(τ %.3g to %.3g ps)' % diffusion.lag_times)
     ax.legend(fontsize=7)
     return _save(fig, path)
 

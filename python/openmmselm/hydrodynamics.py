@@ -31,6 +31,8 @@ Periodic boxes
     lateralPeriodicCorrection, lateralPeriodicRotationCorrection: the exact O(1/L^2) excess mobility
         parallel to the walls of a slit channel that is periodic in x and y with a square period L >~ 2 H
         (derived below), to be subtracted from a measured mobility.
+    planeAveragedPairMobility: the x-x pair mobility of two points at heights z0 and z averaged over their
+        lateral separation, z< (H - z>) / (mu A H): the pressure-free mean flow of the box's k = 0 mode.
 """
 import numpy as np
 from scipy import integrate, optimize
@@ -300,6 +302,25 @@ def lateralPeriodicCorrection(heights, width, period, viscosity):
     z, H = np.asarray(heights, dtype=float), float(width)
     mean = float(np.mean(z * (H - z)))
     return 3 * mean ** 2 / (2 * viscosity * H ** 3 * period ** 2)
+
+
+def planeAveragedPairMobility(z0, z, width, viscosity, area):
+    """The x-x mobility (ps/Da) of a point at height z in response to a force along x at height z0, averaged over
+    their lateral separation in a slit channel (walls at 0 and width = H) periodic in x and y with cell area A:
+
+        M(z; z0) = min(z0, z) (H - max(z0, z)) / (mu A H).
+
+    Averaging over the lateral position keeps the k = 0 Fourier mode only: a force F/A spread over the plane
+    z0, with no pressure gradient (its flow has no divergence), so mu u'' = -(F/A) delta(z - z0) with
+    u(0) = u(H) = 0, a tent peaked at z0. On the staggered grid it holds exactly at heights more than a
+    kernel's reach from z0 and from the walls (the Dirichlet second difference's Green's function is piecewise
+    linear, and the kernel's spreading and interpolation reproduce linear functions); within it the tent's
+    peak is rounded. By the
+    generalised Stokes-Einstein relation, 2 kT M(z; z0) is the long-time growth rate of the x-displacement
+    covariance of two distinct particles of a suspension at equilibrium, per pair, averaged over pairs.
+    """
+    z0, z, H = np.asarray(z0, dtype=float), np.asarray(z, dtype=float), float(width)
+    return np.minimum(z0, z) * (H - np.maximum(z0, z)) / (viscosity * area * H)
 
 
 def lateralPeriodicRotationCorrection(height, width, period, viscosity):

@@ -31,7 +31,9 @@ What each figure uses
     Fig. 16  equilibrium runs with lagged frames: Phi_xx(z; z0) of the displacements of pairs of distinct rods
              over tau = 5 steps, divided by C(0) tau^2 (what two rods carried by the same slab-averaged fluid
              velocity would give); and, from the frames, over one and five frame intervals as a correlation
-             coefficient of the two rods' x displacements (frameLagCorrelations).
+             coefficient of the two rods' x displacements (frameLagCorrelations); and its growth rate at lags
+             of 3 to 9 relaxation times of the channel's slowest shear mode against 2 kT z< (H - z>)/(mu A H),
+             the pair mobility averaged over the lateral separation (pairDiffusionAnalysis).
 """
 import argparse
 import dataclasses
@@ -49,7 +51,8 @@ from .report import ReportSection, build_report
 
 __all__ = ['RodRun', 'loadRun', 'parseLabel', 'trimmedProfile', 'velocityProfileAnalysis', 'structureAnalysis',
            'pairAngleZScores', 'diffusionAnalysis', 'fluidAutocorrelationAnalysis', 'displacementCorrelationAnalysis',
-           'slabEquipartitionVariance', 'drivingForce', 'wallShearForce', 'momentumBalance', 'buildRodReport', 'main']
+           'frameLagCorrelations', 'pairDiffusionAnalysis', 'slabEquipartitionVariance', 'drivingForce',
+           'wallShearForce', 'momentumBalance', 'buildRodReport', 'main']
 
 KT_PER_KELVIN = BOLTZMANN
 
@@ -371,6 +374,44 @@ def displacementCorrelationAnalysis(run, lagSteps=5, n_slabs=None, n_blocks=10):
     return A.displacement_correlation(run.centres, run.times, run.Lz, n_slabs, lagSteps // interval, n_blocks)
 
 
+def _slabAverage(function, edges, points=64):
+    """The mean of function(z0, z) over z0 uniform in slab k0 and z in slab k, (n_slabs, n_slabs): midpoint
+    sums, which for the tent converge as 1/points^2."""
+    n = len(edges) - 1
+    fraction = (np.arange(points) + 0.5) / points
+    samples = [edges[k] + (edges[k + 1] - edges[k]) * fraction for k in range(n)]
+    return np.array([[function(samples[a][:, None], samples[b][None, :]).mean() for b in range(n)] for a in range(n)])
+
+
+def pairDiffusionAnalysis(run, n_slabs=None, n_blocks=10):
+    """Fig. 16 at long lags: analysis.pair_diffusion between lags of 3 and 9 relaxation times of the channel's
+    slowest shear mode, (1 + M_beads/M_fluid) H^2/(pi^2 nu) (the beads follow the fluid, so the suspension's
+    inertia slows it), against 2 kT hydrodynamics.planeAveragedPairMobility averaged over the two slabs.
+    Returns {'diffusion', 'theory' (n_slabs, n_slabs), 'curve' (z0, z) -> 2 kT M(z; z0), 'relaxation' (ps)}.
+    Raises ValueError when a time block is shorter than the longer lag (the blocks' errors would not be
+    independent)."""
+    from . import hydrodynamics
+    p = run.scene['parameters']
+    n_slabs = max(2, int(round(run.Lz / 2))) if n_slabs is None else n_slabs
+    Lx, Ly, H = run.channel
+    beads = 3 * len(run.trimers) * p['trimer']['beadMass']
+    fluid = p['fluidDensity'] * Lx * Ly * H
+    relaxation = (1 + beads / fluid) * H ** 2 / (np.pi ** 2 * p['fluidViscosity'] / p['fluidDensity'])
+    frame = run.times[1] - run.times[0]
+    lag1 = max(1, int(np.ceil(3 * relaxation / frame)))
+    lag2 = 3 * lag1
+    if (len(run.times) - lag2) // n_blocks < lag2:
+        raise ValueError('pairDiffusionAnalysis: %d frames of %g ps make time blocks shorter than the lag of %d frames '
+                         '(9 relaxation times, %g ps)' % (len(run.times), frame, lag2, 3 * relaxation))
+    diffusion = A.pair_diffusion(run.centres, run.times, run.Lz, n_slabs, (lag1, lag2), n_blocks)
+    kT = KT_PER_KELVIN * p['trimer']['temperature']
+
+    def curve(z0, z):
+        return 2 * kT * hydrodynamics.planeAveragedPairMobility(z0, z, H, p['fluidViscosity'], Lx * Ly)
+    theory = _slabAverage(curve, np.linspace(0.0, run.Lz, n_slabs + 1))
+    return {'diffusion': diffusion, 'theory': theory, 'curve': curve, 'relaxation': relaxation}
+
+
 def frameLagCorrelations(run, lagFrames=(1, 5), n_slabs=None, n_blocks=10):
     """Fig. 16 at lags of whole frame intervals (run.centres), where the hydrodynamic correlation of distinct
     rods has had time to build: the coupling carries a rod's momentum into the fluid within m/Upsilon (0.34 ps for
@@ -552,7 +593,12 @@ def buildRodReport(runs, output, title='Collective drift-diffusion of rods (Sec.
                                       images=fig16images, numbers=fig16,
                                       caption='e1^T Phi(z; z0) e1 for rods starting in the wall slab and the centre slab, '
                                               'tau = 5 steps, divided by C(0) tau^2. Without hydrodynamics (Langevin) '
-                                              'distinct rods move independently and Phi is zero within its error.'))
+                                              'distinct rods move independently and Phi is zero within its error. '
+                                              'Equal-time velocities of distinct rods are independent in the Gibbs-'
+                                              'Boltzmann distribution with hydrodynamics too, and 0.5 ps is about the '
+                                              'bead\'s drag time m/Upsilon, too short for momentum to pass from one rod '
+                                              'through the fluid to others; the sections below show the correlation '
+                                              'at longer lags.'))
     numbers['fig16'] = fig16
 
     # Fig. 16 at frame lags
@@ -587,6 +633,37 @@ def buildRodReport(runs, output, title='Collective drift-diffusion of rods (Sec.
                                               'of Fig. 16 to build it. Without (Langevin) the coefficient is zero '
                                               'within its error.'))
     numbers['fig16frames'] = fig16f
+
+    # Fig. 16 at long lags: pair diffusion against the channel's mean flow
+    fig16d, fig16dImages = {}, []
+    for r in equilibrium:
+        try:
+            result = pairDiffusionAnalysis(r)
+        except ValueError:
+            continue
+        d, theory = result['diffusion'], result['theory']
+        ns = len(d.z)
+        c, q = ns // 2, ns // 4
+        fig16dImages.append(A.plot_pair_diffusion(out('fig16_%s_pairdiffusion.png' % r.label), d, sorted({0, q, c}),
+                                                  result['curve'], r.title))
+        A.save_csv(out('fig16_%s_pairdiffusion.csv' % r.label), d)
+        row = {'relaxation time (ps)': result['relaxation'], 'lags (ps)': '%g, %g' % d.lag_times}
+        for name, (i, j) in (('centre, centre', (c, c)), ('quarter, centre', (q, c)), ('quarter, quarter', (q, q)),
+                             ('wall, centre', (0, c)), ('wall, wall', (0, 0))):
+            row['slope(%s) (nm^2/ps)' % name] = _pm((d.slope[i, j], d.sem[i, j]))
+            row['slope/theory(%s)' % name] = _pm((d.slope[i, j] / theory[i, j], d.sem[i, j] / theory[i, j]))
+        fig16d[r.label] = row
+    if fig16d:
+        sections.append(ReportSection('Fig. 16 at long lags: pair diffusion against the channel\'s mean flow',
+                                      images=fig16dImages, numbers=fig16d,
+                                      caption='The growth rate of Phi_xx(z; z0) of distinct rods between lags of 3 and '
+                                              '9 relaxation times of the slowest shear mode, with the lines 2 kT '
+                                              'z< (H - z>)/(mu A H): the x-x pair mobility averaged over the pairs\' '
+                                              'lateral separation (the k = 0 mode, a tent peaked at z0; the numbers\' '
+                                              'theory averages it over both slabs). With hydrodynamics the rods move '
+                                              'with the channel\'s mean flow, which every rod\'s force drives; '
+                                              'without (Langevin) the slope is zero.'))
+    numbers['fig16pairs'] = fig16d
 
     notes = _speedNote(runs)
     if notes:

@@ -301,6 +301,20 @@ def test_displacement_correlation_recovers_known_covariance():
     assert phi.msd_x == pytest.approx(np.sum(phi.rods * phi.self_msd[:, 0, 0]) / np.sum(phi.rods))
 
 
+def test_pair_diffusion_is_the_growth_rate_of_the_shared_displacement():
+    # Phi_xx(lag) = lag g_k0 g_k for frames of 0.05 ps: the slope is g_k0 g_k / 0.05 whatever the lags; the drift
+    # is removed. SE: batch means over 20 blocks of the pairs' ratio estimator, about 3-10 % of the entries.
+    g, drift = np.array([0.2, 1.0, 0.6, -0.3]), np.array([0.1, 0.5, 0.5, 0.1])
+    X, t, _ = correlated_rods(g, drift)
+    for lags in ((2, 6), (5, 20)):
+        d = an.pair_diffusion(X, t, LZ, n_slabs=4, lags=lags, n_blocks=20)
+        assert d.lag_times == pytest.approx((0.05 * lags[0], 0.05 * lags[1]))
+        assert np.all(np.abs(d.slope - np.outer(g, g) / 0.05) < 4 * d.sem), (d.slope, d.sem)
+        assert np.all(d.sem < 0.25 * np.abs(np.outer(g, g)).max() / 0.05)
+    with pytest.raises(ValueError, match='lags'):
+        an.pair_diffusion(X, t, LZ, lags=(6, 6))
+
+
 def test_displacement_correlation_self_pairs_add_the_msd():
     g = np.array([0.5, 1.0])
     X, t, k = correlated_rods(g, [0.0, 0.0], n_frames=1500, n_rods=100, seed=13)

@@ -127,6 +127,33 @@ def test_lateral_periodic_correction_removes_the_period_dependence(height):
     assert mobility[32][1] == pytest.approx(mobility[64][1], rel=2e-4)
 
 
+def test_plane_averaged_pair_mobility_is_the_grids_mean_flow():
+    """A force along x on one bead at z0 = 6.1 nm in a 8 x 6 x 12 channel; unforced probe beads on every lattice
+    shift of the plane (x, y) = (i + 0.37, j + 0.61) at heights more than a kernel's reach (2 nm) from z0 and from
+    the walls. Their steady velocities average to the plane mean of the interpolated flow (the kernel's weights
+    sum to one over lattice shifts), i.e. the k = 0 mode, which on the grid is the tent
+    z< (H - z>)/(mu A H) exactly: one direct steady solve, so the agreement is to round-off."""
+    nx, ny, nz, z0 = 8, 6, 12, 6.1
+    heights = [2.2, 3.0, 9.0, 9.8]
+    probes = [[i + 0.37, j + 0.61, z] for z in heights for i in range(nx) for j in range(ny)]
+    system = channelSystem((nx, ny, nz))
+    for _ in range(len(probes) + 1):
+        system.addParticle(1e4)
+    probe = SteadyProbe(system, [[3.2, 2.9, z0]] + probes, waterIntegrator((nx, ny, nz), 0.1, 5.676e4, 0), 'Reference')
+    forces = np.zeros((len(probes) + 1, 3))
+    forces[0, 0] = 1.0
+    v = probe.velocities(forces)[1:, 0].reshape(len(heights), nx * ny)
+    theory = hd.planeAveragedPairMobility(z0, heights, nz, MU, nx * ny)
+    np.testing.assert_allclose(v.mean(axis=1), theory, rtol=1e-9)
+    # The tent: zero at the walls, symmetric, and the jump of its slope at z0 is the force per area over mu.
+    assert hd.planeAveragedPairMobility(z0, [0.0, nz], nz, MU, 48) == pytest.approx([0.0, 0.0], abs=1e-20)
+    assert hd.planeAveragedPairMobility(3.0, 7.0, nz, MU, 48) == pytest.approx(hd.planeAveragedPairMobility(7.0, 3.0, nz, MU, 48))
+    e = 1e-3
+    kink = (hd.planeAveragedPairMobility(z0, z0 + e, nz, MU, 48) - 2 * hd.planeAveragedPairMobility(z0, z0, nz, MU, 48)
+            + hd.planeAveragedPairMobility(z0, z0 - e, nz, MU, 48)) / e
+    assert kink == pytest.approx(-1 / (MU * 48), rel=1e-6)
+
+
 # --- a low-level shell against Stokes ------------------------------------------------------------------
 
 SMALL_SHELL = ShellParameters(radius=3.0, level=3)      # 642 nodes, bonds 0.33-0.42 nm (about h/2, as Table 1)

@@ -22,8 +22,8 @@ of 1000 frames), and the same command continues it, bit for bit for SELM (see op
 this script again. Delete OUTPUT/runs to start afresh.
 Measured on this machine (CPU platform, 1 thread each, two runs side by side; --estimate measures speeds): the
 two dilute SELM runs took 1 h 41 min (5.9 ms/step); Langevin 0.17 ms/step dilute (3 min a run) and 1.0 ms/step
-dense (17 min). The two dense SELM runs ran at 11.7 (driven) and 10.9 ms/step side by side (8.3 ms/step alone,
-bench/results/scenes.md; the two vCPUs slow each other), so the pair takes about 3.3 h (--threads 1 each).
+dense (17 min). The two dense SELM runs ran at 11.6 (driven) and 11.0 ms/step side by side (8.3 ms/step alone,
+bench/results/scenes.md; the two vCPUs slow each other), 3.2 h for the pair (--threads 1 each, two sittings).
 The --quick version takes about 2.5 minutes.
 The 20000 steps (2 ns) before recording let the driven flow spin up (over (1 + M_beads/M_fluid) Lz^2/(pi^2 nu):
 52 ps dilute, 155 ps dense, the beads' excess mass being 0.27 and 2.8 times the fluid's) and the rods relax

@@ -681,7 +681,8 @@ class DisplacementCorrelation:
     @property
     def msd_x(self):
         """<dx^2> of single rods over all slabs (nm^2): the scale of xx for rods that move as one."""
-        return float(np.sum(self.rods * self.self_msd[:, 0, 0]) / np.sum(self.rods))
+        held = self.rods > 0
+        return float(np.sum(self.rods[held] * self.self_msd[held, 0, 0]) / np.sum(self.rods[held]))
 
     def xx_coefficient(self):
         """The correlation coefficient of two distinct rods' x displacements, xx / sqrt(<dx^2>(z0) <dx^2>(z)),
@@ -798,13 +799,16 @@ def displacement_correlation(centres, times, Lz, n_slabs=10, lag=5, n_blocks=10,
 
 @dataclass
 class PairDiffusion:
-    """The long-time growth rate d Phi_xx(z; z0) / d tau of distinct rods' displacement covariance (nm^2/ps),
+    """The growth rate at long lags d Phi_xx(z; z0) / d tau of distinct rods' displacement covariance (nm^2/ps),
     measured between two lags: 2 kT times the pair mobility averaged over the pairs (generalised
-    Stokes-Einstein). z: slab centres (nm); slope, sem: (n_slabs, n_slabs) [z0, z]; lag_times: the two lags (ps)."""
+    Stokes-Einstein). z: slab centres (nm); slope, sem: (n_slabs, n_slabs) [z0, z]; lag_times: the two lags (ps);
+    tent: (n_slabs, n_slabs) the mean over the same pairs and origins of z< (Lz - z>) (nm^2), z< and z> the lower
+    and the higher of the two rods' heights at the origin."""
     z: np.ndarray
     slope: np.ndarray
     sem: np.ndarray
     lag_times: tuple
+    tent: np.ndarray
 
     def columns(self):
         z0, z = np.meshgrid(self.z, self.z, indexing='ij')
@@ -812,20 +816,54 @@ class PairDiffusion:
                 'slope_xx_sem': self.sem.ravel()}
 
 
-def pair_diffusion(centres, times, Lz, n_slabs=10, lags=(10, 30), n_blocks=10):
+def _pair_tent_sums(Z, slabs, n_slabs, Lz):
+    """Sum over origins and ordered pairs of distinct rods (a in slab k0, b in slab k) of z< (Lz - z>), with z< and
+    z> the lower and the higher height, (n_slabs, n_slabs). Slabs are ordered in z, so across two slabs the lower
+    rod is the lower slab's and the sum factorises; within a slab, once the rods are sorted by height, a rod is
+    the lower one of every pair it forms with the rods above it in its slab."""
+    n_o, n_p = Z.shape
+    order = np.argsort(Z, axis=1, kind='stable')
+    Zs, labels = np.take_along_axis(Z, order, 1), np.take_along_axis(slabs, order, 1)
+    shifted = np.clip(labels + 1, 0, n_slabs + 1)  # 0: below the channel, n_slabs + 1: above
+    rows = np.arange(n_o)[:, None] * (n_slabs + 2)
+    counts = np.bincount((rows + shifted).ravel(), minlength=n_o * (n_slabs + 2)).reshape(n_o, n_slabs + 2)
+    last = np.take_along_axis(np.cumsum(counts, axis=1), shifted, 1) - 1  # last sorted index of each rod's slab
+    above = last - np.arange(n_p)[None, :]  # rods of the same slab higher up
+
+    def per_slab(weights):
+        return np.bincount((rows + shifted).ravel(), weights=weights.ravel(),
+                           minlength=n_o * (n_slabs + 2)).reshape(n_o, n_slabs + 2)[:, 1:-1]
+    n, S, Q, lower = counts[:, 1:-1], per_slab(Zs), per_slab(Zs ** 2), per_slab(Zs * above)
+    across = np.einsum('ok,ol->kl', S, Lz * n - S)
+    total = np.triu(across, 1)
+    total = total + total.T
+    k = np.arange(n_slabs)
+    # Within a slab, over ordered pairs: Lz * 2 sum(z_a * above_a) - sum_{a != b} z_a z_b.
+    total[k, k] = Lz * 2 * lower.sum(axis=0) - (S ** 2 - Q).sum(axis=0)
+    return total
+
+
+def pair_diffusion(centres, times, Lz, n_slabs=10, lags=(10, 30), n_blocks=10, remove_slab_drift=False):
     """(Phi_xx(lag2) - Phi_xx(lag1)) / (tau2 - tau1) of distinct rods, both lags from the same origins and slab
-    assignments, so the pair counts are common and the slope is one ratio estimator with a batch-means error."""
+    assignments, so the pair counts are common and the slope is one ratio estimator with a batch-means error.
+    remove_slab_drift (for driven runs) subtracts each slab's time-mean displacement, which biases the slope
+    by about -(lag1 + lag2)/frames relative; at equilibrium leave it off. The time blocks should hold several
+    lag2 (consecutive blocks share lag2 frames of displacement, which the error does not see)."""
     X = _trajectory(centres)
     dt = _uniform_times(times, len(X))
     lag1, lag2 = lags
-    if not 1 <= lag1 < lag2 < len(X):
-        raise ValueError('lags must satisfy 1 <= lag1 < lag2 < %d frames, got %s' % (len(X), lags))
+    if not 1 <= lag1 < lag2 <= len(X) - n_blocks:
+        raise ValueError('lags must satisfy 1 <= lag1 < lag2 <= %d frames (frames - n_blocks), got %s'
+                         % (len(X) - n_blocks, lags))
     origins = np.arange(0, len(X) - lag2)
-    num1, pairs, _, _ = _pair_block_sums(X, origins, lag1, Lz, n_slabs, n_blocks, False, True)
-    num2, _, _, _ = _pair_block_sums(X, origins, lag2, Lz, n_slabs, n_blocks, False, True)
+    num1, pairs, _, _ = _pair_block_sums(X, origins, lag1, Lz, n_slabs, n_blocks, False, remove_slab_drift)
+    num2, _, _, _ = _pair_block_sums(X, origins, lag2, Lz, n_slabs, n_blocks, False, remove_slab_drift)
     span = (lag2 - lag1) * dt
     slope, sem = ratio_batch_mean((num2 - num1)[..., 0, 0] / span, pairs)
-    return PairDiffusion(_slab_centres(Lz, n_slabs), slope, sem, (float(lag1 * dt), float(lag2 * dt)))
+    Z = X[origins, :, 2]
+    with np.errstate(invalid='ignore', divide='ignore'):
+        tent = _pair_tent_sums(Z, slab_labels(Z, Lz, n_slabs), n_slabs, Lz) / pairs.sum(axis=0)
+    return PairDiffusion(_slab_centres(Lz, n_slabs), slope, sem, (float(lag1 * dt), float(lag2 * dt)), tent)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -948,11 +986,11 @@ def plot_velocity_autocorrelation(path, acf, slabs=None, title=''):
     return _save(fig, path)
 
 
-def plot_pair_diffusion(path, diffusion, z0_slabs, theory=None, title=''):
+def plot_pair_diffusion(path, diffusion, z0_slabs, Lz, theory=None, title=''):
     """Fig. 16's long-lag companion: d Phi_xx(z; z0)/d tau against z for the z0 slab indices, with theory(z0, z)
-    (nm^2/ps, vectorised in z) drawn as lines when given."""
+    (nm^2/ps, vectorised in z) drawn as lines over [0, Lz] when given."""
     fig, (ax,) = _figure()
-    fine = np.linspace(0.0, 1.5 * diffusion.z[-1] - 0.5 * diffusion.z[-2], 200)  # wall to wall
+    fine = np.linspace(0.0, Lz, 200)
     for k in z0_slabs:
         line = ax.errorbar(diffusion.z, diffusion.slope[k], diffusion.sem[k], fmt='o', ms=3, capsize=2,
                            label='z0 = %.3g nm' % diffusion.z[k])

@@ -316,8 +316,10 @@ def planeAveragedPairMobility(z0, z, width, viscosity, area):
     kernel's reach from z0 and from the walls (the Dirichlet second difference's Green's function is piecewise
     linear, and the kernel's spreading and interpolation reproduce linear functions); within it the tent's
     peak is rounded. By the
-    generalised Stokes-Einstein relation, 2 kT M(z; z0) is the long-time growth rate of the x-displacement
-    covariance of two distinct particles of a suspension at equilibrium, per pair, averaged over pairs.
+    generalised Stokes-Einstein relation, 2 kT M(z; z0) is the growth rate of the x-displacement covariance of
+    two distinct particles of a suspension at equilibrium, averaged over pairs spread evenly over the plane, in
+    the window after the channel's shear modes have relaxed and before the particles have moved far in z; it
+    leaves out direct forces between the particles.
     """
     z0, z, H = np.asarray(z0, dtype=float), np.asarray(z, dtype=float), float(width)
     return np.minimum(z0, z) * (H - np.maximum(z0, z)) / (viscosity * area * H)

@@ -51,7 +51,7 @@ from .report import ReportSection, build_report
 
 __all__ = ['RodRun', 'loadRun', 'parseLabel', 'trimmedProfile', 'velocityProfileAnalysis', 'structureAnalysis',
            'pairAngleZScores', 'diffusionAnalysis', 'fluidAutocorrelationAnalysis', 'displacementCorrelationAnalysis',
-           'frameLagCorrelations', 'pairDiffusionAnalysis', 'slabEquipartitionVariance', 'drivingForce',
+           'frameLagCorrelations', 'pairDiffusionLags', 'pairDiffusionAnalysis', 'slabEquipartitionVariance', 'drivingForce',
            'wallShearForce', 'momentumBalance', 'buildRodReport', 'main']
 
 KT_PER_KELVIN = BOLTZMANN
@@ -350,6 +350,11 @@ def fluidAutocorrelationAnalysis(run, max_lag_time=None, n_blocks=10):
 # Fig. 16
 # ----------------------------------------------------------------------------------------------
 
+def _defaultSlabs(run):
+    """Slabs about 2 nm thick across the channel (10 for the paper's 20 nm)."""
+    return max(2, int(round(run.Lz / 2)))
+
+
 def displacementCorrelationAnalysis(run, lagSteps=5, n_slabs=None, n_blocks=10):
     """Fig. 16: analysis.displacement_correlation of trimer-centre displacements over lagSteps steps.
 
@@ -357,7 +362,7 @@ def displacementCorrelationAnalysis(run, lagSteps=5, n_slabs=None, n_blocks=10):
     frames a whole number of intervals apart. With partners the frames and partners are interleaved into one
     trajectory A0, B0, A1, B1, ... on a uniform time axis of step tau, and origins are taken every second frame,
     so each displacement is exactly B_i - A_i (the times enter only as the lag time tau)."""
-    n_slabs = max(2, int(round(run.Lz / 2))) if n_slabs is None else n_slabs
+    n_slabs = _defaultSlabs(run) if n_slabs is None else n_slabs
     tr, meta = run.trajectory, run.trajectory.meta
     tau = lagSteps * run.stepSize
     if 'lag_positions' in tr and meta.get('lag') == lagSteps:
@@ -374,41 +379,41 @@ def displacementCorrelationAnalysis(run, lagSteps=5, n_slabs=None, n_blocks=10):
     return A.displacement_correlation(run.centres, run.times, run.Lz, n_slabs, lagSteps // interval, n_blocks)
 
 
-def _slabAverage(function, edges, points=64):
-    """The mean of function(z0, z) over z0 uniform in slab k0 and z in slab k, (n_slabs, n_slabs): midpoint
-    sums, which for the tent converge as 1/points^2."""
-    n = len(edges) - 1
-    fraction = (np.arange(points) + 0.5) / points
-    samples = [edges[k] + (edges[k + 1] - edges[k]) * fraction for k in range(n)]
-    return np.array([[function(samples[a][:, None], samples[b][None, :]).mean() for b in range(n)] for a in range(n)])
+def pairDiffusionLags(run):
+    """(relaxation time (ps), (lag1, lag2) in frames) for pairDiffusionAnalysis: the slowest shear mode's
+    (1 + M_beads/M_fluid) H^2/(pi^2 nu), and the whole frames just past 3 of it and three times as many."""
+    p = run.scene['parameters']
+    Lx, Ly, H = run.channel
+    beads = 3 * len(run.trimers) * p['trimer']['beadMass']
+    fluid = p['fluidDensity'] * Lx * Ly * H
+    relaxation = (1 + beads / fluid) * H ** 2 / (np.pi ** 2 * p['fluidViscosity'] / p['fluidDensity'])
+    lag1 = max(1, int(np.ceil(3 * relaxation / (run.times[1] - run.times[0]))))
+    return relaxation, (lag1, 3 * lag1)
 
 
 def pairDiffusionAnalysis(run, n_slabs=None, n_blocks=10):
     """Fig. 16 at long lags: analysis.pair_diffusion between lags of 3 and 9 relaxation times of the channel's
     slowest shear mode, (1 + M_beads/M_fluid) H^2/(pi^2 nu) (the beads follow the fluid, so the suspension's
-    inertia slows it), against 2 kT hydrodynamics.planeAveragedPairMobility averaged over the two slabs.
-    Returns {'diffusion', 'theory' (n_slabs, n_slabs), 'curve' (z0, z) -> 2 kT M(z; z0), 'relaxation' (ps)}.
-    Raises ValueError when a time block is shorter than the longer lag (the blocks' errors would not be
-    independent)."""
+    inertia slows it), against 2 kT hydrodynamics.planeAveragedPairMobility averaged over the same pairs at
+    their own heights (PairDiffusion.tent). Returns {'diffusion', 'theory' (n_slabs, n_slabs), 'curve'
+    (z0, z) -> 2 kT M(z; z0), 'relaxation' (ps)}. Raises ValueError when a time block holds fewer than 5 of
+    the longer lag (consecutive blocks share that many frames of displacement, which the error does not see)."""
     from . import hydrodynamics
     p = run.scene['parameters']
-    n_slabs = max(2, int(round(run.Lz / 2))) if n_slabs is None else n_slabs
+    n_slabs = _defaultSlabs(run) if n_slabs is None else n_slabs
     Lx, Ly, H = run.channel
-    beads = 3 * len(run.trimers) * p['trimer']['beadMass']
-    fluid = p['fluidDensity'] * Lx * Ly * H
-    relaxation = (1 + beads / fluid) * H ** 2 / (np.pi ** 2 * p['fluidViscosity'] / p['fluidDensity'])
+    relaxation, (lag1, lag2) = pairDiffusionLags(run)
     frame = run.times[1] - run.times[0]
-    lag1 = max(1, int(np.ceil(3 * relaxation / frame)))
-    lag2 = 3 * lag1
-    if (len(run.times) - lag2) // n_blocks < lag2:
-        raise ValueError('pairDiffusionAnalysis: %d frames of %g ps make time blocks shorter than the lag of %d frames '
-                         '(9 relaxation times, %g ps)' % (len(run.times), frame, lag2, 3 * relaxation))
-    diffusion = A.pair_diffusion(run.centres, run.times, run.Lz, n_slabs, (lag1, lag2), n_blocks)
+    if (len(run.times) - lag2) // n_blocks < 5 * lag2:
+        raise ValueError('pairDiffusionAnalysis: %d frames of %g ps make %d time blocks shorter than 5 times the lag '
+                         'of %d frames (%g ps, 9 relaxation times)' % (len(run.times), frame, n_blocks, lag2, lag2 * frame))
+    diffusion = A.pair_diffusion(run.centres, run.times, H, n_slabs, (lag1, lag2), n_blocks,
+                                 remove_slab_drift=(run.mode == 'driven'))
     kT = KT_PER_KELVIN * p['trimer']['temperature']
 
     def curve(z0, z):
         return 2 * kT * hydrodynamics.planeAveragedPairMobility(z0, z, H, p['fluidViscosity'], Lx * Ly)
-    theory = _slabAverage(curve, np.linspace(0.0, run.Lz, n_slabs + 1))
+    theory = 2 * kT * diffusion.tent / (p['fluidViscosity'] * Lx * Ly * H)
     return {'diffusion': diffusion, 'theory': theory, 'curve': curve, 'relaxation': relaxation}
 
 
@@ -645,7 +650,7 @@ def buildRodReport(runs, output, title='Collective drift-diffusion of rods (Sec.
         ns = len(d.z)
         c, q = ns // 2, ns // 4
         fig16dImages.append(A.plot_pair_diffusion(out('fig16_%s_pairdiffusion.png' % r.label), d, sorted({0, q, c}),
-                                                  result['curve'], r.title))
+                                                  r.Lz, result['curve'], r.title))
         A.save_csv(out('fig16_%s_pairdiffusion.csv' % r.label), d)
         row = {'relaxation time (ps)': result['relaxation'], 'lags (ps)': '%g, %g' % d.lag_times}
         for name, (i, j) in (('centre, centre', (c, c)), ('quarter, centre', (q, c)), ('quarter, quarter', (q, q)),
@@ -660,9 +665,12 @@ def buildRodReport(runs, output, title='Collective drift-diffusion of rods (Sec.
                                               '9 relaxation times of the slowest shear mode, with the lines 2 kT '
                                               'z< (H - z>)/(mu A H): the x-x pair mobility averaged over the pairs\' '
                                               'lateral separation (the k = 0 mode, a tent peaked at z0; the numbers\' '
-                                              'theory averages it over both slabs). With hydrodynamics the rods move '
-                                              'with the channel\'s mean flow, which every rod\'s force drives; '
-                                              'without (Langevin) the slope is zero.'))
+                                              'theory averages it over the same pairs at their own heights). With '
+                                              'hydrodynamics the rods move with the channel\'s mean flow, which every '
+                                              'rod\'s force drives; without (Langevin) the slope is zero. The tent '
+                                              'takes pairs as spread evenly over the plane and the rods as points: '
+                                              'near contact (excluded volume) and within a kernel\'s reach of z0 (the '
+                                              'rounded peak) it overestimates the pair mobility.'))
     numbers['fig16pairs'] = fig16d
 
     notes = _speedNote(runs)

@@ -294,25 +294,58 @@ def test_displacement_correlation_recovers_known_covariance():
     se = lag * np.sqrt(2 * (g ** 4 + (2 * g ** 2 + 1) / (phi.rods / n_origins)) * (2 * lag ** 2 + 1) / (3 * lag) / n_origins)
     assert np.all(np.abs(phi.self_msd[:, 0, 0] - lag * (g ** 2 + 1)) < 4 * se), (phi.self_msd[:, 0, 0], se)
     assert np.all(np.abs(phi.self_msd[:, 1, 1] - lag) < 4 * lag * np.sqrt(2 * (2 * lag ** 2 + 1) / (3 * lag) / phi.rods))
+    # The coefficient g_k0 g_k / sqrt((g_k0^2 + 1)(g_k^2 + 1)): within 4 errors of xx plus 4 relative errors of
+    # the MSDs it is divided by.
     coefficient, coefficient_sem = phi.xx_coefficient()
-    np.testing.assert_allclose(coefficient * np.sqrt(np.outer(phi.self_msd[:, 0, 0], phi.self_msd[:, 0, 0])), phi.xx)
     expected = np.outer(g, g) / np.sqrt(np.outer(g ** 2 + 1, g ** 2 + 1))
-    assert np.all(np.abs(coefficient - expected) < 4 * coefficient_sem + 4 * np.abs(expected) * np.max(se / (lag * (g ** 2 + 1))))
-    assert phi.msd_x == pytest.approx(np.sum(phi.rods * phi.self_msd[:, 0, 0]) / np.sum(phi.rods))
+    msd_relative = np.max(se / (lag * (g ** 2 + 1)))
+    assert np.all(np.abs(coefficient - expected) < 4 * coefficient_sem + 4 * np.abs(expected) * msd_relative)
+    # The MSD over all rods, sum n_k lag (g_k^2 + 1) / sum n_k.
+    truth = np.sum(phi.rods * lag * (g ** 2 + 1)) / np.sum(phi.rods)
+    assert abs(phi.msd_x - truth) < 4 * msd_relative * truth
 
 
 def test_pair_diffusion_is_the_growth_rate_of_the_shared_displacement():
-    # Phi_xx(lag) = lag g_k0 g_k for frames of 0.05 ps: the slope is g_k0 g_k / 0.05 whatever the lags; the drift
-    # is removed. SE: batch means over 20 blocks of the pairs' ratio estimator, about 3-10 % of the entries.
-    g, drift = np.array([0.2, 1.0, 0.6, -0.3]), np.array([0.1, 0.5, 0.5, 0.1])
-    X, t, _ = correlated_rods(g, drift)
-    for lags in ((2, 6), (5, 20)):
-        d = an.pair_diffusion(X, t, LZ, n_slabs=4, lags=lags, n_blocks=20)
+    # Phi_xx(lag) = lag g_k0 g_k for frames of 0.05 ps: the slope is g_k0 g_k / 0.05 whatever the lags, once a
+    # drift is removed (it biases the slope by -(lag1 + lag2)/3000, under 1 %). SE: batch means over 20 blocks of
+    # the pairs' ratio estimator, about 3-10 % of the entries.
+    g = np.array([0.2, 1.0, 0.6, -0.3])
+    for drift, lags in (([0.1, 0.5, 0.5, 0.1], (2, 6)), ([0.0] * 4, (5, 20))):
+        X, t, _ = correlated_rods(g, drift)
+        d = an.pair_diffusion(X, t, LZ, n_slabs=4, lags=lags, n_blocks=20, remove_slab_drift=any(drift))
         assert d.lag_times == pytest.approx((0.05 * lags[0], 0.05 * lags[1]))
         assert np.all(np.abs(d.slope - np.outer(g, g) / 0.05) < 4 * d.sem), (d.slope, d.sem)
         assert np.all(d.sem < 0.25 * np.abs(np.outer(g, g)).max() / 0.05)
+        # Rods at fixed heights: the pairs' mean z< (Lz - z>) equals the brute-force mean over the pairs.
+        z = X[0, :, 2]
+        k = an.slab_labels(z, LZ, 4)
+        for k0, k1 in ((0, 0), (1, 3), (2, 2)):
+            a, b = np.nonzero(k == k0)[0], np.nonzero(k == k1)[0]
+            za, zb = np.meshgrid(z[a], z[b], indexing='ij')
+            distinct = a[:, None] != b[None, :]
+            brute = (np.minimum(za, zb) * (LZ - np.maximum(za, zb)))[distinct].mean()
+            assert d.tent[k0, k1] == pytest.approx(brute, rel=1e-12)
+            assert d.tent[k1, k0] == pytest.approx(brute, rel=1e-12)
     with pytest.raises(ValueError, match='lags'):
         an.pair_diffusion(X, t, LZ, lags=(6, 6))
+    with pytest.raises(ValueError, match='lags'):
+        an.pair_diffusion(X, t, LZ, lags=(6, len(t) - 5), n_blocks=10)
+
+
+def test_pair_tent_sums_match_brute_force_with_moving_rods_and_rods_outside():
+    rng = np.random.default_rng(21)
+    Z = rng.uniform(-0.5, LZ + 0.5, size=(7, 40))
+    Z[:, :5] = Z[:, 5:10]  # equal heights
+    slabs = an.slab_labels(Z, LZ, 5)
+    total = an._pair_tent_sums(Z, slabs, 5, LZ)
+    brute = np.zeros((5, 5))
+    for o in range(len(Z)):
+        for a in range(Z.shape[1]):
+            for b in range(Z.shape[1]):
+                if a != b and 0 <= slabs[o, a] < 5 and 0 <= slabs[o, b] < 5:
+                    lo, hi = sorted((Z[o, a], Z[o, b]))
+                    brute[slabs[o, a], slabs[o, b]] += lo * (LZ - hi)
+    np.testing.assert_allclose(total, brute, rtol=1e-12, atol=1e-9)
 
 
 def test_displacement_correlation_self_pairs_add_the_msd():

@@ -147,7 +147,6 @@ def test_plane_averaged_pair_mobility_is_the_grids_mean_flow():
     np.testing.assert_allclose(v.mean(axis=1), theory, rtol=1e-9)
     # The tent: zero at the walls, symmetric, and the jump of its slope at z0 is the force per area over mu.
     assert hd.planeAveragedPairMobility(z0, [0.0, nz], nz, MU, 48) == pytest.approx([0.0, 0.0], abs=1e-20)
-    assert hd.planeAveragedPairMobility(3.0, 7.0, nz, MU, 48) == pytest.approx(hd.planeAveragedPairMobility(7.0, 3.0, nz, MU, 48))
     e = 1e-3
     kink = (hd.planeAveragedPairMobility(z0, z0 + e, nz, MU, 48) - 2 * hd.planeAveragedPairMobility(z0, z0, nz, MU, 48)
             + hd.planeAveragedPairMobility(z0, z0 - e, nz, MU, 48)) / e

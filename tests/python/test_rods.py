@@ -596,22 +596,14 @@ def test_fig16_at_frame_lags_langevin_rods_move_independently(equilibriumRuns):
 
 def test_fig16_pair_diffusion_lags_and_theory(equilibriumRuns):
     run = equilibriumRuns['langevin']
-    # The CI runs (800 frames of 1 ps) are too short for 10 blocks of 9 relaxation times each.
-    with pytest.raises(ValueError, match='time blocks shorter'):
-        rodreport.pairDiffusionAnalysis(run)
-    result = rodreport.pairDiffusionAnalysis(run, n_slabs=4, n_blocks=2)
-    # (1 + M_beads/M_fluid) H^2/(pi^2 nu): 120 beads of 19200 Da against 602.2 * 24 * 24 * 12 Da of water.
+    # (1 + M_beads/M_fluid) H^2/(pi^2 nu): 120 beads of 19200 Da against 602.2 * 24 * 24 * 12 Da of water; the
+    # lags are the whole frames (1 ps) just past 3 of it and three times that.
     relaxation = (1 + 120 * 19200.0 / (602.2 * 24 * 24 * 12)) * 12.0 ** 2 / np.pi ** 2
-    assert result['relaxation'] == pytest.approx(relaxation, rel=1e-12)
     lag1 = int(np.ceil(3 * relaxation / 1.0))
-    assert result['diffusion'].lag_times == pytest.approx((lag1 * 1.0, 3 * lag1 * 1.0))
-    # The theory's slab averages of 2 kT z< (H - z>)/(mu A H): for two slabs the product of their mean heights'
-    # factors, within one slab [a, a + w] H (a + w/3) - (a + w/2)^2 (E min = a + w/3, E[z1 z2] = (a + w/2)^2).
-    scale = 2 * KT / (602.2 * 24 * 24 * 12)
-    theory = result['theory']
-    assert theory[0, 2] == pytest.approx(scale * 1.5 * (12 - 7.5), rel=1e-12)
-    assert theory[1, 1] == pytest.approx(scale * (12 * (3 + 1) - 4.5 ** 2), rel=1e-3)
-    assert result['curve'](4.0, 6.0) == pytest.approx(scale * 4.0 * 6.0, rel=1e-12)
+    assert rodreport.pairDiffusionLags(run) == (pytest.approx(relaxation, rel=1e-12), (lag1, 3 * lag1))
+    # The CI runs (800 frames) are too short for time blocks of 5 such lags.
+    with pytest.raises(ValueError, match='shorter than 5 times the lag'):
+        rodreport.pairDiffusionAnalysis(run, n_blocks=2)
 
 
 def test_report_page_has_every_figure(drivenRuns, equilibriumRuns, tmp_path):

@@ -51,8 +51,8 @@ from .report import ReportSection, build_report
 
 __all__ = ['RodRun', 'loadRun', 'parseLabel', 'trimmedProfile', 'velocityProfileAnalysis', 'structureAnalysis',
            'pairAngleZScores', 'diffusionAnalysis', 'fluidAutocorrelationAnalysis', 'displacementCorrelationAnalysis',
-           'frameLagCorrelations', 'pairDiffusionLags', 'pairDiffusionAnalysis', 'slabEquipartitionVariance', 'drivingForce',
-           'wallShearForce', 'momentumBalance', 'buildRodReport', 'main']
+           'frameLagCorrelations', 'pairDiffusionLags', 'pairDiffusionAnalysis', 'slabEquipartitionVariance',
+           'drivingForce', 'wallShearForce', 'momentumBalance', 'buildRodReport', 'main']
 
 KT_PER_KELVIN = BOLTZMANN
 
@@ -406,7 +406,8 @@ def pairDiffusionAnalysis(run, n_slabs=None, n_blocks=10):
     frame = run.times[1] - run.times[0]
     if (len(run.times) - lag2) // n_blocks < 5 * lag2:
         raise ValueError('pairDiffusionAnalysis: %d frames of %g ps make %d time blocks shorter than 5 times the lag '
-                         'of %d frames (%g ps, 9 relaxation times)' % (len(run.times), frame, n_blocks, lag2, lag2 * frame))
+                         'of %d frames (%g ps, 9 relaxation times)'
+                         % (len(run.times), frame, n_blocks, lag2, lag2 * frame))
     diffusion = A.pair_diffusion(run.centres, run.times, H, n_slabs, (lag1, lag2), n_blocks,
                                  remove_slab_drift=(run.mode == 'driven'))
     kT = KT_PER_KELVIN * p['trimer']['temperature']

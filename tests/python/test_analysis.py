@@ -291,7 +291,8 @@ def test_displacement_correlation_recovers_known_covariance():
     # g^2 G^2 + 2 g G e_mean + mean(e^2) (G ~ N(0, lag) shared, n_k rods), is
     # lag sqrt(2 (g^4 + (2 g^2 + 1)/n_k) c / N_o), c = (2 lag^2 + 1)/(3 lag) for origins overlapping by lag - s.
     n_origins = len(t) - lag
-    se = lag * np.sqrt(2 * (g ** 4 + (2 * g ** 2 + 1) / (phi.rods / n_origins)) * (2 * lag ** 2 + 1) / (3 * lag) / n_origins)
+    overlap = (2 * lag ** 2 + 1) / (3 * lag)
+    se = lag * np.sqrt(2 * (g ** 4 + (2 * g ** 2 + 1) / (phi.rods / n_origins)) * overlap / n_origins)
     assert np.all(np.abs(phi.self_msd[:, 0, 0] - lag * (g ** 2 + 1)) < 4 * se), (phi.self_msd[:, 0, 0], se)
     assert np.all(np.abs(phi.self_msd[:, 1, 1] - lag) < 4 * lag * np.sqrt(2 * (2 * lag ** 2 + 1) / (3 * lag) / phi.rods))
     # The coefficient g_k0 g_k / sqrt((g_k0^2 + 1)(g_k^2 + 1)): within 4 errors of xx plus 4 relative errors of

@@ -191,7 +191,10 @@ def wallShearForce(run, n_blocks=10):
     Lx Ly, with U_0, U_last the x-y averaged u_x of the cell layers next to the walls, whose centres lie h/2
     from the no-slip walls (the discrete wall shear rate is U/(h/2)). In a steady driven state the fluid's
     momentum balance makes it equal the total driving force N F: every bead's force ends up in the fluid
-    and leaves it through the walls."""
+    and leaves it through the walls. Read from end-of-step fields it is low by O(dt): the Crank-Nicolson step's
+    wall flux averages the post-exchange and the end-of-step fields, and the exchange has just put the beads'
+    force into the wall layers (0.64 % at dt = 0.1 ps in the CI scene at temperature 0, half that at 0.05 ps;
+    tests/python/test_rods.py)."""
     p = run.scene['parameters']
     h = p['gridSpacing']
     lx, ly, _ = run.channel

@@ -464,6 +464,45 @@ def equilibriumRuns(tmp_path_factory):
                                                                            EQUILIBRIUM_STEPS, extra))}
 
 
+def _zeroTemperatureMomentumBalance(stepSize, spinUp=1000.0, window=300.0):
+    """(wall shear force from end-of-step layer means, as rodreport.wallShearForce computes it, + momentum gain)
+    / (N F) over a window of the CI driven scene at temperature 0, after spinUp ps."""
+    params = rods.diluteParameters(gridSize=CI_GRID, numTrimers=DRIVEN_TRIMERS)
+    scene = rods.buildRodScene(params)
+    integrator = scene.selm
+    integrator.setTemperature(0)
+    integrator.setStepSize(stepSize)
+    context = mm.Context(scene.system, integrator, mm.Platform.getPlatformByName('CPU'), {'Threads': '1'})
+    context.setPositions(scene.positions)
+    integrator.step(int(round(spinUp / stepSize)))
+    mass = scene.system.getParticleMass(0).value_in_unit(unit.dalton)
+
+    def momentum():
+        u = integrator.getFluidVelocity()[0]
+        v = context.getState(getVelocities=True).getVelocities(asNumpy=True).value_in_unit(unit.nanometer / unit.picosecond)
+        return params.fluidDensity * u.sum() + mass * v[:, 0].sum(), u.mean(axis=(0, 1))
+    start, _ = momentum()
+    wall = []
+    for _ in range(int(window)):
+        integrator.step(int(round(1.0 / stepSize)))
+        end, layers = momentum()
+        wall.append(params.fluidViscosity * 2.0 * (layers[0] + layers[-1]) * CI_GRID[0] * CI_GRID[1])
+    total = scene.system.getNumParticles() * params.fieldForce
+    return (np.mean(wall) + (end - start) / window) / total
+
+
+def test_fig12_momentum_balance_closes_as_the_step_goes_to_zero():
+    """The wall shear force is read from end-of-step layer means, but the Crank-Nicolson step's wall flux uses the
+    mean of the post-exchange and the end-of-step fields, and the exchange has just put the beads' force into the
+    wall layers: the estimate is low by O(nu dt/h^2 times the share of the force spread into the wall layers).
+    At temperature 0 (deterministic, no error bar) the deficit is 0.64 % at dt = 0.1 ps and halves at 0.05 ps, and
+    the Richardson extrapolation to dt = 0 closes the balance to 1e-4 (momentum is conserved exactly: the
+    exchange moves one impulse both ways and the projection keeps the k = 0 mode)."""
+    coarse, fine = _zeroTemperatureMomentumBalance(0.1), _zeroTemperatureMomentumBalance(0.05)
+    assert 0.002 < 1 - coarse < 0.02 and 1 - fine == pytest.approx((1 - coarse) / 2, rel=0.05)
+    assert 2 * fine - coarse == pytest.approx(1.0, abs=1e-4)
+
+
 def test_fig12_langevin_profile_is_flat_and_drifts_at_the_free_bead_mobility(drivenRuns):
     run = drivenRuns['langevin']
     result = rodreport.velocityProfileAnalysis(run)

@@ -754,11 +754,11 @@ def _pair_counts(n, include_self):
     return total
 
 
-def _pair_block_sums(X, origins, lag, Lz, n_slabs, n_blocks, include_self, remove_slab_drift):
+def _pair_block_sums(X, origins, slabs, lag, n_slabs, n_blocks, include_self, remove_slab_drift):
     """Per time block: the pair sums of d_a d_b^T by slab pair, the pair counts, and per origin the single-rod
-    sums Q and counts n of the displacements over lag frames from the given origins."""
+    sums Q and counts n of the displacements over lag frames from the given origins (rods in the slabs given,
+    (origins, rods))."""
     d = X[origins + lag] - X[origins]
-    slabs = slab_labels(X[origins, :, 2], Lz, n_slabs)
     if remove_slab_drift:
         d = _remove_slab_drift(d, slabs, n_slabs)
     S, Q, n = _per_origin_slab_sums(d, slabs, n_slabs)
@@ -787,7 +787,8 @@ def displacement_correlation(centres, times, Lz, n_slabs=10, lag=5, n_blocks=10,
     if not 1 <= lag < len(X):
         raise ValueError('lag must be in 1..%d frames' % (len(X) - 1))
     origins = np.arange(0, len(X) - lag, origin_stride)
-    block_num, block_pairs, Q, n = _pair_block_sums(X, origins, lag, Lz, n_slabs, n_blocks, include_self,
+    slabs = slab_labels(X[origins, :, 2], Lz, n_slabs)
+    block_num, block_pairs, Q, n = _pair_block_sums(X, origins, slabs, lag, n_slabs, n_blocks, include_self,
                                                     remove_slab_drift)
     phi, sem = ratio_batch_mean(block_num, block_pairs[..., None, None])
     rods = n.sum(axis=0)
@@ -856,13 +857,14 @@ def pair_diffusion(centres, times, Lz, n_slabs=10, lags=(10, 30), n_blocks=10, r
         raise ValueError('lags must satisfy 1 <= lag1 < lag2 <= %d frames (frames - n_blocks), got %s'
                          % (len(X) - n_blocks, lags))
     origins = np.arange(0, len(X) - lag2)
-    num1, pairs, _, _ = _pair_block_sums(X, origins, lag1, Lz, n_slabs, n_blocks, False, remove_slab_drift)
-    num2, _, _, _ = _pair_block_sums(X, origins, lag2, Lz, n_slabs, n_blocks, False, remove_slab_drift)
+    Z = X[origins, :, 2]
+    slabs = slab_labels(Z, Lz, n_slabs)
+    num1, pairs, _, _ = _pair_block_sums(X, origins, slabs, lag1, n_slabs, n_blocks, False, remove_slab_drift)
+    num2, _, _, _ = _pair_block_sums(X, origins, slabs, lag2, n_slabs, n_blocks, False, remove_slab_drift)
     span = (lag2 - lag1) * dt
     slope, sem = ratio_batch_mean((num2 - num1)[..., 0, 0] / span, pairs)
-    Z = X[origins, :, 2]
     with np.errstate(invalid='ignore', divide='ignore'):
-        tent = _pair_tent_sums(Z, slab_labels(Z, Lz, n_slabs), n_slabs, Lz) / pairs.sum(axis=0)
+        tent = _pair_tent_sums(Z, slabs, n_slabs, Lz) / pairs.sum(axis=0)
     return PairDiffusion(_slab_centres(Lz, n_slabs), slope, sem, (float(lag1 * dt), float(lag2 * dt)), tent)
 
 

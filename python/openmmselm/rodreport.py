@@ -55,6 +55,8 @@ __all__ = ['RodRun', 'loadRun', 'parseLabel', 'trimmedProfile', 'velocityProfile
            'drivingForce', 'wallShearForce', 'momentumBalance', 'buildRodReport', 'main']
 
 KT_PER_KELVIN = BOLTZMANN
+#: The slab pairs whose Fig. 16 values the report lists.
+FIG16_SLAB_PAIRS = (('centre', 'centre'), ('wall', 'wall'), ('wall', 'centre'))
 
 
 class RodRun(NamedTuple):
@@ -439,6 +441,17 @@ def _pm(value_error):
     return (float(value_error[0]), float(value_error[1]))
 
 
+def _slabPairs(n_slabs, names):
+    """(name, (k0, k)) for the named slab pairs among 'wall', 'quarter' and 'centre' (slabs 0, n/4 and n/2)."""
+    index = {'wall': 0, 'quarter': n_slabs // 4, 'centre': n_slabs // 2}
+    return [('%s, %s' % pair, (index[pair[0]], index[pair[1]])) for pair in names]
+
+
+def _slabPairNumbers(template, values, errors, pairs):
+    """{template % name: value +- error} of (n_slabs, n_slabs) arrays at the slab pairs of _slabPairs."""
+    return {template % name: _pm((values[i, j], errors[i, j])) for name, (i, j) in pairs}
+
+
 def _speedNote(runs):
     notes = []
     for run in runs:
@@ -592,11 +605,9 @@ def buildRodReport(runs, output, title='Collective drift-diffusion of rods (Sec.
         fig16images.append(A.plot_displacement_correlation(out('fig16_%s.png' % r.label), dc, sorted({0, ns // 2}),
                                                            scale, r.title))
         A.save_csv(out('fig16_%s.csv' % r.label), dc)
-        c = ns // 2
-        fig16[r.label] = {'tau (ps)': dc.lag_time, 'scale C0 tau^2 (nm^2)': scale,
-                          'Phi_xx(centre, centre)/scale': _pm((dc.xx[c, c] / scale, dc.sem[c, c, 0, 0] / scale)),
-                          'Phi_xx(wall, wall)/scale': _pm((dc.xx[0, 0] / scale, dc.sem[0, 0, 0, 0] / scale)),
-                          'Phi_xx(wall, centre)/scale': _pm((dc.xx[0, c] / scale, dc.sem[0, c, 0, 0] / scale))}
+        fig16[r.label] = {'tau (ps)': dc.lag_time, 'scale C0 tau^2 (nm^2)': scale}
+        fig16[r.label].update(_slabPairNumbers('Phi_xx(%s)/scale', dc.xx / scale, dc.sem[:, :, 0, 0] / scale,
+                                               _slabPairs(ns, FIG16_SLAB_PAIRS)))
     if fig16:
         sections.append(ReportSection('Fig. 16: displacement correlation of distinct rods across the channel',
                                       images=fig16images, numbers=fig16,
@@ -618,13 +629,10 @@ def buildRodReport(runs, output, title='Collective drift-diffusion of rods (Sec.
             continue
         row = {}
         for lagSteps, dc in correlations.items():
-            c = len(dc.z) // 2
-            coefficient, sem = dc.xx_coefficient()
             tag = 'tau %g ps' % dc.lag_time
             row['%s: <dx^2> (nm^2)' % tag] = dc.msd_x
-            row['%s: coefficient(centre, centre)' % tag] = _pm((coefficient[c, c], sem[c, c]))
-            row['%s: coefficient(wall, wall)' % tag] = _pm((coefficient[0, 0], sem[0, 0]))
-            row['%s: coefficient(wall, centre)' % tag] = _pm((coefficient[0, c], sem[0, c]))
+            row.update(_slabPairNumbers(tag + ': coefficient(%s)', *dc.xx_coefficient(),
+                                        _slabPairs(len(dc.z), FIG16_SLAB_PAIRS)))
             A.save_csv(out('fig16_%s_lag%d.csv' % (r.label, lagSteps)), dc)
         lagSteps, dc = max(correlations.items())
         fig16fImages.append(A.plot_displacement_correlation(out('fig16_%s_lag%d.png' % (r.label, lagSteps)), dc,
@@ -657,10 +665,11 @@ def buildRodReport(runs, output, title='Collective drift-diffusion of rods (Sec.
                                                   r.Lz, result['curve'], r.title))
         A.save_csv(out('fig16_%s_pairdiffusion.csv' % r.label), d)
         row = {'relaxation time (ps)': result['relaxation'], 'lags (ps)': '%g, %g' % d.lag_times}
-        for name, (i, j) in (('centre, centre', (c, c)), ('quarter, centre', (q, c)), ('quarter, quarter', (q, q)),
-                             ('wall, centre', (0, c)), ('wall, wall', (0, 0))):
-            row['slope(%s) (nm^2/ps)' % name] = _pm((d.slope[i, j], d.sem[i, j]))
-            row['slope/theory(%s)' % name] = _pm((d.slope[i, j] / theory[i, j], d.sem[i, j] / theory[i, j]))
+        pairs = _slabPairs(ns, (('centre', 'centre'), ('quarter', 'centre'), ('quarter', 'quarter'),
+                                ('wall', 'centre'), ('wall', 'wall')))
+        for pair in pairs:
+            row.update(_slabPairNumbers('slope(%s) (nm^2/ps)', d.slope, d.sem, [pair]))
+            row.update(_slabPairNumbers('slope/theory(%s)', d.slope / theory, d.sem / theory, [pair]))
         fig16d[r.label] = row
     if fig16d:
         sections.append(ReportSection('Fig. 16 at long lags: pair diffusion against the channel\'s mean flow',

@@ -93,6 +93,47 @@ void InterpolateAndSpread(benchmark::State& state, const std::vector<Vec3>& bead
     }
 }
 
+// One product with W as the exchange's conjugate gradients form it: spread (overwriting), project, interpolate,
+// on vectors in column order.
+void SlipResponseProduct(benchmark::State& state) {
+    const ChannelParameters p = denseChannel();
+    Parallel parallel((int) state.range(0));
+    ChannelTransforms transforms(p.grid, ChannelTransforms::Planning::Measured, parallel);
+    PressureProjection projection(transforms, parallel);
+    KernelCoupling coupling(p.grid, PeskinKernel(), parallel);
+    coupling.locate(randomTrimers(1050));
+    SlipResponse response(coupling, projection, p.fluidDensity);
+    const std::vector<double> inverseMass(3150, 1.0 / 19200.0);
+    std::vector<Vec3> q(3150, Vec3(1, 2, 3)), out;
+    FaceField share(p.grid);
+    for (auto _ : state) {
+        response.applyInColumnOrder(inverseMass, q, out, share);
+        std::swap(q, out);
+    }
+}
+
+void InterpolateBeads(benchmark::State& state) {
+    const ChannelParameters p = denseChannel();
+    Parallel parallel((int) state.range(0));
+    KernelCoupling coupling(p.grid, PeskinKernel(), parallel);
+    coupling.locate(randomBeads(3150));
+    FaceField u(p.grid);
+    std::vector<Vec3> v;
+    for (auto _ : state)
+        coupling.interpolate(u, v);
+}
+
+void SpreadBeads(benchmark::State& state) {
+    const ChannelParameters p = denseChannel();
+    Parallel parallel((int) state.range(0));
+    KernelCoupling coupling(p.grid, PeskinKernel(), parallel);
+    coupling.locate(randomBeads(3150));
+    FaceField u(p.grid);
+    std::vector<Vec3> v(3150, Vec3(1, 2, 3));
+    for (auto _ : state)
+        coupling.spread(v, u);
+}
+
 void InterpolateAndSpreadBeads(benchmark::State& state) { InterpolateAndSpread(state, randomBeads(3150)); }
 void InterpolateAndSpreadTrimers(benchmark::State& state) { InterpolateAndSpread(state, randomTrimers(1050)); }
 
@@ -119,7 +160,10 @@ BENCHMARK(RandomNormals)->Unit(benchmark::kMillisecond);
 BENCHMARK(ThermalForcingInModeSpace)->Unit(benchmark::kMillisecond);
 BENCHMARK(CrankNicolsonFluidStep)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 BENCHMARK(Projection)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(InterpolateBeads)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(SpreadBeads)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 BENCHMARK(InterpolateAndSpreadBeads)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(SlipResponseProduct)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 BENCHMARK(InterpolateAndSpreadTrimers)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 BENCHMARK(FluidOnlyStep)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 BENCHMARK(DenseStep)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);

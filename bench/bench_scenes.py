@@ -1,4 +1,4 @@
-"""Step timings of whole scenes (issue 4; not run by CI), each configuration in a process of its own:
+"""Step timings of whole scenes (issue 4; not run by CI), each configuration in a process of its own, timed in turns:
 
     PYTHONPATH=build/python /usr/bin/python3 bench/bench_scenes.py --output bench/results [--quick]
 
@@ -9,6 +9,9 @@ volume. For each: ms per step and simulated ns per wall-second for the Reference
 profile (OpenMM forces, noise, exchange, fluid, coupling) and the FFTW transform lower bound of the CPU kernel;
 the peak memory of each process; the growth exponent of the cost over the dense scenes; and the cost when a scene
 needs less (temperature 0, all particles fixed, the quasi-steady scheme). Writes scenes.csv and scenes.md.
+The host is shared and its speed drifts by tens of percent within minutes, so a scene's configurations are started
+together, each in its process, and time one block each per round, in turns: the table gives each one's best block and
+median, and the summary also the range of the dense scene's block-by-block ratios to LangevinIntegrator.
 LAMMPS's fix lb/fluid on the 60 x 30 x 20 lattice with thermal noise takes about 30 ms per step on one core of
 this machine and 17 ms on two MPI ranks (Debian's LAMMPS, LATBOLTZ package): the fluid-only rows compare to it.
 """
@@ -32,7 +35,7 @@ SCENES = {
 }
 CONFIGS = ['Reference', 'CPU 1 thread', 'CPU 2 threads', 'Langevin CPU 1 thread', 'Langevin CPU 2 threads']
 REDUCED = ['CPU 1 thread, T = 0', 'CPU 1 thread, all fixed', 'CPU 1 thread, steady-stokes', 'CPU 1 thread, exchange tolerance 1e-6']
-BLOCKS = 5  # timed blocks per configuration
+BLOCKS = 10  # rounds: each configuration of a scene times one block per round, in turns
 BEAD_MOBILITY = 8.78e-5  # rods.freeSpaceBeadMobility(), measured once (ps/Da)
 
 
@@ -49,8 +52,9 @@ def buildScene(spec):
     return params, scene.system, scene.positions
 
 
-def runOne(sceneName, config, steps):
-    """Times one configuration of one scene in this process; returns a dict (printed as JSON)."""
+def serveOne(sceneName, config):
+    """One configuration of one scene in this process, timed a block at a time on request: reads 'block N' (answers the
+    seconds per step of N steps) and 'result' (answers the JSON of the whole, then exits) on stdin."""
     import openmm as mm
     import openmm.unit as unit
     from openmmselm import rods
@@ -75,41 +79,71 @@ def runOne(sceneName, config, steps):
     context.setPositions(positions)
     context.setVelocitiesToTemperature(params.trimer.temperature * unit.kelvin, 1)
     integrator.step(5)  # plans, neighbour lists and caches warm
-    # The host is shared: time BLOCKS blocks and keep the fastest (the least disturbed), and the median.
-    blockSteps = max(1, steps // BLOCKS)
+    print('ready', flush=True)
     blocks = []
+    for line in sys.stdin:
+        words = line.split()
+        if words[0] == 'block':
+            began = time.time()
+            integrator.step(int(words[1]))
+            blocks.append((time.time() - began) / int(words[1]))
+            print(blocks[-1], flush=True)
+            continue
+        seconds = min(blocks)
+        result = dict(scene=sceneName, config=config, steps=int(words[1]) * len(blocks), ms_per_step=1e3 * seconds,
+                      ms_per_step_median=1e3 * float(np.median(blocks)), ns_per_wall_second=dt * 1e-3 / seconds,
+                      cells=int(np.prod(params.gridSize)), beads=3 * SCENES[sceneName]['numTrimers'],
+                      peak_memory_MB=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0, blocks_ms=[1e3 * b for b in blocks])
+        if not config.startswith('Langevin'):
+            profile = integrator.getStepProfile()
+            for key in ('forces', 'noise', 'exchange', 'fluid', 'coupling', 'transforms', 'step'):
+                result['profile_' + key + '_ms'] = 1e3 * profile[key]
+            result['exchange_iterations'] = integrator.getLastExchangeIterations()
+        print(json.dumps(result), flush=True)
+        return
+
+
+def measureScene(sceneName, configs, quick):
+    """Times the configurations of one scene in turns: each has a process of its own, and the rounds give every one a
+    block in turn, so that all see the same state of the (shared, noisy) host and their ratios round by round are fair."""
+    servers = {}
+    for config in configs:
+        command = [sys.executable, os.path.abspath(__file__), '--serve', sceneName, config]
+        server = subprocess.Popen(command, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=os.environ)
+        if server.stdout.readline().strip() != 'ready':
+            servers[config] = (None, server.stderr.read().strip().splitlines()[-1:] or ['failed'])
+            continue
+        servers[config] = (server, None)
     for _ in range(BLOCKS):
-        began = time.time()
-        integrator.step(blockSteps)
-        blocks.append((time.time() - began) / blockSteps)
-    seconds = min(blocks)
-    result = dict(scene=sceneName, config=config, steps=blockSteps * BLOCKS, ms_per_step=1e3 * seconds,
-                  ms_per_step_median=1e3 * float(np.median(blocks)), ns_per_wall_second=dt * 1e-3 / seconds,
-                  cells=int(np.prod(params.gridSize)), beads=3 * SCENES[sceneName]['numTrimers'],
-                  peak_memory_MB=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)
-    if not config.startswith('Langevin'):
-        profile = integrator.getStepProfile()
-        for key in ('forces', 'noise', 'exchange', 'fluid', 'coupling', 'transforms', 'step'):
-            result['profile_' + key + '_ms'] = 1e3 * profile[key]
-        result['exchange_iterations'] = integrator.getLastExchangeIterations()
-    return result
-
-
-def measure(sceneName, config, steps):
-    command = [sys.executable, os.path.abspath(__file__), '--one', sceneName, config, str(steps)]
-    out = subprocess.run(command, capture_output=True, text=True, env=os.environ)
-    if out.returncode != 0:
-        return dict(scene=sceneName, config=config, error=out.stderr.strip().splitlines()[-1] if out.stderr else 'failed')
-    return json.loads(out.stdout.strip().splitlines()[-1])
+        for config in configs:
+            server, error = servers[config]
+            if server is None:
+                continue
+            server.stdin.write('block %d\n' % max(1, stepsFor(sceneName, config, quick) // BLOCKS))
+            server.stdin.flush()
+            answer = server.stdout.readline().strip()
+            if not answer:
+                servers[config] = (None, server.stderr.read().strip().splitlines()[-1:] or ['failed'])
+    rows = []
+    for config in configs:
+        server, error = servers[config]
+        if server is None:
+            rows.append(dict(scene=sceneName, config=config, error=error[0]))
+            continue
+        server.stdin.write('result %d\n' % max(1, stepsFor(sceneName, config, quick) // BLOCKS))
+        server.stdin.flush()
+        rows.append(json.loads(server.stdout.readline()))
+        server.wait()
+    return rows
 
 
 def stepsFor(sceneName, config, quick):
     heavy = 'x4' in sceneName or 'x2' in sceneName
     if config == 'Reference':
-        return 5 if quick else (10 if heavy else 20)
+        return 10 if quick else (10 if heavy else 30)
     if config.startswith('Langevin'):
         return 200 if quick else 1000
-    return 20 if quick else (50 if heavy else 100)
+    return 20 if quick else (100 if heavy else 200)
 
 
 def table(rows):
@@ -143,11 +177,13 @@ def summary(rows):
         key, langevin = (dense, 'CPU ' + threads), (dense, 'Langevin CPU ' + threads)
         if key in by and langevin in by:
             s, l = by[key], by[langevin]
-            out.append('Dense scene, CPU %s: %.2f ms/step, %.1fx LangevinIntegrator on %s (%.2f ms); the step is %.1fx its transform lower '
-                       'bound plus the OpenMM force time (%.2f + %.2f ms, profile averages).' % (
-                           threads, s['ms_per_step'], s['ms_per_step'] / l['ms_per_step'], threads, l['ms_per_step'],
-                           s['profile_step_ms'] / (s['profile_transforms_ms'] + s['profile_forces_ms']), s['profile_transforms_ms'],
-                           s['profile_forces_ms']))
+            roundRatios = np.array(s['blocks_ms']) / np.array(l['blocks_ms'])
+            out.append('Dense scene, CPU %s: %.2f ms/step, %.1fx LangevinIntegrator on %s (%.2f ms; block by block, in turns, the ratio '
+                       'is %.1f-%.1fx, median %.1fx); the step is %.1fx its transform lower bound plus the OpenMM force time (%.2f + %.2f ms, '
+                       'profile averages).' % (
+                           threads, s['ms_per_step'], s['ms_per_step'] / l['ms_per_step'], threads, l['ms_per_step'], roundRatios.min(),
+                           roundRatios.max(), np.median(roundRatios), s['profile_step_ms'] / (s['profile_transforms_ms'] + s['profile_forces_ms']),
+                           s['profile_transforms_ms'], s['profile_forces_ms']))
     for config in ('CPU 1 thread', 'CPU 2 threads', 'Langevin CPU 1 thread', 'Langevin CPU 2 threads'):
         sizes = [n for n in ('dense (1050 trimers)', 'dense x2 (120x30x20)', 'dense x4 (120x60x20)') if (n, config) in by]
         if len(sizes) >= 2:
@@ -166,19 +202,19 @@ def main():
     parser.add_argument('--output', default='bench/results')
     parser.add_argument('--quick', action='store_true')
     parser.add_argument('--scenes', nargs='*', default=list(SCENES))
-    parser.add_argument('--one', nargs=3, metavar=('SCENE', 'CONFIG', 'STEPS'), help=argparse.SUPPRESS)
+    parser.add_argument('--serve', nargs=2, metavar=('SCENE', 'CONFIG'), help=argparse.SUPPRESS)
     options = parser.parse_args()
-    if options.one:
-        print(json.dumps(runOne(options.one[0], options.one[1], int(options.one[2]))))
+    if options.serve:
+        serveOne(*options.serve)
         return
     os.makedirs(options.output, exist_ok=True)
     rows = []
     for scene in options.scenes:
         configs = CONFIGS + (REDUCED if scene == 'dense (1050 trimers)' else [])
-        for config in configs:
-            r = measure(scene, config, stepsFor(scene, config, options.quick))
+        for r in measureScene(scene, configs, options.quick):
             rows.append(r)
-            print('%-24s %-30s %s' % (scene, config, ('%.2f ms/step' % r['ms_per_step']) if 'ms_per_step' in r else r.get('error')), flush=True)
+            print('%-24s %-30s %s' % (scene, r['config'], ('%.2f ms/step' % r['ms_per_step']) if 'ms_per_step' in r else r.get('error')),
+                  flush=True)
     keys = sorted({k for r in rows for k in r}, key=lambda k: (k not in ('scene', 'config'), k))
     with open(os.path.join(options.output, 'scenes.csv'), 'w', newline='') as f:
         writer = csv.DictWriter(f, fieldnames=keys)

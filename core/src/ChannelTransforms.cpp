@@ -38,7 +38,10 @@ void teamLoop(void* (*work)(char*), char* jobData, std::size_t jobSize, int numJ
 } // namespace
 
 ChannelTransforms::ChannelTransforms(const ChannelGrid& grid, Planning planning, const Parallel& parallel) : grid_(grid), parallel_(parallel) {
-    const unsigned flags = (planning == Planning::Measured ? FFTW_MEASURE : FFTW_ESTIMATE);
+    const unsigned flags = (planning == Planning::Deterministic ? FFTW_ESTIMATE : FFTW_MEASURE);
+    // Patience pays for the serial xy transforms (about 20% faster); for the z transforms it finds nothing faster,
+    // and for threaded plans, which it times with every split, it takes some 12 s on the 60 x 30 x 20 grid.
+    const unsigned xyFlags = (planning == Planning::Patient && parallel.numThreads() == 1 ? FFTW_PATIENT : flags);
     static_assert(sizeof(Complex) == sizeof(fftw_complex), "std::complex<double> must match fftw_complex");
     std::lock_guard<std::mutex> lock(plannerMutex());
     static const bool threadsReady = [] {
@@ -55,8 +58,8 @@ ChannelTransforms::ChannelTransforms(const ChannelGrid& grid, Planning planning,
         const int len = (s == 0 ? grid.nz : grid.nz - 1);
         GridArray real(grid.numColumns() * len);
         SpectralArray spec(grid.numModes() * len);
-        r2c_[s] = fftw_plan_many_dft_r2c(2, n2, len, real.data(), nullptr, len, 1, asFftw(spec.data()), nullptr, len, 1, flags);
-        c2r_[s] = fftw_plan_many_dft_c2r(2, n2, len, asFftw(spec.data()), nullptr, len, 1, real.data(), nullptr, len, 1, flags);
+        r2c_[s] = fftw_plan_many_dft_r2c(2, n2, len, real.data(), nullptr, len, 1, asFftw(spec.data()), nullptr, len, 1, xyFlags);
+        c2r_[s] = fftw_plan_many_dft_c2r(2, n2, len, asFftw(spec.data()), nullptr, len, 1, real.data(), nullptr, len, 1, xyFlags);
     }
     GridArray cols(grid.numCells());
     const int nz = grid.nz, nw = grid.nz - 1;

@@ -1,4 +1,6 @@
 #include "selm/DragExchange.h"
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <openmm/OpenMMException.h>
 #include <sstream>
@@ -59,6 +61,27 @@ ImpulseSolver::ImpulseSolver(const ChannelParameters& p, const KernelCoupling& c
     : coupling_(coupling), response_(coupling, projection, p.fluidDensity), density_(p.fluidDensity), cellVolume_(p.grid.cellVolume()),
       tolerance_(p.exchangeTolerance), directionShare_(p.grid) {}
 
+namespace {
+// Dot products as sums over fixed blocks of particles added in block order, so that they come out the same
+// for any number of threads. Each call returns two sums.
+constexpr std::size_t SumBlock = 256;
+template <class Body>
+std::array<double, 2> blockedSums(const Parallel& parallel, std::size_t n, std::vector<std::array<double, 2>>& partial, const Body& body) {
+    const std::size_t blocks = (n + SumBlock - 1) / SumBlock;
+    partial.resize(blocks);
+    parallel.forRange(blocks, [&](std::size_t first, std::size_t last, int) {
+        for (std::size_t b = first; b < last; b++)
+            partial[b] = body(b * SumBlock, std::min(n, (b + 1) * SumBlock));
+    });
+    std::array<double, 2> total{0.0, 0.0};
+    for (const auto& s : partial) {
+        total[0] += s[0];
+        total[1] += s[1];
+    }
+    return total;
+}
+} // namespace
+
 int ImpulseSolver::solve(const std::vector<double>& inverseMass, double c, const std::vector<Vec3>& b, std::vector<Vec3>& dp, FaceField& fluidShare) {
     const std::size_t n = b.size();
     dp.assign(n, Vec3());
@@ -66,47 +89,77 @@ int ImpulseSolver::solve(const std::vector<double>& inverseMass, double c, const
     const double rhsNorm = std::sqrt(dot(b, b));
     if (rhsNorm == 0.0)
         return 0;
+    // The iteration runs in the coupling's column order (KernelCoupling::interpolateInColumnOrder), each thread
+    // on its own share of the particles.
+    const Parallel& parallel = coupling_.parallel();
+    const std::vector<int>& order = coupling_.columnOrder();
+    inverseMass_.resize(n);
     diagonal_.resize(n);
-    for (std::size_t p = 0; p < n; p++)
-        for (int k = 0; k < 3; k++)
-            diagonal_[p][k] = jacobiDiagonal(c, inverseMass[p], coupling_.sumSquaredWeights((int) p, k), density_, cellVolume_);
-    residual_ = b;
+    residual_.resize(n);
     precond_.resize(n);
-    for (std::size_t p = 0; p < n; p++)
-        for (int k = 0; k < 3; k++)
-            precond_[p][k] = residual_[p][k] / diagonal_[p][k];
-    direction_ = precond_;
-    double rz = dot(residual_, precond_);
+    direction_.resize(n);
+    solution_.resize(n);
+    double rz = blockedSums(parallel, n, partialSums_, [&](std::size_t begin, std::size_t end) {
+        double sum = 0.0;
+        for (std::size_t r = begin; r < end; r++) {
+            const int p = order[r];
+            inverseMass_[r] = inverseMass[p];
+            residual_[r] = b[p];
+            solution_[r] = Vec3();
+            for (int k = 0; k < 3; k++) {
+                diagonal_[r][k] = jacobiDiagonal(c, inverseMass[p], coupling_.sumSquaredWeights(p, k), density_, cellVolume_);
+                precond_[r][k] = residual_[r][k] / diagonal_[r][k];
+            }
+            direction_[r] = precond_[r];
+            sum += residual_[r].dot(precond_[r]);
+        }
+        return std::array<double, 2>{sum, 0.0};
+    })[0];
     const int maxIterations = 10000;
     for (int iteration = 1;; iteration++) {
-        response_.apply(inverseMass, direction_, product_, directionShare_);
-        for (std::size_t p = 0; p < n; p++)
-            product_[p] = direction_[p] + product_[p] * c;
-        const double alpha = rz / dot(direction_, product_);
-        for (std::size_t p = 0; p < n; p++) {
-            dp[p] += direction_[p] * alpha;
-            residual_[p] -= product_[p] * alpha;
-        }
-        addScaled(fluidShare, alpha, directionShare_);
-        const double residualNorm = std::sqrt(dot(residual_, residual_));
+        response_.applyInColumnOrder(inverseMass_, direction_, product_, directionShare_);
+        const double curvature = blockedSums(parallel, n, partialSums_, [&](std::size_t begin, std::size_t end) {
+            double sum = 0.0;
+            for (std::size_t r = begin; r < end; r++) {
+                product_[r] = direction_[r] + product_[r] * c;
+                sum += direction_[r].dot(product_[r]);
+            }
+            return std::array<double, 2>{sum, 0.0};
+        })[0];
+        const double alpha = rz / curvature;
+        const std::array<double, 2> norms = blockedSums(parallel, n, partialSums_, [&](std::size_t begin, std::size_t end) {
+            std::array<double, 2> sum{0.0, 0.0};
+            for (std::size_t r = begin; r < end; r++) {
+                solution_[r] += direction_[r] * alpha;
+                residual_[r] -= product_[r] * alpha;
+                for (int k = 0; k < 3; k++)
+                    precond_[r][k] = residual_[r][k] / diagonal_[r][k];
+                sum[0] += residual_[r].dot(residual_[r]);
+                sum[1] += residual_[r].dot(precond_[r]);
+            }
+            return sum;
+        });
+        addScaled(fluidShare, alpha, directionShare_, parallel);
+        const double residualNorm = std::sqrt(norms[0]);
         if (!std::isfinite(residualNorm))
             throw OpenMM::OpenMMException("SELMChannelIntegrator: the drag exchange produced a non-finite residual; the state is not finite");
-        if (residualNorm <= tolerance_ * rhsNorm)
+        if (residualNorm <= tolerance_ * rhsNorm) {
+            for (std::size_t r = 0; r < n; r++)
+                dp[order[r]] = solution_[r];
             return iteration;
+        }
         if (iteration >= maxIterations) {
             std::ostringstream m;
             m << "SELMChannelIntegrator: the drag exchange did not converge in " << maxIterations << " iterations (relative residual "
               << residualNorm / rhsNorm << ", tolerance " << tolerance_ << ")";
             throw OpenMM::OpenMMException(m.str());
         }
-        for (std::size_t p = 0; p < n; p++)
-            for (int k = 0; k < 3; k++)
-                precond_[p][k] = residual_[p][k] / diagonal_[p][k];
-        const double rzNew = dot(residual_, precond_);
-        const double beta = rzNew / rz;
-        rz = rzNew;
-        for (std::size_t p = 0; p < n; p++)
-            direction_[p] = precond_[p] + direction_[p] * beta;
+        const double beta = norms[1] / rz;
+        rz = norms[1];
+        parallel.forRange(n, [&](std::size_t begin, std::size_t end, int) {
+            for (std::size_t r = begin; r < end; r++)
+                direction_[r] = precond_[r] + direction_[r] * beta;
+        });
     }
 }
 

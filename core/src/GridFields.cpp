@@ -4,14 +4,27 @@
 
 namespace SELM {
 
-SELM_VECTORISED void addScaled(FaceField& self, double a, const FaceField& x) {
-    for (int c = 0; c < 3; c++) {
-        double* __restrict s = self[c].data();
-        const double* __restrict xs = x[c].data();
-        const std::size_t n = self[c].size();
-        for (std::size_t i = 0; i < n; i++)
-            s[i] += a * xs[i];
-    }
+namespace {
+SELM_VECTORISED void addScaledRange(double* __restrict s, double a, const double* __restrict xs, std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; i++)
+        s[i] += a * xs[i];
+}
+} // namespace
+
+void addScaled(FaceField& self, double a, const FaceField& x) {
+    for (int c = 0; c < 3; c++)
+        addScaledRange(self[c].data(), a, x[c].data(), 0, self[c].size());
+}
+
+void addScaled(FaceField& self, double a, const FaceField& x, const Parallel& parallel) {
+    const std::size_t threads = parallel.numThreads();
+    parallel.forRange(threads, [&](std::size_t begin, std::size_t end, int) {
+        for (std::size_t t = begin; t < end; t++)
+            for (int c = 0; c < 3; c++) {
+                const std::size_t n = self[c].size();
+                addScaledRange(self[c].data(), a, x[c].data(), n * t / threads, n * (t + 1) / threads);
+            }
+    });
 }
 
 SELM_VECTORISED double dot(const FaceField& a, const FaceField& b) {

@@ -56,9 +56,15 @@ __attribute__((always_inline)) inline double gather(const double* f, std::size_t
     }
 }
 
+// The x rows [rows.first, rows.last) that one spreading thread owns: it writes those and no others.
+struct RowRange {
+    int first, last;
+    bool contains(int i) const { return i >= first && i < last; }
+};
+
 template <int WXY, int WZ>
 __attribute__((always_inline)) inline void scatter(double* f, std::size_t rowStride, std::size_t columnStride, const int* ix, const double* wx, const int* iy, const double* wy,
-             const double* wz, int nzPoints, double F) {
+             const double* wz, int nzPoints, double F, RowRange rows) {
     // The z weights in a local copy: the compiler then knows the grid stores cannot change them, and vectorises
     // each column's update into one load, multiply-add and store.
     double w[PeskinKernel::MaxWidth];
@@ -66,6 +72,8 @@ __attribute__((always_inline)) inline void scatter(double* f, std::size_t rowStr
     for (int m = 0; m < n; m++)
         w[m] = F * wz[m];
     for (int a = 0; a < WXY; a++) {
+        if (!rows.contains(ix[a]))
+            continue;
         double* row = f + ix[a] * rowStride;
         for (int b = 0; b < WXY; b++) {
             double* col = row + iy[b] * columnStride;
@@ -102,10 +110,14 @@ __attribute__((always_inline)) inline double gather444(const double* f, std::siz
     return (total[0] + total[1]) + (total[2] + total[3]);
 }
 
+// Owned: only the rows of the range (a spreading thread's); otherwise all four.
+template <bool Owned>
 __attribute__((always_inline)) inline void scatter444(double* f, std::size_t rowStride, std::size_t columnStride, const int* ix,
-                                                     const double* wx, const int* iy, const double* wy, const double* wz, double F) {
+                                                     const double* wx, const int* iy, const double* wy, const double* wz, double F, RowRange rows) {
     const ZRun w = F * loadRun(wz);
     for (int a = 0; a < 4; a++) {
+        if (Owned && !rows.contains(ix[a]))
+            continue;
         double* row = f + ix[a] * rowStride;
         for (int b = 0; b < 4; b++) {
             double* col = row + iy[b] * columnStride;
@@ -133,8 +145,9 @@ GridView<Value> gridView(Field& f, const ChannelGrid& g) {
 }
 
 // Whole runs of particles with the 4-point kernel, all three components each (SELM_VECTORISED: AVX2 and baseline
-// variants). The stencils are in column order; the gather writes particle order[n]'s value (or, without order, the
-// n-th in column order); ranks, when given, pick which stencils the scatter spreads (a slab's), otherwise all.
+// variants). The stencils are in column order; the gather writes particle order[n]'s value and the scatter reads
+// its force (or, without order, the n-th in column order); ranks, when given, pick which stencils the scatter spreads
+// (a thread's), otherwise all.
 SELM_VECTORISED void gatherRun444(const GridView<const double>& u, const KernelCoupling::ParticleStencil* stencils, const int* order,
                                   std::size_t begin, std::size_t end, Vec3* out) {
     for (std::size_t n = begin; n < end; n++) {
@@ -147,17 +160,28 @@ SELM_VECTORISED void gatherRun444(const GridView<const double>& u, const KernelC
     }
 }
 
-SELM_VECTORISED void scatterRun444(const GridView<double>& f, const KernelCoupling::ParticleStencil* stencils, const int* order,
-                                   const int* ranks, std::size_t count, const Vec3* force, double invVolume) {
+template <bool Owned>
+__attribute__((always_inline)) inline void scatterRun444Body(const GridView<double>& f, const KernelCoupling::ParticleStencil* stencils, const int* order,
+                                                            const int* ranks, std::size_t count, const Vec3* force, double invVolume, RowRange rows) {
     for (std::size_t i = 0; i < count; i++) {
-        const std::size_t n = (ranks != nullptr ? (std::size_t) ranks[i] : i);
+        const std::size_t n = (Owned ? (std::size_t) ranks[i] : i);
         const KernelCoupling::ParticleStencil& s = stencils[n];
-        const Vec3& F = force[order[n]];
+        const Vec3& F = force[order != nullptr ? order[n] : n];
         for (int c = 0; c < 3; c++) {
             const KernelCoupling::Axis &ax = KernelCoupling::xAxis(s, c), &ay = KernelCoupling::yAxis(s, c), &az = KernelCoupling::zAxis(s, c);
-            scatter444(f.comp[c] + az.index[0], f.rowStride[c], f.columnStride[c], ax.index, ax.weight, ay.index, ay.weight, az.weight, F[c] * invVolume);
+            scatter444<Owned>(f.comp[c] + az.index[0], f.rowStride[c], f.columnStride[c], ax.index, ax.weight, ay.index, ay.weight, az.weight,
+                              F[c] * invVolume, rows);
         }
     }
+}
+
+// Ranks and rows given: the particles one thread spreads and the rows it owns; otherwise every particle, everywhere.
+SELM_VECTORISED void scatterRun444(const GridView<double>& f, const KernelCoupling::ParticleStencil* stencils, const int* order,
+                                   const int* ranks, std::size_t count, const Vec3* force, double invVolume, RowRange rows) {
+    if (ranks != nullptr)
+        scatterRun444Body<true>(f, stencils, order, ranks, count, force, invVolume, rows);
+    else
+        scatterRun444Body<false>(f, stencils, order, ranks, count, force, invVolume, rows);
 }
 
 template <int WXY>
@@ -169,27 +193,24 @@ double gatherAny(const double* f, std::size_t rowStride, std::size_t columnStrid
 
 template <int WXY>
 void scatterAny(double* f, std::size_t rowStride, std::size_t columnStride, const int* ix, const double* wx, const int* iy, const double* wy,
-                const double* wz, int nzPoints, double F) {
+                const double* wz, int nzPoints, double F, RowRange rows) {
     if (nzPoints == WXY)
-        scatter<WXY, WXY>(f, rowStride, columnStride, ix, wx, iy, wy, wz, nzPoints, F);
+        scatter<WXY, WXY>(f, rowStride, columnStride, ix, wx, iy, wy, wz, nzPoints, F, rows);
     else
-        scatter<WXY, 0>(f, rowStride, columnStride, ix, wx, iy, wy, wz, nzPoints, F);
+        scatter<WXY, 0>(f, rowStride, columnStride, ix, wx, iy, wy, wz, nzPoints, F, rows);
 }
 
 } // namespace
 
 KernelCoupling::KernelCoupling(const ChannelGrid& grid, const PeskinKernel& kernel, const Parallel& parallel)
     : grid_(grid), kernel_(kernel), parallel_(parallel), unrolled_(kernel.width() == 4 && grid.nz - 1 >= 4) {
-    // Slabs at least one kernel wide: a kernel centred in slab s reaches at most into s-1 and s+1, so slabs
-    // two apart never share a face.
-    slabWidth_ = kernel.width();
-    numSlabs_ = grid.nx / slabWidth_;
-    slabParticles_.resize(numSlabs_);
-    // Colours: even slabs, odd slabs, and, when the number of slabs is odd, the last slab (it borders slab 0).
-    const bool oddCount = (numSlabs_ % 2 == 1);
-    colours_.resize(oddCount ? 3 : 2);
-    for (int s = 0; s < numSlabs_; s++)
-        colours_[(oddCount && s == numSlabs_ - 1) ? 2 : s % 2].push_back(s);
+    // Spreading threads own equal blocks of x rows (contiguous in memory); each writes only its own, so no two
+    // threads write the same cache line and every face receives its particles' shares in the serial order.
+    const int owners = std::min(parallel.numThreads(), grid.nx);
+    ownerFirstRow_.resize(owners + 1);
+    for (int t = 0; t <= owners; t++)
+        ownerFirstRow_[t] = grid.nx * t / owners;
+    ownerParticles_.resize(owners);
 }
 
 void KernelCoupling::locateAxis(double coordinate, int n, bool periodic, int length, Axis& axis) const {
@@ -279,112 +300,148 @@ void KernelCoupling::locate(const std::vector<Vec3>& positions) {
     // The stencils in that order too: the loops read them sequentially (they are several hundred bytes each, and
     // a dense scene's do not fit in the L2 cache).
     stencils_.resize(located_.size());
-    for (std::size_t n = 0; n < order_.size(); n++)
-        stencils_[n] = located_[order_[n]];
-    if (parallel_.numThreads() > 1) {
-        rank_.resize(order_.size());
-        for (std::size_t n = 0; n < order_.size(); n++)
+    rank_.resize(order_.size());
+    parallel_.forRange(order_.size(), [&](std::size_t begin, std::size_t end, int) {
+        for (std::size_t n = begin; n < end; n++) {
+            stencils_[n] = located_[order_[n]];
             rank_[order_[n]] = (int) n;
+        }
+    });
+    if (parallel_.numThreads() > 1)
         inColumnOrder_.resize(order_.size());
-    }
-    if (parallel_.numThreads() > 1 && numSlabs_ >= 2) {
-        for (auto& list : slabParticles_) {
-            list.clear();
-            list.reserve(positions.size());  // once: a slab never needs more, so later steps do not allocate
-        }
-        for (std::size_t n = 0; n < order_.size(); n++) {
-            double x = positions[order_[n]][0] / g.h;
-            x -= g.nx * std::floor(x / g.nx);
-            slabParticles_[std::min(numSlabs_ - 1, (int) x / slabWidth_)].push_back((int) n);
-        }
+    if (ownerParticles_.size() > 1) {
+        // Each owner's list: the particles whose x stencils (of either offset) reach its rows, in column order.
+        for (std::vector<int>& list : ownerParticles_)
+            list.reserve(positions.size());  // once: a list never needs more, so later steps do not allocate
+        parallel_.forRange(ownerParticles_.size(), [&](std::size_t begin, std::size_t end, int) {
+            for (std::size_t t = begin; t < end; t++) {
+                std::vector<int>& list = ownerParticles_[t];
+                list.clear();
+                const RowRange rows{ownerFirstRow_[t], ownerFirstRow_[t + 1]};
+                for (std::size_t n = 0; n < stencils_.size(); n++) {
+                    const ParticleStencil& s = stencils_[n];
+                    bool reaches = false;
+                    for (int m = 0; m < s.x[0].count; m++)
+                        reaches = reaches || rows.contains(s.x[0].index[m]) || rows.contains(s.x[1].index[m]);
+                    if (reaches)
+                        list.push_back((int) n);
+                }
+            }
+        });
     }
 }
 
 void KernelCoupling::interpolate(const FaceField& u, std::vector<Vec3>& out) const {
     const Stopwatch watch(seconds_);
-    const ChannelGrid& g = grid_;
-    const int width = kernel_.width();
     out.resize(stencils_.size());
-    if (unrolled_) {
-        const auto view = gridView(u, g);
-        if (parallel_.numThreads() == 1) {
-            gatherRun444(view, stencils_.data(), order_.data(), 0, stencils_.size(), out.data());
-            return;
-        }
-        // Threads write in column order, each to its own contiguous range, and read back by particle: written
-        // straight to out[order[n]], neighbouring particles of different threads share cache lines.
-        parallel_.forRange(stencils_.size(), [&](std::size_t begin, std::size_t end, int) {
-            gatherRun444(view, stencils_.data(), nullptr, begin, end, inColumnOrder_.data());
-        });
-        parallel_.forRange(stencils_.size(), [&](std::size_t begin, std::size_t end, int) {
-            for (std::size_t p = begin; p < end; p++)
-                out[p] = inColumnOrder_[rank_[p]];
-        });
+    if (parallel_.numThreads() == 1) {
+        gather(u, order_.data(), out.data());
         return;
     }
+    // Threads write in column order, each to its own contiguous range, and read back by particle: written
+    // straight to out[order[n]], neighbouring particles of different threads share cache lines.
+    gather(u, nullptr, inColumnOrder_.data());
     parallel_.forRange(stencils_.size(), [&](std::size_t begin, std::size_t end, int) {
+        for (std::size_t p = begin; p < end; p++)
+            out[p] = inColumnOrder_[rank_[p]];
+    });
+}
+
+void KernelCoupling::interpolateInColumnOrder(const FaceField& u, std::vector<Vec3>& out) const {
+    const Stopwatch watch(seconds_);
+    out.resize(stencils_.size());
+    gather(u, nullptr, out.data());
+}
+
+void KernelCoupling::gather(const FaceField& u, const int* order, Vec3* out) const {
+    const ChannelGrid& g = grid_;
+    const int width = kernel_.width();
+    const auto view = gridView(u, g);
+    parallel_.forRange(stencils_.size(), [&](std::size_t begin, std::size_t end, int) {
+        if (unrolled_) {
+            gatherRun444(view, stencils_.data(), order, begin, end, out);
+            return;
+        }
         for (std::size_t n = begin; n < end; n++) {
-            const int p = order_[n];
             const ParticleStencil& s = stencils_[n];
+            Vec3& result = out[order != nullptr ? order[n] : n];
             for (int c = 0; c < 3; c++) {
                 const Axis &ax = xAxis(s, c), &ay = yAxis(s, c), &az = zAxis(s, c);
                 const std::size_t len = g.columnLength(c), rowStride = g.ny * len;
                 const double* f = u[c].data() + az.index[0];
-                double sum;
                 if (width == 4)
-                    sum = gatherAny<4>(f, rowStride, len, ax.index, ax.weight, ay.index, ay.weight, az.weight, az.count);
+                    result[c] = gatherAny<4>(f, rowStride, len, ax.index, ax.weight, ay.index, ay.weight, az.weight, az.count);
                 else if (width == 3)
-                    sum = gatherAny<3>(f, rowStride, len, ax.index, ax.weight, ay.index, ay.weight, az.weight, az.count);
+                    result[c] = gatherAny<3>(f, rowStride, len, ax.index, ax.weight, ay.index, ay.weight, az.weight, az.count);
                 else
-                    sum = gatherAny<6>(f, rowStride, len, ax.index, ax.weight, ay.index, ay.weight, az.weight, az.count);
-                out[p][c] = sum;
+                    result[c] = gatherAny<6>(f, rowStride, len, ax.index, ax.weight, ay.index, ay.weight, az.weight, az.count);
             }
         }
     });
 }
 
-void KernelCoupling::spreadParticle(std::size_t n, const Vec3& force, FaceField& f) const {
+void KernelCoupling::spreadParticle(std::size_t n, const Vec3& force, FaceField& f, int firstRow, int lastRow) const {
     const ChannelGrid& g = grid_;
     const ParticleStencil& s = stencils_[n];
     const double invVolume = 1.0 / g.cellVolume();
     const int width = kernel_.width();
+    const RowRange rows{firstRow, lastRow};
     for (int c = 0; c < 3; c++) {
         const Axis &ax = xAxis(s, c), &ay = yAxis(s, c), &az = zAxis(s, c);
         const std::size_t len = g.columnLength(c), rowStride = g.ny * len;
         double* out = f[c].data() + az.index[0];
         const double F = force[c] * invVolume;
         if (width == 4)
-            scatterAny<4>(out, rowStride, len, ax.index, ax.weight, ay.index, ay.weight, az.weight, az.count, F);
+            scatterAny<4>(out, rowStride, len, ax.index, ax.weight, ay.index, ay.weight, az.weight, az.count, F, rows);
         else if (width == 3)
-            scatterAny<3>(out, rowStride, len, ax.index, ax.weight, ay.index, ay.weight, az.weight, az.count, F);
+            scatterAny<3>(out, rowStride, len, ax.index, ax.weight, ay.index, ay.weight, az.weight, az.count, F, rows);
         else
-            scatterAny<6>(out, rowStride, len, ax.index, ax.weight, ay.index, ay.weight, az.weight, az.count, F);
+            scatterAny<6>(out, rowStride, len, ax.index, ax.weight, ay.index, ay.weight, az.weight, az.count, F, rows);
     }
 }
 
 void KernelCoupling::spread(const std::vector<Vec3>& force, FaceField& f) const {
     const Stopwatch watch(seconds_);
+    scatter(force.data(), order_.data(), f, Accumulate::Add);
+}
+
+void KernelCoupling::spreadInColumnOrder(const std::vector<Vec3>& force, FaceField& f, Accumulate mode) const {
+    const Stopwatch watch(seconds_);
+    scatter(force.data(), nullptr, f, mode);
+}
+
+void KernelCoupling::scatter(const Vec3* force, const int* order, FaceField& f, Accumulate mode) const {
     const double invVolume = 1.0 / grid_.cellVolume();
     const auto view = gridView(f, grid_);
-    if (parallel_.numThreads() == 1 || numSlabs_ < 2) {
+    auto forceOf = [&](std::size_t n) -> const Vec3& { return force[order != nullptr ? order[n] : n]; };
+    auto clearRows = [&](int first, int last) {
+        if (mode == Accumulate::Overwrite)
+            for (int c = 0; c < 3; c++)
+                std::fill(view.comp[c] + first * view.rowStride[c], view.comp[c] + last * view.rowStride[c], 0.0);
+    };
+    if (ownerParticles_.size() < 2) {
+        clearRows(0, grid_.nx);
         if (unrolled_) {
-            scatterRun444(view, stencils_.data(), order_.data(), nullptr, order_.size(), force.data(), invVolume);
+            scatterRun444(view, stencils_.data(), order, nullptr, order_.size(), force, invVolume, RowRange{0, grid_.nx});
             return;
         }
         for (std::size_t n = 0; n < order_.size(); n++)
-            spreadParticle(n, force[order_[n]], f);
+            spreadParticle(n, forceOf(n), f, 0, grid_.nx);
         return;
     }
-    for (const std::vector<int>& slabs : colours_)
-        parallel_.forEachItem(slabs.size(), [&](std::size_t item, int) {
-            const std::vector<int>& ranks = slabParticles_[slabs[item]];
-            if (unrolled_) {
-                scatterRun444(view, stencils_.data(), order_.data(), ranks.data(), ranks.size(), force.data(), invVolume);
-                return;
-            }
-            for (int n : ranks)
-                spreadParticle(n, force[order_[n]], f);
-        });
+    // One owner per thread (a range, not items handed out: a thread that came first would take both).
+    parallel_.forRange(ownerParticles_.size(), [&](std::size_t begin, std::size_t end, int) {
+        for (std::size_t t = begin; t < end; t++) {
+            const std::vector<int>& ranks = ownerParticles_[t];
+            const RowRange rows{ownerFirstRow_[t], ownerFirstRow_[t + 1]};
+            clearRows(rows.first, rows.last);
+            if (unrolled_)
+                scatterRun444(view, stencils_.data(), order, ranks.data(), ranks.size(), force, invVolume, rows);
+            else
+                for (int n : ranks)
+                    spreadParticle(n, forceOf(n), f, rows.first, rows.last);
+        }
+    });
 }
 
 double KernelCoupling::sumSquaredWeights(int p, int c) const { return squaredWeightSums_[p][c]; }

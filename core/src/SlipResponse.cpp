@@ -19,6 +19,20 @@ void SlipResponse::apply(const std::vector<double>& inverseMass, const std::vect
         out[p] = q[p] * inverseMass[p] + interpolated_[p] * inverseDensity_;
 }
 
+void SlipResponse::applyInColumnOrder(const std::vector<double>& inverseMass, const std::vector<Vec3>& q, std::vector<Vec3>& out, FaceField& fluidShare) {
+    if (fluidShare.size() != coupling_.grid().numFaces())
+        fluidShare.resize(coupling_.grid());
+    coupling_.spreadInColumnOrder(q, fluidShare, KernelCoupling::Accumulate::Overwrite);
+    projection_.project(fluidShare);
+    coupling_.interpolateInColumnOrder(fluidShare, interpolated_);
+    out.resize(q.size());
+    // Each thread on the share of the particles it interpolated.
+    coupling_.parallel().forRange(q.size(), [&](std::size_t begin, std::size_t end, int) {
+        for (std::size_t r = begin; r < end; r++)
+            out[r] = q[r] * inverseMass[r] + interpolated_[r] * inverseDensity_;
+    });
+}
+
 double SlipResponse::largestEigenvalue(const std::vector<double>& inverseMass, int iterations) {
     const std::size_t n = inverseMass.size();
     if (n == 0)

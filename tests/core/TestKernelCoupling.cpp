@@ -160,3 +160,63 @@ TEST(KernelCoupling, InterpolationAndSpreadingMatchTheirDefinitionAtEveryWallDis
                 ASSERT_NEAR(spread[c][f], expectedSpread[c][f], 1e-12) << kernel.name() << " component " << c << " face " << f;
     }
 }
+
+// Threads: each spreading thread owns a block of x rows and adds its particles' shares in the serial (column) order,
+// and each interpolating thread writes its own particles, so every thread count gives the serial result bit for bit,
+// in particle order and in column order, adding and overwriting (dense random beads, so that kernels overlap the
+// blocks' borders, on a grid whose x extent the threads do not divide evenly, for all three kernels).
+TEST(KernelCoupling, ThreadsGiveTheSerialResultBitForBit) {
+    const ChannelGrid g(13, 6, 9, 0.7);
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> uniform(0, 1);
+    std::vector<Vec3> X(300);
+    for (Vec3& r : X)
+        r = Vec3(g.nx * g.h * uniform(rng), g.ny * g.h * uniform(rng), g.nz * g.h * (0.01 + 0.98 * uniform(rng)));
+    const FaceField u = SELM::Test::randomFaceField(g, rng);
+    const std::vector<Vec3> F = SELM::Test::randomVectors(X.size(), rng);
+    for (PeskinKernel::Type type : {PeskinKernel::Type::ThreePoint, PeskinKernel::Type::FourPoint, PeskinKernel::Type::SixPoint}) {
+        struct Result {
+            std::vector<Vec3> interpolated, interpolatedInColumnOrder;
+            FaceField spread, spreadInColumnOrder;
+        };
+        auto run = [&](int threads) {
+            const Parallel parallel(threads);
+            KernelCoupling coupling(g, PeskinKernel(type), parallel);
+            coupling.locate(X);
+            Result r;
+            coupling.interpolate(u, r.interpolated);
+            coupling.interpolateInColumnOrder(u, r.interpolatedInColumnOrder);
+            r.spread = u;  // adds to what is there
+            coupling.spread(F, r.spread);
+            std::vector<Vec3> rankedForce(F.size());
+            for (std::size_t n = 0; n < F.size(); n++)
+                rankedForce[n] = F[coupling.columnOrder()[n]];
+            r.spreadInColumnOrder = u;  // overwritten
+            coupling.spreadInColumnOrder(rankedForce, r.spreadInColumnOrder, KernelCoupling::Accumulate::Overwrite);
+            return r;
+        };
+        const Result serial = run(1);
+        // Overwriting is adding to zero, and the column order is the particle order permuted.
+        FaceField fromZero(g);
+        {
+            KernelCoupling coupling(g, PeskinKernel(type));
+            coupling.locate(X);
+            coupling.spread(F, fromZero);
+            for (std::size_t n = 0; n < X.size(); n++)
+                ASSERT_EQ(serial.interpolatedInColumnOrder[n], serial.interpolated[coupling.columnOrder()[n]]);
+        }
+        for (int c = 0; c < 3; c++)
+            ASSERT_EQ(serial.spreadInColumnOrder[c], fromZero[c]);
+        for (int threads : {2, 3, 5}) {
+            const Result r = run(threads);
+            for (std::size_t p = 0; p < X.size(); p++) {
+                ASSERT_EQ(r.interpolated[p], serial.interpolated[p]) << threads << " threads, particle " << p;
+                ASSERT_EQ(r.interpolatedInColumnOrder[p], serial.interpolatedInColumnOrder[p]) << threads << " threads, rank " << p;
+            }
+            for (int c = 0; c < 3; c++) {
+                ASSERT_EQ(r.spread[c], serial.spread[c]) << threads << " threads, component " << c;
+                ASSERT_EQ(r.spreadInColumnOrder[c], serial.spreadInColumnOrder[c]) << threads << " threads, component " << c;
+            }
+        }
+    }
+}

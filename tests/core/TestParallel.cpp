@@ -1,8 +1,9 @@
-// The thread team every parallel loop of the core runs on: each index once, on the thread its range names;
+// The thread team every parallel loop of the core runs on: each index once, in fixed chunks handed out to the members;
 // exceptions reach the caller; workers that went to sleep between loops are woken (no lost wake-up); loops
 // started inside loops run serially; FFTW's threaded plans, run on the team, give the serial transforms' results.
 #include "selm/ChannelTransforms.h"
 #include "selm/Parallel.h"
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -14,21 +15,29 @@
 using namespace SELM;
 
 TEST(Parallel, CoversEveryIndexOnceInContiguousRanges) {
+    // forRange: the fixed chunks n c / C to n (c + 1) / C, C = min(n, ChunksPerThread x threads), each once, on some
+    // member of the team (whichever takes it).
     for (int threads : {1, 2, 3}) {
         const Parallel team(threads);
         for (std::size_t n : {0, 1, 2, 5, 1000}) {
-            std::vector<int> hits(n, 0), owner(n, -1);
+            std::vector<int> hits(n, 0), chunkOf(n, -1), threadOf(n, -1);
+            std::atomic<int> calls(0);
             team.forRange(n, [&](std::size_t begin, std::size_t end, int thread) {
+                calls++;
                 for (std::size_t i = begin; i < end; i++) {
                     hits[i]++;
-                    owner[i] = thread;
+                    chunkOf[i] = (int) begin;
+                    threadOf[i] = thread;
                 }
             });
-            for (int t = 0; t < (n >= 2 ? threads : 1); t++) {
-                const std::size_t begin = (n >= 2 ? n * t / threads : 0), end = (n >= 2 ? n * (t + 1) / threads : n);
+            const std::size_t chunks = (threads == 1 || n < 2 ? 1 : std::min(n, (std::size_t) (Parallel::ChunksPerThread * threads)));
+            EXPECT_EQ(calls.load(), (int) (n == 0 ? 1 : chunks));
+            for (std::size_t c = 0; c < chunks; c++) {
+                const std::size_t begin = n * c / chunks, end = n * (c + 1) / chunks;
                 for (std::size_t i = begin; i < end; i++) {
                     EXPECT_EQ(hits[i], 1);
-                    EXPECT_EQ(owner[i], t) << "index " << i << " of " << n;
+                    EXPECT_EQ(chunkOf[i], (int) begin) << "index " << i << " of " << n;
+                    EXPECT_TRUE(threadOf[i] >= 0 && threadOf[i] < threads);
                 }
             }
             std::vector<std::atomic<int>> items(n);
@@ -42,7 +51,14 @@ TEST(Parallel, CoversEveryIndexOnceInContiguousRanges) {
 TEST(Parallel, ExceptionsReachTheCaller) {
     const Parallel team(2);
     for (int thrower : {0, 1}) {
+        // The calling thread (member 0) holds its first chunk until the worker has taken one, so both run chunks.
+        std::atomic<bool> workerRan(false);
         EXPECT_THROW(team.forRange(10, [&](std::size_t, std::size_t, int thread) {
+            if (thread != 0)
+                workerRan = true;
+            else
+                while (!workerRan)
+                    std::this_thread::yield();
             if (thread == thrower)
                 throw std::runtime_error("in the loop");
         }),

@@ -16,7 +16,7 @@ namespace SELM {
 /** How a platform kernel runs the core: threads, and how FFTW plans are chosen. */
 struct Execution {
     int threads = 1;                                                                     ///< 1: serial (the Reference kernel)
-    ChannelTransforms::Planning planning = ChannelTransforms::Planning::Deterministic;  ///< Measured: faster plans, chosen by timing
+    ChannelTransforms::Planning planning = ChannelTransforms::Planning::Deterministic;  ///< Measured, Patient: faster plans, chosen by timing
 };
 
 /**

@@ -26,9 +26,11 @@ class ChannelTransforms {
 public:
     /**
      * Deterministic planning (FFTW_ESTIMATE) gives the same algorithm in every process, hence bit-identical
-     * trajectories; measured planning (FFTW_MEASURE) picks faster plans by timing them.
+     * trajectories; measured planning (FFTW_MEASURE) picks faster plans by timing them, and patient planning
+     * (FFTW_PATIENT, for the serial xy transforms; measured otherwise) times more of them: about 2 s more on the
+     * paper's 60 x 30 x 20 grid, once per grid and process (FFTW keeps its wisdom), for xy transforms some 20% faster.
      */
-    enum class Planning { Deterministic, Measured };
+    enum class Planning { Deterministic, Measured, Patient };
     /**
      * With a team of several threads the plans are FFTW's threaded ones, and FFTW runs their loops on the team
      * (fftw_threads_set_callback), so that a step has one set of threads and one cheap hand-off. The team must

@@ -3,6 +3,7 @@
 
 #include "selm/ChannelParameters.h"
 #include "selm/SlipResponse.h"
+#include <array>
 #include <memory>
 
 namespace SELM {
@@ -78,7 +79,10 @@ private:
     const KernelCoupling& coupling_;
     SlipResponse response_;
     double density_, cellVolume_, tolerance_;
-    std::vector<OpenMM::Vec3> residual_, precond_, direction_, product_, diagonal_;
+    // By rank in the coupling's column order.
+    std::vector<double> inverseMass_;
+    std::vector<OpenMM::Vec3> residual_, precond_, direction_, product_, diagonal_, solution_;
+    std::vector<std::array<double, 2>> partialSums_;
     FaceField directionShare_;
 };
 

@@ -2,6 +2,7 @@
 #define SELM_GRID_FIELDS_H_
 
 #include "selm/ChannelGrid.h"
+#include "selm/Parallel.h"
 #include <openmm/Vec3.h>
 #include <algorithm>
 #include <array>
@@ -53,6 +54,8 @@ struct FaceField {
 
 /** this += a * x, component by component (self and x are different fields). */
 void addScaled(FaceField& self, double a, const FaceField& x);
+/** The same over threads, each on its own contiguous share of every component (the x rows spreading gives it). */
+void addScaled(FaceField& self, double a, const FaceField& x, const Parallel& parallel);
 /** Sum over every face of a_f b_f (no volume factor). */
 double dot(const FaceField& a, const FaceField& b);
 /** Sum over particles of a_p . b_p (particle vectors: impulses, slips, Krylov vectors). */

@@ -24,9 +24,9 @@ namespace SELM {
  * spreading walk the grid and the stencils in order. A z stencil cut by a wall is padded back to the kernel's
  * width with zero weights on points of the same column (where the column is long enough), so every particle of
  * the 4-point kernel takes the vectorised path (SELM_VECTORISED). With a
- * Parallel of several threads, interpolation runs over particles and spreading over slabs of the grid
- * along x that no two kernels of the same colour share (particles binned by slab), so results do not
- * depend on the number of threads.
+ * Parallel of several threads, interpolation runs over particles, and each spreading thread owns a block of
+ * x rows and adds to it the shares of every particle that reaches it, in column order: each face gets the same
+ * sum in the same order as without threads, so the results do not depend on the number of threads, bit for bit.
  */
 class KernelCoupling {
 public:
@@ -42,6 +42,18 @@ public:
     void interpolate(const FaceField& u, std::vector<OpenMM::Vec3>& out) const;
     /** f += Lambda F. */
     void spread(const std::vector<OpenMM::Vec3>& force, FaceField& f) const;
+    /**
+     * The same two operators on vectors indexed by the particles' rank in column order (particle columnOrder()[n]
+     * at n). With threads each thread then reads and writes its own contiguous share of these vectors, which the
+     * conjugate-gradient exchange keeps in this order for that reason.
+     */
+    void interpolateInColumnOrder(const FaceField& u, std::vector<OpenMM::Vec3>& out) const;
+    /** f += Lambda F, or with Overwrite f = Lambda F (each thread clears the rows it spreads into, so they stay in its cache). */
+    enum class Accumulate { Add, Overwrite };
+    void spreadInColumnOrder(const std::vector<OpenMM::Vec3>& force, FaceField& f, Accumulate mode = Accumulate::Add) const;
+    const Parallel& parallel() const { return parallel_; }
+    /** The particles by column: columnOrder()[n] is the particle of rank n (set by locate). */
+    const std::vector<int>& columnOrder() const { return order_; }
     /** sum_f w_pf^2 for particle p and component c: the diagonal of Gamma Gamma^T (without the projection). */
     double sumSquaredWeights(int p, int c) const;
     /** Wall-clock seconds spent in locate, interpolate and spread so far (for the step profile). */
@@ -65,8 +77,12 @@ public:
 
 private:
     void locateAxis(double coordinate, int n, bool periodic, int length, Axis& axis) const;
-    // n: the particle's rank in the column order.
-    void spreadParticle(std::size_t n, const OpenMM::Vec3& force, FaceField& f) const;
+    // out[order[n]] (or out[n] without order) = Gamma u at the particle of rank n.
+    void gather(const FaceField& u, const int* order, OpenMM::Vec3* out) const;
+    // f += Lambda F with F of rank n at force[order[n]] (or force[n] without order).
+    void scatter(const OpenMM::Vec3* force, const int* order, FaceField& f, Accumulate mode) const;
+    // n: the particle's rank in the column order; only the x rows [firstRow, lastRow) are written.
+    void spreadParticle(std::size_t n, const OpenMM::Vec3& force, FaceField& f, int firstRow, int lastRow) const;
 
     ChannelGrid grid_;
     PeskinKernel kernel_;
@@ -74,15 +90,13 @@ private:
     std::vector<ParticleStencil> located_;   // by particle index, as locate computes them
     std::vector<ParticleStencil> stencils_;  // in column order: stencils_[n] belongs to particle order_[n]
     std::vector<int> order_;  // particles sorted by the grid column they sit in: neighbours in memory share cache lines
-    // With threads: each particle's rank in that order, and the interpolated values in that order.
-    std::vector<int> rank_;
-    mutable std::vector<OpenMM::Vec3> inColumnOrder_;
+    std::vector<int> rank_;  // each particle's rank in that order
+    mutable std::vector<OpenMM::Vec3> inColumnOrder_;  // with threads: interpolated values in that order
     std::vector<OpenMM::Vec3> squaredWeightSums_;  // sumSquaredWeights by particle and component
     std::vector<int> columnCounts_;
     bool unrolled_;  // the 4-point kernel, and every column holds a whole one: the vectorised runs apply
-    int slabWidth_, numSlabs_;
-    std::vector<std::vector<int>> slabParticles_;  // column-order ranks by x slab, for the coloured spreading
-    std::vector<std::vector<int>> colours_;        // the slabs of each colour: no two share a face
+    std::vector<int> ownerFirstRow_;                 // spreading thread t writes the x rows [first[t], first[t + 1])
+    std::vector<std::vector<int>> ownerParticles_;   // with threads: column-order ranks of the particles reaching each one's rows
     mutable double seconds_ = 0.0;
 };
 

@@ -1,6 +1,7 @@
 #ifndef SELM_PARALLEL_H_
 #define SELM_PARALLEL_H_
 
+#include <algorithm>
 #include <atomic>
 #include <cstddef>
 #include <memory>
@@ -31,16 +32,21 @@ public:
 
     int numThreads() const { return numThreads_; }
 
-    /** body(begin, end, thread) for the contiguous share of [0, n) of each thread. */
+    /**
+     * body(begin, end, thread) over contiguous chunks of [0, n) that cover it, ChunksPerThread per thread, handed
+     * out one at a time: the cores of a shared host do not run at the same speed, and a fixed share per thread
+     * would wait on the slowest. The chunks do not depend on which thread takes them.
+     */
     template <class Body>
     void forRange(std::size_t n, const Body& body) const {
         if (!team_ || n < 2) {
             body(std::size_t(0), n, 0);
             return;
         }
-        RangeTask<Body> task(n, numThreads_, body);
+        RangeTask<Body> task(n, std::min(n, (std::size_t) (ChunksPerThread * numThreads_)), body);
         run(task);
     }
+    static constexpr int ChunksPerThread = 4;
 
     /** body(item, thread) for items handed out one at a time (uneven work). */
     template <class Body>
@@ -71,14 +77,16 @@ public:
 private:
     template <class Body>
     struct RangeTask : Task {
-        RangeTask(std::size_t n, int threads, const Body& body) : n(n), threads(threads), body(body) {}
+        RangeTask(std::size_t n, std::size_t chunks, const Body& body) : n(n), chunks(chunks), next(0), body(body) {}
         void execute(int thread) override {
-            const std::size_t begin = n * thread / threads, end = n * (thread + 1) / threads;
-            if (begin < end)
-                body(begin, end, thread);
+            for (std::size_t c = next++; c < chunks; c = next++) {
+                const std::size_t begin = n * c / chunks, end = n * (c + 1) / chunks;
+                if (begin < end)
+                    body(begin, end, thread);
+            }
         }
-        std::size_t n;
-        int threads;
+        std::size_t n, chunks;
+        std::atomic<std::size_t> next;
         const Body& body;
     };
     template <class Body>

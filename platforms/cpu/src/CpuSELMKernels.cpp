@@ -11,11 +11,11 @@ namespace {
 Execution cpuExecution(int threads) {
     Execution e;
     e.threads = threads;
-    // Measured plans are faster, but the planner may pick other algorithms in another process (the last bits of a
-    // trajectory then differ); OPENMM_SELM_DETERMINISTIC_FFT=1 keeps the Reference kernel's deterministic plans.
+    // Timed (patient) plans are faster, but the planner may pick other algorithms in another process (the last bits of
+    // a trajectory then differ); OPENMM_SELM_DETERMINISTIC_FFT=1 keeps the Reference kernel's deterministic plans.
     const char* deterministic = std::getenv("OPENMM_SELM_DETERMINISTIC_FFT");
     e.planning = (deterministic != nullptr && std::string(deterministic) == "1") ? ChannelTransforms::Planning::Deterministic
-                                                                                 : ChannelTransforms::Planning::Measured;
+                                                                                 : ChannelTransforms::Planning::Patient;
     return e;
 }
 } // namespace

@@ -1,6 +1,7 @@
 #include "selm/ChannelTransforms.h"
 #include <fftw3.h>
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <mutex>
 #include <openmm/OpenMMException.h>
@@ -37,11 +38,81 @@ void teamLoop(void* (*work)(char*), char* jobData, std::size_t jobSize, int numJ
 }
 } // namespace
 
+namespace {
+// Every plan the channel needs, in the order of ChannelTransforms::Kind, made with FFTW's current thread count.
+std::array<void*, ChannelTransforms::NumKinds> makePlans(const ChannelGrid& grid, unsigned xyFlags, unsigned flags) {
+    std::array<void*, ChannelTransforms::NumKinds> plans{};
+    const int n2[2] = {grid.nx, grid.ny};
+    const int howmanyColumns = (int) grid.numColumns();
+    for (int s = 0; s < 2; s++) {
+        const int len = (s == 0 ? grid.nz : grid.nz - 1);
+        GridArray real(grid.numColumns() * len);
+        SpectralArray spec(grid.numModes() * len);
+        plans[s == 0 ? ChannelTransforms::ForwardXY : ChannelTransforms::ForwardXYw] =
+            fftw_plan_many_dft_r2c(2, n2, len, real.data(), nullptr, len, 1, asFftw(spec.data()), nullptr, len, 1, xyFlags);
+        plans[s == 0 ? ChannelTransforms::InverseXY : ChannelTransforms::InverseXYw] =
+            fftw_plan_many_dft_c2r(2, n2, len, asFftw(spec.data()), nullptr, len, 1, real.data(), nullptr, len, 1, xyFlags);
+    }
+    GridArray cols(grid.numCells());
+    const int nz = grid.nz, nw = grid.nz - 1;
+    const fftw_r2r_kind rodft01 = FFTW_RODFT01, rodft00 = FFTW_RODFT00;
+    plans[ChannelTransforms::SineIII] = fftw_plan_many_r2r(1, &nz, howmanyColumns, cols.data(), nullptr, 1, nz, cols.data(), nullptr, 1, nz, &rodft01, flags);
+    plans[ChannelTransforms::SineI] = fftw_plan_many_r2r(1, &nw, howmanyColumns, cols.data(), nullptr, 1, nw, cols.data(), nullptr, 1, nw, &rodft00, flags);
+    // Spectra split into real columns (the real and the imaginary parts of each mode's levels, one after the other),
+    // so that the z transforms run on contiguous columns: FFTW's strided r2r algorithms allocate a buffer at every
+    // execution, which a step must not do.
+    for (int s = 0; s < 2; s++) {
+        const int len = (s == 0 ? nz : nw);
+        GridArray split(2 * grid.numModes() * len);
+        const fftw_r2r_kind kind = (s == 0 ? rodft01 : rodft00);
+        plans[s == 0 ? ChannelTransforms::SineIIIModes : ChannelTransforms::SineIModes] =
+            fftw_plan_many_r2r(1, &len, 2 * (int) grid.numModes(), split.data(), nullptr, 1, len, split.data(), nullptr, 1, len, &kind, flags);
+    }
+    for (void* p : plans)
+        if (p == nullptr)
+            throw OpenMM::OpenMMException("SELM: FFTW could not create a plan for this grid");
+    return plans;
+}
+
+// Scratch arrays the size of the largest transform of each kind, for timing plans.
+struct Scratch {
+    explicit Scratch(const ChannelGrid& g) : real(g.numCells()), split(2 * g.numModes() * g.nz), spectrum(g.numModes() * g.nz) {}
+    GridArray real, split;
+    SpectralArray spectrum;
+};
+
+void execute(int kind, void* plan, Scratch& a) {
+    switch (kind) {
+    case ChannelTransforms::ForwardXY:
+    case ChannelTransforms::ForwardXYw: fftw_execute_dft_r2c(asPlan(plan), a.real.data(), asFftw(a.spectrum.data())); break;
+    case ChannelTransforms::InverseXY:
+    case ChannelTransforms::InverseXYw: fftw_execute_dft_c2r(asPlan(plan), asFftw(a.spectrum.data()), a.real.data()); break;
+    case ChannelTransforms::SineIII:
+    case ChannelTransforms::SineI: fftw_execute_r2r(asPlan(plan), a.real.data(), a.real.data()); break;
+    default: fftw_execute_r2r(asPlan(plan), a.split.data(), a.split.data()); break;
+    }
+}
+
+// The fastest of `repeats` executions of a plan, in seconds.
+double bestTime(int kind, void* plan, Scratch& a, int repeats) {
+    double best = 1e300;
+    for (int r = 0; r < repeats; r++) {
+        std::fill(a.real.begin(), a.real.end(), 0.0);
+        std::fill(a.split.begin(), a.split.end(), 0.0);
+        std::fill(a.spectrum.begin(), a.spectrum.end(), Complex());
+        const auto start = std::chrono::steady_clock::now();
+        execute(kind, plan, a);
+        best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    }
+    return best;
+}
+} // namespace
+
 ChannelTransforms::ChannelTransforms(const ChannelGrid& grid, Planning planning, const Parallel& parallel) : grid_(grid), parallel_(parallel) {
     const unsigned flags = (planning == Planning::Deterministic ? FFTW_ESTIMATE : FFTW_MEASURE);
     // Patience pays for the serial xy transforms (about 20% faster); for the z transforms it finds nothing faster,
     // and for threaded plans, which it times with every split, it takes some 12 s on the 60 x 30 x 20 grid.
-    const unsigned xyFlags = (planning == Planning::Patient && parallel.numThreads() == 1 ? FFTW_PATIENT : flags);
+    const unsigned serialXYFlags = (planning == Planning::Patient ? FFTW_PATIENT : flags);
     static_assert(sizeof(Complex) == sizeof(fftw_complex), "std::complex<double> must match fftw_complex");
     std::lock_guard<std::mutex> lock(plannerMutex());
     static const bool threadsReady = [] {
@@ -50,40 +121,33 @@ ChannelTransforms::ChannelTransforms(const ChannelGrid& grid, Planning planning,
         fftw_threads_set_callback(teamLoop, nullptr);
         return true;
     }();
-    fftw_plan_with_nthreads(threadsReady ? parallel.numThreads() : 1);
+    const bool threaded = threadsReady && parallel.numThreads() > 1;
     const ExecutingOn team(parallel);  // measured planning times the plans on the team
-    const int n2[2] = {grid.nx, grid.ny};
-    const int howmanyColumns = (int) grid.numColumns();
-    for (int s = 0; s < 2; s++) {
-        const int len = (s == 0 ? grid.nz : grid.nz - 1);
-        GridArray real(grid.numColumns() * len);
-        SpectralArray spec(grid.numModes() * len);
-        r2c_[s] = fftw_plan_many_dft_r2c(2, n2, len, real.data(), nullptr, len, 1, asFftw(spec.data()), nullptr, len, 1, xyFlags);
-        c2r_[s] = fftw_plan_many_dft_c2r(2, n2, len, asFftw(spec.data()), nullptr, len, 1, real.data(), nullptr, len, 1, xyFlags);
+    fftw_plan_with_nthreads(threaded ? parallel.numThreads() : 1);
+    plans_ = makePlans(grid, threaded ? flags : serialXYFlags, flags);
+    if (threaded && planning != Planning::Deterministic) {
+        // A threaded plan that the planner timed while the host was busy can be slower than a serial one (up to 3x
+        // on the fluid-only grid here). Time both, in turns, and keep the faster for each transform.
+        fftw_plan_with_nthreads(1);
+        std::array<void*, NumKinds> serialPlans = makePlans(grid, serialXYFlags, flags);
+        Scratch scratch(grid);
+        for (int kind = 0; kind < NumKinds; kind++) {
+            double threadedTime = 1e300, serialTime = 1e300;
+            for (int round = 0; round < 3; round++) {
+                threadedTime = std::min(threadedTime, bestTime(kind, plans_[kind], scratch, 5));
+                serialTime = std::min(serialTime, bestTime(kind, serialPlans[kind], scratch, 5));
+            }
+            if (serialTime < threadedTime)
+                std::swap(plans_[kind], serialPlans[kind]);
+        }
+        for (void* p : serialPlans)
+            fftw_destroy_plan(asPlan(p));
     }
-    GridArray cols(grid.numCells());
-    const int nz = grid.nz, nw = grid.nz - 1;
-    const fftw_r2r_kind rodft01 = FFTW_RODFT01, rodft00 = FFTW_RODFT00;
-    dst3_ = fftw_plan_many_r2r(1, &nz, howmanyColumns, cols.data(), nullptr, 1, nz, cols.data(), nullptr, 1, nz, &rodft01, flags);
-    dst1_ = fftw_plan_many_r2r(1, &nw, howmanyColumns, cols.data(), nullptr, 1, nw, cols.data(), nullptr, 1, nw, &rodft00, flags);
-    // Spectra split into real columns (the real and the imaginary parts of each mode's levels, one after the other),
-    // so that the z transforms run on contiguous columns: FFTW's strided r2r algorithms allocate a buffer at every
-    // execution, which a step must not do.
-    for (int s = 0; s < 2; s++) {
-        const int len = (s == 0 ? nz : nw);
-        GridArray split(2 * grid.numModes() * len);
-        const fftw_r2r_kind kind = (s == 0 ? rodft01 : rodft00);
-        (s == 0 ? dst3Modes_ : dst1Modes_) =
-            fftw_plan_many_r2r(1, &len, 2 * (int) grid.numModes(), split.data(), nullptr, 1, len, split.data(), nullptr, 1, len, &kind, flags);
-    }
-    for (void* p : {r2c_[0], r2c_[1], c2r_[0], c2r_[1], dst3_, dst1_, dst3Modes_, dst1Modes_})
-        if (p == nullptr)
-            throw OpenMM::OpenMMException("SELM: FFTW could not create a plan for this grid");
 }
 
 ChannelTransforms::~ChannelTransforms() {
     std::lock_guard<std::mutex> lock(plannerMutex());
-    for (void* p : {r2c_[0], r2c_[1], c2r_[0], c2r_[1], dst3_, dst1_, dst3Modes_, dst1Modes_})
+    for (void* p : plans_)
         if (p != nullptr)
             fftw_destroy_plan(asPlan(p));
 }
@@ -95,25 +159,25 @@ SpectralArray ChannelTransforms::makeSpectrum(int columnLength) const { return S
 void ChannelTransforms::forwardXY(int columnLength, const double* in, Complex* out) const {
     counts_[slot(columnLength) == 0 ? ForwardXY : ForwardXYw]++;
     const ExecutingOn team(parallel_);
-    fftw_execute_dft_r2c(asPlan(r2c_[slot(columnLength)]), const_cast<double*>(in), asFftw(out));
+    fftw_execute_dft_r2c(asPlan(plans_[slot(columnLength) == 0 ? ForwardXY : ForwardXYw]), const_cast<double*>(in), asFftw(out));
 }
 
 void ChannelTransforms::inverseXY(int columnLength, Complex* in, double* out) const {
     counts_[slot(columnLength) == 0 ? InverseXY : InverseXYw]++;
     const ExecutingOn team(parallel_);
-    fftw_execute_dft_c2r(asPlan(c2r_[slot(columnLength)]), asFftw(in), out);
+    fftw_execute_dft_c2r(asPlan(plans_[slot(columnLength) == 0 ? InverseXY : InverseXYw]), asFftw(in), out);
 }
 
 void ChannelTransforms::sineSynthesisZ(int component, double* data) const {
     counts_[component == 2 ? SineI : SineIII]++;
     const ExecutingOn team(parallel_);
-    fftw_execute_r2r(asPlan(component == 2 ? dst1_ : dst3_), data, data);
+    fftw_execute_r2r(asPlan(plans_[component == 2 ? SineI : SineIII]), data, data);
 }
 
 void ChannelTransforms::sineSynthesisZModes(int component, double* splitModes) const {
     counts_[component == 2 ? SineIModes : SineIIIModes]++;
     const ExecutingOn team(parallel_);
-    fftw_execute_r2r(asPlan(component == 2 ? dst1Modes_ : dst3Modes_), splitModes, splitModes);
+    fftw_execute_r2r(asPlan(plans_[component == 2 ? SineIModes : SineIIIModes]), splitModes, splitModes);
 }
 
 std::array<double, ChannelTransforms::NumKinds> ChannelTransforms::timePerExecution(int repeats) const {

@@ -70,12 +70,7 @@ private:
     mutable Counts counts_{};
     ChannelGrid grid_;
     const Parallel& parallel_;
-    void* r2c_[2];
-    void* c2r_[2];
-    void* dst3_;
-    void* dst1_;
-    void* dst3Modes_;
-    void* dst1Modes_;
+    std::array<void*, NumKinds> plans_{};  // FFTW plans, by kind
 };
 
 } // namespace SELM

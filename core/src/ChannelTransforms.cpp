@@ -68,9 +68,12 @@ std::array<void*, ChannelTransforms::NumKinds> makePlans(const ChannelGrid& grid
         plans[s == 0 ? ChannelTransforms::SineIIIModes : ChannelTransforms::SineIModes] =
             fftw_plan_many_r2r(1, &len, 2 * (int) grid.numModes(), split.data(), nullptr, 1, len, split.data(), nullptr, 1, len, &kind, flags);
     }
-    for (void* p : plans)
-        if (p == nullptr)
-            throw OpenMM::OpenMMException("SELM: FFTW could not create a plan for this grid");
+    if (std::find(plans.begin(), plans.end(), nullptr) != plans.end()) {
+        for (void* p : plans)
+            if (p != nullptr)
+                fftw_destroy_plan(asPlan(p));
+        throw OpenMM::OpenMMException("SELM: FFTW could not create a plan for this grid");
+    }
     return plans;
 }
 
@@ -129,7 +132,14 @@ ChannelTransforms::ChannelTransforms(const ChannelGrid& grid, Planning planning,
         // A threaded plan that the planner timed while the host was busy can be slower than a serial one (up to 3x
         // on the fluid-only grid here). Time both, in turns, and keep the faster for each transform.
         fftw_plan_with_nthreads(1);
-        std::array<void*, NumKinds> serialPlans = makePlans(grid, serialXYFlags, flags);
+        std::array<void*, NumKinds> serialPlans;
+        try {
+            serialPlans = makePlans(grid, serialXYFlags, flags);
+        } catch (...) {
+            for (void* p : plans_)
+                fftw_destroy_plan(asPlan(p));  // the destructor does not run for a constructor that throws
+            throw;
+        }
         Scratch scratch(grid);
         for (int kind = 0; kind < NumKinds; kind++) {
             double threadedTime = 1e300, serialTime = 1e300;

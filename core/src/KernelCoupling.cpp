@@ -204,8 +204,9 @@ void scatterAny(double* f, std::size_t rowStride, std::size_t columnStride, cons
 
 KernelCoupling::KernelCoupling(const ChannelGrid& grid, const PeskinKernel& kernel, const Parallel& parallel)
     : grid_(grid), kernel_(kernel), parallel_(parallel), unrolled_(kernel.width() == 4 && grid.nz - 1 >= 4) {
-    // Spreading threads own equal blocks of x rows (contiguous in memory); each writes only its own, so no two
-    // threads write the same cache line and every face receives its particles' shares in the serial order.
+    // Spreading is split into equal blocks of x rows (contiguous in memory), one per thread; a block's spreading
+    // writes only its own rows, so no two threads write the same face, and every face receives its particles'
+    // shares in the serial order.
     const int owners = std::min(parallel.numThreads(), grid.nx);
     ownerFirstRow_.resize(owners + 1);
     for (int t = 0; t <= owners; t++)
@@ -429,7 +430,7 @@ void KernelCoupling::scatter(const Vec3* force, const int* order, FaceField& f, 
             spreadParticle(n, forceOf(n), f, 0, grid_.nx);
         return;
     }
-    // One owner per thread (a range, not items handed out: a thread that came first would take both).
+    // Each owner's rows are one chunk, taken by whichever thread is free.
     parallel_.forRange(ownerParticles_.size(), [&](std::size_t begin, std::size_t end, int) {
         for (std::size_t t = begin; t < end; t++) {
             const std::vector<int>& ranks = ownerParticles_[t];

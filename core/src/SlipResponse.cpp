@@ -26,7 +26,6 @@ void SlipResponse::applyInColumnOrder(const std::vector<double>& inverseMass, co
     projection_.project(fluidShare);
     coupling_.interpolateInColumnOrder(fluidShare, interpolated_);
     out.resize(q.size());
-    // Each thread on the share of the particles it interpolated.
     coupling_.parallel().forRange(q.size(), [&](std::size_t begin, std::size_t end, int) {
         for (std::size_t r = begin; r < end; r++)
             out[r] = q[r] * inverseMass[r] + interpolated_[r] * inverseDensity_;

@@ -110,7 +110,7 @@ TEST(KernelCoupling, WallRenormalisationKeepsUnitWeightAndInterpolatesConstantsE
 // both walls. The coupling pads stencils cut by a wall to the full width and takes a vectorised path for the
 // 4-point kernel; this checks both against the plain sum.
 TEST(KernelCoupling, InterpolationAndSpreadingMatchTheirDefinitionAtEveryWallDistance) {
-    const Parallel twoThreads(2);  // the coloured, slab-by-slab spreading as well as the serial one
+    const Parallel twoThreads(2);  // the spreading by blocks of rows as well as the serial one
     for (const Parallel* parallel : {&Parallel::serial(), &twoThreads})
     for (PeskinKernel::Type type : {PeskinKernel::Type::ThreePoint, PeskinKernel::Type::FourPoint, PeskinKernel::Type::SixPoint}) {
         const PeskinKernel kernel(type);
@@ -164,9 +164,10 @@ TEST(KernelCoupling, InterpolationAndSpreadingMatchTheirDefinitionAtEveryWallDis
 // Threads: each spreading thread owns a block of x rows and adds its particles' shares in the serial (column) order,
 // and each interpolating thread writes its own particles, so every thread count gives the serial result bit for bit,
 // in particle order and in column order, adding and overwriting (dense random beads, so that kernels overlap the
-// blocks' borders, on a grid whose x extent the threads do not divide evenly, for all three kernels).
+// blocks' borders, on a grid whose x extent the threads do not divide evenly and on one with fewer x rows than
+// threads, for all three kernels).
 TEST(KernelCoupling, ThreadsGiveTheSerialResultBitForBit) {
-    const ChannelGrid g(13, 6, 9, 0.7);
+    for (const ChannelGrid& g : {ChannelGrid(13, 6, 9, 0.7), ChannelGrid(3, 5, 8, 0.9)}) {  // the second: fewer x rows than threads
     std::mt19937 rng(11);
     std::uniform_real_distribution<double> uniform(0, 1);
     std::vector<Vec3> X(300);
@@ -218,5 +219,6 @@ TEST(KernelCoupling, ThreadsGiveTheSerialResultBitForBit) {
                 ASSERT_EQ(r.spreadInColumnOrder[c], serial.spreadInColumnOrder[c]) << threads << " threads, component " << c;
             }
         }
+    }
     }
 }

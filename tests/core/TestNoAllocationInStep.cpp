@@ -90,7 +90,7 @@ long allocationsPerSteps(const Case& c, int steps) {
     p.thermalForcing = c.forcing;
     Execution e;
     e.threads = c.threads;
-    e.planning = ChannelTransforms::Planning::Measured;
+    e.planning = ChannelTransforms::Planning::Patient;  // the CPU kernel's
     ChannelDynamics dynamics(p, std::vector<double>(c.beads, 19200.0), 7, e);
     std::mt19937 rng(3);
     std::uniform_real_distribution<double> uniform(0, 1);

@@ -54,7 +54,7 @@ struct FaceField {
 
 /** this += a * x, component by component (self and x are different fields). */
 void addScaled(FaceField& self, double a, const FaceField& x);
-/** The same over threads, each on its own contiguous share of every component (the x rows spreading gives it). */
+/** The same over threads, in contiguous shares of every component. */
 void addScaled(FaceField& self, double a, const FaceField& x, const Parallel& parallel);
 /** Sum over every face of a_f b_f (no volume factor). */
 double dot(const FaceField& a, const FaceField& b);

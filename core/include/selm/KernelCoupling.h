@@ -44,12 +44,13 @@ public:
     void spread(const std::vector<OpenMM::Vec3>& force, FaceField& f) const;
     /**
      * The same two operators on vectors indexed by the particles' rank in column order (particle columnOrder()[n]
-     * at n). With threads each thread then reads and writes its own contiguous share of these vectors, which the
-     * conjugate-gradient exchange keeps in this order for that reason.
+     * at n). With threads, a thread then reads and writes contiguous stretches of these vectors instead of
+     * particles scattered over them, whose cache lines the other thread holds (worth 0.09 ms a product in the
+     * dense scene); the conjugate-gradient exchange keeps its vectors in this order for that reason.
      */
     void interpolateInColumnOrder(const FaceField& u, std::vector<OpenMM::Vec3>& out) const;
-    /** f += Lambda F, or with Overwrite f = Lambda F (each thread clears the rows it spreads into, so they stay in its cache). */
     enum class Accumulate { Add, Overwrite };
+    /** f += Lambda F, or with Overwrite f = Lambda F (each block of rows is cleared by the thread that spreads into it). */
     void spreadInColumnOrder(const std::vector<OpenMM::Vec3>& force, FaceField& f, Accumulate mode = Accumulate::Add) const;
     const Parallel& parallel() const { return parallel_; }
     /** The particles by column: columnOrder()[n] is the particle of rank n (set by locate). */

@@ -9,9 +9,9 @@
 namespace SELM {
 
 /**
- * Loops of the numerics core over a team of threads, or serially. Work is split into contiguous ranges by
- * thread; loops whose results must not depend on the thread count write disjoint outputs (no reductions
- * across threads). The loop bodies are passed by reference (templates, no std::function), so a parallel
+ * Loops of the numerics core over a team of threads, or serially. Work is split into fixed contiguous chunks
+ * that the members take as they come free; loops whose results must not depend on the thread count write
+ * disjoint outputs (no reductions across threads, or reductions over fixed blocks added in order). The loop bodies are passed by reference (templates, no std::function), so a parallel
  * loop allocates nothing.
  *
  * A step runs some 100 short parallel loops (several per conjugate-gradient iteration, each tens of
@@ -20,8 +20,8 @@ namespace SELM {
  * loop spinning for a short while (0.5 us a hand-off) and then sleep, so that between steps, while OpenMM
  * computes forces on its own threads, they take no core. The calling thread is member 0 of the team.
  * One thread at a time starts loops on a team. A loop started from inside a loop body (FFTW's threaded plans do
- * this) runs serially, its members' shares one after the other, so its body must not use the thread index for
- * per-thread scratch that the outer loop uses too.
+ * this) runs serially, all its chunks on the calling thread under the members' indices, so its body must not use
+ * the thread index for per-thread scratch that the outer loop uses too.
  */
 class Parallel {
 public:

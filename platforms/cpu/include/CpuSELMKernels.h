@@ -7,10 +7,10 @@ namespace SELM {
 
 /**
  * The CPU platform's step: the same numerics core as the Reference kernel, run on the CPU platform's number of
- * threads (its Threads property) with FFTW plans chosen by measurement (FFTW_MEASURE) and FFTW's own threads.
- * Results agree with the Reference kernel to round-off (the random numbers are the same: counter-based); runs
- * with the same seed, number of threads and FFTW plans are bit-identical (plans are measured per process unless
- * the environment sets OPENMM_SELM_DETERMINISTIC_FFT=1).
+ * threads (its Threads property) with FFTW plans chosen by timing (ChannelTransforms::Planning::Patient) and run
+ * on the same threads. Results agree with the Reference kernel to round-off (the random numbers are the same:
+ * counter-based); runs with the same seed, number of threads and FFTW plans are bit-identical (plans are timed per
+ * process unless the environment sets OPENMM_SELM_DETERMINISTIC_FFT=1).
  */
 class CpuIntegrateSELMChannelStepKernel : public ReferenceIntegrateSELMChannelStepKernel {
 public:

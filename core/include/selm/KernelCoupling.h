@@ -45,7 +45,7 @@ public:
     /**
      * The same two operators on vectors indexed by the particles' rank in column order (particle columnOrder()[n]
      * at n). With threads, a thread then reads and writes contiguous stretches of these vectors instead of
-     * particles scattered over them, whose cache lines the other thread holds (worth 0.09 ms a product in the
+     * particles scattered over them, whose cache lines the other thread holds (about 0.1 ms a product in the
      * dense scene); the conjugate-gradient exchange keeps its vectors in this order for that reason.
      */
     void interpolateInColumnOrder(const FaceField& u, std::vector<OpenMM::Vec3>& out) const;

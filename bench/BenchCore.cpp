@@ -1,6 +1,7 @@
 // Google Benchmark of the core's pieces on the paper's 60 x 30 x 20 channel (Sec. 5.5), with 3150 beads for
 // the coupling: random numbers, thermal forcing, Crank-Nicolson Stokes step, projection, interpolation and
-// spreading (of independent beads and of trimers), the drag exchange, and whole steps. Threads: the benchmark argument; FFTW plans: measured.
+// spreading (each alone and together, of independent beads and of trimers), one product with W as the exchange
+// forms it (SlipResponseProduct), and whole steps. Threads: the benchmark argument; FFTW plans: measured.
 //   build/bench/BenchCore --benchmark_min_time=0.5
 #include "RandomTrimers.h"
 #include "selm/ChannelDynamics.h"

@@ -1,4 +1,4 @@
-// The CPU kernel (threads, measured FFTW plans) against the Reference kernel: same seed, same trajectory to
+// The CPU kernel (threads, timed FFTW plans) against the Reference kernel: same seed, same trajectory to
 // round-off. The random numbers are counter-based, so even the stochastic trajectories coincide.
 #include "../reference/SELMTestSystems.h"
 #include <cmath>

@@ -81,17 +81,32 @@ void Projection(benchmark::State& state) {
         projection.project(u);
 }
 
-void InterpolateAndSpread(benchmark::State& state, const std::vector<Vec3>& beads) {
+// Interpolation and spreading of these beads on the dense channel's grid; pass: what one iteration does.
+template <class Pass>
+void Coupling(benchmark::State& state, const std::vector<Vec3>& beads, const Pass& pass) {
     const ChannelParameters p = denseChannel();
     Parallel parallel((int) state.range(0));
     KernelCoupling coupling(p.grid, PeskinKernel(), parallel);
     coupling.locate(beads);
     FaceField u(p.grid);
-    std::vector<Vec3> v;
-    for (auto _ : state) {
-        coupling.interpolate(u, v);
-        coupling.spread(v, u);
-    }
+    std::vector<Vec3> v(beads.size(), Vec3(1, 2, 3));
+    for (auto _ : state)
+        pass(coupling, u, v);
+}
+
+void InterpolateAndSpread(benchmark::State& state, const std::vector<Vec3>& beads) {
+    Coupling(state, beads, [](const KernelCoupling& c, FaceField& u, std::vector<Vec3>& v) {
+        c.interpolate(u, v);
+        c.spread(v, u);
+    });
+}
+
+void InterpolateBeads(benchmark::State& state) {
+    Coupling(state, randomBeads(3150), [](const KernelCoupling& c, FaceField& u, std::vector<Vec3>& v) { c.interpolate(u, v); });
+}
+
+void SpreadBeads(benchmark::State& state) {
+    Coupling(state, randomBeads(3150), [](const KernelCoupling& c, FaceField& u, std::vector<Vec3>& v) { c.spread(v, u); });
 }
 
 // One product with W as the exchange's conjugate gradients form it: spread (overwriting), project, interpolate,
@@ -111,28 +126,6 @@ void SlipResponseProduct(benchmark::State& state) {
         response.applyInColumnOrder(inverseMass, q, out, share);
         std::swap(q, out);
     }
-}
-
-void InterpolateBeads(benchmark::State& state) {
-    const ChannelParameters p = denseChannel();
-    Parallel parallel((int) state.range(0));
-    KernelCoupling coupling(p.grid, PeskinKernel(), parallel);
-    coupling.locate(randomBeads(3150));
-    FaceField u(p.grid);
-    std::vector<Vec3> v;
-    for (auto _ : state)
-        coupling.interpolate(u, v);
-}
-
-void SpreadBeads(benchmark::State& state) {
-    const ChannelParameters p = denseChannel();
-    Parallel parallel((int) state.range(0));
-    KernelCoupling coupling(p.grid, PeskinKernel(), parallel);
-    coupling.locate(randomBeads(3150));
-    FaceField u(p.grid);
-    std::vector<Vec3> v(3150, Vec3(1, 2, 3));
-    for (auto _ : state)
-        coupling.spread(v, u);
 }
 
 void InterpolateAndSpreadBeads(benchmark::State& state) { InterpolateAndSpread(state, randomBeads(3150)); }

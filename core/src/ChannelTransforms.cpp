@@ -77,7 +77,8 @@ std::array<void*, ChannelTransforms::NumKinds> makePlans(const ChannelGrid& grid
     return plans;
 }
 
-// Scratch arrays the size of the largest transform of each kind, for timing plans.
+// Scratch arrays the size of the largest transform of each kind, for timing plans (executed on them directly, so the
+// execution counts do not change).
 struct Scratch {
     explicit Scratch(const ChannelGrid& g) : real(g.numCells()), split(2 * g.numModes() * g.nz), spectrum(g.numModes() * g.nz) {}
     GridArray real, split;
@@ -191,33 +192,11 @@ void ChannelTransforms::sineSynthesisZModes(int component, double* splitModes) c
 }
 
 std::array<double, ChannelTransforms::NumKinds> ChannelTransforms::timePerExecution(int repeats) const {
-    const ChannelGrid& g = grid_;
-    GridArray real(g.numCells()), split(2 * g.numModes() * g.nz);
-    SpectralArray spectrum(g.numModes() * g.nz);
+    const ExecutingOn team(parallel_);
+    Scratch scratch(grid_);
     std::array<double, NumKinds> seconds{};
-    const Counts saved = counts_;
-    for (int kind = 0; kind < NumKinds; kind++) {
-        double best = 1e300;
-        for (int r = 0; r < repeats; r++) {
-            std::fill(real.begin(), real.end(), 0.0);
-            std::fill(spectrum.begin(), spectrum.end(), Complex());
-            std::fill(split.begin(), split.end(), 0.0);
-            const auto start = std::chrono::steady_clock::now();
-            switch (kind) {
-            case ForwardXY: forwardXY(g.nz, real.data(), spectrum.data()); break;
-            case ForwardXYw: forwardXY(g.nz - 1, real.data(), spectrum.data()); break;
-            case InverseXY: inverseXY(g.nz, spectrum.data(), real.data()); break;
-            case InverseXYw: inverseXY(g.nz - 1, spectrum.data(), real.data()); break;
-            case SineIII: sineSynthesisZ(0, real.data()); break;
-            case SineI: sineSynthesisZ(2, real.data()); break;
-            case SineIIIModes: sineSynthesisZModes(0, split.data()); break;
-            case SineIModes: sineSynthesisZModes(2, split.data()); break;
-            }
-            best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-        }
-        seconds[kind] = best;
-    }
-    counts_ = saved;
+    for (int kind = 0; kind < NumKinds; kind++)
+        seconds[kind] = bestTime(kind, plans_[kind], scratch, repeats);
     return seconds;
 }
 

@@ -11,11 +11,6 @@ SELM_VECTORISED void addScaledRange(double* __restrict s, double a, const double
 }
 } // namespace
 
-void addScaled(FaceField& self, double a, const FaceField& x) {
-    for (int c = 0; c < 3; c++)
-        addScaledRange(self[c].data(), a, x[c].data(), 0, self[c].size());
-}
-
 void addScaled(FaceField& self, double a, const FaceField& x, const Parallel& parallel) {
     const std::size_t threads = parallel.numThreads();
     parallel.forRange(threads, [&](std::size_t begin, std::size_t end, int) {

@@ -401,9 +401,9 @@ void KernelCoupling::spreadParticle(std::size_t n, const Vec3& force, FaceField&
     }
 }
 
-void KernelCoupling::spread(const std::vector<Vec3>& force, FaceField& f) const {
+void KernelCoupling::spread(const std::vector<Vec3>& force, FaceField& f, Accumulate mode) const {
     const Stopwatch watch(seconds_);
-    scatter(force.data(), order_.data(), f, Accumulate::Add);
+    scatter(force.data(), order_.data(), f, mode);
 }
 
 void KernelCoupling::spreadInColumnOrder(const std::vector<Vec3>& force, FaceField& f, Accumulate mode) const {

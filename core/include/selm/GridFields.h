@@ -52,10 +52,8 @@ struct FaceField {
     std::size_t size() const { return comp[0].size() + comp[1].size() + comp[2].size(); }
 };
 
-/** this += a * x, component by component (self and x are different fields). */
-void addScaled(FaceField& self, double a, const FaceField& x);
-/** The same over threads, in contiguous shares of every component. */
-void addScaled(FaceField& self, double a, const FaceField& x, const Parallel& parallel);
+/** this += a * x, component by component (self and x are different fields), over the team in contiguous shares. */
+void addScaled(FaceField& self, double a, const FaceField& x, const Parallel& parallel = Parallel::serial());
 /** Sum over every face of a_f b_f (no volume factor). */
 double dot(const FaceField& a, const FaceField& b);
 /** Sum over particles of a_p . b_p (particle vectors: impulses, slips, Krylov vectors). */

@@ -40,8 +40,9 @@ public:
 
     /** out_p = Gamma u at particle p. With threads it uses a buffer of the coupling's: one call at a time. */
     void interpolate(const FaceField& u, std::vector<OpenMM::Vec3>& out) const;
-    /** f += Lambda F. */
-    void spread(const std::vector<OpenMM::Vec3>& force, FaceField& f) const;
+    /** f += Lambda F, or with Overwrite f = Lambda F (each block of rows is cleared by the thread that spreads into it). */
+    enum class Accumulate { Add, Overwrite };
+    void spread(const std::vector<OpenMM::Vec3>& force, FaceField& f, Accumulate mode = Accumulate::Add) const;
     /**
      * The same two operators on vectors indexed by the particles' rank in column order (particle columnOrder()[n]
      * at n). With threads, a thread then reads and writes contiguous stretches of these vectors instead of
@@ -49,8 +50,6 @@ public:
      * dense scene); the conjugate-gradient exchange keeps its vectors in this order for that reason.
      */
     void interpolateInColumnOrder(const FaceField& u, std::vector<OpenMM::Vec3>& out) const;
-    enum class Accumulate { Add, Overwrite };
-    /** f += Lambda F, or with Overwrite f = Lambda F (each block of rows is cleared by the thread that spreads into it). */
     void spreadInColumnOrder(const std::vector<OpenMM::Vec3>& force, FaceField& f, Accumulate mode = Accumulate::Add) const;
     const Parallel& parallel() const { return parallel_; }
     /** The particles by column: columnOrder()[n] is the particle of rank n (set by locate). */

@@ -28,6 +28,8 @@ public:
     double largestEigenvalue(const std::vector<double>& inverseMass, int iterations = 40);
 
 private:
+    void product(const std::vector<double>& inverseMass, const std::vector<OpenMM::Vec3>& q, std::vector<OpenMM::Vec3>& out, FaceField& fluidShare,
+                 bool inColumnOrder);
     const KernelCoupling& coupling_;
     PressureProjection& projection_;
     double inverseDensity_;

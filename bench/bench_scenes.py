@@ -8,7 +8,9 @@ volume. For each: ms per step and simulated ns per wall-second for the Reference
 2 threads, and OpenMM's LangevinIntegrator on the CPU platform (1 and 2 threads) with the same System and dt; the step
 profile (OpenMM forces, noise, exchange, fluid, coupling) and the FFTW transform lower bound of the CPU kernel;
 the peak memory of each process; the growth exponent of the cost over the dense scenes; and the cost when a scene
-needs less (temperature 0, all particles fixed, the quasi-steady scheme). Writes scenes.csv and scenes.md.
+needs less (temperature 0, all particles fixed, the quasi-steady scheme), with the exchange solved to 1e-8 instead of the
+default 1e-6, and on 2 threads with the fluid step run after the forces instead of beside them. Writes scenes.csv and
+scenes.md.
 The host is shared and its speed drifts by tens of percent within minutes, so a scene's configurations are started
 together, each in its process, and time one block each per round, in turns: the table gives each one's best block and
 median, and the summary also the range of the dense scene's block-by-block ratios to LangevinIntegrator.
@@ -34,7 +36,8 @@ SCENES = {
     'dense x4 (120x60x20)': dict(gridSize=(120, 60, 20), numTrimers=4200),
 }
 CONFIGS = ['Reference', 'CPU 1 thread', 'CPU 2 threads', 'Langevin CPU 1 thread', 'Langevin CPU 2 threads']
-REDUCED = ['CPU 1 thread, T = 0', 'CPU 1 thread, all fixed', 'CPU 1 thread, steady-stokes', 'CPU 1 thread, exchange tolerance 1e-6']
+REDUCED = ['CPU 1 thread, T = 0', 'CPU 1 thread, all fixed', 'CPU 1 thread, steady-stokes', 'CPU 1 thread, exchange tolerance 1e-8',
+           'CPU 2 threads, fluid step not overlapped']
 BLOCKS = 10  # rounds: each configuration of a scene times one block per round, in turns
 BEAD_MOBILITY = 8.78e-5  # rods.freeSpaceBeadMobility(), measured once (ps/Da)
 
@@ -73,6 +76,8 @@ def serveOne(sceneName, config):
         if 'all fixed' in config:
             for i in range(system.getNumParticles()):
                 system.setParticleMass(i, 0.0)
+    if 'not overlapped' in config:
+        os.environ['OPENMM_SELM_OVERLAP_FLUID'] = '0'  # read when the kernel is created
     platform = mm.Platform.getPlatformByName('Reference' if config == 'Reference' else 'CPU')
     properties = {} if config == 'Reference' else {'Threads': '1' if '1 thread' in config else '2'}
     context = mm.Context(system, integrator, platform, properties)
@@ -96,7 +101,7 @@ def serveOne(sceneName, config):
                       peak_memory_MB=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0, blocks_ms=[1e3 * b for b in blocks])
         if not config.startswith('Langevin'):
             profile = integrator.getStepProfile()
-            for key in ('forces', 'noise', 'exchange', 'fluid', 'coupling', 'transforms', 'step'):
+            for key in ('forces', 'noise', 'exchange', 'fluid', 'coupling', 'overlapped', 'transforms', 'step'):
                 result['profile_' + key + '_ms'] = 1e3 * profile[key]
             result['exchange_iterations'] = integrator.getLastExchangeIterations()
         print(json.dumps(result), flush=True)
@@ -146,9 +151,15 @@ def stepsFor(sceneName, config, quick):
     return 20 if quick else (100 if heavy else 200)
 
 
+def boundRatio(r):
+    """The whole step (the kernel's part, which includes waiting for an overlapped fluid step, plus OpenMM's forces) over
+    its transform lower bound plus the force time; all profile averages over the same steps."""
+    return (r['profile_step_ms'] + r['profile_forces_ms']) / (r['profile_transforms_ms'] + r['profile_forces_ms'])
+
+
 def table(rows):
     lines = ['| scene | configuration | ms/step (best block; median) | sim. ns per wall s | peak MB | forces | noise | exchange (CG it.) | '
-             'fluid | coupling | transforms (lower bound) | step / (transforms + forces) |',
+             'fluid | coupling | transforms (lower bound) | (step + forces) / (transforms + forces) |',
              '|---|---|---|---|---|---|---|---|---|---|---|---|']
     for r in rows:
         if 'error' in r:
@@ -157,7 +168,7 @@ def table(rows):
         p = lambda k: ('%.2f' % r[k]) if k in r else ''
         bound = ''
         if 'profile_transforms_ms' in r:
-            bound = '%.1f' % (r['profile_step_ms'] / (r['profile_transforms_ms'] + r['profile_forces_ms']))
+            bound = '%.1f' % boundRatio(r)
         iterations = (' (%d)' % r['exchange_iterations']) if 'exchange_iterations' in r else ''
         lines.append('| %s | %s | %.2f; %.2f | %.3g | %.0f | %s | %s | %s%s | %s | %s | %s | %s |' % (
             r['scene'], r['config'], r['ms_per_step'], r['ms_per_step_median'], r['ns_per_wall_second'], r['peak_memory_MB'],
@@ -179,10 +190,10 @@ def summary(rows):
             s, l = by[key], by[langevin]
             roundRatios = np.array(s['blocks_ms']) / np.array(l['blocks_ms'])
             out.append('Dense scene, CPU %s: %.2f ms/step, %.1fx LangevinIntegrator on %s (%.2f ms; block by block, in turns, the ratio '
-                       'is %.1f-%.1fx, median %.1fx); the step is %.1fx its transform lower bound plus the OpenMM force time (%.2f + %.2f ms, '
-                       'profile averages).' % (
+                       'is %.1f-%.1fx, median %.1fx); the whole step is %.1fx its transform lower bound plus the OpenMM force time (%.2f + %.2f '
+                       'ms, profile averages).' % (
                            threads, s['ms_per_step'], s['ms_per_step'] / l['ms_per_step'], threads, l['ms_per_step'], roundRatios.min(),
-                           roundRatios.max(), np.median(roundRatios), s['profile_step_ms'] / (s['profile_transforms_ms'] + s['profile_forces_ms']),
+                           roundRatios.max(), np.median(roundRatios), boundRatio(s),
                            s['profile_transforms_ms'], s['profile_forces_ms']))
     for config in ('CPU 1 thread', 'CPU 2 threads', 'Langevin CPU 1 thread', 'Langevin CPU 2 threads'):
         sizes = [n for n in ('dense (1050 trimers)', 'dense x2 (120x30x20)', 'dense x4 (120x60x20)') if (n, config) in by]

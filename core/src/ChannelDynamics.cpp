@@ -13,7 +13,7 @@ using OpenMM::OpenMMException;
 using OpenMM::Vec3;
 
 ChannelDynamics::ChannelDynamics(const ChannelParameters& parameters, const std::vector<double>& masses, std::uint64_t seed, const Execution& execution)
-    : parallel_(execution.threads), params_(parameters), grid_(parameters.grid),
+    : parallel_(execution.threads), fluidOverlap_(execution.threads > 1 ? execution.fluidOverlap : FluidOverlap::Never), params_(parameters), grid_(parameters.grid),
       transforms_((parameters.validate(), parameters.grid), execution.planning, parallel_), projection_(transforms_, parallel_), random_(seed),
       fluid_(parameters.grid), thermalForcing_(parameters.grid), secondForcing_(parameters.grid), work_(parameters.grid) {
     for (std::size_t i = 0; i < masses.size(); i++) {
@@ -28,6 +28,7 @@ ChannelDynamics::ChannelDynamics(const ChannelParameters& parameters, const std:
             inverseMass_.push_back(1.0 / masses[i]);
         }
     }
+    fluidStepTask_.dynamics = this;
     slipFluidNormals_.resize(grid_.numFaces());
     particleNormals_.resize(3 * coupled_.size());
     slipNormals_.resize(3 * coupled_.size());
@@ -35,7 +36,22 @@ ChannelDynamics::ChannelDynamics(const ChannelParameters& parameters, const std:
     sampleFluidEquilibrium();
 }
 
-ChannelDynamics::~ChannelDynamics() = default;
+ChannelDynamics::~ChannelDynamics() {
+    // The task uses the members destroyed next; what it threw no longer matters.
+    if (fluidStepRunning_)
+        try {
+            parallel_.finishBackground();
+        } catch (...) {
+        }
+}
+
+void ChannelDynamics::finishFluidStep() const {
+    if (!fluidStepRunning_)
+        return;
+    fluidStepRunning_ = false;
+    parallel_.finishBackground();
+    checkFluidFinite(fluidStepTask_.step);
+}
 
 void ChannelDynamics::buildSchemes() {
     checkStabilityLimits();
@@ -58,10 +74,11 @@ void ChannelDynamics::setParameters(const ChannelParameters& p) {
     p.validate();
     if (p.grid != grid_)
         throw OpenMMException("SELMChannelIntegrator: gridSize and gridSpacing cannot change once a Context exists; create a new Context");
-    const bool changed = !(p == params_);
+    if (p == params_)
+        return;  // the kernel hands over the parameters every step; a running fluid step goes on
+    finishFluidStep();
     params_ = p;
-    if (changed)
-        buildSchemes();
+    buildSchemes();
 }
 
 ChannelStokesSolver& ChannelDynamics::steadySolver() {
@@ -114,6 +131,7 @@ void ChannelDynamics::checkStabilityLimits() const {
 }
 
 void ChannelDynamics::checkExplicitExchangeLimit(const std::vector<Vec3>& positions) {
+    finishFluidStep();
     if (params_.exchangeScheme != ExchangeSchemeType::Explicit || coupled_.empty())
         return;
     std::vector<Vec3> coupledPositions(coupled_.size());
@@ -155,20 +173,34 @@ void ChannelDynamics::checkFinite(const std::vector<Vec3>& positions, const std:
                   << velocities[i][1] << ", " << velocities[i][2] << ") nm/ps. Check the forces and the step size.";
                 throw OpenMMException(m.str());
             }
-    if (!std::isfinite(fluidKineticEnergy())) {
+    if (!fluidStepRunning_)
+        checkFluidFinite(stepCount_);
+}
+
+void ChannelDynamics::checkFluidFinite(std::uint64_t step) const {
+    if (!std::isfinite(dot(fluid_, fluid_))) {
         std::ostringstream m;
-        m << "SELMChannelIntegrator: the simulation became unstable at step " << stepCount_ << ": the fluid velocity is not finite";
+        m << "SELMChannelIntegrator: the simulation became unstable at step " << step << ": the fluid velocity is not finite";
         throw OpenMMException(m.str());
     }
 }
 
 StepProfile ChannelDynamics::profile() const {
+    finishFluidStep();
     StepProfile p = profile_;
+    p.noise += backgroundProfile_.noise;
+    p.fluid += backgroundProfile_.fluid;
+    p.overlapped = backgroundProfile_.noise + backgroundProfile_.fluid;
     p.coupling = retiredCouplingSeconds_ + coupling_->seconds() + couplingPlus_->seconds() + couplingMinus_->seconds();
     return p;
 }
 
 void ChannelDynamics::step(std::vector<Vec3>& positions, std::vector<Vec3>& velocities, const std::vector<Vec3>& forces) {
+    const auto start = std::chrono::steady_clock::now();
+    if (profile_.steps > 0) {
+        const double between = std::chrono::duration<double>(start - lastStepEnd_).count();
+        betweenSteps_ = (profile_.steps == 1 ? between : 0.9 * betweenSteps_ + 0.1 * between);
+    }
     const Stopwatch watch(profile_.total);
     profile_.steps++;
     for (int i : coupled_)
@@ -184,21 +216,22 @@ void ChannelDynamics::step(std::vector<Vec3>& positions, std::vector<Vec3>& velo
     for (int i : coupled_)
         checkInsideChannel(i, positions[i], "at the end of the step");
     stepCount_++;
+    lastStepEnd_ = std::chrono::steady_clock::now();
 }
 
-void ChannelDynamics::fillNormals(std::uint32_t stream, std::vector<double>& out) {
-    const Stopwatch watch(profile_.noise);
+void ChannelDynamics::fillNormals(std::uint64_t step, std::uint32_t stream, std::vector<double>& out, double& seconds) {
+    const Stopwatch watch(seconds);
     // Counter-based: each thread fills its own range, and the numbers do not depend on the thread count.
     parallel_.forRange(out.size(), [&](std::size_t begin, std::size_t end, int) {
-        random_.fillNormals(stepCount_, stream, begin, end - begin, out.data() + begin);
+        random_.fillNormals(step, stream, begin, end - begin, out.data() + begin);
     });
 }
 
-const ForcingRequest* ChannelDynamics::requestThermalForcing(std::uint32_t stream) {
+const ForcingRequest* ChannelDynamics::requestThermalForcing(std::uint64_t step, std::uint32_t stream, double& seconds) {
     const double kT = params_.kT();
     if (kT == 0.0)
         return nullptr;
-    fillNormals(stream, fluidNormals_);
+    fillNormals(step, stream, fluidNormals_, seconds);
     // Covariance 2 kT mu (-Lf) / (h^3 dt): the fluctuation-dissipation forcing of one step (Eq. 46).
     forcingRequest_ = ForcingRequest{forcing_.get(), fluidNormals_.data(),
                                      std::sqrt(2.0 * kT * params_.fluidViscosity / (grid_.cellVolume() * params_.timeStep))};
@@ -225,23 +258,26 @@ void ChannelDynamics::stepInertial(std::vector<Vec3>& positions, std::vector<Vec
     // O: the exchange, then the fluid with its own forcing.
     ExchangeNoise noise;
     if (kT > 0.0) {
-        fillNormals(ParticleImpulse, particleNormals_);
+        fillNormals(stepCount_, ParticleImpulse, particleNormals_, profile_.noise);
         noise.particle = particleNormals_.data();
         if (params_.exchangeScheme == ExchangeSchemeType::BackwardEuler) {
-            fillNormals(SlipParticle, slipNormals_);
-            fillNormals(SlipFluid, slipFluidNormals_);
+            fillNormals(stepCount_, SlipParticle, slipNormals_, profile_.noise);
+            fillNormals(stepCount_, SlipFluid, slipFluidNormals_, profile_.noise);
             noise.slipParticle = slipNormals_.data();
             noise.slipFluid = slipFluidNormals_.data();
         }
     }
-    const ForcingRequest* forcing = requestThermalForcing(FluidForcing);
+    finishFluidStep();  // the previous step's fluid, overlapped with the forces and the work above
     {
         const Stopwatch exchangeWatch(profile_.exchange);
         exchange_->apply(inverseMass_, coupledVelocities_, fluid_, noise);
     }
-    {
-        const Stopwatch fluidWatch(profile_.fluid);
-        fluidScheme_->advance(fluid_, forcing);
+    if (overlapFluidStep()) {
+        fluidStepTask_.step = stepCount_;
+        parallel_.startBackground(fluidStepTask_);
+        fluidStepRunning_ = true;
+    } else {
+        advanceFluid(stepCount_, profile_);
     }
     // A to the end of the step.
     for (std::size_t p = 0; p < n; p++) {
@@ -250,6 +286,21 @@ void ChannelDynamics::stepInertial(std::vector<Vec3>& positions, std::vector<Vec
         averagedVelocities_[i] += coupledVelocities_[p] * 0.5;
         positions[i] = midpoints_[p] + coupledVelocities_[p] * (0.5 * dt);
     }
+}
+
+bool ChannelDynamics::overlapFluidStep() const {
+    return fluidOverlap_ == FluidOverlap::Always || (fluidOverlap_ == FluidOverlap::WhenItPays && betweenSteps_ >= 0.25 * fluidStepSeconds_);
+}
+
+void ChannelDynamics::advanceFluid(std::uint64_t step, StepProfile& profile) {
+    const auto start = std::chrono::steady_clock::now();
+    {
+        const ForcingRequest* forcing = requestThermalForcing(step, FluidForcing, profile.noise);
+        const Stopwatch fluidWatch(profile.fluid);
+        fluidScheme_->advance(fluid_, forcing);
+    }
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    fluidStepSeconds_ = (fluidStepSeconds_ == 0.0 ? seconds : 0.9 * fluidStepSeconds_ + 0.1 * seconds);
 }
 
 /*
@@ -267,16 +318,17 @@ void ChannelDynamics::stepInertial(std::vector<Vec3>& positions, std::vector<Vec
  * order weak; the force is F(X^n) as OpenMM computes it. Velocities reported are (X^{n+1} - X^n)/dt.
  */
 void ChannelDynamics::stepOverdamped(std::vector<Vec3>& positions, std::vector<Vec3>& velocities, const std::vector<Vec3>& forces) {
+    finishFluidStep();
     const double dt = params_.timeStep, kT = params_.kT();
     const std::size_t n = coupled_.size();
     gatherCoupled(positions, forces, "at the start of the step");
     work_.setZero();
     coupling_->spread(coupledForces_, work_);
-    const ForcingRequest* g = requestThermalForcing(FluidForcing);
+    const ForcingRequest* g = requestThermalForcing(stepCount_, FluidForcing, profile_.noise);
     const bool drift = params_.thermalDrift && kT > 0.0 && n > 0;
     const double delta = 1e-4 * grid_.h;
     if (drift) {
-        fillNormals(DriftDirection, particleNormals_);
+        fillNormals(stepCount_, DriftDirection, particleNormals_, profile_.noise);
         std::vector<Vec3>& direction = coupledForces_;  // reused for W (the forces are spread already)
         for (std::size_t p = 0; p < n; p++)
             direction[p] = Vec3(particleNormals_[3 * p], particleNormals_[3 * p + 1], particleNormals_[3 * p + 2]);
@@ -345,6 +397,7 @@ void ChannelDynamics::solveSteadyWithForcing(const ForcingRequest* g) {
 }
 
 void ChannelDynamics::steadyVelocities(const std::vector<Vec3>& positions, const std::vector<Vec3>& forces, std::vector<Vec3>& velocities) {
+    finishFluidStep();
     const std::size_t n = coupled_.size();
     gatherCoupled(positions, forces, "in the steady-velocity probe");
     secondForcing_.setZero();
@@ -358,6 +411,7 @@ void ChannelDynamics::steadyVelocities(const std::vector<Vec3>& positions, const
 }
 
 void ChannelDynamics::setFluidVelocity(const FaceField& u) {
+    finishFluidStep();
     for (int c = 0; c < 3; c++)
         if (u[c].size() != grid_.numComponent(c))
             throw OpenMMException("SELMChannelIntegrator: setFluidVelocity: component " + std::to_string(c) + " has " + std::to_string(u[c].size()) +
@@ -367,6 +421,7 @@ void ChannelDynamics::setFluidVelocity(const FaceField& u) {
 }
 
 void ChannelDynamics::sampleFluidEquilibrium() {
+    finishFluidStep();
     const double kT = params_.kT();
     if (kT == 0.0) {
         fluid_.setZero();
@@ -381,7 +436,10 @@ void ChannelDynamics::sampleFluidEquilibrium() {
             x *= amplitude;
 }
 
-double ChannelDynamics::fluidKineticEnergy() const { return 0.5 * params_.fluidDensity * grid_.cellVolume() * dot(fluid_, fluid_); }
+double ChannelDynamics::fluidKineticEnergy() const {
+    finishFluidStep();
+    return 0.5 * params_.fluidDensity * grid_.cellVolume() * dot(fluid_, fluid_);
+}
 
 double ChannelDynamics::particleKineticEnergy(const std::vector<Vec3>& velocities) const {
     double sum = 0.0;
@@ -403,6 +461,7 @@ void readRaw(std::istream& in, T& x) {
 } // namespace
 
 void ChannelDynamics::writeCheckpoint(std::ostream& out) const {
+    finishFluidStep();
     out.write(CheckpointTag, sizeof(CheckpointTag));
     writeRaw(out, grid_.nx);
     writeRaw(out, grid_.ny);
@@ -415,6 +474,7 @@ void ChannelDynamics::writeCheckpoint(std::ostream& out) const {
 }
 
 void ChannelDynamics::readCheckpoint(std::istream& in) {
+    finishFluidStep();
     char tag[sizeof(CheckpointTag)];
     in.read(tag, sizeof(tag));
     if (!in || std::memcmp(tag, CheckpointTag, sizeof(tag)) != 0)

@@ -3,6 +3,7 @@
 #include <condition_variable>
 #include <exception>
 #include <mutex>
+#include <stdexcept>
 #include <thread>
 #include <vector>
 
@@ -28,6 +29,17 @@ thread_local bool insideTask = false;
 struct InsideTask {
     InsideTask() : previous(insideTask) { insideTask = true; }
     ~InsideTask() { insideTask = previous; }
+    bool previous;
+};
+
+// Set on the member that runs a background task while it is in the task's own code (not inside one of its loops):
+// the loops it starts there are open to the caller of finishBackground(), who helps with them while it waits.
+thread_local bool backgroundTopLevel = false;
+
+struct Flag {
+    Flag(bool& flag, bool value) : flag(flag), previous(flag) { flag = value; }
+    ~Flag() { flag = previous; }
+    bool& flag;
     bool previous;
 };
 } // namespace
@@ -56,6 +68,107 @@ struct Parallel::Team {
     }
 
     void run(Task& t) {
+        publish(t);
+        try {
+            const InsideTask inside;
+            t.execute(0);
+        } catch (...) {
+            record(std::current_exception());
+        }
+        waitForWorkers();
+    }
+
+    void startBackground(Task& t) {
+        if (background.inner != nullptr)
+            throw std::logic_error("Parallel: a background task was started while another runs on the team");
+        background.inner = &t;
+        publish(background);
+    }
+
+    void finishBackground() {
+        if (background.inner == nullptr)
+            return;
+        helpUntilBackgroundDone();
+        try {
+            waitForWorkers();
+        } catch (...) {
+            background.inner = nullptr;
+            throw;
+        }
+        background.inner = nullptr;
+    }
+
+    // Member 1 runs the background task; the others have nothing to do.
+    struct OnFirstWorker : Task {
+        void execute(int thread) override {
+            if (thread == 1) {
+                const Flag topLevel(backgroundTopLevel, true);
+                inner->execute(0);
+            }
+        }
+        Task* inner = nullptr;
+    } background;
+
+    // A loop of the background task: member 1 runs it, and the caller, once it waits in finishBackground(), takes
+    // chunks of it as member 0. The loop returns when both are done with it.
+    void runOpenToCaller(Task& t) {
+        {
+            std::lock_guard<std::mutex> lock(helpMutex);
+            helpable = &t;
+            helpGeneration.fetch_add(1, std::memory_order_release);
+        }
+        std::exception_ptr thrown;
+        try {
+            const Flag nested(backgroundTopLevel, false);
+            t.execute(1);
+        } catch (...) {
+            thrown = std::current_exception();
+        }
+        {
+            std::lock_guard<std::mutex> lock(helpMutex);
+            helpable = nullptr;
+        }
+        while (helpers.load(std::memory_order_acquire) > 0)
+            cpuRelax();
+        if (thrown)
+            std::rethrow_exception(thrown);
+    }
+
+    // The caller's side: help with each loop the background task opens until the task is done.
+    void helpUntilBackgroundDone() {
+        unsigned long helped = 0;
+        for (unsigned spins = 0; remaining.load(std::memory_order_acquire) > 0; spins++) {
+            const unsigned long generation = helpGeneration.load(std::memory_order_acquire);
+            Task* t = nullptr;
+            if (generation != helped) {
+                std::lock_guard<std::mutex> lock(helpMutex);
+                t = helpable;
+                helped = helpGeneration.load(std::memory_order_relaxed);
+                if (t != nullptr)
+                    helpers.fetch_add(1, std::memory_order_acq_rel);
+            }
+            if (t != nullptr) {
+                try {
+                    const InsideTask inside;
+                    t->execute(0);
+                } catch (...) {
+                    record(std::current_exception());
+                }
+                helpers.fetch_sub(1, std::memory_order_release);
+                spins = 0;
+            } else if (spins >= 4096) {
+                std::this_thread::yield();
+            } else {
+                cpuRelax();
+            }
+        }
+    }
+    std::mutex helpMutex;
+    Task* helpable = nullptr;  // guarded by helpMutex
+    std::atomic<unsigned long> helpGeneration{0};
+    std::atomic<int> helpers{0};
+
+    void publish(Task& t) {
         task = &t;
         failure = nullptr;
         remaining.store((int) workers.size());
@@ -66,12 +179,9 @@ struct Parallel::Team {
             { std::lock_guard<std::mutex> lock(mutex); }
             wake.notify_all();
         }
-        try {
-            const InsideTask inside;
-            t.execute(0);
-        } catch (...) {
-            record(std::current_exception());
-        }
+    }
+
+    void waitForWorkers() {
         for (unsigned spins = 0; remaining.load(std::memory_order_acquire) > 0; spins++)
             if (spins < 4096)
                 cpuRelax();
@@ -140,12 +250,29 @@ const Parallel& Parallel::serial() {
 }
 
 void Parallel::run(Task& task) const {
-    if (!team_ || insideTask) {
+    if (team_ && backgroundTopLevel) {
+        team_->runOpenToCaller(task);
+        return;
+    }
+    if (!team_ || insideTask || team_->background.inner != nullptr) {
         for (int t = 0; t < numThreads_; t++)
             task.execute(t);
         return;
     }
     team_->run(task);
+}
+
+void Parallel::startBackground(Task& task) const {
+    if (!team_ || insideTask) {
+        task.execute(0);
+        return;
+    }
+    team_->startBackground(task);
+}
+
+void Parallel::finishBackground() const {
+    if (team_)
+        team_->finishBackground();
 }
 
 } // namespace SELM

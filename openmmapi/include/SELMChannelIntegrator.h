@@ -73,7 +73,11 @@ public:
     /** The fluid's thermal forcing generator: "spectral" (default, FFT/DST) or "stochastic-stress" (O(N)); both exact. */
     const std::string& getThermalForcing() const { return thermalForcing; }
     void setThermalForcing(const std::string& generator);
-    /** Relative residual at which the implicit exchange's conjugate-gradient solve stops (default 1e-8). */
+    /**
+     * Relative residual at which the implicit exchange's conjugate-gradient solve stops (default 1e-6). The matrix is
+     * I + c W with W positive definite, so the impulse's error is at most this fraction of the step's drag-and-noise
+     * impulse, however ill-conditioned the solve.
+     */
     double getExchangeTolerance() const { return exchangeTolerance; }
     void setExchangeTolerance(double tolerance);
     /** Random number seed; 0 (the default) picks a new seed for every Context. */
@@ -101,8 +105,9 @@ public:
      * Where the time of the steps so far went, in seconds per step: "forces" (OpenMM's forces), "step" (the rest
      * of the step), and inside it "noise" (random numbers), "exchange" (the drag exchange), "fluid" (the fluid step
      * with its thermal forcing), "coupling" (kernel weights, interpolation and spreading, within the former);
-     * "transforms" is the lower bound: the FFTW transforms one step executed, timed alone with the same plans;
-     * "steps" is the number of steps profiled.
+     * "overlapped" is the part of "noise" and "fluid" that ran beside OpenMM's forces of the next step, not in "step"
+     * (the CPU platform on two or more threads runs the fluid step so); "transforms" is the lower bound: the FFTW
+     * transforms one step executed, timed alone with the same plans; "steps" is the number of steps profiled.
      */
     std::map<std::string, double> getStepProfile() const;
     /**

@@ -19,6 +19,11 @@ public:
     virtual void initialize(const OpenMM::System& system, const SELMChannelIntegrator& integrator) = 0;
     /** One step; the forces at the current positions have been computed. */
     virtual void execute(OpenMM::ContextImpl& context, const SELMChannelIntegrator& integrator) = 0;
+    /**
+     * Completes what execute() left running (the CPU kernel's fluid step, overlapped with the forces of the next
+     * step); the integrator calls it when its steps are done, so that nothing runs between calls to step().
+     */
+    virtual void finishSteps() = 0;
     virtual double computeKineticEnergy(OpenMM::ContextImpl& context, const SELMChannelIntegrator& integrator) = 0;
     virtual void getFluidVelocity(std::vector<double>& u, std::vector<double>& v, std::vector<double>& w) const = 0;
     virtual void setFluidVelocity(const std::vector<double>& u, const std::vector<double>& v, const std::vector<double>& w) = 0;

@@ -12,7 +12,7 @@ using OpenMM::OpenMMException;
 
 SELMChannelIntegrator::SELMChannelIntegrator(double stepSize, double temperature, const std::vector<int>& gridSize, double gridSpacing,
                                              double fluidDensity, double fluidViscosity, double drag)
-    : exchangeTolerance(1e-8), fluidScheme("crank-nicolson"), exchangeScheme("midpoint"), kernelName("peskin4"), thermalForcing("spectral"),
+    : exchangeTolerance(1e-6), fluidScheme("crank-nicolson"), exchangeScheme("midpoint"), kernelName("peskin4"), thermalForcing("spectral"),
       randomNumberSeed(0) {
     setStepSize(stepSize);
     setTemperature(temperature);
@@ -112,14 +112,26 @@ void SELMChannelIntegrator::requireContext(const char* method) const {
 
 void SELMChannelIntegrator::step(int steps) {
     requireContext("step");
-    for (int i = 0; i < steps; ++i) {
-        context->updateContextState();
-        {
-            const Stopwatch watch(forceSeconds);
-            context->calcForcesAndEnergy(true, false, getIntegrationForceGroups());
+    IntegrateSELMChannelStepKernel& stepKernel = kernel.getAs<IntegrateSELMChannelStepKernel>();
+    // A kernel may leave part of a step running while OpenMM computes the next step's forces; it is completed
+    // before step() returns, also when a step fails (the first failure is the one reported).
+    try {
+        for (int i = 0; i < steps; ++i) {
+            context->updateContextState();
+            {
+                const Stopwatch watch(forceSeconds);
+                context->calcForcesAndEnergy(true, false, getIntegrationForceGroups());
+            }
+            stepKernel.execute(*context, *this);
         }
-        kernel.getAs<IntegrateSELMChannelStepKernel>().execute(*context, *this);
+    } catch (...) {
+        try {
+            stepKernel.finishSteps();
+        } catch (...) {
+        }
+        throw;
     }
+    stepKernel.finishSteps();
 }
 
 void SELMChannelIntegrator::getFluidVelocity(std::vector<double>& u, std::vector<double>& v, std::vector<double>& w) const {

@@ -3,7 +3,7 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 set(CORE_TESTS TestStaggeredOperators TestPressureProjection TestThermalForcing TestKernelCoupling TestModeStokesSolver
     TestEquilibriumExactness TestRandomStream TestFluidEquipartition TestSteadyDrift TestOverdampedStokes TestStabilityMatrix
-    TestNoAllocationInStep TestParallel)
+    TestNoAllocationInStep TestParallel TestBackgroundFluidStep TestExchangeSolve)
 foreach(test ${CORE_TESTS})
     add_executable(${test} ${test}.cpp)
     target_link_libraries(${test} PRIVATE OpenMMSELM Eigen3::Eigen GTest::gtest_main)

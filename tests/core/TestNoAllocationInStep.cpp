@@ -77,6 +77,7 @@ struct Case {
     FluidSchemeType fluid;
     ExchangeSchemeType exchange;
     ThermalForcingType forcing;
+    bool overlapFluid = false;
 };
 
 // The plugin's allocations over `steps` steps; FFTW's are printed.
@@ -91,6 +92,7 @@ long allocationsPerSteps(const Case& c, int steps) {
     Execution e;
     e.threads = c.threads;
     e.planning = ChannelTransforms::Planning::Patient;  // the CPU kernel's
+    e.fluidOverlap = (c.overlapFluid ? FluidOverlap::Always : FluidOverlap::Never);
     ChannelDynamics dynamics(p, std::vector<double>(c.beads, 19200.0), 7, e);
     std::mt19937 rng(3);
     std::uniform_real_distribution<double> uniform(0, 1);
@@ -105,6 +107,7 @@ long allocationsPerSteps(const Case& c, int steps) {
     counting = true;
     for (int s = 0; s < steps; s++)
         dynamics.step(x, v, f);
+    dynamics.finishFluidStep();
     counting = false;
     std::printf("%-45s FFTW's scratch buffers per step: %.0f\n", c.name, (double) fftwAllocations.load() / steps);
     return allocations.load();
@@ -141,6 +144,8 @@ TEST(NoAllocationInStep, NoSchemeAllocatesInsideAStep) {
     const Case cases[] = {
         {"defaults, the dense scene's grid and beads", paper, 3150, 1, FluidSchemeType::CrankNicolsonStokes, ExchangeSchemeType::Midpoint, ThermalForcingType::Spectral},
         {"defaults, 2 threads", small, 200, 2, FluidSchemeType::CrankNicolsonStokes, ExchangeSchemeType::Midpoint, ThermalForcingType::Spectral},
+        {"defaults, 2 threads, fluid step in the background", small, 200, 2, FluidSchemeType::CrankNicolsonStokes, ExchangeSchemeType::Midpoint,
+         ThermalForcingType::Spectral, true},
         {"stochastic-stress", small, 200, 1, FluidSchemeType::CrankNicolsonStokes, ExchangeSchemeType::Midpoint, ThermalForcingType::StochasticStress},
         {"backward-euler", small, 200, 1, FluidSchemeType::CrankNicolsonStokes, ExchangeSchemeType::BackwardEuler, ThermalForcingType::Spectral},
         {"euler-maruyama + explicit", small, 200, 1, FluidSchemeType::EulerMaruyama, ExchangeSchemeType::Explicit, ThermalForcingType::Spectral},

@@ -1,6 +1,8 @@
 // The thread team every parallel loop of the core runs on: each index once, in fixed chunks handed out to the members;
 // exceptions reach the caller; workers that went to sleep between loops are woken (no lost wake-up); loops
-// started inside loops run serially; FFTW's threaded plans, run on the team, give the serial transforms' results.
+// started inside loops run serially; FFTW's threaded plans, run on the team, give the serial transforms' results; a
+// background task runs beside the caller, whose loops meanwhile run serially on it with the usual chunks, and the
+// caller helps with the task's loops once it waits for it.
 #include "selm/ChannelTransforms.h"
 #include "selm/Parallel.h"
 #include <algorithm>
@@ -9,6 +11,9 @@
 #include <cmath>
 #include <gtest/gtest.h>
 #include <stdexcept>
+#include <map>
+#include <mutex>
+#include <set>
 #include <thread>
 #include <vector>
 
@@ -118,5 +123,141 @@ TEST(Parallel, FftwThreadedPlansOnTheTeamMatchSerialOnes) {
                 ASSERT_LT(err, 1e-12 * scale) << g.nx << "x" << g.ny << "x" << g.nz << ", column length " << length;
             }
         }
+    }
+}
+
+namespace {
+// The loop the caller and the background task both run: which threads ran its chunks, and where the chunks start.
+struct LoopRecord {
+    std::set<std::thread::id> threads;
+    std::set<std::size_t> chunkStarts;
+    std::mutex mutex;
+};
+
+void recordedLoop(const Parallel& team, LoopRecord& record) {
+    team.forRange(100, [&](std::size_t begin, std::size_t, int) {
+        std::lock_guard<std::mutex> lock(record.mutex);
+        record.threads.insert(std::this_thread::get_id());
+        record.chunkStarts.insert(begin);
+    });
+}
+
+std::set<std::size_t> expectedChunkStarts(int threads) {
+    std::set<std::size_t> starts;
+    const std::size_t chunks = (threads == 1 ? 1 : (std::size_t) (Parallel::ChunksPerThread * threads));
+    for (std::size_t c = 0; c < chunks; c++)
+        starts.insert(100 * c / chunks);
+    return starts;
+}
+
+struct WaitForCaller : Parallel::Task {
+    // Returns once the caller has said so (or after 10 s: then `sawCaller` stays false instead of the test hanging).
+    void execute(int) override {
+        ranOn = std::this_thread::get_id();
+        recordedLoop(*team, loop);
+        const auto start = std::chrono::steady_clock::now();
+        while (!callerWent && std::chrono::steady_clock::now() - start < std::chrono::seconds(10))
+            std::this_thread::yield();
+        sawCaller = callerWent.load();
+        if (fail)
+            throw std::runtime_error("in the background");
+    }
+    const Parallel* team = nullptr;
+    std::atomic<bool> callerWent{false};
+    bool sawCaller = false, fail = false;
+    std::thread::id ranOn;
+    LoopRecord loop;
+};
+} // namespace
+
+TEST(Parallel, BackgroundTaskRunsBesideTheCaller) {
+    for (int threads : {2, 3}) {
+        const Parallel team(threads);
+        for (bool fail : {false, true}) {
+            WaitForCaller task;
+            task.team = &team;
+            task.fail = fail;
+            team.startBackground(task);
+            // The caller goes on while the task waits for it; its loops run serially here, in the usual chunks.
+            LoopRecord callerLoop;
+            recordedLoop(team, callerLoop);
+            task.callerWent = true;
+            if (fail)
+                EXPECT_THROW(team.finishBackground(), std::runtime_error);
+            else
+                team.finishBackground();
+            EXPECT_TRUE(task.sawCaller) << threads << " threads";
+            EXPECT_NE(task.ranOn, std::this_thread::get_id());
+            EXPECT_EQ(callerLoop.threads, std::set<std::thread::id>{std::this_thread::get_id()});
+            EXPECT_EQ(callerLoop.chunkStarts, expectedChunkStarts(threads));
+            // The task's own loop ran on its thread, and on the caller's if the caller reached finishBackground() in time.
+            for (std::thread::id id : task.loop.threads)
+                EXPECT_TRUE(id == task.ranOn || id == std::this_thread::get_id());
+            EXPECT_EQ(task.loop.chunkStarts, expectedChunkStarts(threads));
+            team.finishBackground();  // nothing left to wait for
+            // The whole team runs loops again.
+            LoopRecord after;
+            for (int round = 0; round < 100 && after.threads.size() < 2; round++)
+                team.forRange(100, [&](std::size_t begin, std::size_t, int) {
+                    std::this_thread::sleep_for(std::chrono::microseconds(50));
+                    std::lock_guard<std::mutex> lock(after.mutex);
+                    after.threads.insert(std::this_thread::get_id());
+                });
+            EXPECT_GE(after.threads.size(), 2u);
+        }
+    }
+}
+
+TEST(Parallel, BackgroundTaskWithoutWorkersRunsAtOnce) {
+    const Parallel serial(1);
+    WaitForCaller task;
+    task.team = &serial;
+    task.callerWent = true;
+    serial.startBackground(task);
+    EXPECT_EQ(task.ranOn, std::this_thread::get_id());
+    EXPECT_TRUE(task.sawCaller);
+    serial.finishBackground();
+}
+
+namespace {
+struct SlowLoop : Parallel::Task {
+    // One loop of slow chunks: the caller, waiting in finishBackground(), takes some of them.
+    void execute(int) override {
+        ranOn = std::this_thread::get_id();
+        team->forRange(1000, [&](std::size_t begin, std::size_t end, int thread) {
+            std::this_thread::sleep_for(std::chrono::milliseconds(2));
+            std::lock_guard<std::mutex> lock(loop.mutex);
+            for (std::size_t i = begin; i < end; i++)
+                hits[i]++;
+            loop.threads.insert(std::this_thread::get_id());
+            loop.chunkStarts.insert(begin);
+            memberOf[std::this_thread::get_id()] = thread;
+        });
+    }
+    const Parallel* team = nullptr;
+    std::thread::id ranOn;
+    LoopRecord loop;
+    std::vector<int> hits = std::vector<int>(1000, 0);
+    std::map<std::thread::id, int> memberOf;
+};
+} // namespace
+
+TEST(Parallel, TheCallerHelpsWithTheBackgroundTasksLoops) {
+    for (int threads : {2, 3}) {
+        const Parallel team(threads);
+        SlowLoop task;
+        task.team = &team;
+        team.startBackground(task);
+        team.finishBackground();
+        EXPECT_EQ(task.loop.threads, (std::set<std::thread::id>{task.ranOn, std::this_thread::get_id()})) << threads << " threads";
+        EXPECT_EQ(task.memberOf[std::this_thread::get_id()], 0);  // the caller as member 0, the task's thread as member 1
+        EXPECT_EQ(task.memberOf[task.ranOn], 1);
+        std::set<std::size_t> starts;
+        const std::size_t chunks = (std::size_t) (Parallel::ChunksPerThread * threads);
+        for (std::size_t c = 0; c < chunks; c++)
+            starts.insert(1000 * c / chunks);
+        EXPECT_EQ(task.loop.chunkStarts, starts);
+        for (int h : task.hits)
+            ASSERT_EQ(h, 1);
     }
 }

@@ -1,7 +1,9 @@
 // The CPU kernel (threads, timed FFTW plans) against the Reference kernel: same seed, same trajectory to
-// round-off. The random numbers are counter-based, so even the stochastic trajectories coincide.
+// round-off. The random numbers are counter-based, so even the stochastic trajectories coincide. The CPU kernel's
+// fluid step overlapped with OpenMM's forces gives the same bits as run after them.
 #include "../reference/SELMTestSystems.h"
 #include <cmath>
+#include <cstdlib>
 #include <gtest/gtest.h>
 #include <map>
 
@@ -92,4 +94,20 @@ TEST(CpuMatchesReference, CpuRunsAreBitIdenticalForTheSameSeedAndThreads) {
     const Trajectory a = run("CPU", 298.15, 2), b = run("CPU", 298.15, 2);
     EXPECT_EQ(a.positions, b.positions);
     EXPECT_EQ(a.u, b.u);
+}
+
+TEST(CpuMatchesReference, OverlappingTheFluidStepWithTheForcesChangesNoBit) {
+    // On two threads the CPU kernel runs each step's fluid step while OpenMM computes the next step's forces; the
+    // kernel reads OPENMM_SELM_OVERLAP_FLUID when it is created.
+    loadPlugins();
+    setenv("OPENMM_SELM_OVERLAP_FLUID", "1", 1);  // the forces of this small System are too quick for it to pay
+    const Trajectory overlapped = run("CPU", 298.15, 2);
+    setenv("OPENMM_SELM_OVERLAP_FLUID", "0", 1);
+    const Trajectory sequential = run("CPU", 298.15, 2);
+    unsetenv("OPENMM_SELM_OVERLAP_FLUID");
+    EXPECT_EQ(overlapped.positions, sequential.positions);
+    EXPECT_EQ(overlapped.velocities, sequential.velocities);
+    EXPECT_EQ(overlapped.u, sequential.u);
+    EXPECT_EQ(overlapped.v, sequential.v);
+    EXPECT_EQ(overlapped.w, sequential.w);
 }

@@ -247,7 +247,9 @@ def test_step_profile_reports_every_phase():
     integrator.step(20)
     profile = integrator.getStepProfile()
     assert profile['steps'] == 20
-    for key in ('forces', 'step', 'noise', 'exchange', 'fluid', 'coupling', 'transforms'):
+    for key in ('forces', 'step', 'noise', 'exchange', 'fluid', 'coupling', 'overlapped', 'transforms'):
         assert profile[key] >= 0
-    assert profile['noise'] + profile['exchange'] + profile['fluid'] <= profile['step'] * 1.01
+    # The fluid step (and its noise) may have run beside the forces ('overlapped'), outside 'step'.
+    assert profile['overlapped'] <= profile['noise'] + profile['fluid']
+    assert profile['noise'] + profile['exchange'] + profile['fluid'] <= (profile['step'] + profile['overlapped']) * 1.01
     assert 0 < profile['transforms'] < profile['step']

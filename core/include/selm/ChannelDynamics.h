@@ -7,16 +7,34 @@
 #include "selm/RandomStream.h"
 #include "selm/StepProfile.h"
 #include "selm/ThermalForcing.h"
+#include <chrono>
 #include <cstdint>
 #include <iosfwd>
 #include <memory>
 
 namespace SELM {
 
+/**
+ * Whether step() leaves its fluid step running on a member of the team when it returns, so that it overlaps with
+ * OpenMM's forces of the next step (the positions do not depend on it; the results are bit-identical either way).
+ */
+enum class FluidOverlap {
+    Never,
+    /**
+     * When the time between steps (OpenMM's forces), averaged over the last steps, is at least a quarter of the
+     * fluid step's: below that, the hand-overs and the stretches the background member runs alone cost more than
+     * the overlap saves (the fluid-only scene on two threads: 10% slower overlapped).
+     */
+    WhenItPays,
+    Always
+};
+
 /** How a platform kernel runs the core: threads, and how FFTW plans are chosen. */
 struct Execution {
     int threads = 1;                                                                     ///< 1: serial (the Reference kernel)
     ChannelTransforms::Planning planning = ChannelTransforms::Planning::Deterministic;  ///< Measured, Patient: faster plans, chosen by timing
+    FluidOverlap fluidOverlap = FluidOverlap::Never;  ///< with more than one thread
+
 };
 
 /**
@@ -48,10 +66,24 @@ public:
     void setParameters(const ChannelParameters& parameters);
     const ChannelParameters& parameters() const { return params_; }
 
-    /** Advances one step. positions and velocities hold every particle of the System, forces F(X^n). */
+    /**
+     * Advances one step. positions and velocities hold every particle of the System, forces F(X^n). With
+     * Execution::fluidOverlap the fluid part of the step may still be running when it returns (see
+     * finishFluidStep()).
+     */
     void step(std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>& velocities, const std::vector<OpenMM::Vec3>& forces);
 
-    const FaceField& fluidVelocity() const { return fluid_; }
+    /**
+     * Waits for a fluid step that step() left running and checks that its result is finite. Every member that
+     * reads or changes the fluid, the parameters or the profile calls it first; a caller that hands the core's
+     * threads to other work (OpenMM's) calls it when the steps are done.
+     */
+    void finishFluidStep() const;
+
+    const FaceField& fluidVelocity() const {
+        finishFluidStep();
+        return fluid_;
+    }
     /** Replaces the fluid velocity by the divergence-free part (P u) of the given field. */
     void setFluidVelocity(const FaceField& u);
     /** Draws the fluid from its equilibrium distribution, u = sqrt(kT / (rho h^3)) P xi. */
@@ -70,7 +102,10 @@ public:
 
     /** The accumulated step profile, and the transforms executed per step (counts since construction). */
     StepProfile profile() const;
-    const ChannelTransforms& transforms() const { return transforms_; }
+    const ChannelTransforms& transforms() const {
+        finishFluidStep();
+        return transforms_;
+    }
 
     std::uint64_t stepCount() const { return stepCount_; }
     std::uint64_t seed() const { return random_.seed(); }
@@ -99,8 +134,13 @@ private:
     void stepInertial(std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>& velocities, const std::vector<OpenMM::Vec3>& forces);
     void stepOverdamped(std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>& velocities, const std::vector<OpenMM::Vec3>& forces);
     ChannelStokesSolver& steadySolver();
-    const ForcingRequest* requestThermalForcing(std::uint32_t stream);
-    void fillNormals(std::uint32_t stream, std::vector<double>& out);
+    /** Normals into out, their time added to seconds (the background fluid step keeps its own counters). */
+    const ForcingRequest* requestThermalForcing(std::uint64_t step, std::uint32_t stream, double& seconds);
+    void fillNormals(std::uint64_t step, std::uint32_t stream, std::vector<double>& out, double& seconds);
+    /** The fluid over dt with the thermal forcing of the given step (FluidScheme), after the exchange. */
+    void advanceFluid(std::uint64_t step, StepProfile& profile);
+    void checkFluidFinite(std::uint64_t step) const;
+    bool overlapFluidStep() const;
     void checkInsideChannel(int particle, const OpenMM::Vec3& r, const char* when) const;
     /** The coupled particles' positions and forces into midpoints_ and coupledForces_ (checked inside the channel), kernels located there. */
     void gatherCoupled(const std::vector<OpenMM::Vec3>& positions, const std::vector<OpenMM::Vec3>& forces, const char* when);
@@ -109,6 +149,10 @@ private:
     void checkFinite(const std::vector<OpenMM::Vec3>& positions, const std::vector<OpenMM::Vec3>& velocities) const;
 
     Parallel parallel_;
+    FluidOverlap fluidOverlap_;
+    // Running averages (seconds) that FluidOverlap::WhenItPays decides by, and when the last step returned.
+    double betweenSteps_ = 0.0, fluidStepSeconds_ = 0.0;
+    std::chrono::steady_clock::time_point lastStepEnd_;
     ChannelParameters params_;
     ChannelGrid grid_;
     std::vector<int> coupled_;
@@ -125,11 +169,19 @@ private:
     bool explicitLimitChecked_ = false;
 
     ForcingRequest forcingRequest_{};
-    StepProfile profile_;
+    StepProfile profile_, backgroundProfile_;
     double retiredCouplingSeconds_ = 0.0;  // from couplings replaced by setParameters
     FaceField fluid_, thermalForcing_, secondForcing_, work_;
     std::vector<double> fluidNormals_, particleNormals_, slipNormals_, slipFluidNormals_;
     std::vector<OpenMM::Vec3> midpoints_, coupledVelocities_, coupledForces_, interpolated_, shifted_, averagedVelocities_;
+
+    // The fluid step left running by step(): waiting for it changes no state that a caller can see.
+    struct FluidStepTask : Parallel::Task {
+        void execute(int) override { dynamics->advanceFluid(step, dynamics->backgroundProfile_); }
+        ChannelDynamics* dynamics = nullptr;
+        std::uint64_t step = 0;
+    } fluidStepTask_;
+    mutable bool fluidStepRunning_ = false;
 };
 
 } // namespace SELM

@@ -36,7 +36,7 @@ struct ChannelParameters {
     double drag = 0.0;                                          ///< Upsilon (Da/ps), one value for every coupled particle
     FluidSchemeType fluidScheme = FluidSchemeType::CrankNicolsonStokes;
     ExchangeSchemeType exchangeScheme = ExchangeSchemeType::Midpoint;
-    double exchangeTolerance = 1e-8;                            ///< relative residual of the implicit exchange solve
+    double exchangeTolerance = 1e-6;                            ///< relative residual of the implicit exchange solve (|dp - dp*| <= tol |b|)
     PeskinKernel::Type kernel = PeskinKernel::Type::FourPoint;
     ThermalForcingType thermalForcing = ThermalForcingType::Spectral;
     /** Steady-Stokes scheme only: add the thermal drift kT div M (false only to show what a plain Euler step misses). */

@@ -74,6 +74,17 @@ public:
      */
     void run(Task& task) const;
 
+    /**
+     * Starts task.execute(0) on member 1 of the team and returns at once, so that the calling thread can do other work
+     * meanwhile (the CPU kernel overlaps the fluid step with OpenMM's forces). The loops the task starts run on that
+     * member alone until the caller reaches finishBackground(), which takes chunks of them as member 0; until then,
+     * the loops the caller starts run serially on the caller. The chunks are the usual ones either way, so the
+     * results are the same. Without workers the task runs here and now.
+     */
+    void startBackground(Task& task) const;
+    /** Helps with the task of startBackground until it is done (none: returns at once) and rethrows what it threw. */
+    void finishBackground() const;
+
 private:
     template <class Body>
     struct RangeTask : Task {

@@ -97,7 +97,8 @@ std::map<std::string, double> ReferenceIntegrateSELMChannelStepKernel::getStepPr
     for (int k = 0; k < ChannelTransforms::NumKinds; k++)
         lowerBound += seconds[k] * transforms.executionCounts()[k];
     return {{"steps", steps}, {"step", p.total * perStep}, {"noise", p.noise * perStep}, {"exchange", p.exchange * perStep},
-            {"fluid", p.fluid * perStep}, {"coupling", p.coupling * perStep}, {"transforms", lowerBound * perStep}};
+            {"fluid", p.fluid * perStep}, {"coupling", p.coupling * perStep}, {"overlapped", p.overlapped * perStep},
+            {"transforms", lowerBound * perStep}};
 }
 
 void ReferenceIntegrateSELMChannelStepKernel::getStepAveragedVelocities(std::vector<Vec3>& velocities) const {

@@ -1,0 +1,80 @@
+// The fluid step left running in the background (Execution::fluidOverlap, the CPU kernel on two or more
+// threads) gives the same bits as the fluid step run in turn: over steps, through checkpoints, and when a step
+// fails while the previous fluid step still runs.
+#include "selm/ChannelDynamics.h"
+#include <gtest/gtest.h>
+#include <openmm/OpenMMException.h>
+#include <random>
+#include <sstream>
+
+using namespace SELM;
+using OpenMM::Vec3;
+
+namespace {
+
+struct Dynamics {
+    explicit Dynamics(bool overlap) : dynamics(parameters(), std::vector<double>(120, 19200.0), 5, execution(overlap)) {
+        std::mt19937 rng(8);
+        std::uniform_real_distribution<double> uniform(0, 1);
+        const ChannelGrid& g = dynamics.parameters().grid;
+        x.resize(120);
+        for (Vec3& r : x)
+            r = Vec3(g.nx * g.h * uniform(rng), g.ny * g.h * uniform(rng), 2 * g.h + (g.nz - 4) * g.h * uniform(rng));
+        v.assign(120, Vec3());
+        f.assign(120, Vec3(1.0, -2.0, 0.5));
+    }
+    static ChannelParameters parameters() {
+        ChannelParameters p;
+        p.grid = ChannelGrid(16, 12, 10, 1.0);
+        p.timeStep = 0.1;
+        p.drag = 5.676e4;
+        return p;
+    }
+    static Execution execution(bool overlap) {
+        Execution e;
+        e.threads = 2;
+        e.fluidOverlap = (overlap ? FluidOverlap::Always : FluidOverlap::Never);
+        return e;
+    }
+    void steps(int n) {
+        for (int s = 0; s < n; s++)
+            dynamics.step(x, v, f);
+    }
+    std::string checkpoint() const {
+        std::ostringstream out;
+        dynamics.writeCheckpoint(out);
+        return out.str();
+    }
+    ChannelDynamics dynamics;
+    std::vector<Vec3> x, v, f;
+};
+
+} // namespace
+
+TEST(BackgroundFluidStep, GivesTheSameBitsAsTheFluidStepInTurn) {
+    Dynamics overlapped(true), inTurn(false);
+    overlapped.steps(10);
+    inTurn.steps(10);
+    EXPECT_EQ(overlapped.checkpoint(), inTurn.checkpoint());  // the checkpoint waits for the running fluid step
+    overlapped.steps(15);
+    inTurn.steps(15);
+    EXPECT_EQ(overlapped.x, inTurn.x);
+    EXPECT_EQ(overlapped.v, inTurn.v);
+    EXPECT_EQ(overlapped.dynamics.fluidKineticEnergy(), inTurn.dynamics.fluidKineticEnergy());
+    for (int c = 0; c < 3; c++)
+        EXPECT_EQ(overlapped.dynamics.fluidVelocity()[c], inTurn.dynamics.fluidVelocity()[c]);
+    EXPECT_EQ(overlapped.dynamics.profile().steps, 25u);
+}
+
+TEST(BackgroundFluidStep, AFailedStepLeavesTheFluidStepThatRanComplete) {
+    Dynamics overlapped(true), inTurn(false);
+    overlapped.steps(3);
+    inTurn.steps(3);
+    // The next step finds a particle through the wall and stops before its exchange, while the previous step's
+    // fluid step may still be running.
+    overlapped.x[7][2] = inTurn.x[7][2] = -0.5;
+    EXPECT_THROW(overlapped.steps(1), OpenMM::OpenMMException);
+    EXPECT_THROW(inTurn.steps(1), OpenMM::OpenMMException);
+    overlapped.dynamics.finishFluidStep();
+    EXPECT_EQ(overlapped.checkpoint(), inTurn.checkpoint());
+}

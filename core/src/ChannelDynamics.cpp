@@ -45,6 +45,11 @@ ChannelDynamics::~ChannelDynamics() {
         }
 }
 
+void ChannelDynamics::pauseSteps() {
+    lastStepEndValid_ = false;
+    finishFluidStep();
+}
+
 void ChannelDynamics::finishFluidStep() const {
     if (!fluidStepRunning_)
         return;
@@ -197,10 +202,11 @@ StepProfile ChannelDynamics::profile() const {
 
 void ChannelDynamics::step(std::vector<Vec3>& positions, std::vector<Vec3>& velocities, const std::vector<Vec3>& forces) {
     const auto start = std::chrono::steady_clock::now();
-    if (profile_.steps > 0) {
+    if (lastStepEndValid_) {
         const double between = std::chrono::duration<double>(start - lastStepEnd_).count();
-        betweenSteps_ = (profile_.steps == 1 ? between : 0.9 * betweenSteps_ + 0.1 * between);
+        betweenSteps_ = (betweenSteps_ == 0.0 ? between : 0.9 * betweenSteps_ + 0.1 * between);
     }
+    lastStepEndValid_ = false;  // set again once this step has completed
     const Stopwatch watch(profile_.total);
     profile_.steps++;
     for (int i : coupled_)
@@ -217,6 +223,7 @@ void ChannelDynamics::step(std::vector<Vec3>& positions, std::vector<Vec3>& velo
         checkInsideChannel(i, positions[i], "at the end of the step");
     stepCount_++;
     lastStepEnd_ = std::chrono::steady_clock::now();
+    lastStepEndValid_ = true;
 }
 
 void ChannelDynamics::fillNormals(std::uint64_t step, std::uint32_t stream, std::vector<double>& out, double& seconds) {
@@ -277,7 +284,11 @@ void ChannelDynamics::stepInertial(std::vector<Vec3>& positions, std::vector<Vec
         parallel_.startBackground(fluidStepTask_);
         fluidStepRunning_ = true;
     } else {
+        // Timed in turn only (FluidOverlap::WhenItPays): overlapped, it runs narrower and beside the forces.
+        const auto start = std::chrono::steady_clock::now();
         advanceFluid(stepCount_, profile_);
+        const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        fluidStepSeconds_ = (fluidStepSeconds_ == 0.0 ? seconds : 0.9 * fluidStepSeconds_ + 0.1 * seconds);
     }
     // A to the end of the step.
     for (std::size_t p = 0; p < n; p++) {
@@ -289,18 +300,14 @@ void ChannelDynamics::stepInertial(std::vector<Vec3>& positions, std::vector<Vec
 }
 
 bool ChannelDynamics::overlapFluidStep() const {
-    return fluidOverlap_ == FluidOverlap::Always || (fluidOverlap_ == FluidOverlap::WhenItPays && betweenSteps_ >= 0.25 * fluidStepSeconds_);
+    return fluidOverlap_ == FluidOverlap::Always ||
+           (fluidOverlap_ == FluidOverlap::WhenItPays && parallel_.numThreads() == 2 && fluidStepSeconds_ > 0.0 && betweenSteps_ >= 0.25 * fluidStepSeconds_);
 }
 
 void ChannelDynamics::advanceFluid(std::uint64_t step, StepProfile& profile) {
-    const auto start = std::chrono::steady_clock::now();
-    {
-        const ForcingRequest* forcing = requestThermalForcing(step, FluidForcing, profile.noise);
-        const Stopwatch fluidWatch(profile.fluid);
-        fluidScheme_->advance(fluid_, forcing);
-    }
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    fluidStepSeconds_ = (fluidStepSeconds_ == 0.0 ? seconds : 0.9 * fluidStepSeconds_ + 0.1 * seconds);
+    const ForcingRequest* forcing = requestThermalForcing(step, FluidForcing, profile.noise);
+    const Stopwatch fluidWatch(profile.fluid);
+    fluidScheme_->advance(fluid_, forcing);
 }
 
 /*

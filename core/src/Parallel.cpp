@@ -54,7 +54,14 @@ struct Parallel::Team {
             throw;
         }
     }
-    ~Team() { stopWorkers(); }
+    ~Team() {
+        // A background task still running uses the workers; it completes first (what it threw no longer matters).
+        try {
+            finishBackground();
+        } catch (...) {
+        }
+        stopWorkers();
+    }
 
     void stopWorkers() {
         {
@@ -110,7 +117,9 @@ struct Parallel::Team {
     } background;
 
     // A loop of the background task: member 1 runs it, and the caller, once it waits in finishBackground(), takes
-    // chunks of it as member 0. The loop returns when both are done with it.
+    // chunks of it as member 0. The loop returns when both are done with it. The other members do not help (they
+    // would spin beside OpenMM's force threads): with more than two threads an overlapped loop runs narrower than
+    // the team. What a helped chunk throws reaches the caller of finishBackground(), not this loop.
     void runOpenToCaller(Task& t) {
         {
             std::lock_guard<std::mutex> lock(helpMutex);
@@ -231,7 +240,7 @@ struct Parallel::Team {
     std::atomic<unsigned long> generation{0};
     std::atomic<int> remaining, sleepers{0};
     Task* task = nullptr;
-    bool stop = false;
+    std::atomic<bool> stop{false};
     std::mutex mutex, failureMutex;
     std::condition_variable wake;
     std::exception_ptr failure;

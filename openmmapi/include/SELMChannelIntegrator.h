@@ -105,8 +105,9 @@ public:
      * Where the time of the steps so far went, in seconds per step: "forces" (OpenMM's forces), "step" (the rest
      * of the step), and inside it "noise" (random numbers), "exchange" (the drag exchange), "fluid" (the fluid step
      * with its thermal forcing), "coupling" (kernel weights, interpolation and spreading, within the former);
-     * "overlapped" is the part of "noise" and "fluid" that ran beside OpenMM's forces of the next step, not in "step"
-     * (the CPU platform on two or more threads runs the fluid step so); "transforms" is the lower bound: the FFTW
+     * "overlapped" is the part of "noise" and "fluid" that ran in the background, beside OpenMM's forces of the next
+     * step, and so in "step" only for the stretch the next step waited for it (the CPU platform on two threads runs
+     * the fluid step so when that pays); "transforms" is the lower bound: the FFTW
      * transforms one step executed, timed alone with the same plans; "steps" is the number of steps profiled.
      */
     std::map<std::string, double> getStepProfile() const;

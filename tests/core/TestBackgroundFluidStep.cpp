@@ -25,7 +25,7 @@ struct Dynamics {
     }
     static ChannelParameters parameters() {
         ChannelParameters p;
-        p.grid = ChannelGrid(16, 12, 10, 1.0);
+        p.grid = ChannelGrid(48, 32, 16, 1.0);  // a fluid step long enough (about 1 ms) for a read that does not wait to see it half done
         p.timeStep = 0.1;
         p.drag = 5.676e4;
         return p;
@@ -52,29 +52,34 @@ struct Dynamics {
 } // namespace
 
 TEST(BackgroundFluidStep, GivesTheSameBitsAsTheFluidStepInTurn) {
+    // Each read follows the overlapped steps at once, while their last fluid step may still run: it must wait.
     Dynamics overlapped(true), inTurn(false);
-    overlapped.steps(10);
     inTurn.steps(10);
-    EXPECT_EQ(overlapped.checkpoint(), inTurn.checkpoint());  // the checkpoint waits for the running fluid step
-    overlapped.steps(15);
+    overlapped.steps(10);
+    const std::string checkpoint = overlapped.checkpoint();  // before anything else can give the fluid step time
+    EXPECT_EQ(checkpoint, inTurn.checkpoint());
     inTurn.steps(15);
+    overlapped.steps(15);
+    const double energy = overlapped.dynamics.fluidKineticEnergy();
+    EXPECT_EQ(energy, inTurn.dynamics.fluidKineticEnergy());
     EXPECT_EQ(overlapped.x, inTurn.x);
     EXPECT_EQ(overlapped.v, inTurn.v);
-    EXPECT_EQ(overlapped.dynamics.fluidKineticEnergy(), inTurn.dynamics.fluidKineticEnergy());
     for (int c = 0; c < 3; c++)
         EXPECT_EQ(overlapped.dynamics.fluidVelocity()[c], inTurn.dynamics.fluidVelocity()[c]);
     EXPECT_EQ(overlapped.dynamics.profile().steps, 25u);
+    EXPECT_GT(overlapped.dynamics.profile().overlapped, 0.0);  // the fluid steps did run in the background
+    EXPECT_EQ(inTurn.dynamics.profile().overlapped, 0.0);
 }
 
 TEST(BackgroundFluidStep, AFailedStepLeavesTheFluidStepThatRanComplete) {
     Dynamics overlapped(true), inTurn(false);
-    overlapped.steps(3);
     inTurn.steps(3);
+    overlapped.steps(3);
     // The next step finds a particle through the wall and stops before its exchange, while the previous step's
     // fluid step may still be running.
     overlapped.x[7][2] = inTurn.x[7][2] = -0.5;
-    EXPECT_THROW(overlapped.steps(1), OpenMM::OpenMMException);
     EXPECT_THROW(inTurn.steps(1), OpenMM::OpenMMException);
-    overlapped.dynamics.finishFluidStep();
-    EXPECT_EQ(overlapped.checkpoint(), inTurn.checkpoint());
+    EXPECT_THROW(overlapped.steps(1), OpenMM::OpenMMException);
+    const std::string checkpoint = overlapped.checkpoint();
+    EXPECT_EQ(checkpoint, inTurn.checkpoint());
 }

@@ -18,6 +18,7 @@ const Channel channel{12, 10, 8, 1.0};
 struct Trajectory {
     std::vector<Vec3> positions, velocities;
     std::vector<double> u, v, w;
+    double overlappedSeconds;  // per step, of the fluid step run beside the forces
 };
 
 Trajectory run(const std::string& platformName, double temperature, int threads) {
@@ -44,6 +45,7 @@ Trajectory run(const std::string& platformName, double temperature, int threads)
     t.positions = state.getPositions();
     t.velocities = state.getVelocities();
     integrator->getFluidVelocity(t.u, t.v, t.w);
+    t.overlappedSeconds = integrator->getStepProfile()["overlapped"];
     return t;
 }
 
@@ -100,11 +102,15 @@ TEST(CpuMatchesReference, OverlappingTheFluidStepWithTheForcesChangesNoBit) {
     // On two threads the CPU kernel runs each step's fluid step while OpenMM computes the next step's forces; the
     // kernel reads OPENMM_SELM_OVERLAP_FLUID when it is created.
     loadPlugins();
-    setenv("OPENMM_SELM_OVERLAP_FLUID", "1", 1);  // the forces of this small System are too quick for it to pay
+    setenv("OPENMM_SELM_DETERMINISTIC_FFT", "1", 1);  // the same plans for both, whatever timing would choose
+    setenv("OPENMM_SELM_OVERLAP_FLUID", "1", 1);      // the forces of this small System are too quick for it to pay
     const Trajectory overlapped = run("CPU", 298.15, 2);
     setenv("OPENMM_SELM_OVERLAP_FLUID", "0", 1);
     const Trajectory sequential = run("CPU", 298.15, 2);
     unsetenv("OPENMM_SELM_OVERLAP_FLUID");
+    unsetenv("OPENMM_SELM_DETERMINISTIC_FFT");
+    EXPECT_GT(overlapped.overlappedSeconds, 0.0);
+    EXPECT_EQ(sequential.overlappedSeconds, 0.0);
     EXPECT_EQ(overlapped.positions, sequential.positions);
     EXPECT_EQ(overlapped.velocities, sequential.velocities);
     EXPECT_EQ(overlapped.u, sequential.u);

@@ -21,9 +21,11 @@ namespace SELM {
 enum class FluidOverlap {
     Never,
     /**
-     * When the time between steps (OpenMM's forces), averaged over the last steps, is at least a quarter of the
-     * fluid step's: below that, the hand-overs and the stretches the background member runs alone cost more than
-     * the overlap saves (the fluid-only scene on two threads: 10% slower overlapped).
+     * On a team of two threads, when the time between steps (OpenMM's forces), averaged over the last steps, is
+     * at least a quarter of the fluid step's run in turn: below that, the hand-overs and the stretches the
+     * background member runs alone cost more than the overlap saves (the fluid-only scene on two threads: 10%
+     * slower overlapped). With more threads the overlapped fluid step runs on two of them only (Parallel::
+     * startBackground), which costs more than the overlap can save unless the forces take much longer.
      */
     WhenItPays,
     Always
@@ -79,6 +81,11 @@ public:
      * threads to other work (OpenMM's) calls it when the steps are done.
      */
     void finishFluidStep() const;
+    /**
+     * The caller stops stepping for now (the end of Integrator::step): finishes the fluid step, and the time until
+     * the next step is not taken for OpenMM's forces by FluidOverlap::WhenItPays.
+     */
+    void pauseSteps();
 
     const FaceField& fluidVelocity() const {
         finishFluidStep();
@@ -153,6 +160,7 @@ private:
     // Running averages (seconds) that FluidOverlap::WhenItPays decides by, and when the last step returned.
     double betweenSteps_ = 0.0, fluidStepSeconds_ = 0.0;
     std::chrono::steady_clock::time_point lastStepEnd_;
+    bool lastStepEndValid_ = false;
     ChannelParameters params_;
     ChannelGrid grid_;
     std::vector<int> coupled_;

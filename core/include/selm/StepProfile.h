@@ -25,7 +25,7 @@ struct StepProfile {
     double exchange = 0;  ///< the drag exchange (including its share of coupling and projections)
     double fluid = 0;     ///< the fluid step (with its thermal forcing generated in it)
     double coupling = 0;  ///< kernel weights, interpolation and spreading (inside the exchange and the steady solves)
-    double overlapped = 0;  ///< the part of noise and fluid that ran in the background, beside OpenMM's forces (not in total)
+    double overlapped = 0;  ///< the part of noise and fluid run in the background, beside OpenMM's forces (in total only while the next step waits for it)
 };
 
 } // namespace SELM

@@ -19,7 +19,7 @@ public:
         : IntegrateSELMChannelStepKernel(name, platform), execution(execution) {}
     void initialize(const OpenMM::System& system, const SELMChannelIntegrator& integrator) override;
     void execute(OpenMM::ContextImpl& context, const SELMChannelIntegrator& integrator) override;
-    void finishSteps() override { dynamics->finishFluidStep(); }
+    void finishSteps() override { dynamics->pauseSteps(); }
     double computeKineticEnergy(OpenMM::ContextImpl& context, const SELMChannelIntegrator& integrator) override;
     void getFluidVelocity(std::vector<double>& u, std::vector<double>& v, std::vector<double>& w) const override;
     void setFluidVelocity(const std::vector<double>& u, const std::vector<double>& v, const std::vector<double>& w) override;

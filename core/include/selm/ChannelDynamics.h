@@ -55,6 +55,8 @@ struct Execution {
  * fluid kinetic energy is exact, and the kept velocity has <v^2> = kT/m exactly as well (the full-step
  * velocity of BAOAB would have kT/m (1 - omega0^2 dt^2 / 4)).
  * Particles of mass 0 are fixed: not coupled and not moved.
+ * The second A does not need the fluid step, so it may run in the background (Execution::fluidOverlap) until
+ * the next step's exchange, beside OpenMM's forces and that step's B, A and kernel weights.
  *
  * The quasi-steady scheme ("steady-stokes") replaces all of this by Brownian dynamics with the fluid's
  * steady Stokes response; see stepOverdamped() in ChannelDynamics.cpp.

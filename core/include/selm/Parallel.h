@@ -19,8 +19,9 @@ namespace SELM {
  * hand-off on a virtual machine, which cost more than the loops gained. This team's workers wait for the next
  * loop spinning for a short while (0.5 us a hand-off) and then sleep, so that between steps, while OpenMM
  * computes forces on its own threads, they take no core. The calling thread is member 0 of the team.
- * One thread at a time starts loops on a team. A loop started from inside a loop body (FFTW's threaded plans do
- * this) runs serially, all its chunks on the calling thread under the members' indices, so its body must not use
+ * One thread at a time starts loops on a team (while a background task runs, its member and the caller may both
+ * start loops: the caller's run serially, see startBackground). A loop started from inside a loop body (FFTW's
+ * threaded plans do this) runs serially, all its chunks on the calling thread under the members' indices, so its body must not use
  * the thread index for per-thread scratch that the outer loop uses too.
  */
 class Parallel {

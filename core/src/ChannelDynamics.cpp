@@ -45,8 +45,25 @@ ChannelDynamics::~ChannelDynamics() {
         }
 }
 
+namespace {
+void addToRunningAverage(double& average, double sample) { average = (average == 0.0 ? sample : 0.9 * average + 0.1 * sample); }
+} // namespace
+
+void ChannelDynamics::OverlapTiming::stepStarts() {
+    if (lastEndValid)
+        addToRunningAverage(betweenSteps, std::chrono::duration<double>(std::chrono::steady_clock::now() - lastEnd).count());
+    lastEndValid = false;  // set again once the step has completed
+}
+
+void ChannelDynamics::OverlapTiming::stepEnds() {
+    lastEnd = std::chrono::steady_clock::now();
+    lastEndValid = true;
+}
+
+void ChannelDynamics::OverlapTiming::fluidStepTook(double seconds) { addToRunningAverage(fluidStep, seconds); }
+
 void ChannelDynamics::pauseSteps() {
-    lastStepEndValid_ = false;
+    overlapTiming_.lastEndValid = false;
     finishFluidStep();
 }
 
@@ -201,12 +218,7 @@ StepProfile ChannelDynamics::profile() const {
 }
 
 void ChannelDynamics::step(std::vector<Vec3>& positions, std::vector<Vec3>& velocities, const std::vector<Vec3>& forces) {
-    const auto start = std::chrono::steady_clock::now();
-    if (lastStepEndValid_) {
-        const double between = std::chrono::duration<double>(start - lastStepEnd_).count();
-        betweenSteps_ = (betweenSteps_ == 0.0 ? between : 0.9 * betweenSteps_ + 0.1 * between);
-    }
-    lastStepEndValid_ = false;  // set again once this step has completed
+    overlapTiming_.stepStarts();
     const Stopwatch watch(profile_.total);
     profile_.steps++;
     for (int i : coupled_)
@@ -222,8 +234,7 @@ void ChannelDynamics::step(std::vector<Vec3>& positions, std::vector<Vec3>& velo
     for (int i : coupled_)
         checkInsideChannel(i, positions[i], "at the end of the step");
     stepCount_++;
-    lastStepEnd_ = std::chrono::steady_clock::now();
-    lastStepEndValid_ = true;
+    overlapTiming_.stepEnds();
 }
 
 void ChannelDynamics::fillNormals(std::uint64_t step, std::uint32_t stream, std::vector<double>& out, double& seconds) {
@@ -285,10 +296,9 @@ void ChannelDynamics::stepInertial(std::vector<Vec3>& positions, std::vector<Vec
         fluidStepRunning_ = true;
     } else {
         // Timed in turn only (FluidOverlap::WhenItPays): overlapped, it runs narrower and beside the forces.
-        const auto start = std::chrono::steady_clock::now();
+        const double before = profile_.noise + profile_.fluid;
         advanceFluid(stepCount_, profile_);
-        const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-        fluidStepSeconds_ = (fluidStepSeconds_ == 0.0 ? seconds : 0.9 * fluidStepSeconds_ + 0.1 * seconds);
+        overlapTiming_.fluidStepTook(profile_.noise + profile_.fluid - before);
     }
     // A to the end of the step.
     for (std::size_t p = 0; p < n; p++) {
@@ -300,8 +310,7 @@ void ChannelDynamics::stepInertial(std::vector<Vec3>& positions, std::vector<Vec
 }
 
 bool ChannelDynamics::overlapFluidStep() const {
-    return fluidOverlap_ == FluidOverlap::Always ||
-           (fluidOverlap_ == FluidOverlap::WhenItPays && parallel_.numThreads() == 2 && fluidStepSeconds_ > 0.0 && betweenSteps_ >= 0.25 * fluidStepSeconds_);
+    return fluidOverlap_ == FluidOverlap::Always || (fluidOverlap_ == FluidOverlap::WhenItPays && parallel_.numThreads() == 2 && overlapTiming_.pays());
 }
 
 void ChannelDynamics::advanceFluid(std::uint64_t step, StepProfile& profile) {

@@ -17,6 +17,14 @@ inline void cpuRelax() {
     std::this_thread::yield();
 #endif
 }
+// A thread waiting on others: it spins a while, then yields (the one it waits on may have lost its core).
+inline void backOff(unsigned spins) {
+    if (spins < 4096)
+        cpuRelax();
+    else
+        std::this_thread::yield();
+}
+
 // How long an idle worker spins before it sleeps: longer than the gaps between a step's loops, much shorter
 // than OpenMM's force computation between steps.
 constexpr std::chrono::microseconds SpinTime(200);
@@ -165,10 +173,8 @@ struct Parallel::Team {
                 }
                 helpers.fetch_sub(1, std::memory_order_release);
                 spins = 0;
-            } else if (spins >= 4096) {
-                std::this_thread::yield();
             } else {
-                cpuRelax();
+                backOff(spins);
             }
         }
     }
@@ -192,10 +198,7 @@ struct Parallel::Team {
 
     void waitForWorkers() {
         for (unsigned spins = 0; remaining.load(std::memory_order_acquire) > 0; spins++)
-            if (spins < 4096)
-                cpuRelax();
-            else
-                std::this_thread::yield();  // a worker lost its core; do not compete with it
+            backOff(spins);
         if (failure) {
             std::exception_ptr e = failure;
             failure = nullptr;

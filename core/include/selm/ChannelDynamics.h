@@ -36,7 +36,6 @@ struct Execution {
     int threads = 1;                                                                     ///< 1: serial (the Reference kernel)
     ChannelTransforms::Planning planning = ChannelTransforms::Planning::Deterministic;  ///< Measured, Patient: faster plans, chosen by timing
     FluidOverlap fluidOverlap = FluidOverlap::Never;  ///< with more than one thread
-
 };
 
 /**
@@ -159,10 +158,17 @@ private:
 
     Parallel parallel_;
     FluidOverlap fluidOverlap_;
-    // Running averages (seconds) that FluidOverlap::WhenItPays decides by, and when the last step returned.
-    double betweenSteps_ = 0.0, fluidStepSeconds_ = 0.0;
-    std::chrono::steady_clock::time_point lastStepEnd_;
-    bool lastStepEndValid_ = false;
+    // What FluidOverlap::WhenItPays decides by: running averages (seconds) of the time between steps (OpenMM's
+    // forces; not across pauses) and of the fluid step run in turn.
+    struct OverlapTiming {
+        void stepStarts();
+        void stepEnds();
+        void fluidStepTook(double seconds);
+        bool pays() const { return fluidStep > 0.0 && betweenSteps >= 0.25 * fluidStep; }
+        double betweenSteps = 0.0, fluidStep = 0.0;
+        std::chrono::steady_clock::time_point lastEnd;
+        bool lastEndValid = false;
+    } overlapTiming_;
     ChannelParameters params_;
     ChannelGrid grid_;
     std::vector<int> coupled_;

@@ -8,20 +8,23 @@
 using namespace SELM;
 
 namespace {
+std::string environment(const char* name) {
+    const char* value = std::getenv(name);
+    return value != nullptr ? value : "";
+}
+
 Execution cpuExecution(int threads) {
     Execution e;
     e.threads = threads;
-    // With two or more threads the fluid step of one step runs while OpenMM computes the next step's forces, when
-    // these take long enough for it to pay; the results are the same. OPENMM_SELM_OVERLAP_FLUID=0 never overlaps
-    // them, =1 always does (benchmarks and tests).
-    const char* overlap = std::getenv("OPENMM_SELM_OVERLAP_FLUID");
-    const std::string choice = (overlap != nullptr ? overlap : "");
-    e.fluidOverlap = (choice == "0" ? FluidOverlap::Never : choice == "1" ? FluidOverlap::Always : FluidOverlap::WhenItPays);
+    // On two threads the fluid step of one step runs while OpenMM computes the next step's forces, when these take
+    // long enough for it to pay; the results are the same. OPENMM_SELM_OVERLAP_FLUID=0 never overlaps them, =1
+    // always does (benchmarks and tests).
+    const std::string overlap = environment("OPENMM_SELM_OVERLAP_FLUID");
+    e.fluidOverlap = (overlap == "0" ? FluidOverlap::Never : overlap == "1" ? FluidOverlap::Always : FluidOverlap::WhenItPays);
     // Timed (patient) plans are faster, but the planner may pick other algorithms in another process (the last bits of
     // a trajectory then differ); OPENMM_SELM_DETERMINISTIC_FFT=1 keeps the Reference kernel's deterministic plans.
-    const char* deterministic = std::getenv("OPENMM_SELM_DETERMINISTIC_FFT");
-    e.planning = (deterministic != nullptr && std::string(deterministic) == "1") ? ChannelTransforms::Planning::Deterministic
-                                                                                 : ChannelTransforms::Planning::Patient;
+    e.planning = (environment("OPENMM_SELM_DETERMINISTIC_FFT") == "1") ? ChannelTransforms::Planning::Deterministic
+                                                                       : ChannelTransforms::Planning::Patient;
     return e;
 }
 } // namespace

@@ -1,7 +1,8 @@
 // Google Benchmark of the core's pieces on the paper's 60 x 30 x 20 channel (Sec. 5.5), with 3150 beads for
-// the coupling: random numbers, thermal forcing, Crank-Nicolson Stokes step, projection, interpolation and
-// spreading (each alone and together, of independent beads and of trimers), one product with W as the exchange
-// forms it (SlipResponseProduct), and whole steps. Threads: the benchmark argument; FFTW plans: measured.
+// the coupling: random numbers, thermal forcing, Crank-Nicolson Stokes step, projection and its FFTs alone,
+// interpolation and spreading (each alone and together, of independent beads and of trimers), one product with W
+// as the exchange forms it (SlipResponseProduct), and whole steps. Threads: the benchmark argument; FFTW plans:
+// measured.
 //   build/bench/BenchCore --benchmark_min_time=0.5
 #include "RandomTrimers.h"
 #include "selm/ChannelDynamics.h"
@@ -81,6 +82,19 @@ void Projection(benchmark::State& state) {
         projection.project(u);
 }
 
+// The FFTs of one projection alone (the divergence's forward xy transform, the pressure's inverse): its floor.
+void ProjectionTransforms(benchmark::State& state) {
+    const ChannelParameters p = denseChannel();
+    Parallel parallel((int) state.range(0));
+    ChannelTransforms transforms(p.grid, ChannelTransforms::Planning::Measured, parallel);
+    CellField pressure(p.grid.numCells());
+    SpectralArray spectrum = transforms.makeSpectrum(p.grid.nz);
+    for (auto _ : state) {
+        transforms.forwardXY(p.grid.nz, pressure.data(), spectrum.data());
+        transforms.inverseXY(p.grid.nz, spectrum.data(), pressure.data());
+    }
+}
+
 // Interpolation and spreading of these beads on the dense channel's grid; pass: what one iteration does.
 template <class Pass>
 void Coupling(benchmark::State& state, const std::vector<Vec3>& beads, const Pass& pass) {
@@ -154,6 +168,7 @@ BENCHMARK(RandomNormals)->Unit(benchmark::kMillisecond);
 BENCHMARK(ThermalForcingInModeSpace)->Unit(benchmark::kMillisecond);
 BENCHMARK(CrankNicolsonFluidStep)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 BENCHMARK(Projection)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(ProjectionTransforms)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 BENCHMARK(InterpolateBeads)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 BENCHMARK(SpreadBeads)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 BENCHMARK(InterpolateAndSpreadBeads)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);

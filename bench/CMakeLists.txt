@@ -9,3 +9,6 @@ set_target_properties(ExchangeConditioning PROPERTIES BUILD_RPATH "${SELM_PACKAG
 add_executable(ExchangePreconditioners ExchangePreconditioners.cpp)
 target_link_libraries(ExchangePreconditioners PRIVATE OpenMMSELM)
 set_target_properties(ExchangePreconditioners PROPERTIES BUILD_RPATH "${SELM_PACKAGE_DIR}")
+add_executable(ExchangeCoarseCorrection ExchangeCoarseCorrection.cpp)
+target_link_libraries(ExchangeCoarseCorrection PRIVATE OpenMMSELM)
+set_target_properties(ExchangeCoarseCorrection PROPERTIES BUILD_RPATH "${SELM_PACKAGE_DIR}")

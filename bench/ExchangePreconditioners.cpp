@@ -10,6 +10,7 @@
 // of B^-1/2 A B^-1/2 (Lanczos). It then locates the top of the spectrum: the participation number of the top
 // eigenvector (how many beads it moves) and the Rayleigh quotient of a uniform translation (an extended mode).
 //   build/bench/ExchangePreconditioners [numTrimers]
+#include "DenseConjugateGradient.h"
 #include "ExchangeScene.h"
 #include "selm/Lanczos.h"
 #include <Eigen/Dense>
@@ -57,39 +58,6 @@ struct BlockPreconditioner {
     }
 };
 
-int conjugateGradientIterations(const Matrix& A, const Vector& b, const BlockPreconditioner& B) {
-    Vector x = Vector::Zero(b.size()), r = b, z = B.solve(r), d = z;
-    double rz = r.dot(z);
-    for (int iteration = 1; iteration <= 1000; iteration++) {
-        const Vector q = A * d;
-        const double alpha = rz / d.dot(q);
-        x += alpha * d;
-        r -= alpha * q;
-        if (r.norm() <= 1e-8 * b.norm())
-            return iteration;
-        z = B.solve(r);
-        const double rzNew = r.dot(z);
-        d = z + (rzNew / rz) * d;
-        rz = rzNew;
-    }
-    return -1;
-}
-
-Vector flatten(const std::vector<Vec3>& v) {
-    Vector x(3 * v.size());
-    for (std::size_t p = 0; p < v.size(); p++)
-        for (int k = 0; k < 3; k++)
-            x[3 * p + k] = v[p][k];
-    return x;
-}
-
-std::vector<Vec3> unflatten(const Vector& x) {
-    std::vector<Vec3> v(x.size() / 3);
-    for (std::size_t p = 0; p < v.size(); p++)
-        v[p] = Vec3(x[3 * p], x[3 * p + 1], x[3 * p + 2]);
-    return v;
-}
-
 } // namespace
 
 int main(int argc, char** argv) {
@@ -97,17 +65,14 @@ int main(int argc, char** argv) {
     ExchangeScene scene(numTrimers);
     const double c = ExchangeScene::c, mass = ExchangeScene::mass, density = ExchangeScene::density;
     const int numBeads = scene.numBeads(), n = 3 * numBeads;
-    // A column by column, and the local matrix's trimer blocks (localBlocks(i, j - first) for i, j in the trimer
-    // whose first row is first).
-    Matrix A(n, n), localBlocks = Matrix::Zero(n, 9);
-    FaceField share(scene.grid), spread(scene.grid);
-    std::vector<Vec3> unit(numBeads), product, interpolated;
+    const Matrix A = scene.matrix();
+    // The local matrix's trimer blocks: localBlocks(i, j - first) for i, j in the trimer whose first row is first.
+    Matrix localBlocks = Matrix::Zero(n, 9);
+    FaceField spread(scene.grid);
+    std::vector<Vec3> unit(numBeads), interpolated;
     for (int j = 0; j < n; j++) {
         unit.assign(numBeads, Vec3());
         unit[j / 3][j % 3] = 1.0;
-        scene.response.apply(scene.inverseMass, unit, product, share);
-        A.col(j) = flatten(product) * c;
-        A(j, j) += 1.0;
         spread.setZero();
         scene.coupling.spread(unit, spread);
         scene.coupling.interpolate(spread, interpolated);
@@ -131,7 +96,7 @@ int main(int argc, char** argv) {
         };
         const Eigen::VectorXd ritz = lanczosRitzValues(scaled, unflatten(b), 80);
         const double lowest = ritz[0], highest = ritz[ritz.size() - 1];
-        std::printf("| %s | %d | %.4f | %.4f | %.3f |\n", name, conjugateGradientIterations(A, b, B), lowest, highest, highest / lowest);
+        std::printf("| %s | %d | %.4f | %.4f | %.3f |\n", name, conjugateGradientIterations(A, b, [&](const Vector& r) { return B.solve(r); }, 1e-8), lowest, highest, highest / lowest);
     };
     auto scalar = [](double x) { return Matrix::Constant(1, 1, x); };
     report("none", 1, [&](int) { return scalar(1.0); });

@@ -13,7 +13,8 @@ default 1e-6, and on 2 threads with the fluid step run after the forces instead 
 scenes.md.
 The host is shared and its speed drifts by tens of percent within minutes, so a scene's configurations are started
 together, each in its process, and time one block each per round, in turns: the table gives each one's best block and
-median, and the summary also the range of the dense scene's block-by-block ratios to LangevinIntegrator.
+median, and the summary also the range of the dense scene's block-by-block ratios to LangevinIntegrator, and the host's
+pauses and CPU speeds before and after the run (host_pauses.py).
 LAMMPS's fix lb/fluid on the 60 x 30 x 20 lattice with thermal noise takes about 30 ms per step on one core of
 this machine and 17 ms on two MPI ranks (Debian's LAMMPS, LATBOLTZ package): the fluid-only rows compare to it.
 """
@@ -27,6 +28,8 @@ import sys
 import time
 
 import numpy as np
+
+import host_pauses
 
 SCENES = {
     'fluid 60x30x20': dict(gridSize=(60, 30, 20), numTrimers=0),
@@ -219,6 +222,7 @@ def main():
         serveOne(*options.serve)
         return
     os.makedirs(options.output, exist_ok=True)
+    hostBefore = host_pauses.describe(host_pauses.measure())
     rows = []
     for scene in options.scenes:
         configs = CONFIGS + (REDUCED if scene == 'dense (1050 trimers)' else [])
@@ -231,7 +235,8 @@ def main():
         writer = csv.DictWriter(f, fieldnames=keys)
         writer.writeheader()
         writer.writerows(rows)
-    text = table(rows) + '\n\n' + '\n'.join('- ' + line for line in summary(rows)) + '\n'
+    host = ['Host before the run: ' + hostBefore + '.', 'Host after the run: ' + host_pauses.describe(host_pauses.measure()) + '.']
+    text = table(rows) + '\n\n' + '\n'.join('- ' + line for line in summary(rows) + host) + '\n'
     with open(os.path.join(options.output, 'scenes.md'), 'w') as f:
         f.write(text)
     print('\n' + text)

@@ -4,11 +4,12 @@
 #include <Eigen/Dense>
 #include <functional>
 
-// Preconditioned CG on a dense SPD matrix, as the benchmarks compare preconditioners: the iterations to a relative
-// residual |r| <= tolerance |b| from x = 0 (-1 if 1000 do not reach it).
+// Preconditioned CG on an SPD matrix (dense, or diagonal: an Eigen type with A * vector), as the benchmarks compare
+// preconditioners: the iterations to a relative residual |r| <= tolerance |b| from x = 0 (-1 if 1000 do not reach it).
 using Preconditioner = std::function<Eigen::VectorXd(const Eigen::VectorXd&)>;
 
-inline int conjugateGradientIterations(const Eigen::MatrixXd& A, const Eigen::VectorXd& b, const Preconditioner& precondition, double tolerance) {
+template <class Matrix>
+int conjugateGradientIterations(const Matrix& A, const Eigen::VectorXd& b, const Preconditioner& precondition, double tolerance) {
     Eigen::VectorXd x = Eigen::VectorXd::Zero(b.size()), r = b, z = precondition(r), d = z;
     double rz = r.dot(z);
     for (int iteration = 1; iteration <= 1000; iteration++) {

@@ -3,14 +3,17 @@
 // scene's 1050 by default) this forms the whole matrix A = I + c W (a minute, 0.7 GB) and adds to the
 // ImpulseSolver's Jacobi diagonal D the best coarse correction a coarse space R could give: the exact Galerkin
 // matrix A_c = R A R^T, so Q = R^T A_c^-1 R. Two ways to combine them:
-//   - additive:  B^-1 = D^-1 + Q;
-//   - balancing: B^-1 = Q + (I - Q A) D^-1 (I - A Q)  (the coarse space solved exactly, D on the rest).
+//   - additive:  B^-1 = D^-1 + Q (undamped);
+//   - balancing: B^-1 = Q + (I - Q A) D^-1 (I - A Q)  (the coarse space solved exactly, D on the rest; each
+//     application costs two more products with A, which the counts leave out).
 // Coarse spaces, one per bead component: trilinear hat functions on a coarse grid of spacing about H (periodic in
 // x and y, nodes on both walls), and aggregates (a bead's coarse cell of size about H, piecewise constant).
 // Forming A_c exactly costs one product with W per coarse unknown, so these are bounds on what an affordable
-// coarse operator could gain, not a method. (With Jacobi alone CG needs 9 / 12 iterations to 1e-6 / 1e-8; the
-// balancing correction saves at most 2 of them with 100-3000 coarse unknowns, and 5 with 5244, more than half of 3N.)
-//   build/bench/ExchangeCoarseCorrection [numTrimers]
+// coarse operator could gain, not a method. With --spectrum it also gives the bound for any coarse space of m
+// unknowns: CG on D^-1/2 A D^-1/2 with its top m eigenvectors deflated exactly (all eigenvalues; 3 more minutes).
+// (With Jacobi alone CG needs 9 / 12 iterations to 1e-6 / 1e-8; to 1e-6 the balancing correction saves at most 2
+// with 108-3063 coarse unknowns, 3 with 5244, more than half of 3N; the exact top 3000 eigenvectors save 4.)
+//   build/bench/ExchangeCoarseCorrection [numTrimers] [--spectrum]
 #include "DenseConjugateGradient.h"
 #include "ExchangeScene.h"
 #include <Eigen/Sparse>
@@ -82,7 +85,8 @@ Sparse restriction(const std::vector<Vec3>& positions, const CoarseAxis (&axes)[
 } // namespace
 
 int main(int argc, char** argv) {
-    const int numTrimers = (argc > 1 ? std::atoi(argv[1]) : 1050);
+    const int numTrimers = (argc > 1 && argv[1][0] != '-' ? std::atoi(argv[1]) : 1050);
+    const bool spectrum = (std::string(argv[argc - 1]) == "--spectrum");
     ExchangeScene scene(numTrimers);
     const int n = 3 * scene.numBeads();
     const Matrix A = scene.matrix();
@@ -121,4 +125,19 @@ int main(int argc, char** argv) {
             });
             std::printf("| %s | %.0f | %ld | %s | %s |\n", hats ? "trilinear hats" : "aggregates", H, (long) R.rows(), additive.c_str(), balancing.c_str());
         }
+    if (!spectrum)
+        return 0;
+    // In the eigenbasis of D^-1/2 A D^-1/2 a random right-hand side is still one of independent normals, and deflating
+    // the top m eigenvectors leaves CG on the other eigenvalues.
+    const Vector scale = jacobi.cwiseSqrt().cwiseInverse();
+    const Vector lambda = Eigen::SelfAdjointEigenSolver<Matrix>(scale.asDiagonal() * A * scale.asDiagonal(), Eigen::EigenvaluesOnly).eigenvalues();
+    std::printf("\nJacobi-scaled spectrum %.4f to %.4f; the top m eigenvectors deflated exactly (the best coarse space of m unknowns):\n\n",
+                lambda[0], lambda[n - 1]);
+    std::printf("| m | CG iterations to 1e-6 / 1e-8 |\n|---|---|\n");
+    for (int m : {0, 100, 300, 1000, 3000, 5000}) {
+        const Vector kept = lambda.head(n - m), coefficients = b.head(n - m);
+        const auto identity = [](const Vector& r) { return r; };
+        std::printf("| %d | %d / %d |\n", m, conjugateGradientIterations(kept.asDiagonal(), coefficients, identity, 1e-6),
+                    conjugateGradientIterations(kept.asDiagonal(), coefficients, identity, 1e-8));
+    }
 }

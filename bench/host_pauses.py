@@ -3,10 +3,11 @@
     /usr/bin/python3 bench/host_pauses.py [--seconds 3]
 
 One process per CPU, pinned to it, reads the clock in a tight loop for the same few seconds. A gap of more than 50 us
-between two reads is time the CPU did not run the loop (the hypervisor ran something else, or the kernel did); the
-reads per second outside the pauses measure the CPU's speed while it runs (the two vCPUs here have differed by 30%). A
-step of the CPU kernel on two threads waits at each of its hundred or so joins for the slower thread, so it loses
-the pauses of either CPU: timings taken while pauses exceed a few percent are not comparable with quiet ones.
+between two reads is time the CPU did not run the loop: another process ran there, the kernel did, or the hypervisor
+ran something else (so run it on an otherwise idle machine). The reads per second outside the pauses measure the
+CPU's speed while it runs (the two vCPUs here have differed by 30-40%). A step of the CPU kernel on two threads waits
+at each of its hundred or so joins for the slower thread, so it loses the pauses of either CPU: timings taken while
+pauses exceed a few percent are not comparable with quiet ones.
 """
 import argparse
 import multiprocessing
@@ -44,6 +45,8 @@ def measure(seconds=3.0):
             p.start()
         for p in probes:
             p.join()
+            if p.exitcode != 0:
+                raise RuntimeError('host_pauses: the probe of a CPU failed (exit code %s)' % p.exitcode)
         return dict(results)
 
 

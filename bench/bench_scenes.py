@@ -114,31 +114,34 @@ def serveOne(sceneName, config):
 def measureScene(sceneName, configs, quick):
     """Times the configurations of one scene in turns: each has a process of its own, and the rounds give every one a
     block in turn, so that all see the same state of the (shared, noisy) host and their ratios round by round are fair."""
+    def lastError(server):
+        return server.stderr.read().strip().splitlines()[-1:] or ['failed']
+
+    def blockSteps(config):
+        return max(1, stepsFor(sceneName, config, quick) // BLOCKS)
+
     servers = {}
     for config in configs:
         command = [sys.executable, os.path.abspath(__file__), '--serve', sceneName, config]
         server = subprocess.Popen(command, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=os.environ)
-        if server.stdout.readline().strip() != 'ready':
-            servers[config] = (None, server.stderr.read().strip().splitlines()[-1:] or ['failed'])
-            continue
-        servers[config] = (server, None)
+        ready = server.stdout.readline().strip() == 'ready'
+        servers[config] = (server, None) if ready else (None, lastError(server))
     for _ in range(BLOCKS):
         for config in configs:
             server, error = servers[config]
             if server is None:
                 continue
-            server.stdin.write('block %d\n' % max(1, stepsFor(sceneName, config, quick) // BLOCKS))
+            server.stdin.write('block %d\n' % blockSteps(config))
             server.stdin.flush()
-            answer = server.stdout.readline().strip()
-            if not answer:
-                servers[config] = (None, server.stderr.read().strip().splitlines()[-1:] or ['failed'])
+            if not server.stdout.readline().strip():
+                servers[config] = (None, lastError(server))
     rows = []
     for config in configs:
         server, error = servers[config]
         if server is None:
             rows.append(dict(scene=sceneName, config=config, error=error[0]))
             continue
-        server.stdin.write('result %d\n' % max(1, stepsFor(sceneName, config, quick) // BLOCKS))
+        server.stdin.write('result %d\n' % blockSteps(config))
         server.stdin.flush()
         rows.append(json.loads(server.stdout.readline()))
         server.wait()

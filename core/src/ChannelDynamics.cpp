@@ -12,8 +12,17 @@ namespace SELM {
 using OpenMM::OpenMMException;
 using OpenMM::Vec3;
 
+namespace {
+// Serially there is nothing to overlap with; WhenItPays holds on two-thread teams only (see FluidOverlap).
+FluidOverlap fluidOverlapFor(const Execution& e) {
+    if (e.threads <= 1 || (e.fluidOverlap == FluidOverlap::WhenItPays && e.threads != 2))
+        return FluidOverlap::Never;
+    return e.fluidOverlap;
+}
+} // namespace
+
 ChannelDynamics::ChannelDynamics(const ChannelParameters& parameters, const std::vector<double>& masses, std::uint64_t seed, const Execution& execution)
-    : parallel_(execution.threads), fluidOverlap_(execution.threads > 1 ? execution.fluidOverlap : FluidOverlap::Never), params_(parameters), grid_(parameters.grid),
+    : parallel_(execution.threads), fluidOverlap_(fluidOverlapFor(execution)), params_(parameters), grid_(parameters.grid),
       transforms_((parameters.validate(), parameters.grid), execution.planning, parallel_), projection_(transforms_, parallel_), random_(seed),
       fluid_(parameters.grid), thermalForcing_(parameters.grid), secondForcing_(parameters.grid), work_(parameters.grid) {
     for (std::size_t i = 0; i < masses.size(); i++) {
@@ -310,7 +319,7 @@ void ChannelDynamics::stepInertial(std::vector<Vec3>& positions, std::vector<Vec
 }
 
 bool ChannelDynamics::overlapFluidStep() const {
-    return fluidOverlap_ == FluidOverlap::Always || (fluidOverlap_ == FluidOverlap::WhenItPays && parallel_.numThreads() == 2 && overlapTiming_.pays());
+    return fluidOverlap_ == FluidOverlap::Always || (fluidOverlap_ == FluidOverlap::WhenItPays && overlapTiming_.pays());
 }
 
 void ChannelDynamics::advanceFluid(std::uint64_t step, StepProfile& profile) {

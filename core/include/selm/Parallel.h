@@ -11,8 +11,8 @@ namespace SELM {
 /**
  * Loops of the numerics core over a team of threads, or serially. Work is split into fixed contiguous chunks
  * that the members take as they come free; loops whose results must not depend on the thread count write
- * disjoint outputs (no reductions across threads, or reductions over fixed blocks added in order). The loop bodies are passed by reference (templates, no std::function), so a parallel
- * loop allocates nothing.
+ * disjoint outputs (no reductions across threads, or reductions over fixed blocks added in order). The loop
+ * bodies are passed by reference (templates, no std::function), so a parallel loop allocates nothing.
  *
  * A step runs some 100 short parallel loops (several per conjugate-gradient iteration, each tens of
  * microseconds of work). OpenMM's ThreadPool hands work over through a condition variable, about 25 us a
@@ -21,8 +21,8 @@ namespace SELM {
  * computes forces on its own threads, they take no core. The calling thread is member 0 of the team.
  * One thread at a time starts loops on a team (while a background task runs, its member and the caller may both
  * start loops: the caller's run serially, see startBackground). A loop started from inside a loop body (FFTW's
- * threaded plans do this) runs serially, all its chunks on the calling thread under the members' indices, so its body must not use
- * the thread index for per-thread scratch that the outer loop uses too.
+ * threaded plans do this) runs serially, all its chunks on the calling thread under the members' indices, so its
+ * body must not use the thread index for per-thread scratch that the outer loop uses too.
  */
 class Parallel {
 public:

@@ -229,25 +229,124 @@ def settings(quick):
     return out
 
 
+# The errors the figure shows: (title, CSV key, which settings are exact in theory for it).
+def _exactEquilibrium(r):
+    # Crank-Nicolson fluid with an equilibrium-keeping exchange samples Gibbs-Boltzmann exactly at any step.
+    return r['fluid'] == 'crank-nicolson' and r['exchange'] in ('midpoint', 'backward-euler')
+
+
+PLOTTED_ERRORS = [
+    ('fluid kinetic energy per mode / (kT/2) - 1', 'fluid_ke_err', lambda r: r['fluid'] == 'crank-nicolson'),
+    ('trapped beads: <x^2> K/kT - 1', 'x2_err', _exactEquilibrium),
+    ('trapped beads: <v^2> m/kT - 1', 'v2_err', _exactEquilibrium),
+    ('free blobs: D / (kT M) - 1', 'diffusion_err', lambda r: False),
+    ('stepped steady mobility at 2h, parallel / exact - 1', 'mob_parallel_2h_err',
+     lambda r: r['exchange'] == 'midpoint' and r['fluid'] in ('crank-nicolson', 'steady-stokes')),
+]
+_FAMILY_COLOURS = {'default': 'tab:blue', 'backward-euler': 'tab:red', 'paper': 'tab:purple', 'euler-maruyama fluid': 'tab:pink',
+                   'stochastic-stress forcing': 'tab:olive', 'steady-stokes (overdamped)': 'tab:green', 'peskin3': 'tab:orange',
+                   'peskin6': 'tab:brown', 'h = 0.75 nm': 'tab:cyan'}
+_STEP_MARKERS = {0.1: 'o', 0.5: 's', 2.0: '^'}
+
+
+def readRows(path):
+    """The rows of a speed_accuracy.csv, numbers as floats and empty cells left out."""
+    rows = []
+    with open(path, newline='') as f:
+        for record in csv.DictReader(f):
+            row = {}
+            for key, value in record.items():
+                if value == '':
+                    continue
+                try:
+                    row[key] = float(value)
+                except ValueError:
+                    row[key] = value
+            rows.append(row)
+    return rows
+
+
+def _settingName(r):
+    name = 'the paper\'s explicit schemes' if r['label'].startswith('paper') else r['label']
+    return '%s, dt = %.3g ps' % (name, r['dt'])
+
+
+def _style(r):
+    family = 'paper' if r['label'].startswith('paper') else r['label']
+    return _FAMILY_COLOURS.get(family, 'black'), _STEP_MARKERS.get(round(r['dt'], 3), 'D')
+
+
+def paretoFront(points):
+    """The points (error, cost) that no other point beats in both, ordered by error."""
+    front = []
+    for e, c in sorted(points):
+        if not front or c < front[-1][1]:
+            front.append((e, c))
+    return front
+
+
 def plot(rows, path):
+    """Cost per simulated ns against each error, one panel per error; exact-in-theory settings ringed, Pareto front dashed."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
-    columns = [('fluid KE error', 'fluid_ke_err'), ('<x^2> error', 'x2_err'), ('<v^2> error', 'v2_err'), ('D error', 'diffusion_err'),
-               ('stepped M error (parallel 2h)', 'mob_parallel_2h_err')]
-    fig, axes = plt.subplots(1, len(columns), figsize=(4 * len(columns), 4))
-    for ax, (title, key) in zip(axes, columns):
+    from matplotlib.lines import Line2D
+    rows = [r for r in rows if 'refused' not in r and 'ns_per_day' in r]
+    fig, axes = plt.subplots(2, 3, figsize=(15, 9.5))
+    panels = list(axes.flat)
+    floor = 1e-5  # errors below this (the deterministic mobility's solver tolerance) are drawn at the axis' left edge
+    for ax, (title, key, exact) in zip(panels, PLOTTED_ERRORS):
+        points = []
         for r in rows:
-            if r.get(key) is None:
+            if key not in r:
                 continue
-            ax.errorbar(r['ns_per_day'], abs(r[key]), yerr=r.get(key + '_se', 0), fmt='o')
-            ax.annotate(r['label'] + ' dt=%g' % r['dt'], (r['ns_per_day'], abs(r[key])), fontsize=6)
+            colour, marker = _style(r)
+            cost = 86400.0 / r['ns_per_day']  # wall seconds per simulated ns
+            error, se = abs(r[key]), r.get(key + '_se')
+            shown = max(error, floor)
+            resolved = se is None or error > 2 * se
+            if exact(r):
+                ax.plot(shown, cost, 'o', ms=19, mfc='none', mec='0.35', mew=1.6, zorder=1)
+            if se is not None:
+                ax.errorbar(shown, cost, xerr=[[min(se, shown - floor)], [se]], fmt='none', ecolor=colour, elinewidth=1, capsize=3, alpha=0.7, zorder=2)
+            ax.plot(shown, cost, marker, ms=9, color=colour, mfc=colour if resolved else 'white', mew=1.8, zorder=3)
+            points.append((shown, cost))
+        # The front as a staircase from the top of the panel down to the cheapest setting and out to the right edge.
+        front = paretoFront(points)
+        xmax, ymax = 10.0, 6e4
+        xs = [front[0][0]] + [e for e, _ in front] + [xmax]
+        ys = [ymax] + [c for _, c in front] + [front[-1][1]]
+        ax.step(xs, ys, where='post', color='0.2', ls='--', lw=1, zorder=0)
         ax.set_xscale('log')
-        ax.set_yscale('symlog', linthresh=1e-3)
-        ax.set_xlabel('simulated ns per day (diffusion scene)')
-        ax.set_title('|%s|' % title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
+        ax.set_yscale('log')
+        ax.set_xlim(floor / 2, xmax)
+        ax.set_ylim(250, ymax)
+        ax.axvspan(floor / 2, floor * 1.5, color='0.93', zorder=-1)
+        ax.set_title(title, fontsize=11)
+        ax.set_xlabel('|relative error|  (bars: one standard error)')
+        ax.set_ylabel('wall seconds per simulated ns')
+        ax.grid(True, which='major', color='0.9')
+        perDay = lambda s: 86400.0 / np.maximum(s, 1e-300)  # noqa: E731 (its own inverse)
+        right = ax.secondary_yaxis('right', functions=(perDay, perDay))
+        right.set_ylabel('simulated ns per day')
+    legendAx = panels[-1]
+    legendAx.axis('off')
+    handles = []
+    for r in rows:
+        colour, marker = _style(r)
+        handles.append(Line2D([], [], ls='none', marker=marker, ms=8, color=colour, label=_settingName(r)))
+    handles += [Line2D([], [], ls='none', marker='o', ms=15, mfc='none', mec='0.35', mew=1.6, label='exact in theory for this error'),
+                Line2D([], [], ls='none', marker='o', ms=8, mfc='white', mec='k', mew=1.6, label='hollow: within 2 standard errors of 0'),
+                Line2D([], [], color='0.2', ls='--', lw=1, label='Pareto front (no setting cheaper and more accurate)')]
+    legendAx.legend(handles=handles, loc='center', fontsize=9, frameon=False, title='setting (h = 1 nm unless named)')
+    run = ''
+    if 'platform' in rows[0]:
+        run = ', %s platform, %d thread%s' % (rows[0]['platform'], rows[0]['threads'], '' if rows[0]['threads'] == 1 else 's')
+    fig.suptitle('Speed and accuracy of the settings: cost timed on 16 free blobs in a 32 x 32 x 10 nm channel of water%s. '
+                 'Grey band: below 1e-5 (exact to the solver tolerance)' % run, fontsize=11)
+    fig.tight_layout(rect=(0, 0, 1, 0.97))
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 def main():
@@ -260,7 +359,13 @@ def main():
                         help='simulated ps of the diffusion runs (default 3000, quick 600)')
     parser.add_argument('--platform', default='CPU')
     parser.add_argument('--threads', type=int, default=2)
+    parser.add_argument('--plot-only', dest='plotOnly', action='store_true',
+                        help='redraw speed_accuracy.png from the speed_accuracy.csv in --output, measuring nothing')
     options = parser.parse_args()
+    if options.plotOnly:
+        plot(readRows(os.path.join(options.output, 'speed_accuracy.csv')), os.path.join(options.output, 'speed_accuracy.png'))
+        print('wrote', os.path.join(options.output, 'speed_accuracy.png'))
+        return 0
     if options.steps is None:
         options.steps = 400 if options.quick else 2000
     if options.trapTime is None:
@@ -271,7 +376,8 @@ def main():
     rows = []
     for s in settings(options.quick):
         began = time.time()
-        row = dict(label=s['label'], fluid=s['fluid'], exchange=s['exchange'], forcing=s['forcing'], kernel=s['kernel'], dt=s['dt'], h=s['h'])
+        row = dict(label=s['label'], fluid=s['fluid'], exchange=s['exchange'], forcing=s['forcing'], kernel=s['kernel'], dt=s['dt'], h=s['h'],
+                   platform=options.platform, threads=options.threads)
         try:
             # The quasi-steady scheme has no fluid or particle inertia: no fluid energy, no velocity distribution.
             inertial = s['fluid'] != 'steady-stokes'

@@ -308,7 +308,8 @@ def plot(rows, path):
             if exact(r):
                 ax.plot(shown, cost, 'o', ms=19, mfc='none', mec='0.35', mew=1.6, zorder=1)
             if se is not None:
-                ax.errorbar(shown, cost, xerr=[[min(se, shown - floor)], [se]], fmt='none', ecolor=colour, elinewidth=1, capsize=3, alpha=0.7, zorder=2)
+                ax.errorbar(shown, cost, xerr=[[min(se, shown - floor)], [se]], fmt='none', ecolor=colour, elinewidth=1, capsize=3,
+                            alpha=0.7, zorder=2)
             ax.plot(shown, cost, marker, ms=9, color=colour, mfc=colour if resolved else 'white', mew=1.8, zorder=3)
             points.append((shown, cost))
         # The front as a staircase from the top of the panel down to the cheapest setting and out to the right edge.

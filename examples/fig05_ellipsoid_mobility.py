@@ -1,7 +1,7 @@
 """The paper's Fig. 5 (Sec. 5.1): translational and rotational mobility of prolate ellipsoid shells in an
 unbounded fluid against Perrin (Eq. 60) and Chwang-Wu (Eq. 61), aspect ratios p = c/a from 0.3 to 1.
 
-The particle is Table 1's shell (water reading of ../shared/paper/NOTES.md: rho = mu = 602.2 in Da/nm^3 and
+The particle is Table 1's shell (water reading of docs/paper-notes.md: rho = mu = 602.2 in Da/nm^3 and
 Da/(nm ps), node drag 6 pi mu (5 nm), h = 1 nm): a level-4 icosphere scaled to semi-axes a = 5 nm,
 b = c = 5 p nm, its axis along x. Its rigid-body mobility is computed with the direct steady probe
 (openmmselm.mobility.rigidBodyMobility: the node forces that keep the shell rigid, by conjugate gradients;

@@ -2,13 +2,13 @@
 perpendicular to the walls against the distance l of its centre to the nearer wall, compared with the
 two-wall linear superposition approximation (LSA).
 
-The particle is Table 1's level-4 shell (water reading of ../shared/paper/NOTES.md); the channel is 30 nm
+The particle is Table 1's level-4 shell (water reading of docs/paper-notes.md); the channel is 30 nm
 between the walls and, as in Sec. 5.2.2, 120 nm periodic in x and y, h = 1 nm. Mobilities are those of the
 rigid shell under a force with no torque (what the Appendix B protocol measures: the shell may rotate),
 from the direct steady probe (openmmselm.mobility.rigidBodyResponse).
 
 Theory (openmmselm.hydrodynamics.lsaMobility): M = M0 (1/m(a/l) + 1/m(a/(L - l)) - 1)^-1 with the single-wall
-m assigned correctly (NOTES.md: the printed Eqs. 62-63 swap them): parallel 1 - 9/16 a/l (first order) or
+m assigned correctly (docs/paper-notes.md: the printed Eqs. 62-63 swap them): parallel 1 - 9/16 a/l (first order) or
 Faxen's 5th-order form, perpendicular 1 - 9/8 a/l or Brenner's exact series. The radius a is the shell's
 translational hydrodynamic radius and M0 = 1/(6 pi mu a) its unbounded mobility, both extrapolated here
 (openmmselm.mobility.unboundedRigidMobility, as in fig05) unless given. The paper instead normalises by the

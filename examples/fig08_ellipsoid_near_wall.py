@@ -3,7 +3,7 @@ b = c = 2.5 nm) in x and z as it approaches a wall, its axis parallel (along x) 
 to the wall.
 
 The particle is Table 1's level-4 shell scaled to the ellipsoid (water reading of
-../shared/paper/NOTES.md); the channel is 30 nm between the walls (Sec. 5.2.2) and 90 nm periodic in x and y
+docs/paper-notes.md); the channel is 30 nm between the walls (Sec. 5.2.2) and 90 nm periodic in x and y
 (the paper's 120 nm costs twice as much; after the correction below the period's effect is ~ exp(-pi L/H),
 3e-4 at 90 nm), h = 1 nm. The distance d to the wall is the gap between the ellipsoid's surface and the wall at z = 0, from
 2 to 10 nm (its centre at d + 2.5 nm lying along the wall, d + 5 nm standing on it). The four mobilities of

@@ -1,7 +1,7 @@
 """The paper's Fig. 10 (Sec. 5.4): pair mobility M11, M12 and pair diffusivity D11, D12 of two trimers against
 their separation, at z = 2 nm and z = 10 nm from a wall, with the Stokes-Einstein check D = 2 kT M.
 
-The trimers are Table 2's (water reading of ../shared/paper/NOTES.md: three beads 1 nm apart, drag
+The trimers are Table 2's (water reading of docs/paper-notes.md: three beads 1 nm apart, drag
 6 pi mu (5 nm), m = 19 200 Da, dt = 0.1 ps, T = 298.15 K), lying side by side along y, their centres
 separated by s along x, at height z0 above the wall z = 0 of a channel 20 nm wide (Table 2; walls z = 0, 20).
 The paper's conventions: M_ab is the mean velocity of trimer a's beads per unit force split over trimer b's

@@ -1,7 +1,7 @@
 """The paper's Fig. 3: Brownian motion of one particle in a harmonic trap, coupled to the fluctuating fluid.
 
 Sec. 4.2 of Wang, Lei & Atzberger (2018): K = kT per nm^2, m = 19 200 Da, T = 298.15 K, a 30 nm cube with
-walls in z, h = 1 nm, and Table 1's fluid and drag read literally (see ../shared/paper/NOTES.md):
+walls in z, h = 1 nm, and Table 1's fluid and drag read literally (see docs/paper-notes.md):
 rho = 602.2 Da/nm^3, mu = 602.2 Da/(nm ns) = 0.6022 Da/(nm ps) (so nu = 1 nm^2/ns), Upsilon = 5.676e7 Da/ns
 = 56 760 Da/ps. At the paper's step dt = 0.15 ns, drag*dt/m = 443: far past the paper's explicit exchange,
 which is why the stable midpoint exchange (the default) runs this demo.

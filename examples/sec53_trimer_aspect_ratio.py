@@ -1,7 +1,7 @@
 """Sec. 5.3: the trimer (Table 2) as a reduced model of a prolate ellipsoid; its equivalent aspect ratio from
 Perrin's Eq. (60) (the paper finds p = c/a = 0.6).
 
-The trimer is Table 2's (water reading of ../shared/paper/NOTES.md): three beads 1 nm apart on a line, each
+The trimer is Table 2's (water reading of docs/paper-notes.md): three beads 1 nm apart on a line, each
 coupled with the drag 6 pi mu (5 nm), h = 1 nm. Its unbounded mobilities come from channels of growing
 size (openmmselm.mobility.unboundedRigidMobility: exact lateral image correction, walls extrapolated in
 1/H), for two readings of "the trimer's mobility":

@@ -22,7 +22,7 @@ Unbounded fluid
 Walls (x = a/l, l the distance of the centre from the wall)
     faxenParallel: 1 - 9/16 x + 1/8 x^3 - 45/256 x^4 - 1/16 x^5 (the first order with order=1).
     brennerPerpendicular: Brenner's exact series (1961); perpendicularSeries: 1 - 9/8 x + 1/2 x^3 (order 3)
-        or 1 - 9/8 x (order 1). NOTES.md: the printed Eqs. (62)-(63) swap 9/16 and 9/8.
+        or 1 - 9/8 x (order 1). docs/paper-notes.md: the printed Eqs. (62)-(63) swap 9/16 and 9/8.
     faxenMidplaneParallel: the sphere midway between two walls (Faxen), for the checks.
     lsaMobility: the linear superposition of two walls' resistances, M = M0 (1/m(l) + 1/m(L - l) - 1)^-1.
 

@@ -11,7 +11,7 @@ indices with the initial positions, which the caller sets in the Context. channe
 make the matching channel (a System with the integrator's box) and a water SELMChannelIntegrator. Units are OpenMM's: nm, ps,
 Da, kJ/mol (1 kJ/mol/nm^2 = 1 Da/ps^2).
 
-The default parameters are Tables 1 and 2 in the *water reading* of shared/paper/NOTES.md: the tables'
+The default parameters are Tables 1 and 2 in the *water reading* of docs/paper-notes.md: the tables'
 "ns" labels on the viscosity, bond stiffnesses, drag and step read as ps, which makes the fluid water
 at 298 K (rho = 602.2 Da/nm^3, mu = 602.2 Da/(nm ps)) and the drag 6 pi mu (5 nm).
 """
@@ -33,7 +33,7 @@ WATER_VISCOSITY = 602.2
 
 @dataclass(frozen=True)
 class ShellParameters:
-    """Parameters of the shell model; the defaults are Table 1 in the water reading (NOTES.md).
+    """Parameters of the shell model; the defaults are Table 1 in the water reading (docs/paper-notes.md).
 
     radius:        sphere radius r (nm); Table 1: 5 nm
     level:         icosahedron refinement level; Table 1: 4 (2562 nodes)
@@ -54,7 +54,7 @@ class ShellParameters:
 
 @dataclass(frozen=True)
 class TrimerParameters:
-    """Parameters of the trimer model; the defaults are Table 2 in the water reading (NOTES.md).
+    """Parameters of the trimer model; the defaults are Table 2 in the water reading (docs/paper-notes.md).
 
     beadMass:            excess mass of every bead (Da); Table 2: 19 200 u
     beadSpacing:         distance between neighbouring beads (nm): the three beads span about 2 mesh

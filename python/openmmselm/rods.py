@@ -10,7 +10,7 @@ SELMChannelIntegrator (hydrodynamic coupling) and with OpenMM's LangevinIntegrat
 
 Units are OpenMM's: nm, ps, Da, kJ/mol, K (1 kJ/mol/nm^2 = 1 Da/ps^2).
 
-The scene (RodSceneParameters; the numbers are Table 2 in the water reading of shared/paper/NOTES.md)
+The scene (RodSceneParameters; the numbers are Table 2 in the water reading of docs/paper-notes.md)
     channel      60 x 30 x 20 nm, h = 1 nm: periodic in x (along the channel) and y, no-slip walls at z = 0
                  and z = 20 nm. The periodic box is 60 x 30 x (20 + boxMargin) nm: exactly the grid in x and
                  y, taller than the channel in z so that no force with periodic boundaries reaches a bead's
@@ -43,7 +43,7 @@ The scene (RodSceneParameters; the numbers are Table 2 in the water reading of s
                  (freeSpaceBeadMobility: the direct probe SELMChannelIntegrator.computeSteadyVelocities
                  in cubic boxes of 32, 48, 64 nm, averaged over positions in the grid cell, extrapolated in
                  1/L to an unbounded fluid; parallel and perpendicular agree to 0.1%). It equals Stokes
-                 1/(6 pi mu a) + 1/drag with a = 1.255 h, the blob radius of NOTES.md, so gamma = 0.593/ps.
+                 1/(6 pi mu a) + 1/drag with a = 1.255 h, the blob radius of docs/paper-notes.md, so gamma = 0.593/ps.
                  A Langevin bead therefore drifts and diffuses as an isolated SELM bead far from walls would.
                  Matching beads does not match rods: the three blobs of a trimer overlap (1 nm apart, radius
                  1.26 nm), so a SELM trimer is more mobile than the 3 m gamma of a Langevin one

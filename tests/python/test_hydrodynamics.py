@@ -83,7 +83,7 @@ def test_brenner_series_matches_happel_and_brenner_and_its_expansion():
 
 
 def test_wall_coefficients_are_assigned_correctly():
-    """NOTES.md: the printed Eqs. 62-63 swap them; parallel is Faxen's 9/16, perpendicular 9/8."""
+    """docs/paper-notes.md: the printed Eqs. 62-63 swap them; parallel is Faxen's 9/16, perpendicular 9/8."""
     x = 1e-3
     assert (1 - hd.faxenParallel(x)) / x == pytest.approx(9 / 16, rel=1e-5)
     assert (1 - hd.brennerPerpendicular(x)) / x == pytest.approx(9 / 8, rel=1e-5)

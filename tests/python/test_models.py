@@ -172,7 +172,7 @@ def test_trimer_arguments_are_checked():
 
 
 def test_defaults_are_the_water_reading_of_tables_1_and_2():
-    """NOTES.md: Tables 1 and 2 with their 'ns' read as ps; the fluid is water."""
+    """docs/paper-notes.md: Tables 1 and 2 with their 'ns' read as ps; the fluid is water."""
     assert WATER_DENSITY == 602.2 and WATER_VISCOSITY == 602.2
     shell = ShellParameters()
     assert (shell.radius, shell.level, shell.nodeMass, shell.bondStiffness, shell.stepSize) == (5.0, 4, 192.0, 50000.0, 0.035)
@@ -183,7 +183,7 @@ def test_defaults_are_the_water_reading_of_tables_1_and_2():
     assert (trimer.beadMass, trimer.shortBondStiffness, trimer.longBondStiffness) == (19200.0, 24000.0, 6000.0)
     assert (trimer.beadSpacing, trimer.stepSize, trimer.temperature) == (1.0, 0.1, 298.15)
     assert trimer.drag == pytest.approx(5.676e4, rel=1e-4)
-    # NOTES.md's checks of the reading: Upsilon dt/m about 0.3 for trimer beads and 10 for shell nodes,
+    # docs/paper-notes.md's checks of the reading: Upsilon dt/m about 0.3 for trimer beads and 10 for shell nodes,
     # and rigid bonds, sqrt(kT/K) of 0.007-0.02 nm.
     assert trimer.drag * trimer.stepSize / trimer.beadMass == pytest.approx(0.3, abs=0.01)
     assert shell.drag * shell.stepSize / shell.nodeMass == pytest.approx(10, rel=0.05)

@@ -2,12 +2,17 @@
 // the coupling: random numbers, thermal forcing, Crank-Nicolson Stokes step, projection and its FFTs alone,
 // interpolation and spreading (each alone and together, of independent beads and of trimers), one product with W
 // as the exchange forms it (SlipResponseProduct), and whole steps. Threads: the benchmark argument; FFTW plans:
-// measured.
+// measured. The design choices' benchmarks (bench/results/design_choices.md): xy transforms and their planning time
+// by planning kind, interpolation and spreading on vectors in column order, the fluid-only step with its fluid step
+// always in the background, and a loop's hand-off on the core's team against OpenMM's ThreadPool.
 //   build/bench/BenchCore --benchmark_min_time=0.5
 #include "RandomTrimers.h"
 #include "selm/ChannelDynamics.h"
 #include "selm/SpectralThermalForcing.h"
 #include <benchmark/benchmark.h>
+#include <chrono>
+#include <fftw3.h>
+#include <openmm/internal/ThreadPool.h>
 #include <random>
 
 using namespace SELM;
@@ -143,6 +148,48 @@ void SlipResponseProduct(benchmark::State& state) {
 }
 
 void InterpolateAndSpreadBeads(benchmark::State& state) { InterpolateAndSpread(state, randomBeads(3150)); }
+
+// The same pair on vectors in the coupling's column order, as the exchange's conjugate gradients keep them.
+void InterpolateAndSpreadBeadsInColumnOrder(benchmark::State& state) {
+    Coupling(state, randomBeads(3150), [](const KernelCoupling& c, FaceField& u, std::vector<Vec3>& v) {
+        c.interpolateInColumnOrder(u, v);
+        c.spreadInColumnOrder(v, u);
+    });
+}
+
+// A forward and an inverse xy transform of the u columns, serial, with plans of the given kind (0 deterministic,
+// 1 measured, 2 patient), planned afresh: the counter "planning s" is the seconds the plans took without wisdom.
+void XYTransforms(benchmark::State& state) {
+    const ChannelParameters p = denseChannel();
+    const ChannelTransforms::Planning kinds[] = {ChannelTransforms::Planning::Deterministic, ChannelTransforms::Planning::Measured,
+                                                 ChannelTransforms::Planning::Patient};
+    fftw_forget_wisdom();
+    const auto began = std::chrono::steady_clock::now();
+    ChannelTransforms transforms(p.grid, kinds[state.range(0)]);
+    state.counters["planning s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count();
+    FaceField u(p.grid);
+    SpectralArray spectrum = transforms.makeSpectrum(p.grid.nz);
+    for (auto _ : state) {
+        transforms.forwardXY(p.grid.nz, u[0].data(), spectrum.data());
+        transforms.inverseXY(p.grid.nz, spectrum.data(), u[0].data());
+    }
+}
+
+// One empty parallel loop over the team's members: the cost of handing a loop over and waiting for it.
+void TeamHandOff(benchmark::State& state) {
+    Parallel parallel((int) state.range(0));
+    for (auto _ : state)
+        parallel.forRange((std::size_t) state.range(0), [](std::size_t, std::size_t, int) {});
+}
+
+// The same through OpenMM's ThreadPool (a condition variable per hand-off).
+void ThreadPoolHandOff(benchmark::State& state) {
+    OpenMM::ThreadPool pool((int) state.range(0));
+    for (auto _ : state) {
+        pool.execute([](OpenMM::ThreadPool&, int) {});
+        pool.waitForThreads();
+    }
+}
 void InterpolateAndSpreadTrimers(benchmark::State& state) { InterpolateAndSpread(state, randomTrimers(1050)); }
 
 void Step(benchmark::State& state, int beads, double temperature) {
@@ -159,6 +206,17 @@ void Step(benchmark::State& state, int beads, double temperature) {
 }
 
 void FluidOnlyStep(benchmark::State& state) { Step(state, 0, 298.15); }
+// With the fluid step always left in the background (FluidOverlap::Always) and nothing to overlap it with: what the
+// hand-overs cost when OpenMM's forces take no time.
+void FluidOnlyStepOverlapped(benchmark::State& state) {
+    Execution e = execution(state);
+    e.fluidOverlap = FluidOverlap::Always;
+    ChannelDynamics dynamics(denseChannel(), {}, 1, e);
+    std::vector<Vec3> x, v, f;
+    for (auto _ : state)
+        dynamics.step(x, v, f);
+    dynamics.finishFluidStep();
+}
 void DenseStep(benchmark::State& state) { Step(state, 3150, 298.15); }
 void DenseStepAtZeroTemperature(benchmark::State& state) { Step(state, 3150, 0.0); }
 
@@ -172,9 +230,14 @@ BENCHMARK(ProjectionTransforms)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 BENCHMARK(InterpolateBeads)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 BENCHMARK(SpreadBeads)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 BENCHMARK(InterpolateAndSpreadBeads)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(InterpolateAndSpreadBeadsInColumnOrder)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(XYTransforms)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond);
+BENCHMARK(TeamHandOff)->Arg(2)->Unit(benchmark::kMicrosecond);
+BENCHMARK(ThreadPoolHandOff)->Arg(2)->Unit(benchmark::kMicrosecond);
 BENCHMARK(SlipResponseProduct)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 BENCHMARK(InterpolateAndSpreadTrimers)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 BENCHMARK(FluidOnlyStep)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(FluidOnlyStepOverlapped)->Arg(2)->Unit(benchmark::kMillisecond);
 BENCHMARK(DenseStep)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 BENCHMARK(DenseStepAtZeroTemperature)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 BENCHMARK_MAIN();

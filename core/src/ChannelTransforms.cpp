@@ -114,8 +114,8 @@ double bestTime(int kind, void* plan, Scratch& a, int repeats) {
 
 ChannelTransforms::ChannelTransforms(const ChannelGrid& grid, Planning planning, const Parallel& parallel) : grid_(grid), parallel_(parallel) {
     const unsigned flags = (planning == Planning::Deterministic ? FFTW_ESTIMATE : FFTW_MEASURE);
-    // Patience pays for the serial xy transforms (about 20% faster); for the z transforms it finds nothing faster,
-    // and for threaded plans, which it times with every split, it takes some 12 s on the 60 x 30 x 20 grid.
+    // Patience pays for the serial xy transforms (bench/results/design_choices.md); for the z transforms it finds
+    // nothing faster, and for threaded plans, which it times with every split of the work, it takes far longer.
     const unsigned serialXYFlags = (planning == Planning::Patient ? FFTW_PATIENT : flags);
     static_assert(sizeof(Complex) == sizeof(fftw_complex), "std::complex<double> must match fftw_complex");
     std::lock_guard<std::mutex> lock(plannerMutex());
@@ -130,8 +130,8 @@ ChannelTransforms::ChannelTransforms(const ChannelGrid& grid, Planning planning,
     fftw_plan_with_nthreads(threaded ? parallel.numThreads() : 1);
     plans_ = makePlans(grid, threaded ? flags : serialXYFlags, flags);
     if (threaded && planning != Planning::Deterministic) {
-        // A threaded plan that the planner timed while the host was busy can be slower than a serial one (up to 3x
-        // on the fluid-only grid here). Time both, in turns, and keep the faster for each transform.
+        // A threaded plan that the planner timed while the host was busy can be several times slower than a serial
+        // one. Time both, in turns, and keep the faster for each transform.
         fftw_plan_with_nthreads(1);
         std::array<void*, NumKinds> serialPlans;
         try {

@@ -23,9 +23,10 @@ enum class FluidOverlap {
     /**
      * On a team of two threads, when the time between steps (OpenMM's forces), averaged over the last steps, is
      * at least a quarter of the fluid step's run in turn: below that, the hand-overs and the stretches the
-     * background member runs alone cost more than the overlap saves (the fluid-only scene on two threads: 10%
-     * slower overlapped). With more threads the overlapped fluid step runs on two of them only (Parallel::
-     * startBackground), which costs more than the overlap can save unless the forces take much longer.
+     * background member runs alone cost more than the overlap saves (BenchCore's FluidOnlyStepOverlapped against
+     * FluidOnlyStep, bench/results/design_choices.md). With more threads the overlapped fluid step runs on two of
+     * them only (Parallel::startBackground), which costs more than the overlap can save unless the forces take
+     * much longer.
      */
     WhenItPays,
     Always

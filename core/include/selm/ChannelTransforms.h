@@ -27,8 +27,9 @@ public:
     /**
      * Deterministic planning (FFTW_ESTIMATE) gives the same algorithm in every process, hence bit-identical
      * trajectories; measured planning (FFTW_MEASURE) picks faster plans by timing them, and patient planning
-     * (FFTW_PATIENT, for the serial xy transforms; measured otherwise) times more of them: about 2 s more on the
-     * paper's 60 x 30 x 20 grid, once per grid and process (FFTW keeps its wisdom), for xy transforms some 20% faster.
+     * (FFTW_PATIENT, for the serial xy transforms; measured otherwise) times more of them: seconds more, once per
+     * grid and process (FFTW keeps its wisdom), for faster xy transforms (BenchCore's XYTransforms,
+     * bench/results/design_choices.md).
      */
     enum class Planning { Deterministic, Measured, Patient };
     /**

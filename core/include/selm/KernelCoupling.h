@@ -46,8 +46,9 @@ public:
     /**
      * The same two operators on vectors indexed by the particles' rank in column order (particle columnOrder()[n]
      * at n). With threads, a thread then reads and writes contiguous stretches of these vectors instead of
-     * particles scattered over them, whose cache lines the other thread holds (about 0.1 ms a product in the
-     * dense scene); the conjugate-gradient exchange keeps its vectors in this order for that reason.
+     * particles scattered over them, whose cache lines the other thread holds (BenchCore's
+     * InterpolateAndSpreadBeads against ...InColumnOrder, bench/results/design_choices.md); the
+     * conjugate-gradient exchange keeps its vectors in this order for that reason.
      */
     void interpolateInColumnOrder(const FaceField& u, std::vector<OpenMM::Vec3>& out) const;
     void spreadInColumnOrder(const std::vector<OpenMM::Vec3>& force, FaceField& f, Accumulate mode = Accumulate::Add) const;

@@ -15,10 +15,11 @@ namespace SELM {
  * bodies are passed by reference (templates, no std::function), so a parallel loop allocates nothing.
  *
  * A step runs some 100 short parallel loops (several per conjugate-gradient iteration, each tens of
- * microseconds of work). OpenMM's ThreadPool hands work over through a condition variable, about 25 us a
- * hand-off on a virtual machine, which cost more than the loops gained. This team's workers wait for the next
- * loop spinning for a short while (0.5 us a hand-off) and then sleep, so that between steps, while OpenMM
- * computes forces on its own threads, they take no core. The calling thread is member 0 of the team.
+ * microseconds of work). OpenMM's ThreadPool hands work over through a condition variable, which on a
+ * virtual machine costs more than such loops gain (BenchCore's ThreadPoolHandOff against TeamHandOff,
+ * bench/results/design_choices.md). This team's workers wait for the next loop spinning for a short while and
+ * then sleep, so that between steps, while OpenMM computes forces on its own threads, they take no core. The
+ * calling thread is member 0 of the team.
  * One thread at a time starts loops on a team (while a background task runs, its member and the caller may both
  * start loops: the caller's run serially, see startBackground). A loop started from inside a loop body (FFTW's
  * threaded plans do this) runs serially, all its chunks on the calling thread under the members' indices, so its

@@ -341,7 +341,7 @@ def plot(rows, path):
                 Line2D([], [], color='0.2', ls='--', lw=1, label='Pareto front (no setting cheaper and more accurate)')]
     legendAx.legend(handles=handles, loc='center', fontsize=9, frameon=False, title='setting (h = 1 nm unless named)')
     run = ''
-    if 'platform' in rows[0]:
+    if rows and 'platform' in rows[0]:
         run = ', %s platform, %d thread%s' % (rows[0]['platform'], rows[0]['threads'], '' if rows[0]['threads'] == 1 else 's')
     fig.suptitle('Speed and accuracy of the settings: cost timed on 16 free blobs in a 32 x 32 x 10 nm channel of water%s. '
                  'Grey band: below 1e-5 (exact to the solver tolerance)' % run, fontsize=11)

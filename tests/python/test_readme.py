@@ -25,10 +25,10 @@ def number(pattern, text):
     return [float(g) for g in match.groups()]
 
 
-def test_every_python_block_of_the_readme_runs(tmp_path):
+def test_readme_has_a_quick_start_and_its_other_python_blocks_run(tmp_path):
     blocks = pythonBlocks()
     assert blocks, 'README.md has no ```python block'
-    for code in blocks[1:]:
+    for code in blocks[1:]:  # the first, the quick start, is checked below
         runBlock(code, str(tmp_path))
 
 

@@ -3,6 +3,7 @@
 add_library(SELMCore OBJECT
     src/BandedLDLT.cpp
     src/ChannelDynamics.cpp
+    src/CheckpointFormat.cpp
     src/ChannelParameters.cpp
     src/ChannelTransforms.cpp
     src/DragExchange.cpp

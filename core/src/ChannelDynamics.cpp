@@ -1,4 +1,5 @@
 #include "selm/ChannelDynamics.h"
+#include "selm/CheckpointFormat.h"
 #include <cmath>
 #include <cstring>
 #include <istream>
@@ -474,7 +475,6 @@ double ChannelDynamics::particleKineticEnergy(const std::vector<Vec3>& velocitie
 }
 
 namespace {
-const char CheckpointTag[8] = {'S', 'E', 'L', 'M', 'C', 'K', 'P', '1'};
 template <class T>
 void writeRaw(std::ostream& out, const T& x) {
     out.write(reinterpret_cast<const char*>(&x), sizeof(T));
@@ -487,28 +487,28 @@ void readRaw(std::istream& in, T& x) {
 
 void ChannelDynamics::writeCheckpoint(std::ostream& out) const {
     finishFluidStep();
-    out.write(CheckpointTag, sizeof(CheckpointTag));
-    writeRaw(out, grid_.nx);
-    writeRaw(out, grid_.ny);
-    writeRaw(out, grid_.nz);
-    writeRaw(out, grid_.h);
-    writeRaw(out, random_.seed());
-    writeRaw(out, stepCount_);
+    std::ostringstream payload;
+    writeRaw(payload, grid_.nx);
+    writeRaw(payload, grid_.ny);
+    writeRaw(payload, grid_.nz);
+    writeRaw(payload, grid_.h);
+    writeRaw(payload, random_.seed());
+    writeRaw(payload, stepCount_);
     for (int c = 0; c < 3; c++)
-        out.write(reinterpret_cast<const char*>(fluid_[c].data()), sizeof(double) * fluid_[c].size());
+        payload.write(reinterpret_cast<const char*>(fluid_[c].data()), sizeof(double) * fluid_[c].size());
+    CheckpointFormat::write(out, payload.str());
 }
 
-void ChannelDynamics::readCheckpoint(std::istream& in) {
+void ChannelDynamics::readCheckpoint(std::istream& stream) {
     finishFluidStep();
-    char tag[sizeof(CheckpointTag)];
-    in.read(tag, sizeof(tag));
-    if (!in || std::memcmp(tag, CheckpointTag, sizeof(tag)) != 0)
-        throw OpenMMException("SELMChannelIntegrator: the checkpoint does not hold SELM channel data");
+    std::istringstream in(CheckpointFormat::read(stream));
     ChannelGrid g;
     readRaw(in, g.nx);
     readRaw(in, g.ny);
     readRaw(in, g.nz);
     readRaw(in, g.h);
+    if (!in)
+        throw OpenMMException("SELMChannelIntegrator: the checkpoint's integrator block is too short for its grid");
     if (g != grid_)
         throw OpenMMException("SELMChannelIntegrator: the checkpoint was written for a different grid");
     std::uint64_t seed, steps;
@@ -517,8 +517,8 @@ void ChannelDynamics::readCheckpoint(std::istream& in) {
     FaceField u(grid_);
     for (int c = 0; c < 3; c++)
         in.read(reinterpret_cast<char*>(u[c].data()), sizeof(double) * u[c].size());
-    if (!in)
-        throw OpenMMException("SELMChannelIntegrator: the checkpoint is truncated");
+    if (!in || in.peek() != std::char_traits<char>::eof())
+        throw OpenMMException("SELMChannelIntegrator: the checkpoint's integrator block does not match its grid's size");
     random_.setSeed(seed);
     stepCount_ = steps;
     fluid_ = u;

@@ -132,7 +132,9 @@ public:
      */
     void steadyVelocities(const std::vector<OpenMM::Vec3>& positions, const std::vector<OpenMM::Vec3>& forces, std::vector<OpenMM::Vec3>& velocities);
 
+    /** The grid, the seed, the step count and the fluid, in the frame of CheckpointFormat (format version, checksum). */
     void writeCheckpoint(std::ostream& out) const;
+    /** Refuses a block of another format version, a truncated or corrupted one, or one of another grid. */
     void readCheckpoint(std::istream& in);
 
 private:

@@ -2,6 +2,11 @@
 #include "SELMChannelIntegrator.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/serialization/SerializationNode.h"
+#include <cctype>
+#include <cerrno>
+#include <cmath>
+#include <climits>
+#include <cstdlib>
 #include <string>
 
 using namespace SELM;
@@ -9,7 +14,40 @@ using OpenMM::SerializationNode;
 
 namespace {
 const int ProxyVersion = 1;
+
+// SerializationNode's getDoubleProperty and getIntProperty read numbers leniently (atof: "abc" is 0, "1.5x" is 1.5), so
+// a typing error would silently become another parameter (temperature 0, no force groups). The proxy reads each of
+// its numbers as text and refuses what does not parse whole, or what is out of range.
+[[noreturn]] void refuse(const std::string& name, const std::string& text, const std::string& what) {
+    throw OpenMM::OpenMMException("SELMChannelIntegrator: the XML attribute " + name + "=\"" + text + "\" is not " + what);
 }
+
+double readDouble(const SerializationNode& node, const std::string& name) {
+    const std::string& text = node.getStringProperty(name);
+    const char* begin = text.c_str();
+    char* end = nullptr;
+    errno = 0;
+    const double value = std::strtod(begin, &end);
+    if (text.empty() || std::isspace((unsigned char) text[0]) || end != begin + text.size())
+        refuse(name, text, "a number");
+    if (errno == ERANGE && (value == HUGE_VAL || value == -HUGE_VAL))
+        refuse(name, text, "a number in the range of a double");
+    return value;
+}
+
+int readInt(const SerializationNode& node, const std::string& name) {
+    const std::string& text = node.getStringProperty(name);
+    const char* begin = text.c_str();
+    char* end = nullptr;
+    errno = 0;
+    const long value = std::strtol(begin, &end, 10);
+    if (text.empty() || std::isspace((unsigned char) text[0]) || end != begin + text.size())
+        refuse(name, text, "an integer");
+    if (errno == ERANGE || value < INT_MIN || value > INT_MAX)
+        refuse(name, text, "an integer in the range of an int (" + std::to_string(INT_MIN) + " to " + std::to_string(INT_MAX) + ")");
+    return (int) value;
+}
+} // namespace
 
 SELMChannelIntegratorProxy::SELMChannelIntegratorProxy() : SerializationProxy("SELMChannelIntegrator") {}
 
@@ -37,23 +75,23 @@ void SELMChannelIntegratorProxy::serialize(const void* object, SerializationNode
 }
 
 void* SELMChannelIntegratorProxy::deserialize(const SerializationNode& node) const {
-    const int version = node.getIntProperty("version");
+    const int version = readInt(node, "version");
     if (version != ProxyVersion)
         throw OpenMM::OpenMMException("SELMChannelIntegrator: unsupported XML version " + std::to_string(version) + " (this build reads version " +
                                       std::to_string(ProxyVersion) + ")");
-    const std::vector<int> n = {node.getIntProperty("nx"), node.getIntProperty("ny"), node.getIntProperty("nz")};
+    const std::vector<int> n = {readInt(node, "nx"), readInt(node, "ny"), readInt(node, "nz")};
     SELMChannelIntegrator* integrator =
-        new SELMChannelIntegrator(node.getDoubleProperty("stepSize"), node.getDoubleProperty("temperature"), n, node.getDoubleProperty("gridSpacing"),
-                                  node.getDoubleProperty("fluidDensity"), node.getDoubleProperty("fluidViscosity"), node.getDoubleProperty("drag"));
+        new SELMChannelIntegrator(readDouble(node, "stepSize"), readDouble(node, "temperature"), n, readDouble(node, "gridSpacing"),
+                                  readDouble(node, "fluidDensity"), readDouble(node, "fluidViscosity"), readDouble(node, "drag"));
     try {
-        integrator->setConstraintTolerance(node.getDoubleProperty("constraintTolerance"));
-        integrator->setIntegrationForceGroups(node.getIntProperty("integrationForceGroups"));
+        integrator->setConstraintTolerance(readDouble(node, "constraintTolerance"));
+        integrator->setIntegrationForceGroups(readInt(node, "integrationForceGroups"));
         integrator->setFluidScheme(node.getStringProperty("fluidScheme"));
         integrator->setExchangeScheme(node.getStringProperty("exchangeScheme"));
-        integrator->setExchangeTolerance(node.getDoubleProperty("exchangeTolerance"));
+        integrator->setExchangeTolerance(readDouble(node, "exchangeTolerance"));
         integrator->setKernel(node.getStringProperty("kernel"));
         integrator->setThermalForcing(node.getStringProperty("thermalForcing"));
-        integrator->setRandomNumberSeed(node.getIntProperty("randomSeed"));
+        integrator->setRandomNumberSeed(readInt(node, "randomSeed"));
     } catch (...) {
         delete integrator;
         throw;

@@ -36,3 +36,60 @@ TEST(SerializeSELMChannelIntegrator, RoundTripKeepsEveryParameter) {
     EXPECT_EQ(c->getIntegrationForceGroups(), 5);
     delete copy;
 }
+
+namespace {
+// The XML of a valid integrator with one attribute's value replaced (or, with a null value, the attribute removed).
+std::string xmlWith(const std::string& name, const char* value) {
+    SELMChannelIntegrator integrator(0.035, 310.0, {12, 10, 7}, 0.9, 700.0, 650.0, 5.676e4);
+    std::stringstream out;
+    OpenMM::XmlSerializer::serialize<OpenMM::Integrator>(&integrator, "Integrator", out);
+    std::string xml = out.str();
+    const std::size_t at = xml.find(" " + name + "=\"", xml.find("<Integrator"));
+    EXPECT_NE(at, std::string::npos) << name;
+    const std::size_t open = at + name.size() + 3, close = xml.find('"', open);
+    if (value == nullptr)
+        xml.erase(at, close + 1 - at);
+    else
+        xml.replace(open, close - open, value);
+    return xml;
+}
+
+// The message of the exception that deserializing throws ("" when it deserializes).
+std::string deserializeError(const std::string& xml) {
+    std::stringstream in(xml);
+    try {
+        delete OpenMM::XmlSerializer::deserialize<OpenMM::Integrator>(in);
+    } catch (const std::exception& e) {
+        return e.what();
+    }
+    return "";
+}
+} // namespace
+
+TEST(SerializeSELMChannelIntegrator, ANumberThatDoesNotParseWholeIsRefusedNamingTheAttributeAndTheText) {
+    const std::vector<std::pair<std::string, const char*>> bad = {
+        {"temperature", "abc"},       {"integrationForceGroups", "abc"}, {"stepSize", "1.5x"},   {"drag", ""},
+        {"gridSpacing", " 1"},        {"fluidDensity", "7e2 "},          {"nx", "12.5"},         {"ny", "0x10"},
+        {"nz", "99999999999"},        {"randomSeed", "3000000000"},      {"temperature", "1e999"}, {"exchangeTolerance", "1e-6,"},
+        {"fluidViscosity", "--650"},  {"constraintTolerance", "1e-5e"},  {"version", "1a"}};
+    for (const auto& [name, text] : bad) {
+        const std::string message = deserializeError(xmlWith(name, text));
+        EXPECT_NE(message.find("attribute " + name + "=\"" + text + "\" is not "), std::string::npos) << name << "=\"" << text << "\": " << message;
+    }
+}
+
+TEST(SerializeSELMChannelIntegrator, ADeletedAttributeIsRefused) {
+    for (const char* name : {"temperature", "nx", "drag", "integrationForceGroups", "kernel"})
+        EXPECT_NE(deserializeError(xmlWith(name, nullptr)), "") << name;
+}
+
+TEST(SerializeSELMChannelIntegrator, NumbersInEveryWrittenFormAreRead) {
+    for (const char* text : {"300", "3e2", "300.0", "+300", "3.0E+02"})
+        EXPECT_EQ(deserializeError(xmlWith("temperature", text)), "") << text;
+    EXPECT_EQ(deserializeError(xmlWith("randomSeed", "-2147483648")), "");
+    EXPECT_EQ(deserializeError(xmlWith("integrationForceGroups", "-1")), "");
+    std::stringstream in(xmlWith("temperature", "2.5e2"));
+    OpenMM::Integrator* copy = OpenMM::XmlSerializer::deserialize<OpenMM::Integrator>(in);
+    EXPECT_EQ(dynamic_cast<SELMChannelIntegrator&>(*copy).getTemperature(), 250.0);
+    delete copy;
+}

@@ -22,6 +22,7 @@ import argparse
 import csv
 import json
 import os
+import re
 import resource
 import subprocess
 import sys
@@ -37,10 +38,16 @@ SCENES = {
     'dense (1050 trimers)': dict(gridSize=(60, 30, 20), numTrimers=1050),
     'dense x2 (120x30x20)': dict(gridSize=(120, 30, 20), numTrimers=2100),
     'dense x4 (120x60x20)': dict(gridSize=(120, 60, 20), numTrimers=4200),
+    'small 16x16x8 (20 trimers)': dict(gridSize=(16, 16, 8), numTrimers=20),
+    'fluid 16x16x8': dict(gridSize=(16, 16, 8), numTrimers=0),
 }
 CONFIGS = ['Reference', 'CPU 1 thread', 'CPU 2 threads', 'Langevin CPU 1 thread', 'Langevin CPU 2 threads']
 REDUCED = ['CPU 1 thread, T = 0', 'CPU 1 thread, all fixed', 'CPU 1 thread, steady-stokes', 'CPU 1 thread, exchange tolerance 1e-8',
            'CPU 2 threads, fluid step not overlapped']
+# --threads-above-cores: the CPU kernel asked for more threads than this host has cores (the team is capped at the CPUs
+# the process may use), against as many threads as the cores, in turns (bench/results/threads_above_cores.md).
+THREADS_SCENES = ['small 16x16x8 (20 trimers)', 'fluid 16x16x8']
+THREADS_CONFIGS = ['CPU 2 threads', 'CPU 4 threads', 'CPU 16 threads', 'Langevin CPU 2 threads', 'Langevin CPU 16 threads']
 BLOCKS = 10  # rounds: each configuration of a scene times one block per round, in turns
 BEAD_MOBILITY = 8.78e-5  # rods.freeSpaceBeadMobility(), measured once (ps/Da)
 
@@ -82,7 +89,7 @@ def serveOne(sceneName, config):
     if 'not overlapped' in config:
         os.environ['OPENMM_SELM_OVERLAP_FLUID'] = '0'  # read when the kernel is created
     platform = mm.Platform.getPlatformByName('Reference' if config == 'Reference' else 'CPU')
-    properties = {} if config == 'Reference' else {'Threads': '1' if '1 thread' in config else '2'}
+    properties = {} if config == 'Reference' else {'Threads': re.search(r'CPU (\d+) thread', config).group(1)}
     context = mm.Context(system, integrator, platform, properties)
     context.setPositions(positions)
     context.setVelocitiesToTemperature(params.trimer.temperature * unit.kelvin, 1)
@@ -107,6 +114,8 @@ def serveOne(sceneName, config):
             for key in ('forces', 'noise', 'exchange', 'fluid', 'coupling', 'overlapped', 'transforms', 'step'):
                 result['profile_' + key + '_ms'] = 1e3 * profile[key]
             result['exchange_iterations'] = integrator.getLastExchangeIterations()
+            if 'threads' in profile:
+                result['team_threads'] = int(profile['threads'])
         print(json.dumps(result), flush=True)
         return
 
@@ -150,6 +159,8 @@ def measureScene(sceneName, configs, quick):
 
 def stepsFor(sceneName, config, quick):
     heavy = 'x4' in sceneName or 'x2' in sceneName
+    if sceneName in THREADS_SCENES:
+        return 200 if quick else 2000  # a step of well under a millisecond: blocks of 200 steps
     if config == 'Reference':
         return 10 if quick else (10 if heavy else 30)
     if config.startswith('Langevin'):
@@ -207,6 +218,23 @@ def summary(rows):
             cells = np.log([by[(n, config)]['cells'] for n in sizes])
             times = np.log([by[(n, config)]['ms_per_step'] for n in sizes])
             out.append('%s: cost grows as (cells and beads)^%.2f over the dense scenes x1, x2, x4.' % (config, np.polyfit(cells, times, 1)[0]))
+    for scene in THREADS_SCENES:
+        for kind in ('CPU', 'Langevin CPU'):
+            base = by.get((scene, kind + ' 2 threads'))
+            for threads in (4, 16):
+                r = by.get((scene, '%s %d threads' % (kind, threads)))
+                if not (base and r):
+                    continue
+                roundRatios = np.array(r['blocks_ms']) / np.array(base['blocks_ms'])
+                team, part = '', ''
+                if 'team_threads' in r:
+                    team = ' (team of %d)' % r['team_threads']
+                    part = '; the integrator\'s part of the step (profile "step") %.2f against %.2f ms, %.2fx' % (
+                        r['profile_step_ms'], base['profile_step_ms'], r['profile_step_ms'] / base['profile_step_ms'])
+                out.append('%s, %s Threads = %d%s: %.2f ms/step against %.2f on Threads = 2, %.2fx (block by block, in turns, %.2f-%.2fx, '
+                           'median %.2fx)%s.' % (scene, kind, threads, team, r['ms_per_step'], base['ms_per_step'],
+                                                 r['ms_per_step'] / base['ms_per_step'], roundRatios.min(), roundRatios.max(),
+                                                 np.median(roundRatios), part))
     for n in (dense, 'dense x4 (120x60x20)'):
         if (n, 'CPU 1 thread') in by:
             out.append('Peak memory of the %s scene (CPU kernel, whole process including OpenMM and Python): %.0f MB.' % (
@@ -218,7 +246,9 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--output', default='bench/results')
     parser.add_argument('--quick', action='store_true')
-    parser.add_argument('--scenes', nargs='*', default=list(SCENES))
+    parser.add_argument('--scenes', nargs='*', default=[n for n in SCENES if n not in THREADS_SCENES])
+    parser.add_argument('--threads-above-cores', action='store_true',
+                        help='only the 16 x 16 x 8 scenes, on 2, 4 and 16 threads (writes threads_above_cores.csv and .md)')
     parser.add_argument('--serve', nargs=2, metavar=('SCENE', 'CONFIG'), help=argparse.SUPPRESS)
     options = parser.parse_args()
     if options.serve:
@@ -227,20 +257,21 @@ def main():
     os.makedirs(options.output, exist_ok=True)
     hostBefore = host_pauses.describe(host_pauses.measure())
     rows = []
-    for scene in options.scenes:
-        configs = CONFIGS + (REDUCED if scene == 'dense (1050 trimers)' else [])
+    stem = 'threads_above_cores' if options.threads_above_cores else 'scenes'
+    for scene in (THREADS_SCENES if options.threads_above_cores else options.scenes):
+        configs = THREADS_CONFIGS if options.threads_above_cores else CONFIGS + (REDUCED if scene == 'dense (1050 trimers)' else [])
         for r in measureScene(scene, configs, options.quick):
             rows.append(r)
             print('%-24s %-30s %s' % (scene, r['config'], ('%.2f ms/step' % r['ms_per_step']) if 'ms_per_step' in r else r.get('error')),
                   flush=True)
     keys = sorted({k for r in rows for k in r}, key=lambda k: (k not in ('scene', 'config'), k))
-    with open(os.path.join(options.output, 'scenes.csv'), 'w', newline='') as f:
+    with open(os.path.join(options.output, stem + '.csv'), 'w', newline='') as f:
         writer = csv.DictWriter(f, fieldnames=keys)
         writer.writeheader()
         writer.writerows(rows)
     host = ['Host before the run: ' + hostBefore + '.', 'Host after the run: ' + host_pauses.describe(host_pauses.measure()) + '.']
     text = table(rows) + '\n\n' + '\n'.join('- ' + line for line in summary(rows) + host) + '\n'
-    with open(os.path.join(options.output, 'scenes.md'), 'w') as f:
+    with open(os.path.join(options.output, stem + '.md'), 'w') as f:
         f.write(text)
     print('\n' + text)
 

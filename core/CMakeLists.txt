@@ -1,6 +1,7 @@
 # The numerics core: grid, operators, transforms, projection, thermal forcing, kernel, drag exchange and
 # time scheme. Every platform kernel uses it; it knows nothing of OpenMM's plumbing.
 add_library(SELMCore OBJECT
+    src/AvailableCpus.cpp
     src/BandedLDLT.cpp
     src/ChannelDynamics.cpp
     src/CheckpointFormat.cpp

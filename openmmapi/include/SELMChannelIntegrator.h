@@ -108,7 +108,9 @@ public:
      * "overlapped" is the part of "noise" and "fluid" that ran in the background, beside OpenMM's forces of the next
      * step, and so in "step" only for the stretch the next step waited for it (the CPU platform on two threads runs
      * the fluid step so when that pays); "transforms" is the lower bound: the FFTW
-     * transforms one step executed, timed alone with the same plans; "steps" is the number of steps profiled.
+     * transforms one step executed, timed alone with the same plans; "steps" is the number of steps profiled;
+     * "threads" is the size of the thread team the step runs on (1 on Reference; on CPU the platform's Threads, at most
+     * the CPUs the process may use).
      */
     std::map<std::string, double> getStepProfile() const;
     /**

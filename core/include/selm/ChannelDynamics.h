@@ -110,6 +110,8 @@ public:
 
     /** The accumulated step profile, and the transforms executed per step (counts since construction). */
     StepProfile profile() const;
+    /** The size of the thread team the step runs on. */
+    int threads() const { return parallel_.numThreads(); }
     const ChannelTransforms& transforms() const {
         finishFluidStep();
         return transforms_;

@@ -15,8 +15,13 @@ namespace SELM {
 class CpuIntegrateSELMChannelStepKernel : public ReferenceIntegrateSELMChannelStepKernel {
 public:
     CpuIntegrateSELMChannelStepKernel(std::string name, const OpenMM::Platform& platform, int threads);
-    /** The CPU platform's Threads property for this context (OpenMM's default: all cores, or OPENMM_CPU_THREADS). */
+    /**
+     * The team's size for this context: the CPU platform's Threads property (OpenMM's default: every core the host
+     * shows, or OPENMM_CPU_THREADS), capped at the CPUs the process may use (availableCpus()).
+     */
     static int platformThreads(const OpenMM::Platform& platform, OpenMM::ContextImpl& context);
+    /** min(requested, cpus), with a one-line warning on stderr when requested is more (once per Context). */
+    static int teamThreads(int requested, int cpus);
 };
 
 } // namespace SELM

@@ -2,7 +2,10 @@
 #include "openmm/Context.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/internal/ContextImpl.h"
+#include "selm/AvailableCpus.h"
+#include <algorithm>
 #include <cstdlib>
+#include <iostream>
 #include <string>
 
 using namespace SELM;
@@ -33,10 +36,20 @@ CpuIntegrateSELMChannelStepKernel::CpuIntegrateSELMChannelStepKernel(std::string
     : ReferenceIntegrateSELMChannelStepKernel(name, platform, cpuExecution(threads)) {}
 
 int CpuIntegrateSELMChannelStepKernel::platformThreads(const OpenMM::Platform& platform, OpenMM::ContextImpl& context) {
+    int threads = 1;
     try {
-        const int threads = std::stoi(platform.getPropertyValue(context.getOwner(), "Threads"));
-        return threads > 0 ? threads : 1;
+        threads = std::max(1, std::stoi(platform.getPropertyValue(context.getOwner(), "Threads")));
     } catch (const std::exception&) {
-        return 1;
     }
+    return teamThreads(threads, availableCpus());
+}
+
+int CpuIntegrateSELMChannelStepKernel::teamThreads(int requested, int cpus) {
+    if (requested <= cpus)
+        return requested;
+    // The team's members spin between a step's loops; with more of them than CPUs, each hand-off waits for the
+    // scheduler to run a member that has no core, and a step takes many times longer than on as many threads as CPUs.
+    std::cerr << "SELMChannelIntegrator: the CPU platform's Threads = " << requested << " is more than the " << cpus
+              << " CPU(s) this process may use; the integrator runs on " << cpus << " thread(s)" << std::endl;
+    return cpus;
 }

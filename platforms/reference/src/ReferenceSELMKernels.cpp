@@ -98,7 +98,7 @@ std::map<std::string, double> ReferenceIntegrateSELMChannelStepKernel::getStepPr
         lowerBound += seconds[k] * transforms.executionCounts()[k];
     return {{"steps", steps}, {"step", p.total * perStep}, {"noise", p.noise * perStep}, {"exchange", p.exchange * perStep},
             {"fluid", p.fluid * perStep}, {"coupling", p.coupling * perStep}, {"overlapped", p.overlapped * perStep},
-            {"transforms", lowerBound * perStep}};
+            {"transforms", lowerBound * perStep}, {"threads", (double) dynamics->threads()}};
 }
 
 void ReferenceIntegrateSELMChannelStepKernel::getStepAveragedVelocities(std::vector<Vec3>& velocities) const {

@@ -111,6 +111,8 @@ public:
 
     /** The accumulated step profile, and the transforms executed per step (counts since construction). */
     StepProfile profile() const;
+    /** The size of the thread team the step runs on. */
+    int threads() const { return parallel_.numThreads(); }
     const ChannelTransforms& transforms() const {
         finishFluidStep();
         return transforms_;
@@ -133,7 +135,9 @@ public:
      */
     void steadyVelocities(const std::vector<OpenMM::Vec3>& positions, const std::vector<OpenMM::Vec3>& forces, std::vector<OpenMM::Vec3>& velocities);
 
+    /** The grid, the seed, the step count and the fluid, in the frame of CheckpointFormat (format version, checksum). */
     void writeCheckpoint(std::ostream& out) const;
+    /** Refuses a block of another format version, a truncated or corrupted one, or one of another grid. */
     void readCheckpoint(std::istream& in);
 
 private:

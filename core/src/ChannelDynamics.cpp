@@ -185,6 +185,12 @@ void ChannelDynamics::checkExplicitExchangeLimit(const std::vector<Vec3>& positi
 }
 
 void ChannelDynamics::checkInsideChannel(int particle, const Vec3& r, const char* when) const {
+    if (!std::isfinite(r[0]) || !std::isfinite(r[1])) {
+        std::ostringstream m;
+        m << "SELMChannelIntegrator: the simulation became unstable at step " << stepCount_ << ": particle " << particle << " has the position ("
+          << r[0] << ", " << r[1] << ", " << r[2] << ") nm " << when << ". Check the forces and the step size.";
+        throw OpenMMException(m.str());
+    }
     if (!(r[2] > 0.0 && r[2] < grid_.lengthZ())) {
         std::ostringstream m;
         m << "SELMChannelIntegrator: particle " << particle << " is outside the channel " << when << " (step " << stepCount_ << "): z = " << r[2]
@@ -206,6 +212,18 @@ void ChannelDynamics::checkFinite(const std::vector<Vec3>& positions, const std:
             }
     if (!fluidStepRunning_)
         checkFluidFinite(stepCount_);
+}
+
+void ChannelDynamics::checkForcesFinite(const std::vector<Vec3>& forces, const char* where) const {
+    for (int i : coupled_)
+        for (int c = 0; c < 3; c++)
+            if (!std::isfinite(forces[i][c])) {
+                std::ostringstream m;
+                m << "SELMChannelIntegrator" << where << "the force on particle " << i << " is not finite: its " << "xyz"[c] << " component is "
+                  << forces[i][c] << " kJ/mol/nm (force (" << forces[i][0] << ", " << forces[i][1] << ", " << forces[i][2]
+                  << ")); forces must be finite. Check the System's forces (an expression evaluated outside its domain, a singular potential).";
+                throw OpenMMException(m.str());
+            }
 }
 
 void ChannelDynamics::checkFluidFinite(std::uint64_t step) const {
@@ -231,9 +249,14 @@ void ChannelDynamics::step(std::vector<Vec3>& positions, std::vector<Vec3>& velo
     const Stopwatch watch(profile_.total);
     profile_.steps++;
     for (int i : coupled_)
-        for (int c = 0; c < 3; c++)
+        for (int c = 0; c < 3; c++) {
             if (!std::isfinite(positions[i][c]) || !std::isfinite(velocities[i][c]))
                 checkFinite(positions, velocities);
+            if (!std::isfinite(forces[i][c])) {
+                const std::string where = ": at step " + std::to_string(stepCount_) + " ";
+                checkForcesFinite(forces, where.c_str());
+            }
+        }
     averagedVelocities_.resize(positions.size());
     if (params_.fluidScheme == FluidSchemeType::SteadyStokes)
         stepOverdamped(positions, velocities, forces);
@@ -424,6 +447,7 @@ void ChannelDynamics::solveSteadyWithForcing(const ForcingRequest* g) {
 void ChannelDynamics::steadyVelocities(const std::vector<Vec3>& positions, const std::vector<Vec3>& forces, std::vector<Vec3>& velocities) {
     finishFluidStep();
     const std::size_t n = coupled_.size();
+    checkForcesFinite(forces, ".computeSteadyVelocities: ");
     gatherCoupled(positions, forces, "in the steady-velocity probe");
     secondForcing_.setZero();
     coupling_->spread(coupledForces_, secondForcing_);

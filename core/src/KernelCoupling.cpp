@@ -4,6 +4,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <iomanip>
+#include <openmm/OpenMMException.h>
+#include <sstream>
 #include <type_traits>
 #include <utility>
 
@@ -259,8 +262,31 @@ void KernelCoupling::locateAxis(double coordinate, int n, bool periodic, int len
     }
 }
 
+void KernelCoupling::refuseLocation(std::size_t p, const Vec3& r) const {
+    std::ostringstream m;
+    m << std::setprecision(17) << "SELM: the kernel cannot be located for coupled particle " << p << " at (" << r[0] << ", " << r[1] << ", " << r[2]
+      << ") nm: x and y must be finite and z within [-h/4, Nz*h + h/4] = [" << -0.25 * grid_.h << ", " << (grid_.nz + 0.25) * grid_.h
+      << "] nm (h = " << grid_.h << " nm), so that every stencil index lies on the grid";
+    throw OpenMM::OpenMMException(m.str());
+}
+
 void KernelCoupling::locate(const std::vector<Vec3>& positions) {
     const Stopwatch watch(seconds_);
+    try {
+        locateStencils(positions);
+    } catch (...) {
+        // No stencil of a failed call may be used: the coupling is left empty until the next locate.
+        located_.clear();
+        stencils_.clear();
+        order_.clear();
+        rank_.clear();
+        for (std::vector<int>& list : ownerParticles_)
+            list.clear();
+        throw;
+    }
+}
+
+void KernelCoupling::locateStencils(const std::vector<Vec3>& positions) {
     const ChannelGrid& g = grid_;
     located_.resize(positions.size());
     squaredWeightSums_.resize(positions.size());
@@ -270,6 +296,11 @@ void KernelCoupling::locate(const std::vector<Vec3>& positions) {
             x -= g.nx * std::floor(x / g.nx);
             y -= g.ny * std::floor(y / g.ny);
             const double z = positions[p][2] / g.h;
+            // Every index below (stencil points, the column of the sort) comes from these three numbers: once they
+            // are in range, so is every index (NaN fails every comparison). Within h/4 of the channel every kernel
+            // (support radius >= 3/2) keeps a point of each column, so no axis is left empty.
+            if (!(x >= 0.0 && x <= g.nx && y >= 0.0 && y <= g.ny && z >= -0.25 && z <= g.nz + 0.25))
+                refuseLocation(p, positions[p]);
             ParticleStencil& s = located_[p];
             locateAxis(x, g.nx, true, g.nx, s.x[0]);
             locateAxis(x - 0.5, g.nx, true, g.nx, s.x[1]);

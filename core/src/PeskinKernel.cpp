@@ -1,6 +1,7 @@
 #include "selm/PeskinKernel.h"
 #include <cmath>
 #include <openmm/OpenMMException.h>
+#include <sstream>
 
 namespace SELM {
 
@@ -58,6 +59,8 @@ PeskinKernel::Type PeskinKernel::parse(const std::string& s) {
 }
 
 double PeskinKernel::phi(double r) const {
+    if (std::isnan(r))
+        return r;  // the six-point branch below would take a NaN for a point index
     if (type_ == Type::ThreePoint)
         return threePoint(r);
     if (type_ == Type::FourPoint)
@@ -74,6 +77,13 @@ double PeskinKernel::phi(double r) const {
 }
 
 void PeskinKernel::weights(double x, int& first, double* w) const {
+    // The first point's index comes from floor(x): a NaN, an infinity or a value beyond int would make it undefined
+    // (and an index read out of any array). One comparison per stencil axis.
+    if (!(std::abs(x) <= MaxCoordinate)) {
+        std::ostringstream m;
+        m << "SELM: kernel " << name() << ": coordinate " << x << " (grid units) cannot be located; it must be finite with |x| <= " << MaxCoordinate;
+        throw OpenMM::OpenMMException(m.str());
+    }
     if (type_ == Type::SixPoint) {
         const double base = std::floor(x);
         first = (int) base - 2;

@@ -2,6 +2,9 @@
 #include "RandomFields.h"
 #include "selm/KernelCoupling.h"
 #include <gtest/gtest.h>
+#include <cmath>
+#include <limits>
+#include <openmm/OpenMMException.h>
 #include <random>
 
 using namespace SELM;
@@ -220,5 +223,56 @@ TEST(KernelCoupling, ThreadsGiveTheSerialResultBitForBit) {
             }
         }
     }
+    }
+}
+
+// Every stencil index comes from a position: a non-finite or far-out one is refused before any index is formed (on
+// one thread and on a team, for every kernel), the coupling is left with no particle located, and the next good
+// configuration is located as usual.
+TEST(KernelCoupling, PositionsThatWouldGiveIndicesOffTheGridAreRefused) {
+    const ChannelGrid g(8, 8, 6, 1.0);
+    const double inf = std::numeric_limits<double>::infinity(), nan = std::nan("");
+    const std::vector<Vec3> bad = {Vec3(nan, 4, 3), Vec3(4, nan, 3), Vec3(4, 4, nan), Vec3(inf, 4, 3), Vec3(4, -inf, 3), Vec3(4, 4, inf),
+                                   Vec3(4, 4, -0.3), Vec3(4, 4, 6.3), Vec3(4, 4, -1e300)};
+    for (int threads : {1, 2})
+        for (PeskinKernel::Type type : {PeskinKernel::Type::ThreePoint, PeskinKernel::Type::FourPoint, PeskinKernel::Type::SixPoint}) {
+            const Parallel parallel(threads);
+            KernelCoupling coupling(g, PeskinKernel(type), parallel);
+            for (const Vec3& r : bad) {
+                std::vector<Vec3> X = {Vec3(2, 2, 2), Vec3(5, 5, 3), r, Vec3(3, 6, 4)};
+                try {
+                    coupling.locate(X);
+                    ADD_FAILURE() << "accepted " << r;
+                } catch (const OpenMM::OpenMMException& e) {
+                    EXPECT_NE(std::string(e.what()).find("coupled particle 2"), std::string::npos) << e.what();
+                }
+                EXPECT_EQ(coupling.numParticles(), 0u);
+            }
+            // Just inside the index-safe range (beyond the channel, which ChannelDynamics refuses on its own) and
+            // periodic images far away (whose wrapped coordinate lies in the box however inexact) are located, with
+            // weights that still sum to one in every column.
+            coupling.locate({Vec3(-1e6, 4, 3), Vec3(1e300, -1e300, 3), Vec3(4, 4, -0.24), Vec3(4, 4, 6.24)});
+            ASSERT_EQ(coupling.numParticles(), 4u);
+            FaceField one(g);
+            for (int c = 0; c < 3; c++)
+                std::fill(one[c].begin(), one[c].end(), 1.0);
+            std::vector<Vec3> interpolated;
+            coupling.interpolate(one, interpolated);
+            for (const Vec3& v : interpolated)
+                for (int c = 0; c < 3; c++)
+                    EXPECT_NEAR(v[c], 1.0, 1e-12);
+        }
+}
+
+TEST(PeskinKernel, CoordinatesWithoutAWellDefinedFirstPointAreRefused) {
+    for (PeskinKernel::Type type : {PeskinKernel::Type::ThreePoint, PeskinKernel::Type::FourPoint, PeskinKernel::Type::SixPoint}) {
+        const PeskinKernel kernel(type);
+        int first;
+        double w[PeskinKernel::MaxWidth];
+        for (double x : {std::nan(""), std::numeric_limits<double>::infinity(), -1e300, 2.0 * PeskinKernel::MaxCoordinate})
+            EXPECT_THROW(kernel.weights(x, first, w), OpenMM::OpenMMException) << kernel.name() << " " << x;
+        EXPECT_TRUE(std::isnan(kernel.phi(std::nan("")))) << kernel.name();
+        kernel.weights(-PeskinKernel::MaxCoordinate, first, w);
+        EXPECT_EQ(first, -(1 << 30) - (type == PeskinKernel::Type::SixPoint ? 2 : 1));
     }
 }

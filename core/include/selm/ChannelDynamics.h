@@ -155,6 +155,8 @@ private:
     /** fluid_ <- the steady Stokes flow of the force density work_ plus the thermal forcing g (if any). */
     void solveSteadyWithForcing(const ForcingRequest* g);
     void checkFinite(const std::vector<OpenMM::Vec3>& positions, const std::vector<OpenMM::Vec3>& velocities) const;
+    /** Throws naming the first coupled particle and component whose force is not finite; where goes after the class name. */
+    void checkForcesFinite(const std::vector<OpenMM::Vec3>& forces, const char* where) const;
 
     Parallel parallel_;
     FluidOverlap fluidOverlap_;

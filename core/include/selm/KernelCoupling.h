@@ -34,7 +34,11 @@ public:
     const ChannelGrid& grid() const { return grid_; }
     const PeskinKernel& kernel() const { return kernel_; }
 
-    /** Weights for particles at these positions (z strictly inside the channel; x, y taken periodically). */
+    /**
+     * Weights for particles at these positions (z strictly inside the channel; x, y taken periodically). Throws
+     * OpenMMException, and leaves no particle located, for a non-finite x or y or a z beyond h/4 outside the
+     * channel: no input makes an index leave the grid.
+     */
     void locate(const std::vector<OpenMM::Vec3>& positions);
     std::size_t numParticles() const { return stencils_.size(); }
 
@@ -76,6 +80,8 @@ public:
     static const Axis& zAxis(const ParticleStencil& s, int c) { return s.z[c == 2 ? 0 : 1]; }
 
 private:
+    void locateStencils(const std::vector<OpenMM::Vec3>& positions);
+    [[noreturn]] void refuseLocation(std::size_t p, const OpenMM::Vec3& r) const;
     void locateAxis(double coordinate, int n, bool periodic, int length, Axis& axis) const;
     // out[order[n]] (or out[n] without order) = Gamma u at the particle of rank n.
     void gather(const FaceField& u, const int* order, OpenMM::Vec3* out) const;

@@ -19,6 +19,8 @@ class PeskinKernel {
 public:
     enum class Type { ThreePoint, FourPoint, SixPoint };
     static constexpr int MaxWidth = 6;
+    /** The largest |x| (grid units) weights() accepts: first and first + MaxWidth stay far inside int. */
+    static constexpr double MaxCoordinate = 1 << 30;
 
     explicit PeskinKernel(Type type = Type::FourPoint);
     Type type() const { return type_; }
@@ -29,7 +31,8 @@ public:
     double phi(double r) const;
     /**
      * Weights of the width() grid points nearest to x (x in grid units, the points at the integers):
-     * first receives the index of the first point, w[m] = phi(x - first - m).
+     * first receives the index of the first point, w[m] = phi(x - first - m). Throws OpenMMException unless
+     * |x| <= MaxCoordinate (so that first is a well-defined int; NaN and infinities are refused).
      */
     void weights(double x, int& first, double* w) const;
 

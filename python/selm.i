@@ -53,6 +53,36 @@ def _inUnit(value, u):
         return value.value_in_unit(u)
     return value
 
+def _gridSize(gridSize):
+    """(Nx, Ny, Nz) as ints: an entry that is not a whole number (4.5, NaN) or beyond a C int is refused, not truncated."""
+    import math, numbers
+    from ._errors import SELMError
+    def refuse(why):
+        raise SELMError('SELMChannelIntegrator: gridSize = %r is not allowed; %s' % (gridSize, why))
+    try:
+        values = tuple(gridSize)
+    except TypeError:
+        refuse('it must be three whole numbers (Nx, Ny, Nz)')
+    out = []
+    for n in values:
+        if isinstance(n, bool) or not isinstance(n, numbers.Real):
+            refuse('its entries must be whole numbers, got %r' % (n,))
+        if not isinstance(n, numbers.Integral) and not (math.isfinite(n) and float(n).is_integer()):
+            refuse('its entries must be whole numbers (cells), got %r' % (n,))
+        if not -2**31 <= int(n) < 2**31:
+            refuse('its entries must be below 2^31, got %r' % (n,))
+        out.append(int(n))
+    return tuple(out)
+
+def _realArray(a, what):
+    """a as a float64 numpy array; a complex one is refused instead of losing its imaginary part."""
+    import numpy
+    a = numpy.asarray(a)
+    if numpy.iscomplexobj(a):
+        from ._errors import SELMError
+        raise SELMError('SELMChannelIntegrator.%s: the array has complex dtype %s; it must be real (float64)' % (what, a.dtype))
+    return numpy.ascontiguousarray(a, dtype=numpy.float64)
+
 _picosecond = _unit.picosecond
 _kelvin = _unit.kelvin
 _nanometer = _unit.nanometer
@@ -64,7 +94,7 @@ _drag = _unit.dalton / _unit.picosecond
 %pythonprepend SELM::SELMChannelIntegrator::SELMChannelIntegrator %{
     stepSize = _inUnit(stepSize, _picosecond)
     temperature = _inUnit(temperature, _kelvin)
-    gridSize = tuple(int(n) for n in gridSize)
+    gridSize = _gridSize(gridSize)
     gridSpacing = _inUnit(gridSpacing, _nanometer)
     fluidDensity = _inUnit(fluidDensity, _density)
     fluidViscosity = _inUnit(fluidViscosity, _viscosity)
@@ -77,7 +107,7 @@ _drag = _unit.dalton / _unit.picosecond
     temperature = _inUnit(temperature, _kelvin)
 %}
 %pythonprepend SELM::SELMChannelIntegrator::setGridSize %{
-    gridSize = tuple(int(n) for n in gridSize)
+    gridSize = _gridSize(gridSize)
 %}
 %pythonprepend SELM::SELMChannelIntegrator::setGridSpacing %{
     spacing = _inUnit(spacing, _nanometer)
@@ -225,7 +255,7 @@ public:
         shapes = ((nx, ny, nz), (nx, ny, nz), (nx, ny, nz - 1))
         arrays = []
         for name, a, s in zip('uvw', (u, v, w), shapes):
-            a = numpy.ascontiguousarray(_inUnit(a, _nanometer / _picosecond), dtype=numpy.float64)
+            a = _realArray(_inUnit(a, _nanometer / _picosecond), 'setFluidVelocity: ' + name)
             if a.shape != s:
                 from ._errors import SELMError
                 raise SELMError('SELMChannelIntegrator.setFluidVelocity: %s has shape %s, the grid needs %s' % (name, a.shape, s))
@@ -245,7 +275,7 @@ public:
         Context's current positions as a numpy array (N, 3): the grand mobility times the forces from one steady Stokes
         solve, M F + F/drag (M F for 'steady-stokes'); fixed particles get 0. The simulation state is not changed."""
         import numpy
-        f = numpy.asarray(_inUnit(forces, _unit.kilojoule_per_mole / _unit.nanometer), dtype=numpy.float64)
+        f = _realArray(_inUnit(forces, _unit.kilojoule_per_mole / _unit.nanometer), 'computeSteadyVelocities: forces')
         if f.ndim != 2 or f.shape[1] != 3:
             from ._errors import SELMError
             raise SELMError('SELMChannelIntegrator.computeSteadyVelocities: forces must have shape (N, 3), got %s' % (f.shape,))

@@ -23,7 +23,7 @@ FluidOverlap fluidOverlapFor(const Execution& e) {
 
 ChannelDynamics::ChannelDynamics(const ChannelParameters& parameters, const std::vector<double>& masses, std::uint64_t seed, const Execution& execution)
     : parallel_(execution.threads), fluidOverlap_(fluidOverlapFor(execution)), params_(parameters), grid_(parameters.grid),
-      transforms_((parameters.validate(), parameters.grid), execution.planning, parallel_), projection_(transforms_, parallel_), random_(seed),
+      transforms_((parameters.validate(), ParameterChecks::gridMemory(parameters.grid), parameters.grid), execution.planning, parallel_), projection_(transforms_, parallel_), random_(seed),
       fluid_(parameters.grid), thermalForcing_(parameters.grid), secondForcing_(parameters.grid), work_(parameters.grid) {
     for (std::size_t i = 0; i < masses.size(); i++) {
         if (masses[i] < 0.0 || !std::isfinite(masses[i])) {
@@ -465,6 +465,15 @@ void ChannelDynamics::setFluidVelocity(const FaceField& u) {
         if (u[c].size() != grid_.numComponent(c))
             throw OpenMMException("SELMChannelIntegrator: setFluidVelocity: component " + std::to_string(c) + " has " + std::to_string(u[c].size()) +
                                   " values, the grid needs " + std::to_string(grid_.numComponent(c)));
+    for (int c = 0; c < 3; c++)
+        for (std::size_t f = 0; f < u[c].size(); f++)
+            if (!std::isfinite(u[c][f])) {
+                const std::size_t len = grid_.columnLength(c), column = f / len;
+                std::ostringstream m;
+                m << "SELMChannelIntegrator: setFluidVelocity: " << "uvw"[c] << " is not finite at face " << f << " = [" << column / grid_.ny << ", "
+                  << column % grid_.ny << ", " << f % len << "] (i, j, k): " << u[c][f] << " nm/ps; every fluid velocity must be finite";
+                throw OpenMMException(m.str());
+            }
     fluid_ = u;
     projection_.project(fluid_);
 }

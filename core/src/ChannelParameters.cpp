@@ -1,7 +1,12 @@
 #include "selm/ChannelParameters.h"
+#include <algorithm>
 #include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <limits>
 #include <openmm/OpenMMException.h>
 #include <sstream>
+#include <unistd.h>
 #include <SimTKOpenMMRealType.h>
 
 namespace SELM {
@@ -37,11 +42,65 @@ void nonNegative(const std::string& name, double value, const std::string& unit)
     }
 }
 
+namespace {
+std::string gigabytes(double bytes) {
+    std::ostringstream m;
+    m << std::setprecision(3) << bytes / 1e9 << " GB";
+    return m.str();
+}
+
+// What the machine lets this process have: its physical memory, or less under a cgroup (v2) memory limit.
+double memoryLimitBytes() {
+    double limit = (double) sysconf(_SC_PHYS_PAGES) * (double) sysconf(_SC_PAGESIZE);
+    std::ifstream cgroup("/proc/self/cgroup");
+    std::string line;
+    while (std::getline(cgroup, line))
+        if (line.compare(0, 3, "0::") == 0) {
+            std::ifstream max("/sys/fs/cgroup" + line.substr(3) + "/memory.max");
+            double bytes;
+            if (max >> bytes && bytes > 0.0)
+                limit = std::min(limit, bytes);  // "max" (no limit) does not parse as a number
+        }
+    return limit;
+}
+} // namespace
+
+double estimatedBytes(const ChannelGrid& g) { return BytesPerCell * (double) g.nx * (double) g.ny * (double) g.nz; }
+
 void gridSize(int nx, int ny, int nz, int minXY) {
     if (nx < minXY || ny < minXY || nz < 2) {
         std::ostringstream m;
         m << "SELMChannelIntegrator: gridSize = (" << nx << ", " << ny << ", " << nz << ") is not allowed; it needs Nx >= " << minXY
           << " and Ny >= " << minXY << " (at least the kernel's support, so that no kernel wraps onto itself) and Nz >= 2 (one interior w level)";
+        throw OpenMMException(m.str());
+    }
+    // Counted in double: the product of three ints can overflow even std::size_t.
+    const double faces = (double) nx * ny * (3.0 * nz - 1.0);
+    if (faces > (double) std::numeric_limits<int>::max()) {
+        std::ostringstream m;
+        m << "SELMChannelIntegrator: gridSize = (" << nx << ", " << ny << ", " << nz << ") is not allowed: its " << faces
+          << " faces (estimated memory " << gigabytes(estimatedBytes(ChannelGrid(nx, ny, nz, 1.0))) << ") exceed the limit of "
+          << std::numeric_limits<int>::max() << " faces (FFTW's plan interface counts the transformed values in int)";
+        throw OpenMMException(m.str());
+    }
+}
+
+void gridMemory(const ChannelGrid& g) {
+    const double bytes = estimatedBytes(g), limit = memoryLimitBytes();
+    if (bytes > limit) {
+        std::ostringstream m;
+        m << "SELMChannelIntegrator: gridSize = (" << g.nx << ", " << g.ny << ", " << g.nz << ") needs an estimated " << gigabytes(bytes) << " ("
+          << BytesPerCell << " bytes per cell), more than the " << gigabytes(limit)
+          << " of memory this process may use (physical memory or its cgroup limit); use a smaller grid";
+        throw OpenMMException(m.str());
+    }
+}
+
+void gridSpacing(double h) {
+    if (!(h >= MinGridSpacing && h <= MaxGridSpacing)) {
+        std::ostringstream m;
+        m << "SELMChannelIntegrator: gridSpacing = " << h << " nm is not allowed; it must lie in [" << MinGridSpacing << ", " << MaxGridSpacing
+          << "] nm (a femtometre to a millimetre)";
         throw OpenMMException(m.str());
     }
 }
@@ -50,7 +109,7 @@ void gridSize(int nx, int ny, int nz, int minXY) {
 
 void ChannelParameters::validate() const {
     ParameterChecks::gridSize(grid.nx, grid.ny, grid.nz, PeskinKernel(kernel).width());
-    ParameterChecks::positive("gridSpacing", grid.h, "nm");
+    ParameterChecks::gridSpacing(grid.h);
     ParameterChecks::positive("stepSize", timeStep, "ps");
     ParameterChecks::nonNegative("temperature", temperature, "K");
     ParameterChecks::positive("fluidDensity", fluidDensity, "Da/nm^3");
@@ -61,6 +120,28 @@ void ChannelParameters::validate() const {
         m << "SELMChannelIntegrator: exchangeTolerance = " << exchangeTolerance << " is not allowed; it must lie in (0, 1)";
         throw OpenMMException(m.str());
     }
+    // Each parameter may be fine alone while a product that the solvers form is not a normal double (an overflow, an
+    // underflow to zero or a denormal, which breaks the factorisations and the noise amplitudes).
+    const double h = grid.h, cellMass = fluidDensity * h * h * h;
+    const struct {
+        const char* name;
+        double value;
+    } products[] = {{"fluidDensity*gridSpacing^3 (a cell's fluid mass)", cellMass},
+                    {"1/(fluidDensity*gridSpacing^3)", 1.0 / cellMass},
+                    {"fluidDensity/stepSize", fluidDensity / timeStep},
+                    {"fluidViscosity/gridSpacing^2", fluidViscosity / (h * h)},
+                    {"fluidViscosity/gridSpacing^4 (the steady Stokes band)", fluidViscosity / (h * h) / (h * h)},
+                    {"nu*stepSize/gridSpacing^2 (nu = fluidViscosity/fluidDensity)", kinematicViscosity() * timeStep / (h * h)},
+                    {"drag*stepSize/(fluidDensity*gridSpacing^3)", drag * timeStep / cellMass}};
+    for (const auto& p : products)
+        if (!std::isnormal(p.value)) {
+            std::ostringstream m;
+            m << "SELMChannelIntegrator: " << p.name << " = " << p.value << " is not a normal double (it must lie in [" << std::numeric_limits<double>::min()
+              << ", " << std::numeric_limits<double>::max() << "]); gridSpacing = " << h << " nm, stepSize = " << timeStep
+              << " ps, fluidDensity = " << fluidDensity << " Da/nm^3, fluidViscosity = " << fluidViscosity << " Da/(nm ps), drag = " << drag
+              << " Da/ps are too far apart";
+            throw OpenMMException(m.str());
+        }
 }
 
 std::string ChannelParameters::name(FluidSchemeType t) {

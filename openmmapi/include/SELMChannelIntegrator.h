@@ -43,7 +43,7 @@ public:
     /** Temperature T (K). */
     double getTemperature() const { return temperature; }
     void setTemperature(double temperature);
-    /** Number of cells (Nx, Ny, Nz). */
+    /** Number of cells (Nx, Ny, Nz). The grid cannot change once the integrator is bound to a Context. */
     std::vector<int> getGridSize() const { return gridSize; }
     void setGridSize(const std::vector<int>& gridSize);
     /** Grid spacing h (nm). */
@@ -139,7 +139,8 @@ protected:
 
 private:
     void requireContext(const char* method) const;
-    double temperature, gridSpacing, fluidDensity, fluidViscosity, drag, exchangeTolerance;
+    [[noreturn]] void refuseGridChangeWhenBound(const std::string& what) const;
+    double temperature, gridSpacing = 0.0, fluidDensity, fluidViscosity, drag, exchangeTolerance;
     std::vector<int> gridSize;
     std::string fluidScheme, exchangeScheme, kernelName, thermalForcing;
     int randomNumberSeed;

@@ -5,6 +5,7 @@
 #include "openmm/internal/ContextImpl.h"
 #include "selm/ChannelParameters.h"
 #include "selm/StepProfile.h"
+#include <sstream>
 
 using namespace SELM;
 using OpenMM::ContextImpl;
@@ -34,15 +35,33 @@ void SELMChannelIntegrator::setTemperature(double t) {
     temperature = t;
 }
 
+// The grid sizes the Context's fluid, its FFTW plans and its solvers; a Context cannot adopt another one (as OpenMM's
+// CustomIntegrator refuses new computations once bound). The physical parameters (stepSize, temperature, ...) and
+// the schemes may change between steps, as with OpenMM's integrators.
+void SELMChannelIntegrator::refuseGridChangeWhenBound(const std::string& what) const {
+    throw OpenMMException("SELMChannelIntegrator: cannot change the grid of an integrator bound to a Context (" + what +
+                              "); create a new Context (and integrator) for another grid");
+}
+
 void SELMChannelIntegrator::setGridSize(const std::vector<int>& n) {
     if (n.size() != 3)
         throw OpenMMException("SELMChannelIntegrator: gridSize must have three entries (Nx, Ny, Nz), got " + std::to_string(n.size()));
     ParameterChecks::gridSize(n[0], n[1], n[2]);
+    if (context != nullptr && n != gridSize) {
+        std::ostringstream m;
+        m << "gridSize (" << gridSize[0] << ", " << gridSize[1] << ", " << gridSize[2] << ") -> (" << n[0] << ", " << n[1] << ", " << n[2] << ")";
+        refuseGridChangeWhenBound(m.str());
+    }
     gridSize = n;
 }
 
 void SELMChannelIntegrator::setGridSpacing(double h) {
-    ParameterChecks::positive("gridSpacing", h, "nm");
+    ParameterChecks::gridSpacing(h);
+    if (context != nullptr && h != gridSpacing) {
+        std::ostringstream m;
+        m << "gridSpacing " << gridSpacing << " -> " << h << " nm";
+        refuseGridChangeWhenBound(m.str());
+    }
     gridSpacing = h;
 }
 
@@ -82,8 +101,11 @@ void SELMChannelIntegrator::setThermalForcing(const std::string& generator) {
 }
 
 void SELMChannelIntegrator::setExchangeTolerance(double tolerance) {
-    if (!(tolerance > 0.0 && tolerance < 1.0))
-        throw OpenMMException("SELMChannelIntegrator: exchangeTolerance = " + std::to_string(tolerance) + " is not allowed; it must lie in (0, 1)");
+    if (!(tolerance > 0.0 && tolerance < 1.0)) {
+        std::ostringstream m;
+        m << "SELMChannelIntegrator: exchangeTolerance = " << tolerance << " is not allowed; it must lie in (0, 1)";
+        throw OpenMMException(m.str());
+    }
     exchangeTolerance = tolerance;
 }
 

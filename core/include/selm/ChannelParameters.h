@@ -66,8 +66,24 @@ struct ChannelParameters {
 namespace ParameterChecks {
 void positive(const std::string& name, double value, const std::string& unit);
 void nonNegative(const std::string& name, double value, const std::string& unit);
-/** Nx, Ny at least minXY (the kernel's support, 4 for the 4-point kernel), Nz >= 2. */
+/** Nx, Ny at least minXY (the kernel's support, 4 for the 4-point kernel), Nz >= 2, and at most INT_MAX faces. */
 void gridSize(int nx, int ny, int nz, int minXY = 4);
+/**
+ * h in [MinGridSpacing, MaxGridSpacing] nm: a femtometre to a millimetre, beyond any use of a fluid continuum at
+ * molecular scales, and a range in which h^3, 1/h^4 and the solvers' other powers of h stay normal doubles (within
+ * 1e-24 to 1e24); validate() checks their products with the other parameters too.
+ */
+void gridSpacing(double h);
+constexpr double MinGridSpacing = 1e-6, MaxGridSpacing = 1e6;
+/**
+ * Memory of the dynamics on a grid, estimated from the fields it allocates: about 45 doubles per cell (the fluid and
+ * its work fields, the forcing normals, the transforms' buffers and the per-mode solvers; measured as the growth of
+ * a process's resident memory at Context creation for 64^3 cells on every fluid scheme, 336-360 bytes per cell).
+ */
+constexpr double BytesPerCell = 360.0;
+double estimatedBytes(const ChannelGrid& g);
+/** Throws, naming gridSize, the estimate and the limit, when estimatedBytes exceeds what this process may use. */
+void gridMemory(const ChannelGrid& g);
 } // namespace ParameterChecks
 
 } // namespace SELM

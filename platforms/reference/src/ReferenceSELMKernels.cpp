@@ -5,6 +5,7 @@
 #include "openmm/internal/ContextImpl.h"
 #include "openmm/internal/OSRngSeed.h"
 #include <cmath>
+#include <new>
 #include <sstream>
 
 using namespace SELM;
@@ -52,7 +53,15 @@ void ReferenceIntegrateSELMChannelStepKernel::initialize(const OpenMM::System& s
     system.getDefaultPeriodicBoxVectors(box[0], box[1], box[2]);
     checkBoxMatchesGrid(box, params.grid);
     const int seed = (integrator.getRandomNumberSeed() == 0 ? osrngseed() : integrator.getRandomNumberSeed());
-    dynamics = std::make_unique<ChannelDynamics>(params, masses, (std::uint64_t) (std::uint32_t) seed, execution);
+    try {
+        dynamics = std::make_unique<ChannelDynamics>(params, masses, (std::uint64_t) (std::uint32_t) seed, execution);
+    } catch (const std::bad_alloc&) {
+        // The estimate ChannelDynamics checks first was within the limit, but the memory was not there (other processes).
+        std::ostringstream m;
+        m << "SELMChannelIntegrator: out of memory creating the Context for gridSize = (" << params.grid.nx << ", " << params.grid.ny << ", "
+          << params.grid.nz << "), estimated " << ParameterChecks::estimatedBytes(params.grid) / 1e9 << " GB; use a smaller grid or free memory";
+        throw OpenMMException(m.str());
+    }
     numParticles = system.getNumParticles();
 }
 

@@ -98,6 +98,8 @@ void ChannelDynamics::buildSchemes() {
     fluidScheme_ = FluidScheme::create(params_, transforms_, projection_, parallel_);
     exchange_ = DragExchange::create(params_, *coupling_, projection_);
     steady_.reset();
+    if (params_.fluidScheme == FluidSchemeType::SteadyStokes && quasiSteadyFlow_[0].size() != grid_.numComponent(0))
+        quasiSteadyFlow_.resize(grid_);  // here, not in a step: a step allocates nothing
     explicitLimitChecked_ = false;
 }
 
@@ -108,9 +110,20 @@ void ChannelDynamics::setParameters(const ChannelParameters& p) {
     if (p == params_)
         return;  // the kernel hands over the parameters every step; a running fluid step goes on
     finishFluidStep();
+    // The quasi-steady scheme keeps its flow apart from the fluid's state (see quasiSteadyFlow_), which then stands
+    // where it was when the scheme began. The inertial fluid needs a state of its own distribution, so leaving the
+    // scheme after steps of it redraws the fluid from equilibrium at the current temperature: exact, as at
+    // equilibrium the fluid is independent of the particles. The particles keep their velocities (see
+    // ChannelDynamics.h).
+    const bool redraw = params_.fluidScheme == FluidSchemeType::SteadyStokes && p.fluidScheme != FluidSchemeType::SteadyStokes && showsQuasiSteadyFlow_;
     params_ = p;
     buildSchemes();
+    if (redraw)
+        sampleFluidEquilibrium();
+    showsQuasiSteadyFlow_ = showsQuasiSteadyFlow_ && params_.fluidScheme == FluidSchemeType::SteadyStokes;
 }
+
+void ChannelDynamics::checkpointLoaded() { showsQuasiSteadyFlow_ = false; }
 
 ChannelStokesSolver& ChannelDynamics::steadySolver() {
     if (!steady_)
@@ -227,7 +240,7 @@ void ChannelDynamics::checkForcesFinite(const std::vector<Vec3>& forces, const c
 }
 
 void ChannelDynamics::checkFluidFinite(std::uint64_t step) const {
-    if (!std::isfinite(dot(fluid_, fluid_))) {
+    if (!std::isfinite(dot(visibleFluid(), visibleFluid()))) {
         std::ostringstream m;
         m << "SELMChannelIntegrator: the simulation became unstable at step " << step << ": the fluid velocity is not finite";
         throw OpenMMException(m.str());
@@ -395,7 +408,8 @@ void ChannelDynamics::stepOverdamped(std::vector<Vec3>& positions, std::vector<V
         couplingMinus_->spread(shifted_, work_);
     }
     solveSteadyWithForcing(g);
-    coupling_->interpolate(fluid_, interpolated_);
+    coupling_->interpolate(quasiSteadyFlow_, interpolated_);
+    showsQuasiSteadyFlow_ = true;
     coupledVelocities_ = interpolated_;
     if (drift) {
         secondForcing_.setZero();
@@ -434,14 +448,14 @@ void ChannelDynamics::solveSteadyWithForcing(const ForcingRequest* g) {
         // The forcing straight into the solver's mode buffers: no real-space field, no extra xy transforms.
         solver.toModes(work_);
         g->generator->addModes(g->normals, g->scale, solver.modes());
-        solver.solveModesInto(fluid_);
+        solver.solveModesInto(quasiSteadyFlow_);
         return;
     }
     if (g != nullptr) {
         g->generator->generate(g->normals, g->scale, thermalForcing_);
         addScaled(work_, 1.0, thermalForcing_);
     }
-    solver.solve(work_, fluid_);
+    solver.solve(work_, quasiSteadyFlow_);
 }
 
 void ChannelDynamics::steadyVelocities(const std::vector<Vec3>& positions, const std::vector<Vec3>& forces, std::vector<Vec3>& velocities) {
@@ -476,16 +490,19 @@ void ChannelDynamics::setFluidVelocity(const FaceField& u) {
             }
     fluid_ = u;
     projection_.project(fluid_);
+    showsQuasiSteadyFlow_ = false;
 }
 
 void ChannelDynamics::sampleFluidEquilibrium() {
     finishFluidStep();
+    showsQuasiSteadyFlow_ = false;
     const double kT = params_.kT();
     if (kT == 0.0) {
         fluid_.setZero();
         return;
     }
-    random_.fillNormals(0, InitialFluid, slipFluidNormals_.size(), slipFluidNormals_.data());
+    // Counted by the step: a redraw later in a run (leaving the quasi-steady scheme) is independent of the first.
+    random_.fillNormals(stepCount_, InitialFluid, slipFluidNormals_.size(), slipFluidNormals_.data());
     unpack(slipFluidNormals_.data(), fluid_);
     projection_.project(fluid_);
     const double amplitude = std::sqrt(kT / (params_.fluidDensity * grid_.cellVolume()));
@@ -496,7 +513,7 @@ void ChannelDynamics::sampleFluidEquilibrium() {
 
 double ChannelDynamics::fluidKineticEnergy() const {
     finishFluidStep();
-    return 0.5 * params_.fluidDensity * grid_.cellVolume() * dot(fluid_, fluid_);
+    return 0.5 * params_.fluidDensity * grid_.cellVolume() * dot(visibleFluid(), visibleFluid());
 }
 
 double ChannelDynamics::particleKineticEnergy(const std::vector<Vec3>& velocities) const {

@@ -1,7 +1,7 @@
 # Tests of the platform kernels through OpenMM (Context, State, checkpoints), on Reference and CPU.
 find_package(GTest REQUIRED)
 include(GoogleTest)
-set(KERNEL_TESTS TestSELMEquilibrium TestSELMIntegratorBehaviour TestSELMBadInput TestSELMNonFiniteForces)
+set(KERNEL_TESTS TestSELMEquilibrium TestSELMIntegratorBehaviour TestSELMBadInput TestSELMNonFiniteForces TestSELMLeavingQuasiSteady)
 foreach(test ${KERNEL_TESTS})
     add_executable(${test} ${test}.cpp)
     target_link_libraries(${test} PRIVATE OpenMMSELMCPU OpenMMSELMReference OpenMMSELM OpenMM::OpenMM GTest::gtest_main)

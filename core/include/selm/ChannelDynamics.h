@@ -58,7 +58,11 @@ struct Execution {
  * the next step's exchange, beside OpenMM's forces and that step's B, A and kernel weights.
  *
  * The quasi-steady scheme ("steady-stokes") replaces all of this by Brownian dynamics with the fluid's
- * steady Stokes response; see stepOverdamped() in ChannelDynamics.cpp.
+ * steady Stokes response; see stepOverdamped() in ChannelDynamics.cpp. Leaving it for an inertial scheme redraws
+ * the fluid from equilibrium (setParameters). The particles keep their velocities, (X^{n+1} - X^n)/dt of the last
+ * quasi-steady step, as they do when a quasi-steady checkpoint is loaded into an inertial Context: OpenMM's State
+ * velocities are the caller's (setVelocitiesToTemperature draws Maxwell's, as after any change of integrator), the
+ * positions carry over exactly, and the exchange relaxes any velocity to the fluid's within a few drag times m/drag.
  */
 class ChannelDynamics {
 public:
@@ -88,9 +92,10 @@ public:
      */
     void pauseSteps();
 
+    /** The fluid's state, or under the quasi-steady scheme, once it has stepped, the steady flow of its last step. */
     const FaceField& fluidVelocity() const {
         finishFluidStep();
-        return fluid_;
+        return visibleFluid();
     }
     /** Replaces the fluid velocity by the divergence-free part (P u) of the given field. */
     void setFluidVelocity(const FaceField& u);
@@ -134,6 +139,8 @@ public:
 
     void writeCheckpoint(std::ostream& out) const;
     void readCheckpoint(std::istream& in);
+    /** After readCheckpoint: the fluid shown is the checkpoint's, not the quasi-steady flow of the last step. */
+    void checkpointLoaded();
 
 private:
     enum Stream : std::uint32_t { FluidForcing = 0, ParticleImpulse = 1, SlipParticle = 2, SlipFluid = 3, InitialFluid = 10, DriftDirection = 11 };
@@ -155,6 +162,7 @@ private:
     /** fluid_ <- the steady Stokes flow of the force density work_ plus the thermal forcing g (if any). */
     void solveSteadyWithForcing(const ForcingRequest* g);
     void checkFinite(const std::vector<OpenMM::Vec3>& positions, const std::vector<OpenMM::Vec3>& velocities) const;
+    const FaceField& visibleFluid() const { return showsQuasiSteadyFlow_ ? quasiSteadyFlow_ : fluid_; }
     /** Throws naming the first coupled particle and component whose force is not finite; where goes after the class name. */
     void checkForcesFinite(const std::vector<OpenMM::Vec3>& forces, const char* where) const;
 
@@ -190,6 +198,11 @@ private:
     StepProfile profile_, backgroundProfile_;
     double retiredCouplingSeconds_ = 0.0;  // from couplings replaced by setParameters
     FaceField fluid_, thermalForcing_, secondForcing_, work_;
+    // The quasi-steady scheme's flow of its last step. It is not a state of the inertial fluid (its kinetic energy
+    // per mode is far from kT/2, larger for the slow modes), so it never becomes fluid_: the checkpoint (which
+    // carries fluid_) and a later inertial scheme see the fluid's own state (redrawn, see setParameters).
+    FaceField quasiSteadyFlow_;
+    bool showsQuasiSteadyFlow_ = false;  // fluidVelocity() shows quasiSteadyFlow_ (set by a quasi-steady step)
     std::vector<double> fluidNormals_, particleNormals_, slipNormals_, slipFluidNormals_;
     std::vector<OpenMM::Vec3> midpoints_, coupledVelocities_, coupledForces_, interpolated_, shifted_, averagedVelocities_;
 

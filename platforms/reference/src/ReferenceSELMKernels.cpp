@@ -122,4 +122,7 @@ void ReferenceIntegrateSELMChannelStepKernel::computeSteadyVelocities(ContextImp
 
 void ReferenceIntegrateSELMChannelStepKernel::createCheckpoint(ContextImpl& context, std::ostream& stream) const { dynamics->writeCheckpoint(stream); }
 
-void ReferenceIntegrateSELMChannelStepKernel::loadCheckpoint(ContextImpl& context, std::istream& stream) { dynamics->readCheckpoint(stream); }
+void ReferenceIntegrateSELMChannelStepKernel::loadCheckpoint(ContextImpl& context, std::istream& stream) {
+    dynamics->readCheckpoint(stream);
+    dynamics->checkpointLoaded();
+}

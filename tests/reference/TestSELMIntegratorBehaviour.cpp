@@ -114,8 +114,11 @@ TEST_P(Behaviour, ParametersCanChangeBetweenSteps) {
     a.integrator->setStepSize(0.25);
     EXPECT_THROW(a.integrator->step(1), OpenMM::OpenMMException);
     a.integrator->setStepSize(0.1);
-    a.integrator->setGridSize({8, 8, 8});
-    EXPECT_THROW(a.integrator->step(1), OpenMM::OpenMMException);
+    // The grid cannot change at all once bound: refused in the setter, and the integrator keeps its grid.
+    EXPECT_THROW(a.integrator->setGridSize({8, 8, 8}), OpenMM::OpenMMException);
+    EXPECT_THROW(a.integrator->setGridSpacing(0.5), OpenMM::OpenMMException);
+    EXPECT_EQ(a.integrator->getGridSize(), std::vector<int>({8, 8, 6}));
+    EXPECT_NO_THROW(a.integrator->step(1));
 }
 
 TEST_P(Behaviour, FluidVelocityRoundTripsAndIsProjected) {

@@ -262,7 +262,7 @@ void KernelCoupling::locateAxis(double coordinate, int n, bool periodic, int len
     }
 }
 
-void KernelCoupling::refuseLocation(std::size_t p, const Vec3& r) const {
+__attribute__((noinline, cold)) void KernelCoupling::refuseLocation(std::size_t p, const Vec3& r) const {
     std::ostringstream m;
     m << std::setprecision(17) << "SELM: the kernel cannot be located for coupled particle " << p << " at (" << r[0] << ", " << r[1] << ", " << r[2]
       << ") nm: x and y must be finite and z within [-h/4, Nz*h + h/4] = [" << -0.25 * grid_.h << ", " << (grid_.nz + 0.25) * grid_.h

@@ -44,6 +44,13 @@ void sixPointWeights(double r, double* w) {
     w[0] = pm3 - 1.0 / 16.0 + 0.125 * (K + r2) - (3.0 * K - 1.0) * r / 12.0 - r3 / 12.0;
 }
 
+// Out of line, so that the weights keep a small frame.
+[[noreturn]] __attribute__((noinline, cold)) void refuseCoordinate(const std::string& kernel, double x) {
+    std::ostringstream m;
+    m << "SELM: kernel " << kernel << ": coordinate " << x << " (grid units) cannot be located; it must be finite with |x| <= " << PeskinKernel::MaxCoordinate;
+    throw OpenMM::OpenMMException(m.str());
+}
+
 } // namespace
 
 PeskinKernel::PeskinKernel(Type type) : type_(type), width_(type == Type::ThreePoint ? 3 : type == Type::FourPoint ? 4 : 6) {}
@@ -79,11 +86,8 @@ double PeskinKernel::phi(double r) const {
 void PeskinKernel::weights(double x, int& first, double* w) const {
     // The first point's index comes from floor(x): a NaN, an infinity or a value beyond int would make it undefined
     // (and an index read out of any array). One comparison per stencil axis.
-    if (!(std::abs(x) <= MaxCoordinate)) {
-        std::ostringstream m;
-        m << "SELM: kernel " << name() << ": coordinate " << x << " (grid units) cannot be located; it must be finite with |x| <= " << MaxCoordinate;
-        throw OpenMM::OpenMMException(m.str());
-    }
+    if (!(std::abs(x) <= MaxCoordinate))
+        refuseCoordinate(name(), x);
     if (type_ == Type::SixPoint) {
         const double base = std::floor(x);
         first = (int) base - 2;

@@ -249,7 +249,7 @@ public:
 
     def setFluidVelocity(self, u, v, w):
         """Sets the fluid velocity (nm/ps) from arrays shaped as getFluidVelocity() returns them; the field is
-        projected onto the discretely divergence-free fields."""
+        projected onto the discretely divergence-free fields. Non-finite values and complex arrays are refused (SELMError)."""
         import numpy
         nx, ny, nz = self.getGridSize()
         shapes = ((nx, ny, nz), (nx, ny, nz), (nx, ny, nz - 1))

@@ -93,7 +93,10 @@ public:
      * Requires a Context.
      */
     void getFluidVelocity(std::vector<double>& u, std::vector<double>& v, std::vector<double>& w) const;
-    /** Sets the fluid velocity (same layout); the field is projected onto the discretely divergence-free fields. */
+    /**
+     * Sets the fluid velocity (same layout); the field is projected onto the discretely divergence-free fields. A NaN or
+     * an infinity is refused, naming the component and the first such face.
+     */
     void setFluidVelocity(const std::vector<double>& u, const std::vector<double>& v, const std::vector<double>& w);
     /** Kinetic energy of the fluid, sum over faces of rho h^3 u^2 / 2 (kJ/mol). */
     double getFluidKineticEnergy() const;
@@ -122,7 +125,7 @@ public:
      * The direct deterministic mobility probe: for forces on every particle (kJ/mol/nm) at the Context's current
      * positions, the velocities (nm/ps) the particles reach at steady state, from one steady Stokes solve:
      * the grand mobility times the forces, M F + F/drag (M F alone for "steady-stokes"). Fixed particles get 0.
-     * The simulation state is not changed.
+     * The simulation state is not changed. A non-finite force on a coupled particle is refused, naming it.
      */
     void computeSteadyVelocities(const std::vector<OpenMM::Vec3>& forces, std::vector<OpenMM::Vec3>& velocities) const;
 

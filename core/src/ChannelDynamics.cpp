@@ -24,7 +24,7 @@ FluidOverlap fluidOverlapFor(const Execution& e) {
 
 ChannelDynamics::ChannelDynamics(const ChannelParameters& parameters, const std::vector<double>& masses, std::uint64_t seed, const Execution& execution)
     : parallel_(execution.threads), fluidOverlap_(fluidOverlapFor(execution)), params_(parameters), grid_(parameters.grid),
-      transforms_((parameters.validate(), parameters.grid), execution.planning, parallel_), projection_(transforms_, parallel_), random_(seed),
+      transforms_((parameters.validate(), ParameterChecks::gridMemory(parameters.grid), parameters.grid), execution.planning, parallel_), projection_(transforms_, parallel_), random_(seed),
       fluid_(parameters.grid), thermalForcing_(parameters.grid), secondForcing_(parameters.grid), work_(parameters.grid) {
     for (std::size_t i = 0; i < masses.size(); i++) {
         if (masses[i] < 0.0 || !std::isfinite(masses[i])) {
@@ -99,6 +99,8 @@ void ChannelDynamics::buildSchemes() {
     fluidScheme_ = FluidScheme::create(params_, transforms_, projection_, parallel_);
     exchange_ = DragExchange::create(params_, *coupling_, projection_);
     steady_.reset();
+    if (params_.fluidScheme == FluidSchemeType::SteadyStokes && quasiSteadyFlow_[0].size() != grid_.numComponent(0))
+        quasiSteadyFlow_.resize(grid_);  // here, not in a step: a step allocates nothing
     explicitLimitChecked_ = false;
 }
 
@@ -109,9 +111,20 @@ void ChannelDynamics::setParameters(const ChannelParameters& p) {
     if (p == params_)
         return;  // the kernel hands over the parameters every step; a running fluid step goes on
     finishFluidStep();
+    // The quasi-steady scheme keeps its flow apart from the fluid's state (see quasiSteadyFlow_), which then stands
+    // where it was when the scheme began. The inertial fluid needs a state of its own distribution, so leaving the
+    // scheme after steps of it redraws the fluid from equilibrium at the current temperature: exact, as at
+    // equilibrium the fluid is independent of the particles. The particles keep their velocities (see
+    // ChannelDynamics.h).
+    const bool redraw = params_.fluidScheme == FluidSchemeType::SteadyStokes && p.fluidScheme != FluidSchemeType::SteadyStokes && showsQuasiSteadyFlow_;
     params_ = p;
     buildSchemes();
+    if (redraw)
+        sampleFluidEquilibrium();
+    showsQuasiSteadyFlow_ = showsQuasiSteadyFlow_ && params_.fluidScheme == FluidSchemeType::SteadyStokes;
 }
+
+void ChannelDynamics::checkpointLoaded() { showsQuasiSteadyFlow_ = false; }
 
 ChannelStokesSolver& ChannelDynamics::steadySolver() {
     if (!steady_)
@@ -186,6 +199,12 @@ void ChannelDynamics::checkExplicitExchangeLimit(const std::vector<Vec3>& positi
 }
 
 void ChannelDynamics::checkInsideChannel(int particle, const Vec3& r, const char* when) const {
+    if (!std::isfinite(r[0]) || !std::isfinite(r[1])) {
+        std::ostringstream m;
+        m << "SELMChannelIntegrator: the simulation became unstable at step " << stepCount_ << ": particle " << particle << " has the position ("
+          << r[0] << ", " << r[1] << ", " << r[2] << ") nm " << when << ". Check the forces and the step size.";
+        throw OpenMMException(m.str());
+    }
     if (!(r[2] > 0.0 && r[2] < grid_.lengthZ())) {
         std::ostringstream m;
         m << "SELMChannelIntegrator: particle " << particle << " is outside the channel " << when << " (step " << stepCount_ << "): z = " << r[2]
@@ -209,8 +228,20 @@ void ChannelDynamics::checkFinite(const std::vector<Vec3>& positions, const std:
         checkFluidFinite(stepCount_);
 }
 
+void ChannelDynamics::checkForcesFinite(const std::vector<Vec3>& forces, const char* where) const {
+    for (int i : coupled_)
+        for (int c = 0; c < 3; c++)
+            if (!std::isfinite(forces[i][c])) {
+                std::ostringstream m;
+                m << "SELMChannelIntegrator" << where << "the force on particle " << i << " is not finite: its " << "xyz"[c] << " component is "
+                  << forces[i][c] << " kJ/mol/nm (force (" << forces[i][0] << ", " << forces[i][1] << ", " << forces[i][2]
+                  << ")); forces must be finite. Check the System's forces (an expression evaluated outside its domain, a singular potential).";
+                throw OpenMMException(m.str());
+            }
+}
+
 void ChannelDynamics::checkFluidFinite(std::uint64_t step) const {
-    if (!std::isfinite(dot(fluid_, fluid_))) {
+    if (!std::isfinite(dot(visibleFluid(), visibleFluid()))) {
         std::ostringstream m;
         m << "SELMChannelIntegrator: the simulation became unstable at step " << step << ": the fluid velocity is not finite";
         throw OpenMMException(m.str());
@@ -232,9 +263,14 @@ void ChannelDynamics::step(std::vector<Vec3>& positions, std::vector<Vec3>& velo
     const Stopwatch watch(profile_.total);
     profile_.steps++;
     for (int i : coupled_)
-        for (int c = 0; c < 3; c++)
+        for (int c = 0; c < 3; c++) {
             if (!std::isfinite(positions[i][c]) || !std::isfinite(velocities[i][c]))
                 checkFinite(positions, velocities);
+            if (!std::isfinite(forces[i][c])) {
+                const std::string where = ": at step " + std::to_string(stepCount_) + " ";
+                checkForcesFinite(forces, where.c_str());
+            }
+        }
     averagedVelocities_.resize(positions.size());
     if (params_.fluidScheme == FluidSchemeType::SteadyStokes)
         stepOverdamped(positions, velocities, forces);
@@ -373,7 +409,8 @@ void ChannelDynamics::stepOverdamped(std::vector<Vec3>& positions, std::vector<V
         couplingMinus_->spread(shifted_, work_);
     }
     solveSteadyWithForcing(g);
-    coupling_->interpolate(fluid_, interpolated_);
+    coupling_->interpolate(quasiSteadyFlow_, interpolated_);
+    showsQuasiSteadyFlow_ = true;
     coupledVelocities_ = interpolated_;
     if (drift) {
         secondForcing_.setZero();
@@ -412,19 +449,20 @@ void ChannelDynamics::solveSteadyWithForcing(const ForcingRequest* g) {
         // The forcing straight into the solver's mode buffers: no real-space field, no extra xy transforms.
         solver.toModes(work_);
         g->generator->addModes(g->normals, g->scale, solver.modes());
-        solver.solveModesInto(fluid_);
+        solver.solveModesInto(quasiSteadyFlow_);
         return;
     }
     if (g != nullptr) {
         g->generator->generate(g->normals, g->scale, thermalForcing_);
         addScaled(work_, 1.0, thermalForcing_);
     }
-    solver.solve(work_, fluid_);
+    solver.solve(work_, quasiSteadyFlow_);
 }
 
 void ChannelDynamics::steadyVelocities(const std::vector<Vec3>& positions, const std::vector<Vec3>& forces, std::vector<Vec3>& velocities) {
     finishFluidStep();
     const std::size_t n = coupled_.size();
+    checkForcesFinite(forces, ".computeSteadyVelocities: ");
     gatherCoupled(positions, forces, "in the steady-velocity probe");
     secondForcing_.setZero();
     coupling_->spread(coupledForces_, secondForcing_);
@@ -442,18 +480,30 @@ void ChannelDynamics::setFluidVelocity(const FaceField& u) {
         if (u[c].size() != grid_.numComponent(c))
             throw OpenMMException("SELMChannelIntegrator: setFluidVelocity: component " + std::to_string(c) + " has " + std::to_string(u[c].size()) +
                                   " values, the grid needs " + std::to_string(grid_.numComponent(c)));
+    for (int c = 0; c < 3; c++)
+        for (std::size_t f = 0; f < u[c].size(); f++)
+            if (!std::isfinite(u[c][f])) {
+                const std::size_t len = grid_.columnLength(c), column = f / len;
+                std::ostringstream m;
+                m << "SELMChannelIntegrator: setFluidVelocity: " << "uvw"[c] << " is not finite at face " << f << " = [" << column / grid_.ny << ", "
+                  << column % grid_.ny << ", " << f % len << "] (i, j, k): " << u[c][f] << " nm/ps; every fluid velocity must be finite";
+                throw OpenMMException(m.str());
+            }
     fluid_ = u;
     projection_.project(fluid_);
+    showsQuasiSteadyFlow_ = false;
 }
 
 void ChannelDynamics::sampleFluidEquilibrium() {
     finishFluidStep();
+    showsQuasiSteadyFlow_ = false;
     const double kT = params_.kT();
     if (kT == 0.0) {
         fluid_.setZero();
         return;
     }
-    random_.fillNormals(0, InitialFluid, slipFluidNormals_.size(), slipFluidNormals_.data());
+    // Counted by the step: a redraw later in a run (leaving the quasi-steady scheme) is independent of the first.
+    random_.fillNormals(stepCount_, InitialFluid, slipFluidNormals_.size(), slipFluidNormals_.data());
     unpack(slipFluidNormals_.data(), fluid_);
     projection_.project(fluid_);
     const double amplitude = std::sqrt(kT / (params_.fluidDensity * grid_.cellVolume()));
@@ -464,7 +514,7 @@ void ChannelDynamics::sampleFluidEquilibrium() {
 
 double ChannelDynamics::fluidKineticEnergy() const {
     finishFluidStep();
-    return 0.5 * params_.fluidDensity * grid_.cellVolume() * dot(fluid_, fluid_);
+    return 0.5 * params_.fluidDensity * grid_.cellVolume() * dot(visibleFluid(), visibleFluid());
 }
 
 double ChannelDynamics::particleKineticEnergy(const std::vector<Vec3>& velocities) const {

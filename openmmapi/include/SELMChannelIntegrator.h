@@ -43,7 +43,7 @@ public:
     /** Temperature T (K). */
     double getTemperature() const { return temperature; }
     void setTemperature(double temperature);
-    /** Number of cells (Nx, Ny, Nz). */
+    /** Number of cells (Nx, Ny, Nz). The grid cannot change once the integrator is bound to a Context. */
     std::vector<int> getGridSize() const { return gridSize; }
     void setGridSize(const std::vector<int>& gridSize);
     /** Grid spacing h (nm). */
@@ -93,7 +93,10 @@ public:
      * Requires a Context.
      */
     void getFluidVelocity(std::vector<double>& u, std::vector<double>& v, std::vector<double>& w) const;
-    /** Sets the fluid velocity (same layout); the field is projected onto the discretely divergence-free fields. */
+    /**
+     * Sets the fluid velocity (same layout); the field is projected onto the discretely divergence-free fields. A NaN or
+     * an infinity is refused, naming the component and the first such face.
+     */
     void setFluidVelocity(const std::vector<double>& u, const std::vector<double>& v, const std::vector<double>& w);
     /** Kinetic energy of the fluid, sum over faces of rho h^3 u^2 / 2 (kJ/mol). */
     double getFluidKineticEnergy() const;
@@ -124,7 +127,7 @@ public:
      * The direct deterministic mobility probe: for forces on every particle (kJ/mol/nm) at the Context's current
      * positions, the velocities (nm/ps) the particles reach at steady state, from one steady Stokes solve:
      * the grand mobility times the forces, M F + F/drag (M F alone for "steady-stokes"). Fixed particles get 0.
-     * The simulation state is not changed.
+     * The simulation state is not changed. A non-finite force on a coupled particle is refused, naming it.
      */
     void computeSteadyVelocities(const std::vector<OpenMM::Vec3>& forces, std::vector<OpenMM::Vec3>& velocities) const;
 
@@ -141,7 +144,8 @@ protected:
 
 private:
     void requireContext(const char* method) const;
-    double temperature, gridSpacing, fluidDensity, fluidViscosity, drag, exchangeTolerance;
+    [[noreturn]] void refuseGridChangeWhenBound(const std::string& what) const;
+    double temperature, gridSpacing = 0.0, fluidDensity, fluidViscosity, drag, exchangeTolerance;
     std::vector<int> gridSize;
     std::string fluidScheme, exchangeScheme, kernelName, thermalForcing;
     int randomNumberSeed;

@@ -3,6 +3,7 @@
 
 #include "selm/ChannelParameters.h"
 #include "selm/DragExchange.h"
+#include "selm/Execution.h"
 #include "selm/FluidScheme.h"
 #include "selm/RandomStream.h"
 #include "selm/StepProfile.h"
@@ -13,30 +14,6 @@
 #include <memory>
 
 namespace SELM {
-
-/**
- * Whether step() leaves its fluid step running on a member of the team when it returns, so that it overlaps with
- * OpenMM's forces of the next step (the positions do not depend on it; the results are bit-identical either way).
- */
-enum class FluidOverlap {
-    Never,
-    /**
-     * On a team of two threads, when the time between steps (OpenMM's forces), averaged over the last steps, is
-     * at least a quarter of the fluid step's run in turn: below that, the hand-overs and the stretches the
-     * background member runs alone cost more than the overlap saves (the fluid-only scene on two threads: 10%
-     * slower overlapped). With more threads the overlapped fluid step runs on two of them only (Parallel::
-     * startBackground), which costs more than the overlap can save unless the forces take much longer.
-     */
-    WhenItPays,
-    Always
-};
-
-/** How a platform kernel runs the core: threads, and how FFTW plans are chosen. */
-struct Execution {
-    int threads = 1;                                                                     ///< 1: serial (the Reference kernel)
-    ChannelTransforms::Planning planning = ChannelTransforms::Planning::Deterministic;  ///< Measured, Patient: faster plans, chosen by timing
-    FluidOverlap fluidOverlap = FluidOverlap::Never;  ///< with more than one thread
-};
 
 /**
  * The SELM time step in a slit channel: fluid state, particles' coupling and the splitting, independent

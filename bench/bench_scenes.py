@@ -80,7 +80,7 @@ def serveOne(sceneName, config):
             for i in range(system.getNumParticles()):
                 system.setParticleMass(i, 0.0)
     if 'not overlapped' in config:
-        os.environ['OPENMM_SELM_OVERLAP_FLUID'] = '0'  # read when the kernel is created
+        integrator.setFluidStepOverlap('never')  # read when the Context is created
     platform = mm.Platform.getPlatformByName('Reference' if config == 'Reference' else 'CPU')
     properties = {} if config == 'Reference' else {'Threads': '1' if '1 thread' in config else '2'}
     context = mm.Context(system, integrator, platform, properties)

@@ -15,6 +15,7 @@ add_library(SELMCore OBJECT
     src/PeskinKernel.cpp
     src/PressureProjection.cpp
     src/RandomStream.cpp
+    src/SchemeNames.cpp
     src/SlipResponse.cpp
     src/StaggeredOperators.cpp
     src/SpectralThermalForcing.cpp

@@ -6,6 +6,7 @@
 %include "std_map.i"
 namespace std {
 %template(vectori) vector<int>;
+%template(vectors) vector<string>;
 %template(vectord) vector<double>;
 %template(mapsd) map<string, double>;
 }
@@ -142,6 +143,12 @@ public:
     void setThermalForcing(const std::string& generator);
     double getExchangeTolerance() const;
     void setExchangeTolerance(double tolerance);
+    const std::string& getFluidStepOverlap() const;
+    void setFluidStepOverlap(const std::string& overlap);
+    bool getDeterministicTransforms() const;
+    void setDeterministicTransforms(bool deterministic);
+    static std::vector<std::string> getSchemeNames(const std::string& setting);
+    static std::string getSchemeDescription(const std::string& setting, const std::string& name);
     int getRandomNumberSeed() const;
     void setRandomNumberSeed(int seed);
     virtual void step(int steps);

@@ -1,5 +1,5 @@
 #include "selm/BandedLDLT.h"
-#include <openmm/OpenMMException.h>
+#include "selm/Error.h"
 #include <string>
 
 namespace SELM {
@@ -22,7 +22,7 @@ void BandedLDLT::factor(int n, int bandwidth, const std::function<double(int, in
         for (int k = j0; k < i; k++)
             diag -= lower(i, k) * lower(i, k) * d[k];
         if (!(diag > 0.0))
-            throw OpenMM::OpenMMException("SELM: banded Stokes factor is not positive definite (pivot " + std::to_string(i) + ")");
+            throw Error("banded Stokes factor is not positive definite (pivot " + std::to_string(i) + ")");
         d[i] = diag;
         factor_[(std::size_t) i * (b_ + 1)] = 1.0 / diag;
     }

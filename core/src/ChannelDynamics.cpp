@@ -1,15 +1,14 @@
 #include "selm/ChannelDynamics.h"
+#include "selm/Error.h"
 #include <cmath>
 #include <cstring>
 #include <istream>
 #include <limits>
-#include <openmm/OpenMMException.h>
 #include <ostream>
 #include <sstream>
 
 namespace SELM {
 
-using OpenMM::OpenMMException;
 using OpenMM::Vec3;
 
 namespace {
@@ -28,8 +27,8 @@ ChannelDynamics::ChannelDynamics(const ChannelParameters& parameters, const std:
     for (std::size_t i = 0; i < masses.size(); i++) {
         if (masses[i] < 0.0 || !std::isfinite(masses[i])) {
             std::ostringstream m;
-            m << "SELMChannelIntegrator: particle " << i << " has mass " << masses[i] << " Da; masses must be >= 0 (0 marks a fixed particle)";
-            throw OpenMMException(m.str());
+            m << "particle " << i << " has mass " << masses[i] << " Da; masses must be >= 0 (0 marks a fixed particle)";
+            throw Error(m.str());
         }
         if (masses[i] > 0.0) {
             coupled_.push_back((int) i);
@@ -104,7 +103,7 @@ void ChannelDynamics::buildSchemes() {
 void ChannelDynamics::setParameters(const ChannelParameters& p) {
     p.validate();
     if (p.grid != grid_)
-        throw OpenMMException("SELMChannelIntegrator: gridSize and gridSpacing cannot change once a Context exists; create a new Context");
+        throw Error("gridSize and gridSpacing cannot change once a Context exists; create a new Context");
     if (p == params_)
         return;  // the kernel hands over the parameters every step; a running fluid step goes on
     finishFluidStep();
@@ -125,10 +124,10 @@ void ChannelDynamics::checkStabilityLimits() const {
         const double number = p.kinematicViscosity() * p.timeStep / (grid_.h * grid_.h);
         if (number > limit) {
             std::ostringstream m;
-            m << "SELMChannelIntegrator: fluid scheme 'euler-maruyama' is unstable at this step: nu*dt/h^2 = " << number
+            m << "fluid scheme 'euler-maruyama' is unstable at this step: nu*dt/h^2 = " << number
               << " exceeds its limit 1/6 (stepSize <= h^2/(6 nu) = " << limit * grid_.h * grid_.h / p.kinematicViscosity()
               << " ps). Use the fluid scheme 'crank-nicolson', which is stable at every step.";
-            throw OpenMMException(m.str());
+            throw Error(m.str());
         }
     }
     if (p.exchangeScheme == ExchangeSchemeType::Explicit && !coupled_.empty()) {
@@ -151,12 +150,12 @@ void ChannelDynamics::checkStabilityLimits() const {
         const double number = p.drag * p.timeStep * lambda;
         if (number >= 2.0) {
             std::ostringstream m;
-            m << "SELMChannelIntegrator: exchange scheme 'explicit' is unstable at this drag and step for any configuration: "
+            m << "exchange scheme 'explicit' is unstable at this drag and step for any configuration: "
               << "drag*dt*lambda_max(W) >= " << number << " must be < 2 (W = 1/m + Gamma P Gamma^T/(rho h^3), here for one particle "
               << "of the smallest mass; stepSize must be < " << 2.0 / (p.drag * lambda) << " ps, i.e. drag*dt/m < " << 2.0 / (lambda / maxInverseMass)
               << ", and less where kernels overlap). Use the exchange scheme 'midpoint' (the default) or 'backward-euler', which are stable "
               << "for any drag.";
-            throw OpenMMException(m.str());
+            throw Error(m.str());
         }
     }
 }
@@ -176,10 +175,10 @@ void ChannelDynamics::checkExplicitExchangeLimit(const std::vector<Vec3>& positi
     const double number = params_.drag * params_.timeStep * lambda;
     if (number >= 2.0) {
         std::ostringstream m;
-        m << "SELMChannelIntegrator: exchange scheme 'explicit' is unstable for this configuration: drag*dt*lambda_max(W) = " << number
+        m << "exchange scheme 'explicit' is unstable for this configuration: drag*dt*lambda_max(W) = " << number
           << " must be < 2 (W = 1/m + Gamma P Gamma^T/(rho h^3) with the kernels' overlaps; here stepSize < " << 2.0 / (params_.drag * lambda)
           << " ps). Use the exchange scheme 'midpoint' (the default) or 'backward-euler', which are stable for any drag.";
-        throw OpenMMException(m.str());
+        throw Error(m.str());
     }
     explicitLimitChecked_ = true;
 }
@@ -187,10 +186,10 @@ void ChannelDynamics::checkExplicitExchangeLimit(const std::vector<Vec3>& positi
 void ChannelDynamics::checkInsideChannel(int particle, const Vec3& r, const char* when) const {
     if (!(r[2] > 0.0 && r[2] < grid_.lengthZ())) {
         std::ostringstream m;
-        m << "SELMChannelIntegrator: particle " << particle << " is outside the channel " << when << " (step " << stepCount_ << "): z = " << r[2]
+        m << "particle " << particle << " is outside the channel " << when << " (step " << stepCount_ << "): z = " << r[2]
           << " nm, but coupled particles must stay within 0 < z < " << grid_.lengthZ()
           << " nm (walls at z = 0 and z = Nz*h). Keep particles off the walls with a wall repulsion (CustomExternalForce) or use a smaller step.";
-        throw OpenMMException(m.str());
+        throw Error(m.str());
     }
 }
 
@@ -199,10 +198,10 @@ void ChannelDynamics::checkFinite(const std::vector<Vec3>& positions, const std:
         for (int c = 0; c < 3; c++)
             if (!std::isfinite(positions[i][c]) || !std::isfinite(velocities[i][c])) {
                 std::ostringstream m;
-                m << "SELMChannelIntegrator: the simulation became unstable at step " << stepCount_ << ": particle " << i << " has position ("
+                m << "the simulation became unstable at step " << stepCount_ << ": particle " << i << " has position ("
                   << positions[i][0] << ", " << positions[i][1] << ", " << positions[i][2] << ") nm and velocity (" << velocities[i][0] << ", "
                   << velocities[i][1] << ", " << velocities[i][2] << ") nm/ps. Check the forces and the step size.";
-                throw OpenMMException(m.str());
+                throw Error(m.str());
             }
     if (!fluidStepRunning_)
         checkFluidFinite(stepCount_);
@@ -211,8 +210,8 @@ void ChannelDynamics::checkFinite(const std::vector<Vec3>& positions, const std:
 void ChannelDynamics::checkFluidFinite(std::uint64_t step) const {
     if (!std::isfinite(dot(fluid_, fluid_))) {
         std::ostringstream m;
-        m << "SELMChannelIntegrator: the simulation became unstable at step " << step << ": the fluid velocity is not finite";
-        throw OpenMMException(m.str());
+        m << "the simulation became unstable at step " << step << ": the fluid velocity is not finite";
+        throw Error(m.str());
     }
 }
 
@@ -439,7 +438,7 @@ void ChannelDynamics::setFluidVelocity(const FaceField& u) {
     finishFluidStep();
     for (int c = 0; c < 3; c++)
         if (u[c].size() != grid_.numComponent(c))
-            throw OpenMMException("SELMChannelIntegrator: setFluidVelocity: component " + std::to_string(c) + " has " + std::to_string(u[c].size()) +
+            throw Error("setFluidVelocity: component " + std::to_string(c) + " has " + std::to_string(u[c].size()) +
                                   " values, the grid needs " + std::to_string(grid_.numComponent(c)));
     fluid_ = u;
     projection_.project(fluid_);
@@ -503,14 +502,14 @@ void ChannelDynamics::readCheckpoint(std::istream& in) {
     char tag[sizeof(CheckpointTag)];
     in.read(tag, sizeof(tag));
     if (!in || std::memcmp(tag, CheckpointTag, sizeof(tag)) != 0)
-        throw OpenMMException("SELMChannelIntegrator: the checkpoint does not hold SELM channel data");
+        throw Error("the checkpoint does not hold SELM channel data");
     ChannelGrid g;
     readRaw(in, g.nx);
     readRaw(in, g.ny);
     readRaw(in, g.nz);
     readRaw(in, g.h);
     if (g != grid_)
-        throw OpenMMException("SELMChannelIntegrator: the checkpoint was written for a different grid");
+        throw Error("the checkpoint was written for a different grid");
     std::uint64_t seed, steps;
     readRaw(in, seed);
     readRaw(in, steps);
@@ -518,7 +517,7 @@ void ChannelDynamics::readCheckpoint(std::istream& in) {
     for (int c = 0; c < 3; c++)
         in.read(reinterpret_cast<char*>(u[c].data()), sizeof(double) * u[c].size());
     if (!in)
-        throw OpenMMException("SELMChannelIntegrator: the checkpoint is truncated");
+        throw Error("the checkpoint is truncated");
     random_.setSeed(seed);
     stepCount_ = steps;
     fluid_ = u;

@@ -1,10 +1,10 @@
 #include "selm/ChannelTransforms.h"
+#include "selm/Error.h"
 #include <fftw3.h>
 #include <algorithm>
 #include <array>
 #include <chrono>
 #include <mutex>
-#include <openmm/OpenMMException.h>
 
 namespace SELM {
 
@@ -72,7 +72,7 @@ std::array<void*, ChannelTransforms::NumKinds> makePlans(const ChannelGrid& grid
         for (void* p : plans)
             if (p != nullptr)
                 fftw_destroy_plan(asPlan(p));
-        throw OpenMM::OpenMMException("SELM: FFTW could not create a plan for this grid");
+        throw Error("FFTW could not create a plan for this grid");
     }
     return plans;
 }

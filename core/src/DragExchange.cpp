@@ -1,8 +1,8 @@
 #include "selm/DragExchange.h"
+#include "selm/Error.h"
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <openmm/OpenMMException.h>
 #include <sstream>
 
 namespace SELM {
@@ -142,7 +142,7 @@ int ImpulseSolver::solve(const std::vector<double>& inverseMass, double c, const
         addScaled(fluidShare, alpha, directionShare_, parallel);
         const double residualNorm = std::sqrt(norms[0]);
         if (!std::isfinite(residualNorm))
-            throw OpenMM::OpenMMException("SELMChannelIntegrator: the drag exchange produced a non-finite residual; the state is not finite");
+            throw Error("the drag exchange produced a non-finite residual; the state is not finite");
         if (residualNorm <= tolerance_ * rhsNorm) {
             for (std::size_t r = 0; r < n; r++)
                 dp[order[r]] = solution_[r];
@@ -150,9 +150,9 @@ int ImpulseSolver::solve(const std::vector<double>& inverseMass, double c, const
         }
         if (iteration >= maxIterations) {
             std::ostringstream m;
-            m << "SELMChannelIntegrator: the drag exchange did not converge in " << maxIterations << " iterations (relative residual "
+            m << "the drag exchange did not converge in " << maxIterations << " iterations (relative residual "
               << residualNorm / rhsNorm << ", tolerance " << tolerance_ << ")";
-            throw OpenMM::OpenMMException(m.str());
+            throw Error(m.str());
         }
         const double beta = norms[1] / rz;
         rz = norms[1];

@@ -1,6 +1,6 @@
 #include "selm/PeskinKernel.h"
+#include "selm/SchemeNames.h"
 #include <cmath>
-#include <openmm/OpenMMException.h>
 
 namespace SELM {
 
@@ -47,15 +47,7 @@ void sixPointWeights(double r, double* w) {
 
 PeskinKernel::PeskinKernel(Type type) : type_(type), width_(type == Type::ThreePoint ? 3 : type == Type::FourPoint ? 4 : 6) {}
 
-std::string PeskinKernel::name(Type t) { return t == Type::ThreePoint ? "peskin3" : t == Type::FourPoint ? "peskin4" : "peskin6"; }
-std::vector<std::string> PeskinKernel::names() { return {"peskin3", "peskin4", "peskin6"}; }
-
-PeskinKernel::Type PeskinKernel::parse(const std::string& s) {
-    for (Type t : {Type::ThreePoint, Type::FourPoint, Type::SixPoint})
-        if (s == name(t))
-            return t;
-    throw OpenMM::OpenMMException("SELMChannelIntegrator: kernel = '" + s + "' is unknown; the kernels are 'peskin3', 'peskin4', 'peskin6'");
-}
+std::string PeskinKernel::name() const { return kernels().name(type_); }
 
 double PeskinKernel::phi(double r) const {
     if (type_ == Type::ThreePoint)

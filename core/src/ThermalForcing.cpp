@@ -1,7 +1,7 @@
 #include "selm/ThermalForcing.h"
+#include "selm/Error.h"
 #include "selm/SpectralThermalForcing.h"
 #include "selm/StochasticStressForcing.h"
-#include <openmm/OpenMMException.h>
 
 namespace SELM {
 
@@ -12,17 +12,7 @@ std::unique_ptr<ThermalForcing> ThermalForcing::create(ThermalForcingType type, 
 }
 
 void ThermalForcing::addModes(const double*, double, SpectralArray*) {
-    throw OpenMM::OpenMMException("SELM: this thermal forcing generator has no mode-space form (generatesModes() is false)");
-}
-
-std::string ThermalForcing::name(ThermalForcingType type) { return type == ThermalForcingType::Spectral ? "spectral" : "stochastic-stress"; }
-
-ThermalForcingType ThermalForcing::parse(const std::string& s) {
-    if (s == "spectral")
-        return ThermalForcingType::Spectral;
-    if (s == "stochastic-stress")
-        return ThermalForcingType::StochasticStress;
-    throw OpenMM::OpenMMException("SELMChannelIntegrator: thermalForcing = '" + s + "' is unknown; the generators are 'spectral', 'stochastic-stress'");
+    throw Error("this thermal forcing generator has no mode-space form (generatesModes() is false)");
 }
 
 } // namespace SELM

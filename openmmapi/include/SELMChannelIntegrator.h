@@ -80,6 +80,27 @@ public:
      */
     double getExchangeTolerance() const { return exchangeTolerance; }
     void setExchangeTolerance(double tolerance);
+    /**
+     * Whether the CPU platform runs a step's fluid step beside OpenMM's forces of the next step: "auto" (default: on
+     * two threads, when the forces take long enough for it to pay), "never" or "always". The positions do not depend
+     * on the fluid step, so the results are bit-identical either way. Read when a Context is created.
+     */
+    const std::string& getFluidStepOverlap() const { return fluidStepOverlap; }
+    void setFluidStepOverlap(const std::string& overlap);
+    /**
+     * Whether FFTW's plans are chosen without timing them (default false). The CPU platform's timed plans are faster,
+     * but the planner may pick other algorithms in another process, and the last bits of a trajectory then differ;
+     * true gives the same bits in every process for the same seed and threads (the Reference platform's plans always
+     * are deterministic). Read when a Context is created.
+     */
+    bool getDeterministicTransforms() const { return deterministicTransforms; }
+    void setDeterministicTransforms(bool deterministic) { deterministicTransforms = deterministic; }
+    /**
+     * The names a setting takes, in the order of its table, and a line on each: setting is "fluidScheme",
+     * "exchangeScheme", "kernel", "thermalForcing" or "fluidStepOverlap".
+     */
+    static std::vector<std::string> getSchemeNames(const std::string& setting);
+    static std::string getSchemeDescription(const std::string& setting, const std::string& name);
     /** Random number seed; 0 (the default) picks a new seed for every Context. */
     int getRandomNumberSeed() const { return randomNumberSeed; }
     void setRandomNumberSeed(int seed) { randomNumberSeed = seed; }
@@ -141,7 +162,8 @@ private:
     void requireContext(const char* method) const;
     double temperature, gridSpacing, fluidDensity, fluidViscosity, drag, exchangeTolerance;
     std::vector<int> gridSize;
-    std::string fluidScheme, exchangeScheme, kernelName, thermalForcing;
+    std::string fluidScheme, exchangeScheme, kernelName, thermalForcing, fluidStepOverlap;
+    bool deterministicTransforms;
     int randomNumberSeed;
     double forceSeconds = 0.0;
     OpenMM::Kernel kernel;

@@ -3,7 +3,9 @@
 #include "openmm/Context.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/internal/ContextImpl.h"
+#include "internal/CoreErrors.h"
 #include "selm/ChannelParameters.h"
+#include "selm/SchemeNames.h"
 #include "selm/StepProfile.h"
 
 using namespace SELM;
@@ -13,7 +15,7 @@ using OpenMM::OpenMMException;
 SELMChannelIntegrator::SELMChannelIntegrator(double stepSize, double temperature, const std::vector<int>& gridSize, double gridSpacing,
                                              double fluidDensity, double fluidViscosity, double drag)
     : exchangeTolerance(1e-6), fluidScheme("crank-nicolson"), exchangeScheme("midpoint"), kernelName("peskin4"), thermalForcing("spectral"),
-      randomNumberSeed(0) {
+      fluidStepOverlap("auto"), deterministicTransforms(false), randomNumberSeed(0) {
     setStepSize(stepSize);
     setTemperature(temperature);
     setGridSize(gridSize);
@@ -25,60 +27,79 @@ SELMChannelIntegrator::SELMChannelIntegrator(double stepSize, double temperature
 }
 
 void SELMChannelIntegrator::setStepSize(double size) {
-    ParameterChecks::positive("stepSize", size, "ps");
+    callCore([&] { ParameterChecks::positive("stepSize", size, "ps"); });
     Integrator::setStepSize(size);
 }
 
 void SELMChannelIntegrator::setTemperature(double t) {
-    ParameterChecks::nonNegative("temperature", t, "K");
+    callCore([&] { ParameterChecks::nonNegative("temperature", t, "K"); });
     temperature = t;
 }
 
 void SELMChannelIntegrator::setGridSize(const std::vector<int>& n) {
     if (n.size() != 3)
         throw OpenMMException("SELMChannelIntegrator: gridSize must have three entries (Nx, Ny, Nz), got " + std::to_string(n.size()));
-    ParameterChecks::gridSize(n[0], n[1], n[2]);
+    callCore([&] { ParameterChecks::gridSize(n[0], n[1], n[2]); });
     gridSize = n;
 }
 
 void SELMChannelIntegrator::setGridSpacing(double h) {
-    ParameterChecks::positive("gridSpacing", h, "nm");
+    callCore([&] { ParameterChecks::positive("gridSpacing", h, "nm"); });
     gridSpacing = h;
 }
 
 void SELMChannelIntegrator::setFluidDensity(double rho) {
-    ParameterChecks::positive("fluidDensity", rho, "Da/nm^3");
+    callCore([&] { ParameterChecks::positive("fluidDensity", rho, "Da/nm^3"); });
     fluidDensity = rho;
 }
 
 void SELMChannelIntegrator::setFluidViscosity(double mu) {
-    ParameterChecks::positive("fluidViscosity", mu, "Da/(nm ps)");
+    callCore([&] { ParameterChecks::positive("fluidViscosity", mu, "Da/(nm ps)"); });
     fluidViscosity = mu;
 }
 
 void SELMChannelIntegrator::setDrag(double upsilon) {
-    ParameterChecks::positive("drag", upsilon, "Da/ps");
+    callCore([&] { ParameterChecks::positive("drag", upsilon, "Da/ps"); });
     drag = upsilon;
 }
 
 void SELMChannelIntegrator::setFluidScheme(const std::string& scheme) {
-    ChannelParameters::parseFluidScheme(scheme);
+    callCore([&] { fluidSchemes().parse(scheme); });
     fluidScheme = scheme;
 }
 
 void SELMChannelIntegrator::setExchangeScheme(const std::string& scheme) {
-    ChannelParameters::parseExchangeScheme(scheme);
+    callCore([&] { exchangeSchemes().parse(scheme); });
     exchangeScheme = scheme;
 }
 
 void SELMChannelIntegrator::setKernel(const std::string& kernel) {
-    PeskinKernel::parse(kernel);
+    callCore([&] { kernels().parse(kernel); });
     kernelName = kernel;
 }
 
 void SELMChannelIntegrator::setThermalForcing(const std::string& generator) {
-    ThermalForcing::parse(generator);
+    callCore([&] { thermalForcings().parse(generator); });
     thermalForcing = generator;
+}
+
+void SELMChannelIntegrator::setFluidStepOverlap(const std::string& overlap) {
+    callCore([&] { fluidStepOverlaps().parse(overlap); });
+    fluidStepOverlap = overlap;
+}
+
+std::vector<std::string> SELMChannelIntegrator::getSchemeNames(const std::string& setting) {
+    std::vector<std::string> names;
+    for (const auto& option : callCore([&] { return schemeOptions(setting); }))
+        names.push_back(option.first);
+    return names;
+}
+
+std::string SELMChannelIntegrator::getSchemeDescription(const std::string& setting, const std::string& name) {
+    for (const auto& option : callCore([&] { return schemeOptions(setting); }))
+        if (option.first == name)
+            return option.second;
+    throw OpenMMException("SELMChannelIntegrator: " + setting + " has no option '" + name + "'");
 }
 
 void SELMChannelIntegrator::setExchangeTolerance(double tolerance) {
@@ -94,7 +115,7 @@ void SELMChannelIntegrator::initialize(ContextImpl& contextRef) {
     context = &contextRef;
     owner = &contextRef.getOwner();
     kernel = context->getPlatform().createKernel(IntegrateSELMChannelStepKernel::Name(), contextRef);
-    kernel.getAs<IntegrateSELMChannelStepKernel>().initialize(contextRef.getSystem(), *this);
+    callCore([&] { kernel.getAs<IntegrateSELMChannelStepKernel>().initialize(contextRef.getSystem(), *this); });
 }
 
 void SELMChannelIntegrator::cleanup() { kernel = OpenMM::Kernel(); }
@@ -102,7 +123,7 @@ void SELMChannelIntegrator::cleanup() { kernel = OpenMM::Kernel(); }
 std::vector<std::string> SELMChannelIntegrator::getKernelNames() { return {IntegrateSELMChannelStepKernel::Name()}; }
 
 double SELMChannelIntegrator::computeKineticEnergy() {
-    return kernel.getAs<IntegrateSELMChannelStepKernel>().computeKineticEnergy(*context, *this);
+    return callCore([&] { return kernel.getAs<IntegrateSELMChannelStepKernel>().computeKineticEnergy(*context, *this); });
 }
 
 void SELMChannelIntegrator::requireContext(const char* method) const {
@@ -115,38 +136,40 @@ void SELMChannelIntegrator::step(int steps) {
     IntegrateSELMChannelStepKernel& stepKernel = kernel.getAs<IntegrateSELMChannelStepKernel>();
     // A kernel may leave part of a step running while OpenMM computes the next step's forces; it is completed
     // before step() returns, also when a step fails (the first failure is the one reported).
-    try {
-        for (int i = 0; i < steps; ++i) {
-            context->updateContextState();
-            {
-                const Stopwatch watch(forceSeconds);
-                context->calcForcesAndEnergy(true, false, getIntegrationForceGroups());
-            }
-            stepKernel.execute(*context, *this);
-        }
-    } catch (...) {
+    callCore([&] {
         try {
-            stepKernel.finishSteps();
+            for (int i = 0; i < steps; ++i) {
+                context->updateContextState();
+                {
+                    const Stopwatch watch(forceSeconds);
+                    context->calcForcesAndEnergy(true, false, getIntegrationForceGroups());
+                }
+                stepKernel.execute(*context, *this);
+            }
         } catch (...) {
+            try {
+                stepKernel.finishSteps();
+            } catch (...) {
+            }
+            throw;
         }
-        throw;
-    }
-    stepKernel.finishSteps();
+        stepKernel.finishSteps();
+    });
 }
 
 void SELMChannelIntegrator::getFluidVelocity(std::vector<double>& u, std::vector<double>& v, std::vector<double>& w) const {
     requireContext("getFluidVelocity");
-    kernel.getAs<const IntegrateSELMChannelStepKernel>().getFluidVelocity(u, v, w);
+    callCore([&] { kernel.getAs<const IntegrateSELMChannelStepKernel>().getFluidVelocity(u, v, w); });
 }
 
 void SELMChannelIntegrator::setFluidVelocity(const std::vector<double>& u, const std::vector<double>& v, const std::vector<double>& w) {
     requireContext("setFluidVelocity");
-    kernel.getAs<IntegrateSELMChannelStepKernel>().setFluidVelocity(u, v, w);
+    callCore([&] { kernel.getAs<IntegrateSELMChannelStepKernel>().setFluidVelocity(u, v, w); });
 }
 
 double SELMChannelIntegrator::getFluidKineticEnergy() const {
     requireContext("getFluidKineticEnergy");
-    return kernel.getAs<const IntegrateSELMChannelStepKernel>().computeFluidKineticEnergy();
+    return callCore([&] { return kernel.getAs<const IntegrateSELMChannelStepKernel>().computeFluidKineticEnergy(); });
 }
 
 long long SELMChannelIntegrator::getFluidDegreesOfFreedom() const {
@@ -155,19 +178,19 @@ long long SELMChannelIntegrator::getFluidDegreesOfFreedom() const {
 
 int SELMChannelIntegrator::getLastExchangeIterations() const {
     requireContext("getLastExchangeIterations");
-    return kernel.getAs<const IntegrateSELMChannelStepKernel>().getLastExchangeIterations();
+    return callCore([&] { return kernel.getAs<const IntegrateSELMChannelStepKernel>().getLastExchangeIterations(); });
 }
 
 std::map<std::string, double> SELMChannelIntegrator::getStepProfile() const {
     requireContext("getStepProfile");
-    std::map<std::string, double> profile = kernel.getAs<const IntegrateSELMChannelStepKernel>().getStepProfile();
+    std::map<std::string, double> profile = callCore([&] { return kernel.getAs<const IntegrateSELMChannelStepKernel>().getStepProfile(); });
     profile["forces"] = profile["steps"] > 0 ? forceSeconds / profile["steps"] : 0.0;
     return profile;
 }
 
 void SELMChannelIntegrator::getStepAveragedVelocities(std::vector<OpenMM::Vec3>& velocities) const {
     requireContext("getStepAveragedVelocities");
-    kernel.getAs<const IntegrateSELMChannelStepKernel>().getStepAveragedVelocities(velocities);
+    callCore([&] { kernel.getAs<const IntegrateSELMChannelStepKernel>().getStepAveragedVelocities(velocities); });
 }
 
 void SELMChannelIntegrator::computeSteadyVelocities(const std::vector<OpenMM::Vec3>& forces, std::vector<OpenMM::Vec3>& velocities) const {
@@ -175,13 +198,13 @@ void SELMChannelIntegrator::computeSteadyVelocities(const std::vector<OpenMM::Ve
     if ((int) forces.size() != context->getSystem().getNumParticles())
         throw OpenMMException("SELMChannelIntegrator.computeSteadyVelocities: got " + std::to_string(forces.size()) + " forces for " +
                               std::to_string(context->getSystem().getNumParticles()) + " particles");
-    kernel.getAs<const IntegrateSELMChannelStepKernel>().computeSteadyVelocities(*context, forces, velocities);
+    callCore([&] { kernel.getAs<const IntegrateSELMChannelStepKernel>().computeSteadyVelocities(*context, forces, velocities); });
 }
 
 void SELMChannelIntegrator::createCheckpoint(std::ostream& stream) const {
-    kernel.getAs<const IntegrateSELMChannelStepKernel>().createCheckpoint(*context, stream);
+    callCore([&] { kernel.getAs<const IntegrateSELMChannelStepKernel>().createCheckpoint(*context, stream); });
 }
 
 void SELMChannelIntegrator::loadCheckpoint(std::istream& stream) {
-    kernel.getAs<IntegrateSELMChannelStepKernel>().loadCheckpoint(*context, stream);
+    callCore([&] { kernel.getAs<IntegrateSELMChannelStepKernel>().loadCheckpoint(*context, stream); });
 }

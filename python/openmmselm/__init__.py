@@ -22,10 +22,12 @@ if not all(any(lib in name for name in _loaded) for lib in ('OpenMMSELMReference
 from ._errors import SELMError
 from .selm import SELMChannelIntegrator
 
-FLUID_SCHEMES = ('crank-nicolson', 'euler-maruyama', 'steady-stokes')
-EXCHANGE_SCHEMES = ('midpoint', 'backward-euler', 'explicit')
-KERNELS = ('peskin3', 'peskin4', 'peskin6')
-THERMAL_FORCINGS = ('spectral', 'stochastic-stress')
+# The names each setting takes, from the core's one table (SchemeNames.cpp); getSchemeDescription says what each is.
+FLUID_SCHEMES = tuple(SELMChannelIntegrator.getSchemeNames('fluidScheme'))
+EXCHANGE_SCHEMES = tuple(SELMChannelIntegrator.getSchemeNames('exchangeScheme'))
+KERNELS = tuple(SELMChannelIntegrator.getSchemeNames('kernel'))
+THERMAL_FORCINGS = tuple(SELMChannelIntegrator.getSchemeNames('thermalForcing'))
+FLUID_STEP_OVERLAPS = tuple(SELMChannelIntegrator.getSchemeNames('fluidStepOverlap'))
 
 
 def _adoptingDeserializer(original):
@@ -42,4 +44,4 @@ for _name in ('_deserializeIntegrator', '_cloneIntegrator'):
     if not hasattr(_original, '_selmOriginal'):
         setattr(_mm.XmlSerializer, _name, _adoptingDeserializer(_original))
 
-__all__ = ['SELMChannelIntegrator', 'SELMError', 'FLUID_SCHEMES', 'EXCHANGE_SCHEMES', 'KERNELS', 'THERMAL_FORCINGS']
+__all__ = ['SELMChannelIntegrator', 'SELMError', 'FLUID_SCHEMES', 'EXCHANGE_SCHEMES', 'KERNELS', 'THERMAL_FORCINGS', 'FLUID_STEP_OVERLAPS']

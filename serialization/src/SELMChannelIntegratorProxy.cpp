@@ -8,7 +8,8 @@ using namespace SELM;
 using OpenMM::SerializationNode;
 
 namespace {
-const int ProxyVersion = 1;
+// 2: fluidStepOverlap and deterministicTransforms (version 1 is read with their defaults).
+const int ProxyVersion = 2;
 }
 
 SELMChannelIntegratorProxy::SELMChannelIntegratorProxy() : SerializationProxy("SELMChannelIntegrator") {}
@@ -34,12 +35,14 @@ void SELMChannelIntegratorProxy::serialize(const void* object, SerializationNode
     node.setStringProperty("kernel", integrator.getKernel());
     node.setStringProperty("thermalForcing", integrator.getThermalForcing());
     node.setIntProperty("randomSeed", integrator.getRandomNumberSeed());
+    node.setStringProperty("fluidStepOverlap", integrator.getFluidStepOverlap());
+    node.setBoolProperty("deterministicTransforms", integrator.getDeterministicTransforms());
 }
 
 void* SELMChannelIntegratorProxy::deserialize(const SerializationNode& node) const {
     const int version = node.getIntProperty("version");
-    if (version != ProxyVersion)
-        throw OpenMM::OpenMMException("SELMChannelIntegrator: unsupported XML version " + std::to_string(version) + " (this build reads version " +
+    if (version < 1 || version > ProxyVersion)
+        throw OpenMM::OpenMMException("SELMChannelIntegrator: unsupported XML version " + std::to_string(version) + " (this build reads versions 1 to " +
                                       std::to_string(ProxyVersion) + ")");
     const std::vector<int> n = {node.getIntProperty("nx"), node.getIntProperty("ny"), node.getIntProperty("nz")};
     SELMChannelIntegrator* integrator =
@@ -54,6 +57,10 @@ void* SELMChannelIntegratorProxy::deserialize(const SerializationNode& node) con
         integrator->setKernel(node.getStringProperty("kernel"));
         integrator->setThermalForcing(node.getStringProperty("thermalForcing"));
         integrator->setRandomNumberSeed(node.getIntProperty("randomSeed"));
+        if (version >= 2) {
+            integrator->setFluidStepOverlap(node.getStringProperty("fluidStepOverlap"));
+            integrator->setDeterministicTransforms(node.getBoolProperty("deterministicTransforms"));
+        }
     } catch (...) {
         delete integrator;
         throw;

@@ -3,7 +3,7 @@
 // fails while the previous fluid step still runs.
 #include "selm/ChannelDynamics.h"
 #include <gtest/gtest.h>
-#include <openmm/OpenMMException.h>
+#include "selm/Error.h"
 #include <random>
 #include <sstream>
 
@@ -78,8 +78,8 @@ TEST(BackgroundFluidStep, AFailedStepLeavesTheFluidStepThatRanComplete) {
     // The next step finds a particle through the wall and stops before its exchange, while the previous step's
     // fluid step may still be running.
     overlapped.x[7][2] = inTurn.x[7][2] = -0.5;
-    EXPECT_THROW(inTurn.steps(1), OpenMM::OpenMMException);
-    EXPECT_THROW(overlapped.steps(1), OpenMM::OpenMMException);
+    EXPECT_THROW(inTurn.steps(1), SELM::Error);
+    EXPECT_THROW(overlapped.steps(1), SELM::Error);
     const std::string checkpoint = overlapped.checkpoint();
     EXPECT_EQ(checkpoint, inTurn.checkpoint());
 }

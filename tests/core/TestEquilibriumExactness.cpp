@@ -4,8 +4,9 @@
 #include "LinearMaps.h"
 #include "selm/DragExchange.h"
 #include "selm/FluidScheme.h"
-#include "selm/StaggeredOperators.h"
+#include "selm/SchemeNames.h"
 #include "selm/SpectralThermalForcing.h"
+#include "selm/StaggeredOperators.h"
 #include "selm/StochasticStressForcing.h"
 #include <gtest/gtest.h>
 
@@ -66,10 +67,10 @@ TEST(EquilibriumExactness, CrankNicolsonStokesKeepsTheFluidCovarianceAtEveryStep
             const std::vector<double> zeros(forcing->numNormals(), 0.0);
             const ForcingRequest silent{forcing.get(), zeros.data(), 1.0};
             const Eigen::MatrixXd forcedT = faceMatrix(g, [&](FaceField& u) { scheme.advance(u, &silent); });
-            EXPECT_LT(relativeError(forcedT, m.T), 1e-12) << ThermalForcing::name(type);
+            EXPECT_LT(relativeError(forcedT, m.T), 1e-12) << thermalForcings().name(type);
             const Eigen::MatrixXd C = p.kT() / (p.fluidDensity * g.cellVolume()) * P;
             EXPECT_LT(relativeError(m.T * C * m.T.transpose() + m.B * m.B.transpose(), C), 1e-12)
-                << ThermalForcing::name(type) << ", nu dt/h^2 = " << nuDtOverH2;
+                << thermalForcings().name(type) << ", nu dt/h^2 = " << nuDtOverH2;
             // Stable at every step: no amplification above 1 (the divergence-free part is a Cayley transform).
             Eigen::EigenSolver<Eigen::MatrixXd> eig(m.T * P);
             EXPECT_LT(eig.eigenvalues().cwiseAbs().maxCoeff(), 1.0);
@@ -186,9 +187,9 @@ TEST(EquilibriumExactness, MidpointAndBackwardEulerExchangesKeepGibbsBoltzmannFo
         for (double x : {1e-3, 1.0, 100.0, 1e6}) {
             const LinearStep m = exchangeAndFluidMaps(overlappingBeads(x, scheme));
             EXPECT_LT(relativeError(m.T * m.C * m.T.transpose() + m.B * m.B.transpose(), m.C), 1e-10)
-                << ChannelParameters::name(scheme) << ", drag dt/m = " << x;
+                << exchangeSchemes().name(scheme) << ", drag dt/m = " << x;
             Eigen::EigenSolver<Eigen::MatrixXd> eig(m.T);
-            EXPECT_LT(eig.eigenvalues().cwiseAbs().maxCoeff(), 1.0 + 1e-9) << ChannelParameters::name(scheme) << ", drag dt/m = " << x;
+            EXPECT_LT(eig.eigenvalues().cwiseAbs().maxCoeff(), 1.0 + 1e-9) << exchangeSchemes().name(scheme) << ", drag dt/m = " << x;
         }
 }
 
@@ -213,7 +214,7 @@ TEST(EquilibriumExactness, ImplicitExchangesTendToEulerMaruyamaAsDragVanishes) {
             const LinearStep b = exchangeAndFluidMaps(overlappingBeads(x, ExchangeSchemeType::Explicit));
             const double diffT = (a.T - b.T).norm();
             if (previous > 0.0) {
-                EXPECT_LT(diffT, previous / 50.0) << ChannelParameters::name(scheme);  // a tenth of x: about a hundredth
+                EXPECT_LT(diffT, previous / 50.0) << exchangeSchemes().name(scheme);  // a tenth of x: about a hundredth
             }
             previous = diffT;
         }

@@ -1,6 +1,7 @@
 // The Peskin kernel and the coupling operators Gamma (interpolation) and Lambda (spreading), Eqs. (9)-(10).
 #include "RandomFields.h"
 #include "selm/KernelCoupling.h"
+#include "selm/SchemeNames.h"
 #include <gtest/gtest.h>
 #include <random>
 
@@ -48,7 +49,7 @@ TEST(PeskinKernel, MomentsHoldEverywhere) {
             }
         }
         EXPECT_EQ(kernel.phi(0.5 * c.width), 0.0);
-        EXPECT_EQ(PeskinKernel::parse(kernel.name()), c.type);
+        EXPECT_EQ(kernels().parse(kernel.name()), c.type);
     }
 }
 
@@ -71,7 +72,7 @@ TEST(KernelCoupling, SpreadingIsTheAdjointOfInterpolation) {
     double rhs = 0;
     for (std::size_t p = 0; p < X.size(); p++)
         rhs += F[p].dot(Gu[p]);
-    EXPECT_NEAR(lhs, rhs, 1e-13 * std::abs(rhs)) << PeskinKernel::name(type);
+    EXPECT_NEAR(lhs, rhs, 1e-13 * std::abs(rhs)) << kernels().name(type);
     }
 }
 

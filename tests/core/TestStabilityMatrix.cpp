@@ -7,10 +7,11 @@
 // (Particles that a step carries out of the channel stop with a clear error: not an instability, so the noisy
 // cases hold their beads in traps, of width below 0.2 h, that keep them in.)
 #include "selm/ChannelDynamics.h"
+#include "selm/SchemeNames.h"
 #include "selm/StaggeredOperators.h"
 #include <SimTKOpenMMRealType.h>
 #include <gtest/gtest.h>
-#include <openmm/OpenMMException.h>
+#include "selm/Error.h"
 #include <random>
 
 using namespace SELM;
@@ -49,7 +50,7 @@ std::vector<Vec3> trickyBeads(const ChannelGrid& g, int n, double margin, double
 
 std::string describe(const ChannelParameters& p, double mass) {
     std::ostringstream s;
-    s << p.grid.nx << "x" << p.grid.ny << "x" << p.grid.nz << " " << ChannelParameters::name(p.exchangeScheme) << " drag " << p.drag
+    s << p.grid.nx << "x" << p.grid.ny << "x" << p.grid.nz << " " << exchangeSchemes().name(p.exchangeScheme) << " drag " << p.drag
       << " dt " << p.timeStep / fluidLimit(p) << " h^2/(6 nu) m " << mass << " T " << p.temperature;
     return s.str();
 }
@@ -189,7 +190,7 @@ TEST(StabilityMatrix, ExplicitSchemesRunAtNineTenthsOfTheirLimitsAndAreRefusedAb
     expectDivergenceFree(p.grid, fluid.fluidVelocity(), "Euler-Maruyama at 0.9 of its limit");
     EXPECT_LT(fluid.fluidKineticEnergy(), 20 * 0.5 * p.kT() * p.grid.numDivergenceFreeModes());
     p.timeStep = 1.1 * fluidLimit(p);
-    EXPECT_THROW(ChannelDynamics(p, {}, 1), OpenMM::OpenMMException);
+    EXPECT_THROW(ChannelDynamics(p, {}, 1), SELM::Error);
 
     // The explicit exchange: its limit for these beads is dt < 2 / (drag lambda_max(W)).
     p = ChannelParameters();
@@ -221,7 +222,7 @@ TEST(StabilityMatrix, ExplicitSchemesRunAtNineTenthsOfTheirLimitsAndAreRefusedAb
             x = beads;
             refused.step(x, v, f);
         },
-        OpenMM::OpenMMException);
+        SELM::Error);
 }
 
 TEST(StabilityMatrix, QuasiSteadyStokesAtExtremeSteps) {

@@ -1,8 +1,9 @@
 // The fluid's thermal forcing (Sec. 3.3, Eq. 46): covariance exactly scale^2 (-Lf), wall rows included.
 #include "LinearMaps.h"
 #include "selm/RandomStream.h"
-#include "selm/StaggeredOperators.h"
+#include "selm/SchemeNames.h"
 #include "selm/SpectralThermalForcing.h"
+#include "selm/StaggeredOperators.h"
 #include "selm/StochasticStressForcing.h"
 #include <cmath>
 #include <gtest/gtest.h>
@@ -33,7 +34,7 @@ TEST(ThermalForcing, BothGeneratorsTimesTheirTransposeAreMinusFaceLaplacian) {
                 pack(f, out);
             });
             EXPECT_LT(relativeError(H * H.transpose(), scale * scale * minusL), 1e-13)
-                << ThermalForcing::name(type) << " " << g.nx << "x" << g.ny << "x" << g.nz;
+                << thermalForcings().name(type) << " " << g.nx << "x" << g.ny << "x" << g.nz;
         }
     }
 }

@@ -21,13 +21,16 @@ struct Trajectory {
     double overlappedSeconds;  // per step, of the fluid step run beside the forces
 };
 
-Trajectory run(const std::string& platformName, double temperature, int threads) {
+Trajectory run(const std::string& platformName, double temperature, int threads, const std::string& fluidStepOverlap = "auto",
+               bool deterministicTransforms = false) {
     std::vector<Vec3> centres;
     for (int i = 0; i < 12; i++)
         centres.push_back(Vec3(1.0 + 0.9 * i, 2.0 + 0.55 * (i % 5), 1.5 + 0.4 * (i % 7)));  // overlapping kernels
     auto system = trappedParticles(channel, centres, 3000.0, 400.0);
     auto integrator = waterIntegrator(channel, 0.5, 3e4, temperature);
     integrator->setRandomNumberSeed(12);
+    integrator->setFluidStepOverlap(fluidStepOverlap);
+    integrator->setDeterministicTransforms(deterministicTransforms);
     std::map<std::string, std::string> properties;
     if (platformName == "CPU")
         properties["Threads"] = std::to_string(threads);
@@ -99,16 +102,12 @@ TEST(CpuMatchesReference, CpuRunsAreBitIdenticalForTheSameSeedAndThreads) {
 }
 
 TEST(CpuMatchesReference, OverlappingTheFluidStepWithTheForcesChangesNoBit) {
-    // On two threads the CPU kernel runs each step's fluid step while OpenMM computes the next step's forces; the
-    // kernel reads OPENMM_SELM_OVERLAP_FLUID when it is created.
+    // On two threads the CPU kernel can run each step's fluid step while OpenMM computes the next step's forces.
+    // "always": the forces of this small System are too quick for "auto" to do it; deterministic plans: the same
+    // plans for both runs, whatever timing would choose.
     loadPlugins();
-    setenv("OPENMM_SELM_DETERMINISTIC_FFT", "1", 1);  // the same plans for both, whatever timing would choose
-    setenv("OPENMM_SELM_OVERLAP_FLUID", "1", 1);      // the forces of this small System are too quick for it to pay
-    const Trajectory overlapped = run("CPU", 298.15, 2);
-    setenv("OPENMM_SELM_OVERLAP_FLUID", "0", 1);
-    const Trajectory sequential = run("CPU", 298.15, 2);
-    unsetenv("OPENMM_SELM_OVERLAP_FLUID");
-    unsetenv("OPENMM_SELM_DETERMINISTIC_FFT");
+    const Trajectory overlapped = run("CPU", 298.15, 2, "always", true);
+    const Trajectory sequential = run("CPU", 298.15, 2, "never", true);
     EXPECT_GT(overlapped.overlappedSeconds, 0.0);
     EXPECT_EQ(sequential.overlappedSeconds, 0.0);
     EXPECT_EQ(overlapped.positions, sequential.positions);

@@ -33,6 +33,9 @@ def test_constructor_takes_keywords_quantities_and_plain_numbers():
     assert set(openmmselm.EXCHANGE_SCHEMES) == {'midpoint', 'backward-euler', 'explicit'}
     assert set(openmmselm.KERNELS) == {'peskin3', 'peskin4', 'peskin6'}
     assert set(openmmselm.THERMAL_FORCINGS) == {'spectral', 'stochastic-stress'}
+    assert openmmselm.FLUID_STEP_OVERLAPS == ('auto', 'never', 'always')
+    assert 'Crank-Nicolson' in openmmselm.SELMChannelIntegrator.getSchemeDescription('fluidScheme', 'crank-nicolson')
+    assert a.getFluidStepOverlap() == 'auto' and a.getDeterministicTransforms() is False
     a.setStepSize(2 * unit.femtoseconds)
     assert a.getStepSize() == 0.002 * unit.picoseconds
 
@@ -180,6 +183,8 @@ def test_bad_schemes_box_and_particles_raise(platform):
         integrator.setKernel('gaussian')
     with pytest.raises(openmmselm.SELMError, match="'spectral', 'stochastic-stress'"):
         integrator.setThermalForcing('white')
+    with pytest.raises(openmmselm.SELMError, match="fluidStepOverlap = 'sometimes' is unknown; the choices are 'auto', 'never', 'always'"):
+        integrator.setFluidStepOverlap('sometimes')
     system, positions = trappedSystem()
     system.setDefaultPeriodicBoxVectors(mm.Vec3(7, 0, 0), mm.Vec3(0, 8, 0), mm.Vec3(0, 0, 6))
     # Raised inside openmm's own Context constructor, so it arrives as openmm.OpenMMException.

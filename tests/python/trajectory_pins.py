@@ -76,11 +76,8 @@ def run(scene, platform):
     integrator.setKernel(kernel)
     integrator.setThermalForcing(forcing)
     integrator.setRandomNumberSeed(2024)
-    os.environ['OPENMM_SELM_DETERMINISTIC_FFT'] = '1'  # timed FFTW plans may differ from process to process
-    try:
-        context = mm.Context(system, integrator, mm.Platform.getPlatformByName(name), properties)
-    finally:
-        del os.environ['OPENMM_SELM_DETERMINISTIC_FFT']
+    integrator.setDeterministicTransforms(True)  # timed FFTW plans may differ from process to process
+    context = mm.Context(system, integrator, mm.Platform.getPlatformByName(name), properties)
     context.setPositions(positions)
     context.setVelocitiesToTemperature(298.15, 7)
     integrator.step(STEPS)

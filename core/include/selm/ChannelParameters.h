@@ -9,7 +9,7 @@
 
 namespace SELM {
 
-/** How the fluid is advanced over one step (after the drag exchange). */
+/** How the fluid is advanced over one step (after the drag exchange); names and descriptions in SchemeNames.cpp. */
 enum class FluidSchemeType {
     CrankNicolsonStokes,  ///< "crank-nicolson": exact per-mode Stokes solve; equilibrium covariance exact and stable at every dt
     EulerMaruyama,        ///< "euler-maruyama": the paper's explicit step with projection; stable for nu dt/h^2 <= 1/6
@@ -51,18 +51,11 @@ struct ChannelParameters {
     double kT() const;
     /** Kinematic viscosity nu = mu / rho (nm^2/ps). */
     double kinematicViscosity() const { return fluidViscosity / fluidDensity; }
-    /** Throws OpenMMException naming the first parameter out of range, its value and the allowed range. */
+    /** Throws Error naming the first parameter out of range, its value and the allowed range. */
     void validate() const;
-
-    static std::string name(FluidSchemeType t);
-    static std::string name(ExchangeSchemeType t);
-    static FluidSchemeType parseFluidScheme(const std::string& s);
-    static ExchangeSchemeType parseExchangeScheme(const std::string& s);
-    static std::vector<std::string> fluidSchemeNames();
-    static std::vector<std::string> exchangeSchemeNames();
 };
 
-/** Checks shared by the integrator's setters and validate(); each throws OpenMMException with name, value, unit and range. */
+/** Checks shared by the integrator's setters and validate(); each throws Error with name, value, unit and range. */
 namespace ParameterChecks {
 void positive(const std::string& name, double value, const std::string& unit);
 void nonNegative(const std::string& name, double value, const std::string& unit);

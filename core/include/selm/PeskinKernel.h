@@ -22,7 +22,8 @@ public:
 
     explicit PeskinKernel(Type type = Type::FourPoint);
     Type type() const { return type_; }
-    std::string name() const { return name(type_); }
+    /** Its name in the API (SchemeNames.h). */
+    std::string name() const;
     /** Number of grid points the kernel touches in one direction. */
     int width() const { return width_; }
     /** phi(r) at one distance r (grid units). */
@@ -32,10 +33,6 @@ public:
      * first receives the index of the first point, w[m] = phi(x - first - m).
      */
     void weights(double x, int& first, double* w) const;
-
-    static std::string name(Type t);
-    static Type parse(const std::string& name);
-    static std::vector<std::string> names();
 
 private:
     Type type_;

@@ -36,9 +36,6 @@ public:
     virtual void addModes(const double* normals, double scale, SpectralArray* spectra);
 
     static std::unique_ptr<ThermalForcing> create(ThermalForcingType type, const ChannelTransforms& transforms);
-    static std::string name(ThermalForcingType type);
-    static ThermalForcingType parse(const std::string& name);
-    static std::vector<std::string> names() { return {"spectral", "stochastic-stress"}; }
 };
 
 } // namespace SELM

@@ -3,6 +3,7 @@
 
 #include "SELMChannelIntegrator.h"
 #include "selm/ChannelParameters.h"
+#include "selm/SchemeNames.h"
 
 namespace SELM {
 
@@ -16,11 +17,11 @@ inline ChannelParameters channelParameters(const SELMChannelIntegrator& integrat
     p.fluidDensity = integrator.getFluidDensity();
     p.fluidViscosity = integrator.getFluidViscosity();
     p.drag = integrator.getDrag();
-    p.fluidScheme = ChannelParameters::parseFluidScheme(integrator.getFluidScheme());
-    p.exchangeScheme = ChannelParameters::parseExchangeScheme(integrator.getExchangeScheme());
+    p.fluidScheme = fluidSchemes().parse(integrator.getFluidScheme());
+    p.exchangeScheme = exchangeSchemes().parse(integrator.getExchangeScheme());
     p.exchangeTolerance = integrator.getExchangeTolerance();
-    p.kernel = PeskinKernel::parse(integrator.getKernel());
-    p.thermalForcing = ThermalForcing::parse(integrator.getThermalForcing());
+    p.kernel = kernels().parse(integrator.getKernel());
+    p.thermalForcing = thermalForcings().parse(integrator.getThermalForcing());
     return p;
 }
 

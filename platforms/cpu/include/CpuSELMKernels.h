@@ -10,13 +10,20 @@ namespace SELM {
  * threads (its Threads property) with FFTW plans chosen by timing (ChannelTransforms::Planning::Patient) and run
  * on the same threads. Results agree with the Reference kernel to round-off (the random numbers are the same:
  * counter-based); runs with the same seed, number of threads and FFTW plans are bit-identical (plans are timed per
- * process unless the environment sets OPENMM_SELM_DETERMINISTIC_FFT=1).
+ * process unless the integrator's setDeterministicTransforms(true)). Whether the fluid step runs beside the next
+ * step's forces is the integrator's setFluidStepOverlap.
  */
 class CpuIntegrateSELMChannelStepKernel : public ReferenceIntegrateSELMChannelStepKernel {
 public:
     CpuIntegrateSELMChannelStepKernel(std::string name, const OpenMM::Platform& platform, int threads);
     /** The CPU platform's Threads property for this context (OpenMM's default: all cores, or OPENMM_CPU_THREADS). */
     static int platformThreads(const OpenMM::Platform& platform, OpenMM::ContextImpl& context);
+
+protected:
+    Execution execution(const SELMChannelIntegrator& integrator) const override;
+
+private:
+    int threads;
 };
 
 } // namespace SELM

@@ -14,9 +14,7 @@ namespace SELM {
  */
 class ReferenceIntegrateSELMChannelStepKernel : public IntegrateSELMChannelStepKernel {
 public:
-    /** execution: serial with deterministic FFTW plans for the Reference platform; platform kernels pass their own. */
-    ReferenceIntegrateSELMChannelStepKernel(std::string name, const OpenMM::Platform& platform, const Execution& execution = Execution())
-        : IntegrateSELMChannelStepKernel(name, platform), execution(execution) {}
+    ReferenceIntegrateSELMChannelStepKernel(std::string name, const OpenMM::Platform& platform) : IntegrateSELMChannelStepKernel(name, platform) {}
     void initialize(const OpenMM::System& system, const SELMChannelIntegrator& integrator) override;
     void execute(OpenMM::ContextImpl& context, const SELMChannelIntegrator& integrator) override;
     void finishSteps() override { dynamics->pauseSteps(); }
@@ -31,8 +29,11 @@ public:
     void createCheckpoint(OpenMM::ContextImpl& context, std::ostream& stream) const override;
     void loadCheckpoint(OpenMM::ContextImpl& context, std::istream& stream) override;
 
+protected:
+    /** How this platform runs the core for the integrator's settings: serially with deterministic FFTW plans here. */
+    virtual Execution execution(const SELMChannelIntegrator& integrator) const { return Execution(); }
+
 private:
-    Execution execution;
     std::unique_ptr<ChannelDynamics> dynamics;  // mutable state behind const queries (the probe reuses its scratch)
     int numParticles = 0;
 };

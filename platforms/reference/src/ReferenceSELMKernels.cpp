@@ -52,7 +52,7 @@ void ReferenceIntegrateSELMChannelStepKernel::initialize(const OpenMM::System& s
     system.getDefaultPeriodicBoxVectors(box[0], box[1], box[2]);
     checkBoxMatchesGrid(box, params.grid);
     const int seed = (integrator.getRandomNumberSeed() == 0 ? osrngseed() : integrator.getRandomNumberSeed());
-    dynamics = std::make_unique<ChannelDynamics>(params, masses, (std::uint64_t) (std::uint32_t) seed, execution);
+    dynamics = std::make_unique<ChannelDynamics>(params, masses, (std::uint64_t) (std::uint32_t) seed, execution(integrator));
     numParticles = system.getNumParticles();
 }
 

@@ -2,8 +2,8 @@
 // threads) gives the same bits as the fluid step run in turn: over steps, through checkpoints, and when a step
 // fails while the previous fluid step still runs.
 #include "selm/ChannelDynamics.h"
-#include <gtest/gtest.h>
 #include "selm/Error.h"
+#include <gtest/gtest.h>
 #include <random>
 #include <sstream>
 

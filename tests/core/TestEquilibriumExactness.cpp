@@ -34,7 +34,7 @@ struct FluidOnlyMaps {
 };
 
 FluidOnlyMaps fluidMaps(const ChannelParameters& p, FluidScheme& scheme, ThermalForcing& forcing) {
-    // The forcing reaches the scheme as a request (generator, normals, scale), as in ChannelDynamics.
+    // The forcing reaches the scheme as a request (generator, normals, scale), as in InertialSplitting.
     const ChannelGrid& g = p.grid;
     const int nf = (int) g.numFaces(), numNormals = (int) forcing.numNormals();
     const double scale = std::sqrt(2.0 * p.kT() * p.fluidViscosity / (g.cellVolume() * p.timeStep));
@@ -111,7 +111,7 @@ TEST(EquilibriumExactness, EulerMaruyamaStationaryCovarianceIsThePredictedOne) {
 
 namespace {
 
-// The O sub-step of ChannelDynamics at fixed positions: drag exchange, then the fluid. State (u, v),
+// The O sub-step of InertialSplitting at fixed positions: drag exchange, then the fluid. State (u, v),
 // noise (particle impulse, slip sample particle part, slip sample fluid part, fluid forcing).
 struct ExchangeCase {
     ChannelParameters params;

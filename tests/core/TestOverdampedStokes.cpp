@@ -4,6 +4,7 @@
 #include "selm/ChannelDynamics.h"
 #include "selm/KernelCoupling.h"
 #include "selm/SpectralThermalForcing.h"
+#include "selm/TimeStepScheme.h"
 #include <SimTKOpenMMRealType.h>
 #include <gtest/gtest.h>
 #include <random>
@@ -70,6 +71,34 @@ struct NearWallFraction {
 
 // The fraction of time particles spend within 2.5 h of either wall, against the Boltzmann distribution
 // of the soft walls (uniform in between).
+// The overdamped scheme on parts of its own, as ChannelDynamics builds them: the seam through which this test
+// switches the thermal drift off.
+struct OverdampedScheme {
+    OverdampedScheme(const ChannelParameters& p, int n, std::uint64_t seed, OverdampedStokesStep::ThermalDrift drift)
+        : params(p), particles(std::vector<double>(n, 1.0)), transforms(p.grid), projection(transforms), coupling(p.grid, PeskinKernel(p.kernel)),
+          steady(transforms, Parallel::serial(), p.fluidViscosity), random(seed), noise(random, Parallel::serial()), fluid(p.grid),
+          background(Execution(), Parallel::serial(), fluid),
+          scheme(SchemeParts{params, particles, Parallel::serial(), transforms, projection, coupling, steady, noise, fluid, background}, drift) {}
+    void step(std::vector<Vec3>& X, std::vector<Vec3>& V, const std::vector<Vec3>& F) {
+        averaged.resize(X.size());
+        scheme.step(steps++, X, V, F, averaged, profile);
+    }
+    ChannelParameters params;
+    CoupledParticles particles;
+    ChannelTransforms transforms;
+    PressureProjection projection;
+    KernelCoupling coupling;
+    SteadyStokes steady;
+    RandomStream random;
+    StepNoise noise;
+    FaceField fluid;
+    BackgroundFluidStep background;
+    OverdampedStokesStep scheme;
+    std::uint64_t steps = 0;
+    std::vector<Vec3> averaged;
+    StepProfile profile;
+};
+
 NearWallFraction nearWallFraction(bool thermalDrift) {
     ChannelParameters p;
     p.grid = ChannelGrid(8, 8, 8, 1.0);
@@ -77,11 +106,10 @@ NearWallFraction nearWallFraction(bool thermalDrift) {
     p.temperature = 298.15;
     p.timeStep = 80.0;  // Brownian steps of about 0.17 h; heights decorrelate in about 500 steps, a third of a batch
     p.drag = 1.0;
-    p.thermalDrift = thermalDrift;
     const double kT = p.kT(), lz = p.grid.lengthZ();
     const SoftWalls walls{100.0, 1.2, lz};
     const int n = 48;
-    ChannelDynamics dynamics(p, std::vector<double>(n, 1.0), 17);
+    OverdampedScheme dynamics(p, n, 17, thermalDrift ? OverdampedStokesStep::ThermalDrift::RandomFiniteDifference : OverdampedStokesStep::ThermalDrift::Omitted);
     std::mt19937 rng(3);
     std::uniform_real_distribution<double> uniform(0.0, 1.0);
     std::vector<Vec3> X(n), V(n), F(n);

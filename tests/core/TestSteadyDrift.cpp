@@ -12,7 +12,7 @@ struct Drift {
     std::vector<Vec3> averaged, kept, probe;
 };
 
-// The kick and the O sub-step of ChannelDynamics with the kernels held at fixed positions, to steady state.
+// The kick and the O sub-step of InertialSplitting with the kernels held at fixed positions, to steady state.
 Drift steadyDrift(ExchangeSchemeType scheme) {
     ChannelParameters p;
     p.grid = ChannelGrid(8, 8, 6, 1.0);

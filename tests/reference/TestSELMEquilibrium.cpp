@@ -1,7 +1,7 @@
 // Particles in harmonic traps, coupled to the fluctuating fluid with a drag far beyond the explicit
 // limit (drag dt/m >= 100): position and velocity variances against kT/K and kT/m (within 2%), on
 // every platform. The post-exchange velocity the integrator keeps is exact for a harmonic trap at any
-// stable step, and so is the position (TIME-STEPPING.md; ChannelDynamics.h).
+// stable step, and so is the position (TIME-STEPPING.md; TimeStepScheme.h).
 #include "SELMTestSystems.h"
 #include "selm/GridFields.h"
 #include "selm/StaggeredOperators.h"

@@ -1,14 +1,16 @@
 #ifndef SELM_CHANNEL_DYNAMICS_H_
 #define SELM_CHANNEL_DYNAMICS_H_
 
+#include "selm/BackgroundFluidStep.h"
 #include "selm/ChannelParameters.h"
-#include "selm/DragExchange.h"
+#include "selm/CoupledParticles.h"
 #include "selm/Execution.h"
-#include "selm/FluidScheme.h"
 #include "selm/RandomStream.h"
+#include "selm/SteadyStokes.h"
+#include "selm/SteadyVelocityProbe.h"
+#include "selm/StepNoise.h"
 #include "selm/StepProfile.h"
-#include "selm/ThermalForcing.h"
-#include <chrono>
+#include "selm/TimeStepScheme.h"
 #include <cstdint>
 #include <iosfwd>
 #include <memory>
@@ -16,31 +18,15 @@
 namespace SELM {
 
 /**
- * The SELM time step in a slit channel: fluid state, particles' coupling and the splitting, independent
- * of OpenMM's plumbing (a platform kernel hands it positions, velocities and forces).
- *
- * One step, with F = F(X^n) the conservative (OpenMM) force, on the coupled particles (mass > 0) only:
- *   B  v <- v + dt F / m                     the force acts on the particles only; the exchange hands
- *                                            it on to the fluid (spreading it as well would count it twice)
- *   A  X <- X + dt/2 v
- *   O  exchange over dt at these midpoint positions (DragExchange), then the fluid over dt (FluidScheme)
- *   A  X <- X + dt/2 v
- * This is BAOAB with the two half kicks of consecutive steps merged (OpenMM's LangevinMiddleIntegrator
- * layout); the velocity it keeps is the one after O. With an equilibrium-keeping exchange and the
- * Crank-Nicolson fluid, a harmonic trap has <X^2> = kT/K exactly at every stable dt (omega0 dt < 2), the
- * fluid kinetic energy is exact, and the kept velocity has <v^2> = kT/m exactly as well (the full-step
- * velocity of BAOAB would have kT/m (1 - omega0^2 dt^2 / 4)).
- * Particles of mass 0 are fixed: not coupled and not moved.
- * The second A does not need the fluid step, so it may run in the background (Execution::fluidOverlap) until
- * the next step's exchange, beside OpenMM's forces and that step's B, A and kernel weights.
- *
- * The quasi-steady scheme ("steady-stokes") replaces all of this by Brownian dynamics with the fluid's
- * steady Stokes response; see stepOverdamped() in ChannelDynamics.cpp.
+ * The SELM dynamics in a slit channel, independent of OpenMM's plumbing (a platform kernel hands it positions,
+ * velocities and forces): the fluid state and the random state, the time-step scheme of the parameters
+ * (TimeStepScheme: the inertial splitting, or the overdamped step of "steady-stokes"), the checks that stop a
+ * run gone wrong, the step profile, checkpoints and the steady-velocity probe. Particles of mass 0 are fixed:
+ * not coupled and not moved.
  */
 class ChannelDynamics {
 public:
     ChannelDynamics(const ChannelParameters& parameters, const std::vector<double>& masses, std::uint64_t seed, const Execution& execution = Execution());
-    ~ChannelDynamics();
 
     /** Adopts new parameters, rebuilding only the parts that depend on what changed; the grid cannot change. */
     void setParameters(const ChannelParameters& parameters);
@@ -58,12 +44,12 @@ public:
      * reads or changes the fluid, the parameters or the profile calls it first; a caller that hands the core's
      * threads to other work (OpenMM's) calls it when the steps are done.
      */
-    void finishFluidStep() const;
+    void finishFluidStep() const { background_.finish(); }
     /**
      * The caller stops stepping for now (the end of Integrator::step): finishes the fluid step, and the time until
      * the next step is not taken for OpenMM's forces by FluidOverlap::WhenItPays.
      */
-    void pauseSteps();
+    void pauseSteps() { background_.pause(); }
 
     const FaceField& fluidVelocity() const {
         finishFluidStep();
@@ -76,7 +62,7 @@ public:
     /** sum over faces of rho h^3 u^2 / 2 (kJ/mol). */
     double fluidKineticEnergy() const;
     /** sum over coupled particles of m v^2 / 2 (kJ/mol). */
-    double particleKineticEnergy(const std::vector<OpenMM::Vec3>& velocities) const;
+    double particleKineticEnergy(const std::vector<OpenMM::Vec3>& velocities) const { return particles_.kineticEnergy(velocities); }
 
     /**
      * For every particle of the System, the velocity its position moved with over the last step,
@@ -94,87 +80,37 @@ public:
 
     std::uint64_t stepCount() const { return stepCount_; }
     std::uint64_t seed() const { return random_.seed(); }
-    int lastExchangeIterations() const { return exchange_->lastIterations(); }
-    const std::vector<int>& coupledParticles() const { return coupled_; }
+    int lastExchangeIterations() const { return scheme_->lastExchangeIterations(); }
 
-    /** The explicit exchange's limit drag*dt*lambda_max(W) < 2 for these positions of the coupled particles; throws when exceeded. */
-    void checkExplicitExchangeLimit(const std::vector<OpenMM::Vec3>& positions);
-
-    /**
-     * The deterministic steady response: for forces on every particle of the System (kJ/mol/nm), the
-     * velocities (nm/ps) the coupled particles reach at steady state at these positions, from one steady
-     * Stokes solve: Gamma u + F/drag with -mu Lf u + G p = Lambda F, D u = 0 (the grand mobility times F;
-     * the slip F/drag is absent in the quasi-steady scheme, whose drag is infinite). Fixed particles get 0.
-     * The fluid state is not touched.
-     */
+    /** The steady velocities for forces at these positions (SteadyVelocityProbe); the fluid state is not touched. */
     void steadyVelocities(const std::vector<OpenMM::Vec3>& positions, const std::vector<OpenMM::Vec3>& forces, std::vector<OpenMM::Vec3>& velocities);
 
+    /** The state in the ChannelCheckpoint format. */
     void writeCheckpoint(std::ostream& out) const;
     void readCheckpoint(std::istream& in);
 
 private:
-    enum Stream : std::uint32_t { FluidForcing = 0, ParticleImpulse = 1, SlipParticle = 2, SlipFluid = 3, InitialFluid = 10, DriftDirection = 11 };
     void buildSchemes();
-    void checkStabilityLimits() const;
-    void stepInertial(std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>& velocities, const std::vector<OpenMM::Vec3>& forces);
-    void stepOverdamped(std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>& velocities, const std::vector<OpenMM::Vec3>& forces);
-    ChannelStokesSolver& steadySolver();
-    /** Normals into out, their time added to seconds (the background fluid step keeps its own counters). */
-    const ForcingRequest* requestThermalForcing(std::uint64_t step, std::uint32_t stream, double& seconds);
-    void fillNormals(std::uint64_t step, std::uint32_t stream, std::vector<double>& out, double& seconds);
-    /** The fluid over dt with the thermal forcing of the given step (FluidScheme), after the exchange. */
-    void advanceFluid(std::uint64_t step, StepProfile& profile);
-    void checkFluidFinite(std::uint64_t step) const;
-    bool overlapFluidStep() const;
-    void checkInsideChannel(int particle, const OpenMM::Vec3& r, const char* when) const;
-    /** The coupled particles' positions and forces into midpoints_ and coupledForces_ (checked inside the channel), kernels located there. */
-    void gatherCoupled(const std::vector<OpenMM::Vec3>& positions, const std::vector<OpenMM::Vec3>& forces, const char* when);
-    /** fluid_ <- the steady Stokes flow of the force density work_ plus the thermal forcing g (if any). */
-    void solveSteadyWithForcing(const ForcingRequest* g);
-    void checkFinite(const std::vector<OpenMM::Vec3>& positions, const std::vector<OpenMM::Vec3>& velocities) const;
 
     Parallel parallel_;
-    FluidOverlap fluidOverlap_;
-    // What FluidOverlap::WhenItPays decides by: running averages (seconds) of the time between steps (OpenMM's
-    // forces; not across pauses) and of the fluid step run in turn.
-    struct OverlapTiming {
-        void stepStarts();
-        void stepEnds();
-        void fluidStepTook(double seconds);
-        bool pays() const { return fluidStep > 0.0 && betweenSteps >= 0.25 * fluidStep; }
-        double betweenSteps = 0.0, fluidStep = 0.0;
-        std::chrono::steady_clock::time_point lastEnd;
-        bool lastEndValid = false;
-    } overlapTiming_;
     ChannelParameters params_;
     ChannelGrid grid_;
-    std::vector<int> coupled_;
-    std::vector<double> inverseMass_, mass_;
     ChannelTransforms transforms_;
     PressureProjection projection_;
-    std::unique_ptr<ThermalForcing> forcing_;
-    std::unique_ptr<KernelCoupling> coupling_, couplingPlus_, couplingMinus_;
-    std::unique_ptr<FluidScheme> fluidScheme_;
-    std::unique_ptr<DragExchange> exchange_;
-    std::unique_ptr<ChannelStokesSolver> steady_;
+    CoupledParticles particles_;
     RandomStream random_;
+    StepNoise noise_;
+    FaceField fluid_;
+    SteadyStokes steady_;
+    std::unique_ptr<KernelCoupling> coupling_;
+    std::unique_ptr<TimeStepScheme> scheme_;
+    std::unique_ptr<SteadyVelocityProbe> probe_;
     std::uint64_t stepCount_ = 0;
-    bool explicitLimitChecked_ = false;
-
-    ForcingRequest forcingRequest_{};
-    StepProfile profile_, backgroundProfile_;
-    double retiredCouplingSeconds_ = 0.0;  // from couplings replaced by setParameters
-    FaceField fluid_, thermalForcing_, secondForcing_, work_;
-    std::vector<double> fluidNormals_, particleNormals_, slipNormals_, slipFluidNormals_;
-    std::vector<OpenMM::Vec3> midpoints_, coupledVelocities_, coupledForces_, interpolated_, shifted_, averagedVelocities_;
-
-    // The fluid step left running by step(): waiting for it changes no state that a caller can see.
-    struct FluidStepTask : Parallel::Task {
-        void execute(int) override { dynamics->advanceFluid(step, dynamics->backgroundProfile_); }
-        ChannelDynamics* dynamics = nullptr;
-        std::uint64_t step = 0;
-    } fluidStepTask_;
-    mutable bool fluidStepRunning_ = false;
+    StepProfile profile_;
+    double retiredCouplingSeconds_ = 0.0;  // from couplings and schemes replaced by setParameters
+    std::vector<OpenMM::Vec3> averagedVelocities_;
+    // Last, so destroyed first: it waits for a fluid step still running, which uses the members above.
+    BackgroundFluidStep background_;
 };
 
 } // namespace SELM

@@ -39,13 +39,11 @@ struct ChannelParameters {
     double exchangeTolerance = 1e-6;                            ///< relative residual of the implicit exchange solve (|dp - dp*| <= tol |b|)
     PeskinKernel::Type kernel = PeskinKernel::Type::FourPoint;
     ThermalForcingType thermalForcing = ThermalForcingType::Spectral;
-    /** Steady-Stokes scheme only: add the thermal drift kT div M (false only to show what a plain Euler step misses). */
-    bool thermalDrift = true;
 
     bool operator==(const ChannelParameters& o) const {
         return grid == o.grid && timeStep == o.timeStep && temperature == o.temperature && fluidDensity == o.fluidDensity &&
                fluidViscosity == o.fluidViscosity && drag == o.drag && fluidScheme == o.fluidScheme && exchangeScheme == o.exchangeScheme &&
-               exchangeTolerance == o.exchangeTolerance && kernel == o.kernel && thermalForcing == o.thermalForcing && thermalDrift == o.thermalDrift;
+               exchangeTolerance == o.exchangeTolerance && kernel == o.kernel && thermalForcing == o.thermalForcing;
     }
     /** kT in kJ/mol (= Da nm^2/ps^2). */
     double kT() const;

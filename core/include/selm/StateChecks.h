@@ -1,0 +1,37 @@
+#ifndef SELM_STATE_CHECKS_H_
+#define SELM_STATE_CHECKS_H_
+
+#include "selm/ChannelGrid.h"
+#include "selm/CoupledParticles.h"
+#include "selm/GridFields.h"
+#include <cstdint>
+#include <openmm/Vec3.h>
+
+namespace SELM {
+
+/**
+ * The checks that stop a run which went wrong with a clear Error instead of a silent NaN or a kernel read outside
+ * the grid: coupled particles inside the channel, positions, velocities and fluid finite.
+ */
+namespace StateChecks {
+
+[[noreturn]] void throwOutsideChannel(const ChannelGrid& grid, int particle, const OpenMM::Vec3& r, const char* when, std::uint64_t step);
+
+/** Particle `particle` of the System at r must be inside 0 < z < Nz*h; when says where in the step (for the message). */
+inline void insideChannel(const ChannelGrid& grid, int particle, const OpenMM::Vec3& r, const char* when, std::uint64_t step) {
+    if (!(r[2] > 0.0 && r[2] < grid.lengthZ()))
+        throwOutsideChannel(grid, particle, r, when, step);
+}
+
+/** Every coupled particle's position and velocity finite. */
+void particlesFinite(const CoupledParticles& particles, const std::vector<OpenMM::Vec3>& positions, const std::vector<OpenMM::Vec3>& velocities,
+                     std::uint64_t step);
+
+/** The fluid velocity finite. */
+void fluidFinite(const FaceField& fluid, std::uint64_t step);
+
+} // namespace StateChecks
+
+} // namespace SELM
+
+#endif

@@ -1,0 +1,39 @@
+#include "selm/StateChecks.h"
+#include "selm/Error.h"
+#include <cmath>
+#include <sstream>
+
+namespace SELM {
+namespace StateChecks {
+
+void throwOutsideChannel(const ChannelGrid& grid, int particle, const OpenMM::Vec3& r, const char* when, std::uint64_t step) {
+    std::ostringstream m;
+    m << "particle " << particle << " is outside the channel " << when << " (step " << step << "): z = " << r[2]
+      << " nm, but coupled particles must stay within 0 < z < " << grid.lengthZ()
+      << " nm (walls at z = 0 and z = Nz*h). Keep particles off the walls with a wall repulsion (CustomExternalForce) or use a smaller step.";
+    throw Error(m.str());
+}
+
+void particlesFinite(const CoupledParticles& particles, const std::vector<OpenMM::Vec3>& positions, const std::vector<OpenMM::Vec3>& velocities,
+                     std::uint64_t step) {
+    for (int i : particles.index)
+        for (int c = 0; c < 3; c++)
+            if (!std::isfinite(positions[i][c]) || !std::isfinite(velocities[i][c])) {
+                std::ostringstream m;
+                m << "the simulation became unstable at step " << step << ": particle " << i << " has position (" << positions[i][0] << ", "
+                  << positions[i][1] << ", " << positions[i][2] << ") nm and velocity (" << velocities[i][0] << ", " << velocities[i][1] << ", "
+                  << velocities[i][2] << ") nm/ps. Check the forces and the step size.";
+                throw Error(m.str());
+            }
+}
+
+void fluidFinite(const FaceField& fluid, std::uint64_t step) {
+    if (!std::isfinite(dot(fluid, fluid))) {
+        std::ostringstream m;
+        m << "the simulation became unstable at step " << step << ": the fluid velocity is not finite";
+        throw Error(m.str());
+    }
+}
+
+} // namespace StateChecks
+} // namespace SELM

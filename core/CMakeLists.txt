@@ -7,12 +7,15 @@ add_library(SELMCore OBJECT
     src/ChannelDynamics.cpp
     src/ChannelParameters.cpp
     src/ChannelTransforms.cpp
+    src/ColumnOrder.cpp
+    src/CouplingLoops.cpp
     src/CoupledParticles.cpp
     src/DragExchange.cpp
     src/FluidScheme.cpp
     src/GridFields.cpp
     src/InertialSplitting.cpp
     src/KernelCoupling.cpp
+    src/KernelStencil.cpp
     src/Lanczos.cpp
     src/ModeStokesSolver.cpp
     src/OverdampedStokesStep.cpp

@@ -1,0 +1,87 @@
+#include "selm/KernelStencil.h"
+#include <algorithm>
+#include <cmath>
+
+namespace SELM {
+
+using OpenMM::Vec3;
+
+void StencilBuilder::locateAxis(double coordinate, int n, bool periodic, int length, StencilAxis& axis) const {
+    constexpr int W = StencilAxis::W;
+    int first;
+    double w[W];
+    kernel_.weights(coordinate, first, w);
+    const int width = kernel_.width();
+    if (periodic) {
+        // Most stencils lie inside the box; the others wrap (the integer modulo is slow, so only for them).
+        const bool inside = (first >= 0 && first + width <= n);
+        for (int m = 0; m < width; m++) {
+            const int k = first + m;
+            axis.index[m] = (inside ? k : ((k % n) + n) % n);
+            axis.weight[m] = w[m];
+        }
+        axis.count = width;
+        return;
+    }
+    double sum = 0.0;
+    axis.count = 0;
+    for (int m = 0; m < width; m++) {
+        const int k = first + m;
+        if (k < 0 || k >= length || w[m] == 0.0)
+            continue;
+        axis.index[axis.count] = k;
+        axis.weight[axis.count] = w[m];
+        sum += w[m];
+        axis.count++;
+    }
+    for (int m = 0; m < axis.count; m++)
+        axis.weight[m] /= sum;
+    // Where the column holds a whole kernel, widen a stencil cut by a wall back to the full width with zero
+    // weights on points inside the column, so that every particle takes the unrolled path (0 * value adds
+    // nothing, and the points written belong to the particle's own column).
+    if (axis.count < width && length >= width) {
+        const int first = axis.index[0], start = std::min(first, length - width);
+        double kept[W];
+        std::copy(axis.weight, axis.weight + axis.count, kept);
+        for (int m = 0; m < width; m++) {
+            const int k = start + m;
+            axis.index[m] = k;
+            axis.weight[m] = (k >= first && k < first + axis.count) ? kept[k - first] : 0.0;
+        }
+        axis.count = width;
+    }
+}
+
+void StencilBuilder::build(const std::vector<Vec3>& positions, std::vector<ParticleStencil>& stencils, std::vector<Vec3>& squaredWeightSums,
+                           const Parallel& parallel) const {
+    const ChannelGrid& g = grid_;
+    stencils.resize(positions.size());
+    squaredWeightSums.resize(positions.size());
+    parallel.forRange(positions.size(), [&](std::size_t begin, std::size_t end, int) {
+        for (std::size_t p = begin; p < end; p++) {
+            double x = positions[p][0] / g.h, y = positions[p][1] / g.h;
+            x -= g.nx * std::floor(x / g.nx);
+            y -= g.ny * std::floor(y / g.ny);
+            const double z = positions[p][2] / g.h;
+            ParticleStencil& s = stencils[p];
+            locateAxis(x, g.nx, true, g.nx, s.x[0]);
+            locateAxis(x - 0.5, g.nx, true, g.nx, s.x[1]);
+            locateAxis(y, g.ny, true, g.ny, s.y[0]);
+            locateAxis(y - 0.5, g.ny, true, g.ny, s.y[1]);
+            locateAxis(z - 1.0, 0, false, g.nz - 1, s.z[0]);  // w: interior z-faces at (k+1) h
+            locateAxis(z - 0.5, 0, false, g.nz, s.z[1]);      // u, v: levels at (k+1/2) h
+            for (int c = 0; c < 3; c++) {
+                double product = 1.0;
+                for (const StencilAxis* axis : {&s.xAxis(c), &s.yAxis(c), &s.zAxis(c)}) {
+                    double sq = 0.0;
+                    for (int m = 0; m < axis->count; m++)
+                        sq += axis->weight[m] * axis->weight[m];
+                    product *= sq;
+                }
+                squaredWeightSums[p][c] = product;
+            }
+        }
+    });
+}
+
+} // namespace SELM

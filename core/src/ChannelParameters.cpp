@@ -1,26 +1,15 @@
 #include "selm/ChannelParameters.h"
+#include "selm/Error.h"
 #include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <iomanip>
 #include <limits>
-#include <openmm/OpenMMException.h>
 #include <sstream>
 #include <unistd.h>
 #include <SimTKOpenMMRealType.h>
 
 namespace SELM {
-
-using OpenMM::OpenMMException;
-
-namespace {
-std::string joined(const std::vector<std::string>& names) {
-    std::string s;
-    for (std::size_t i = 0; i < names.size(); i++)
-        s += (i ? ", '" : "'") + names[i] + "'";
-    return s;
-}
-} // namespace
 
 double ChannelParameters::kT() const { return BOLTZ * temperature; }
 
@@ -29,16 +18,16 @@ namespace ParameterChecks {
 void positive(const std::string& name, double value, const std::string& unit) {
     if (!(value > 0.0) || !std::isfinite(value)) {
         std::ostringstream m;
-        m << "SELMChannelIntegrator: " << name << " = " << value << " " << unit << " is not allowed; it must be a finite number > 0";
-        throw OpenMMException(m.str());
+        m << name << " = " << value << " " << unit << " is not allowed; it must be a finite number > 0";
+        throw Error(m.str());
     }
 }
 
 void nonNegative(const std::string& name, double value, const std::string& unit) {
     if (!(value >= 0.0) || !std::isfinite(value)) {
         std::ostringstream m;
-        m << "SELMChannelIntegrator: " << name << " = " << value << " " << unit << " is not allowed; it must be a finite number >= 0";
-        throw OpenMMException(m.str());
+        m << name << " = " << value << " " << unit << " is not allowed; it must be a finite number >= 0";
+        throw Error(m.str());
     }
 }
 
@@ -70,18 +59,18 @@ double estimatedBytes(const ChannelGrid& g) { return BytesPerCell * (double) g.n
 void gridSize(int nx, int ny, int nz, int minXY) {
     if (nx < minXY || ny < minXY || nz < 2) {
         std::ostringstream m;
-        m << "SELMChannelIntegrator: gridSize = (" << nx << ", " << ny << ", " << nz << ") is not allowed; it needs Nx >= " << minXY
+        m << "gridSize = (" << nx << ", " << ny << ", " << nz << ") is not allowed; it needs Nx >= " << minXY
           << " and Ny >= " << minXY << " (at least the kernel's support, so that no kernel wraps onto itself) and Nz >= 2 (one interior w level)";
-        throw OpenMMException(m.str());
+        throw Error(m.str());
     }
     // Counted in double: the product of three ints can overflow even std::size_t.
     const double faces = (double) nx * ny * (3.0 * nz - 1.0);
     if (faces > (double) std::numeric_limits<int>::max()) {
         std::ostringstream m;
-        m << "SELMChannelIntegrator: gridSize = (" << nx << ", " << ny << ", " << nz << ") is not allowed: its " << faces
+        m << "gridSize = (" << nx << ", " << ny << ", " << nz << ") is not allowed: its " << faces
           << " faces (estimated memory " << gigabytes(estimatedBytes(ChannelGrid(nx, ny, nz, 1.0))) << ") exceed the limit of "
           << std::numeric_limits<int>::max() << " faces (FFTW's plan interface counts the transformed values in int)";
-        throw OpenMMException(m.str());
+        throw Error(m.str());
     }
 }
 
@@ -89,19 +78,19 @@ void gridMemory(const ChannelGrid& g) {
     const double bytes = estimatedBytes(g), limit = memoryLimitBytes();
     if (bytes > limit) {
         std::ostringstream m;
-        m << "SELMChannelIntegrator: gridSize = (" << g.nx << ", " << g.ny << ", " << g.nz << ") needs an estimated " << gigabytes(bytes) << " ("
+        m << "gridSize = (" << g.nx << ", " << g.ny << ", " << g.nz << ") needs an estimated " << gigabytes(bytes) << " ("
           << BytesPerCell << " bytes per cell), more than the " << gigabytes(limit)
           << " of memory this process may use (physical memory or its cgroup limit); use a smaller grid";
-        throw OpenMMException(m.str());
+        throw Error(m.str());
     }
 }
 
 void gridSpacing(double h) {
     if (!(h >= MinGridSpacing && h <= MaxGridSpacing)) {
         std::ostringstream m;
-        m << "SELMChannelIntegrator: gridSpacing = " << h << " nm is not allowed; it must lie in [" << MinGridSpacing << ", " << MaxGridSpacing
+        m << "gridSpacing = " << h << " nm is not allowed; it must lie in [" << MinGridSpacing << ", " << MaxGridSpacing
           << "] nm (a femtometre to a millimetre)";
-        throw OpenMMException(m.str());
+        throw Error(m.str());
     }
 }
 
@@ -117,8 +106,8 @@ void ChannelParameters::validate() const {
     ParameterChecks::positive("drag", drag, "Da/ps");
     if (!(exchangeTolerance > 0.0 && exchangeTolerance < 1.0)) {
         std::ostringstream m;
-        m << "SELMChannelIntegrator: exchangeTolerance = " << exchangeTolerance << " is not allowed; it must lie in (0, 1)";
-        throw OpenMMException(m.str());
+        m << "exchangeTolerance = " << exchangeTolerance << " is not allowed; it must lie in (0, 1)";
+        throw Error(m.str());
     }
     // Each parameter may be fine alone while a product that the solvers form is not a normal double (an overflow, an
     // underflow to zero or a denormal, which breaks the factorisations and the noise amplitudes).
@@ -136,41 +125,12 @@ void ChannelParameters::validate() const {
     for (const auto& p : products)
         if (!std::isnormal(p.value)) {
             std::ostringstream m;
-            m << "SELMChannelIntegrator: " << p.name << " = " << p.value << " is not a normal double (it must lie in [" << std::numeric_limits<double>::min()
+            m << "" << p.name << " = " << p.value << " is not a normal double (it must lie in [" << std::numeric_limits<double>::min()
               << ", " << std::numeric_limits<double>::max() << "]); gridSpacing = " << h << " nm, stepSize = " << timeStep
               << " ps, fluidDensity = " << fluidDensity << " Da/nm^3, fluidViscosity = " << fluidViscosity << " Da/(nm ps), drag = " << drag
               << " Da/ps are too far apart";
-            throw OpenMMException(m.str());
+            throw Error(m.str());
         }
-}
-
-std::string ChannelParameters::name(FluidSchemeType t) {
-    return t == FluidSchemeType::CrankNicolsonStokes ? "crank-nicolson" : t == FluidSchemeType::EulerMaruyama ? "euler-maruyama" : "steady-stokes";
-}
-std::string ChannelParameters::name(ExchangeSchemeType t) {
-    return t == ExchangeSchemeType::Midpoint ? "midpoint" : t == ExchangeSchemeType::BackwardEuler ? "backward-euler" : "explicit";
-}
-std::vector<std::string> ChannelParameters::fluidSchemeNames() { return {"crank-nicolson", "euler-maruyama", "steady-stokes"}; }
-std::vector<std::string> ChannelParameters::exchangeSchemeNames() { return {"midpoint", "backward-euler", "explicit"}; }
-
-FluidSchemeType ChannelParameters::parseFluidScheme(const std::string& s) {
-    if (s == "crank-nicolson")
-        return FluidSchemeType::CrankNicolsonStokes;
-    if (s == "euler-maruyama")
-        return FluidSchemeType::EulerMaruyama;
-    if (s == "steady-stokes")
-        return FluidSchemeType::SteadyStokes;
-    throw OpenMMException("SELMChannelIntegrator: fluidScheme = '" + s + "' is unknown; the fluid schemes are " + joined(fluidSchemeNames()));
-}
-
-ExchangeSchemeType ChannelParameters::parseExchangeScheme(const std::string& s) {
-    if (s == "midpoint")
-        return ExchangeSchemeType::Midpoint;
-    if (s == "backward-euler")
-        return ExchangeSchemeType::BackwardEuler;
-    if (s == "explicit")
-        return ExchangeSchemeType::Explicit;
-    throw OpenMMException("SELMChannelIntegrator: exchangeScheme = '" + s + "' is unknown; the exchange schemes are " + joined(exchangeSchemeNames()));
 }
 
 } // namespace SELM

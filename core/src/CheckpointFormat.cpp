@@ -1,5 +1,5 @@
 #include "selm/CheckpointFormat.h"
-#include "openmm/OpenMMException.h"
+#include "selm/Error.h"
 #include <algorithm>
 #include <cstring>
 #include <istream>
@@ -11,9 +11,8 @@ namespace CheckpointFormat {
 namespace {
 const char Tag[8] = {'S', 'E', 'L', 'M', 'C', 'K', 'P', 'T'};
 const char TagOfVersion1[8] = {'S', 'E', 'L', 'M', 'C', 'K', 'P', '1'};
-const char* const Prefix = "SELMChannelIntegrator: ";
 
-[[noreturn]] void refuse(const std::string& why) { throw OpenMM::OpenMMException(Prefix + why); }
+[[noreturn]] void refuse(const std::string& why) { throw Error(why); }
 
 template <class T>
 void writeRaw(std::ostream& out, const T& x) {

@@ -13,7 +13,8 @@ using namespace SELM;
 using OpenMM::SerializationNode;
 
 namespace {
-const int ProxyVersion = 1;
+// 2: fluidStepOverlap and deterministicTransforms (version 1 is read with their defaults).
+const int ProxyVersion = 2;
 
 // SerializationNode's getDoubleProperty and getIntProperty read numbers leniently (atof: "abc" is 0, "1.5x" is 1.5), so
 // a typing error would silently become another parameter (temperature 0, no force groups). The proxy reads each of
@@ -47,6 +48,16 @@ int readInt(const SerializationNode& node, const std::string& name) {
         refuse(name, text, "an integer in the range of an int (" + std::to_string(INT_MIN) + " to " + std::to_string(INT_MAX) + ")");
     return (int) value;
 }
+
+// setBoolProperty writes "1" or "0"; "true" and "false" are read too, for hand-written files.
+bool readBool(const SerializationNode& node, const std::string& name) {
+    const std::string& text = node.getStringProperty(name);
+    if (text == "1" || text == "true")
+        return true;
+    if (text == "0" || text == "false")
+        return false;
+    refuse(name, text, "a boolean (1, 0, true or false)");
+}
 } // namespace
 
 SELMChannelIntegratorProxy::SELMChannelIntegratorProxy() : SerializationProxy("SELMChannelIntegrator") {}
@@ -72,12 +83,14 @@ void SELMChannelIntegratorProxy::serialize(const void* object, SerializationNode
     node.setStringProperty("kernel", integrator.getKernel());
     node.setStringProperty("thermalForcing", integrator.getThermalForcing());
     node.setIntProperty("randomSeed", integrator.getRandomNumberSeed());
+    node.setStringProperty("fluidStepOverlap", integrator.getFluidStepOverlap());
+    node.setBoolProperty("deterministicTransforms", integrator.getDeterministicTransforms());
 }
 
 void* SELMChannelIntegratorProxy::deserialize(const SerializationNode& node) const {
     const int version = readInt(node, "version");
-    if (version != ProxyVersion)
-        throw OpenMM::OpenMMException("SELMChannelIntegrator: unsupported XML version " + std::to_string(version) + " (this build reads version " +
+    if (version < 1 || version > ProxyVersion)
+        throw OpenMM::OpenMMException("SELMChannelIntegrator: unsupported XML version " + std::to_string(version) + " (this build reads versions 1 to " +
                                       std::to_string(ProxyVersion) + ")");
     const std::vector<int> n = {readInt(node, "nx"), readInt(node, "ny"), readInt(node, "nz")};
     SELMChannelIntegrator* integrator =
@@ -92,6 +105,10 @@ void* SELMChannelIntegratorProxy::deserialize(const SerializationNode& node) con
         integrator->setKernel(node.getStringProperty("kernel"));
         integrator->setThermalForcing(node.getStringProperty("thermalForcing"));
         integrator->setRandomNumberSeed(readInt(node, "randomSeed"));
+        if (version >= 2) {
+            integrator->setFluidStepOverlap(node.getStringProperty("fluidStepOverlap"));
+            integrator->setDeterministicTransforms(readBool(node, "deterministicTransforms"));
+        }
     } catch (...) {
         delete integrator;
         throw;

@@ -1,10 +1,11 @@
 // The Peskin kernel and the coupling operators Gamma (interpolation) and Lambda (spreading), Eqs. (9)-(10).
 #include "RandomFields.h"
 #include "selm/KernelCoupling.h"
+#include "selm/SchemeNames.h"
 #include <gtest/gtest.h>
 #include <cmath>
 #include <limits>
-#include <openmm/OpenMMException.h>
+#include "selm/Error.h"
 #include <random>
 
 using namespace SELM;
@@ -51,7 +52,7 @@ TEST(PeskinKernel, MomentsHoldEverywhere) {
             }
         }
         EXPECT_EQ(kernel.phi(0.5 * c.width), 0.0);
-        EXPECT_EQ(PeskinKernel::parse(kernel.name()), c.type);
+        EXPECT_EQ(kernels().parse(kernel.name()), c.type);
     }
 }
 
@@ -74,7 +75,7 @@ TEST(KernelCoupling, SpreadingIsTheAdjointOfInterpolation) {
     double rhs = 0;
     for (std::size_t p = 0; p < X.size(); p++)
         rhs += F[p].dot(Gu[p]);
-    EXPECT_NEAR(lhs, rhs, 1e-13 * std::abs(rhs)) << PeskinKernel::name(type);
+    EXPECT_NEAR(lhs, rhs, 1e-13 * std::abs(rhs)) << kernels().name(type);
     }
 }
 
@@ -243,7 +244,7 @@ TEST(KernelCoupling, PositionsThatWouldGiveIndicesOffTheGridAreRefused) {
                 try {
                     coupling.locate(X);
                     ADD_FAILURE() << "accepted " << r;
-                } catch (const OpenMM::OpenMMException& e) {
+                } catch (const SELM::Error& e) {
                     EXPECT_NE(std::string(e.what()).find("coupled particle 2"), std::string::npos) << e.what();
                 }
                 EXPECT_EQ(coupling.numParticles(), 0u);
@@ -270,7 +271,7 @@ TEST(PeskinKernel, CoordinatesWithoutAWellDefinedFirstPointAreRefused) {
         int first;
         double w[PeskinKernel::MaxWidth];
         for (double x : {std::nan(""), std::numeric_limits<double>::infinity(), -1e300, 2.0 * PeskinKernel::MaxCoordinate})
-            EXPECT_THROW(kernel.weights(x, first, w), OpenMM::OpenMMException) << kernel.name() << " " << x;
+            EXPECT_THROW(kernel.weights(x, first, w), SELM::Error) << kernel.name() << " " << x;
         EXPECT_TRUE(std::isnan(kernel.phi(std::nan("")))) << kernel.name();
         kernel.weights(-PeskinKernel::MaxCoordinate, first, w);
         EXPECT_EQ(first, -(1 << 30) - (type == PeskinKernel::Type::SixPoint ? 2 : 1));

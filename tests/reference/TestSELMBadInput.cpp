@@ -38,7 +38,7 @@ TEST(BadParameters, SettersNameTheParameterTheValueAndTheRange) {
     expectError([&] { SELMChannelIntegrator(-0.1, 300, n, 1.0, 602.2, 602.2, 1e4); }, {"stepSize", "-0.1", "> 0"});
     expectError([&] { SELMChannelIntegrator(0.0, 300, n, 1.0, 602.2, 602.2, 1e4); }, {"stepSize", "0", "> 0"});
     expectError([&] { SELMChannelIntegrator(0.1, -1, n, 1.0, 602.2, 602.2, 1e4); }, {"temperature", "-1", ">= 0"});
-    expectError([&] { SELMChannelIntegrator(0.1, 300, n, 0.0, 602.2, 602.2, 1e4); }, {"gridSpacing", "0", "> 0"});
+    expectError([&] { SELMChannelIntegrator(0.1, 300, n, 0.0, 602.2, 602.2, 1e4); }, {"gridSpacing", "0", "[1e-06, 1e+06]"});
     expectError([&] { SELMChannelIntegrator(0.1, 300, n, 1.0, -5, 602.2, 1e4); }, {"fluidDensity", "-5", "> 0"});
     expectError([&] { SELMChannelIntegrator(0.1, 300, n, 1.0, 602.2, 0.0, 1e4); }, {"fluidViscosity", "0", "> 0"});
     expectError([&] { SELMChannelIntegrator(0.1, 300, n, 1.0, 602.2, 602.2, -3); }, {"drag", "-3", "> 0"});

@@ -29,6 +29,7 @@ std::unique_ptr<SELMChannelIntegrator> integrator(const std::string& fluid, doub
     auto i = waterIntegrator(channel, dt, 2e4, temperature);
     i->setFluidScheme(fluid);
     i->setRandomNumberSeed(seed);
+    i->setDeterministicTransforms(true);  // many schemes and Contexts: no timed FFTW planning for each
     return i;
 }
 
@@ -51,7 +52,6 @@ void expectEquipartition(const std::vector<double>& ratios, long long modes, con
 class LeavingQuasiSteady : public ::testing::TestWithParam<std::string> {
 protected:
     void SetUp() override {
-        setenv("OPENMM_SELM_DETERMINISTIC_FFT", "1", 1);  // many schemes and Contexts: no timed FFTW planning for each
         loadPlugins();
     }
     OpenMM::Platform& platform() { return OpenMM::Platform::getPlatformByName(GetParam()); }

@@ -25,7 +25,7 @@ std::uint64_t checksum(const char* data, std::size_t size);
 /** Writes payload framed as above. */
 void write(std::ostream& out, const std::string& payload);
 
-/** Reads one framed block and returns its payload; throws OpenMM::OpenMMException on a bad frame. */
+/** Reads one framed block and returns its payload; throws Error on a bad frame. */
 std::string read(std::istream& in);
 
 } // namespace CheckpointFormat

@@ -24,7 +24,8 @@ public:
 
     explicit PeskinKernel(Type type = Type::FourPoint);
     Type type() const { return type_; }
-    std::string name() const { return name(type_); }
+    /** Its name in the API (SchemeNames.h). */
+    std::string name() const;
     /** Number of grid points the kernel touches in one direction. */
     int width() const { return width_; }
     /** phi(r) at one distance r (grid units). */
@@ -35,10 +36,6 @@ public:
      * |x| <= MaxCoordinate (so that first is a well-defined int; NaN and infinities are refused).
      */
     void weights(double x, int& first, double* w) const;
-
-    static std::string name(Type t);
-    static Type parse(const std::string& name);
-    static std::vector<std::string> names();
 
 private:
     Type type_;

@@ -10,7 +10,8 @@ namespace SELM {
  * threads (its Threads property) with FFTW plans chosen by timing (ChannelTransforms::Planning::Patient) and run
  * on the same threads. Results agree with the Reference kernel to round-off (the random numbers are the same:
  * counter-based); runs with the same seed, number of threads and FFTW plans are bit-identical (plans are timed per
- * process unless the environment sets OPENMM_SELM_DETERMINISTIC_FFT=1).
+ * process unless the integrator's setDeterministicTransforms(true)). Whether the fluid step runs beside the next
+ * step's forces is the integrator's setFluidStepOverlap.
  */
 class CpuIntegrateSELMChannelStepKernel : public ReferenceIntegrateSELMChannelStepKernel {
 public:
@@ -22,6 +23,12 @@ public:
     static int platformThreads(const OpenMM::Platform& platform, OpenMM::ContextImpl& context);
     /** min(requested, cpus), with a one-line warning on stderr when requested is more (once per Context). */
     static int teamThreads(int requested, int cpus);
+
+protected:
+    Execution execution(const SELMChannelIntegrator& integrator) const override;
+
+private:
+    int threads;
 };
 
 } // namespace SELM

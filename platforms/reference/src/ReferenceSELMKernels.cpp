@@ -54,7 +54,7 @@ void ReferenceIntegrateSELMChannelStepKernel::initialize(const OpenMM::System& s
     checkBoxMatchesGrid(box, params.grid);
     const int seed = (integrator.getRandomNumberSeed() == 0 ? osrngseed() : integrator.getRandomNumberSeed());
     try {
-        dynamics = std::make_unique<ChannelDynamics>(params, masses, (std::uint64_t) (std::uint32_t) seed, execution);
+        dynamics = std::make_unique<ChannelDynamics>(params, masses, (std::uint64_t) (std::uint32_t) seed, execution(integrator));
     } catch (const std::bad_alloc&) {
         // The estimate ChannelDynamics checks first was within the limit, but the memory was not there (other processes).
         std::ostringstream m;
@@ -124,5 +124,4 @@ void ReferenceIntegrateSELMChannelStepKernel::createCheckpoint(ContextImpl& cont
 
 void ReferenceIntegrateSELMChannelStepKernel::loadCheckpoint(ContextImpl& context, std::istream& stream) {
     dynamics->readCheckpoint(stream);
-    dynamics->checkpointLoaded();
 }

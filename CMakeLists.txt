@@ -11,9 +11,17 @@ endif()
 set(CMAKE_CXX_FLAGS_RELEASE "-O3")
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
-# OpenMM's Python bindings exist for Debian's interpreter only (a python3 earlier on PATH cannot import openmm).
-if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
-    set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "The Python that can import openmm")
+# Which OpenMM: Debian's (headers in /usr/include, library on the system path) unless OPENMM_DIR names another
+# installation (e.g. a conda environment: OPENMM_DIR/include, OPENMM_DIR/lib).
+set(OPENMM_DIR "" CACHE PATH "An OpenMM installation to build against (headers OPENMM_DIR/include, library OPENMM_DIR/lib); empty: the system's")
+# The Python that can import that OpenMM: the installation's own python3 if it has one, else Debian's (a python3
+# earlier on PATH cannot import Debian's openmm); -DPython3_EXECUTABLE=... overrides either.
+if(NOT DEFINED Python3_EXECUTABLE)
+    if(OPENMM_DIR AND EXISTS "${OPENMM_DIR}/bin/python3")
+        set(Python3_EXECUTABLE "${OPENMM_DIR}/bin/python3" CACHE FILEPATH "The Python that can import openmm")
+    elseif(NOT OPENMM_DIR AND EXISTS /usr/bin/python3)
+        set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "The Python that can import openmm")
+    endif()
 endif()
 
 option(SELM_BUILD_TESTS "Build the C++ tests" ON)
@@ -21,13 +29,25 @@ option(SELM_BUILD_PYTHON "Build the Python module openmmselm" ON)
 option(SELM_BUILD_BENCHMARKS "Build the C++ benchmarks (bench/, not run by CI)" ON)
 
 # OpenMM ships no CMake config on Debian: wrap it in an imported target.
-find_path(OPENMM_INCLUDE_DIR OpenMM.h REQUIRED)
-find_library(OPENMM_LIBRARY OpenMM REQUIRED)
+if(OPENMM_DIR)
+    find_path(OPENMM_INCLUDE_DIR OpenMM.h PATHS "${OPENMM_DIR}/include" NO_DEFAULT_PATH REQUIRED)
+    find_library(OPENMM_LIBRARY OpenMM PATHS "${OPENMM_DIR}/lib" NO_DEFAULT_PATH REQUIRED)
+else()
+    find_path(OPENMM_INCLUDE_DIR OpenMM.h REQUIRED)
+    find_library(OPENMM_LIBRARY OpenMM REQUIRED)
+endif()
 add_library(OpenMM::OpenMM SHARED IMPORTED)
 set_target_properties(OpenMM::OpenMM PROPERTIES
     IMPORTED_LOCATION "${OPENMM_LIBRARY}"
     INTERFACE_INCLUDE_DIRECTORIES "${OPENMM_INCLUDE_DIR};${OPENMM_INCLUDE_DIR}/openmm;${OPENMM_INCLUDE_DIR}/openmm/reference")
 get_filename_component(OPENMM_LIBRARY_DIR "${OPENMM_LIBRARY}" DIRECTORY)
+# OpenMM's own plugin folder: lib/plugins in an OpenMM installation, lib/<arch>/openmm/plugins on Debian.
+if(EXISTS "${OPENMM_LIBRARY_DIR}/plugins")
+    set(OPENMM_DEFAULT_PLUGIN_DIR "${OPENMM_LIBRARY_DIR}/plugins")
+else()
+    set(OPENMM_DEFAULT_PLUGIN_DIR "${OPENMM_LIBRARY_DIR}/openmm/plugins")
+endif()
+set(OPENMM_PLUGIN_DIR "${OPENMM_DEFAULT_PLUGIN_DIR}" CACHE PATH "OpenMM's plugin folder (used by SELM_INSTALL_INTO_OPENMM_PLUGINS)")
 
 find_path(FFTW_INCLUDE_DIR fftw3.h REQUIRED)
 find_library(FFTW_LIBRARY fftw3 REQUIRED)
@@ -40,6 +60,20 @@ find_package(Threads REQUIRED)
 #   build/python/openmmselm/plugins/     the kernel plugin, in a directory of its own
 set(SELM_PACKAGE_DIR "${CMAKE_BINARY_DIR}/python/openmmselm")
 set(SELM_PLUGIN_DIR "${SELM_PACKAGE_DIR}/plugins")
+
+# cmake --install: the API library in lib/, the kernel plugins in lib/plugins (or OpenMM's plugin folder, which
+# `import openmm` and OpenMM's C++ Platform::loadPluginsFromDirectory(getDefaultPluginsDirectory()) read), the
+# headers in include/ and the Python package (python/CMakeLists.txt).
+option(SELM_INSTALL_INTO_OPENMM_PLUGINS "Install the kernel plugins into OpenMM's plugin folder (OPENMM_PLUGIN_DIR) instead of lib/plugins" OFF)
+set(SELM_LIB_INSTALL_DIR lib)
+if(SELM_INSTALL_INTO_OPENMM_PLUGINS)
+    set(SELM_PLUGIN_INSTALL_DIR "${OPENMM_PLUGIN_DIR}")
+    # Outside the prefix, so the plugins find the API library by its absolute installed path.
+    set(SELM_PLUGIN_INSTALL_RPATH "${CMAKE_INSTALL_PREFIX}/${SELM_LIB_INSTALL_DIR};${OPENMM_LIBRARY_DIR}")
+else()
+    set(SELM_PLUGIN_INSTALL_DIR "${SELM_LIB_INSTALL_DIR}/plugins")
+    set(SELM_PLUGIN_INSTALL_RPATH "$ORIGIN;$ORIGIN/..;${OPENMM_LIBRARY_DIR}")
+endif()
 
 add_subdirectory(core)
 add_subdirectory(openmmapi)
@@ -55,3 +89,8 @@ endif()
 if(SELM_BUILD_BENCHMARKS)
     add_subdirectory(bench)
 endif()
+
+install(TARGETS OpenMMSELM LIBRARY DESTINATION "${SELM_LIB_INSTALL_DIR}")
+install(TARGETS OpenMMSELMReference OpenMMSELMCPU LIBRARY DESTINATION "${SELM_PLUGIN_INSTALL_DIR}")
+file(GLOB SELM_PUBLIC_HEADERS "${CMAKE_SOURCE_DIR}/openmmapi/include/*.h" "${CMAKE_SOURCE_DIR}/serialization/include/*.h")
+install(FILES ${SELM_PUBLIC_HEADERS} DESTINATION include)

@@ -3,7 +3,7 @@
     PYTHONPATH=build/python /usr/bin/python3 bench/bench_scenes.py --output bench/results [--quick]
 
 Scenes: (i) fluid only, 60 x 30 x 20; (ii) the dilute (100 trimers) and (iii) the dense (1050 trimers, 3150 beads)
-channel of Sec. 5.5 with WCA, bonds, walls and the field (openmmselm.rods); (iv) the dense scene at 2x and 4x the
+channel of Sec. 5.5 with WCA, bonds, walls and the field (openmmselm.paper.rods); (iv) the dense scene at 2x and 4x the
 volume. For each: ms per step and simulated ns per wall-second for the Reference kernel, the CPU kernel on 1 and
 2 threads, and OpenMM's LangevinIntegrator on the CPU platform (1 and 2 threads) with the same System and dt; the step
 profile (OpenMM forces, noise, exchange, fluid, coupling) and the FFTW transform lower bound of the CPU kernel;
@@ -47,7 +47,7 @@ BEAD_MOBILITY = 8.78e-5  # rods.freeSpaceBeadMobility(), measured once (ps/Da)
 
 def buildScene(spec):
     import openmm as mm
-    from openmmselm import rods
+    from openmmselm.paper import rods
     params = rods.denseParameters(gridSize=spec['gridSize'], numTrimers=spec['numTrimers'], beadMobility=BEAD_MOBILITY)
     if spec['numTrimers'] == 0:
         system = mm.System()
@@ -63,7 +63,7 @@ def serveOne(sceneName, config):
     seconds per step of N steps) and 'result' (answers the JSON of the whole, then exits) on stdin."""
     import openmm as mm
     import openmm.unit as unit
-    from openmmselm import rods
+    from openmmselm.paper import rods
     params, system, positions = buildScene(SCENES[sceneName])
     dt = params.trimer.stepSize
     if config.startswith('Langevin'):

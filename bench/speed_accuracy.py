@@ -26,7 +26,7 @@ import openmm as mm
 import openmm.unit as unit
 
 import openmmselm
-from openmmselm.models import BOLTZMANN, WATER_DENSITY, WATER_VISCOSITY
+from openmmselm.physics.constants import BOLTZMANN, WATER_DENSITY, WATER_VISCOSITY
 
 KT = BOLTZMANN * 298.15
 RHO, MU = WATER_DENSITY, WATER_VISCOSITY

@@ -4,7 +4,7 @@ unbounded fluid against Perrin (Eq. 60) and Chwang-Wu (Eq. 61), aspect ratios p 
 The particle is Table 1's shell (water reading of ../shared/paper/NOTES.md: rho = mu = 602.2 in Da/nm^3 and
 Da/(nm ps), node drag 6 pi mu (5 nm), h = 1 nm): a level-4 icosphere scaled to semi-axes a = 5 nm,
 b = c = 5 p nm, its axis along x. Its rigid-body mobility is computed with the direct steady probe
-(openmmselm.mobility.rigidBodyMobility: the node forces that keep the shell rigid, by conjugate gradients;
+(openmmselm.physics.mobility.rigidBodyMobility: the node forces that keep the shell rigid, by conjugate gradients;
 tests/python/test_mobility.py shows it agrees with the Appendix B protocol).
 
 Finite size: the body sits at the centre of slit channels of width H = 24 ... 64 nm and square period
@@ -42,9 +42,9 @@ import matplotlib
 matplotlib.use('Agg')
 import matplotlib.pyplot as plt
 
-from openmmselm import hydrodynamics as hd
-from openmmselm.mobility import SteadyProbe, measureMobility, rigidBodyResponse, unboundedRigidMobility, wallSeriesPowers
-from openmmselm.models import WATER_VISCOSITY, ShellParameters, addShell, channelSystem, waterIntegrator
+from openmmselm.physics import hydrodynamics as hd
+from openmmselm.physics.mobility import SteadyProbe, measureMobility, rigidBodyResponse, unboundedRigidMobility, wallSeriesPowers
+from openmmselm.physics.models import WATER_VISCOSITY, ShellParameters, addShell, channelSystem, waterIntegrator
 
 MU = WATER_VISCOSITY
 SEMI_MAJOR = 5.0

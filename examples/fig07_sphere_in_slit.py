@@ -5,13 +5,13 @@ two-wall linear superposition approximation (LSA).
 The particle is Table 1's level-4 shell (water reading of ../shared/paper/NOTES.md); the channel is 30 nm
 between the walls and, as in Sec. 5.2.2, 120 nm periodic in x and y, h = 1 nm. Mobilities are those of the
 rigid shell under a force with no torque (what the Appendix B protocol measures: the shell may rotate),
-from the direct steady probe (openmmselm.mobility.rigidBodyResponse).
+from the direct steady probe (openmmselm.physics.mobility.rigidBodyResponse).
 
-Theory (openmmselm.hydrodynamics.lsaMobility): M = M0 (1/m(a/l) + 1/m(a/(L - l)) - 1)^-1 with the single-wall
+Theory (openmmselm.physics.hydrodynamics.lsaMobility): M = M0 (1/m(a/l) + 1/m(a/(L - l)) - 1)^-1 with the single-wall
 m assigned correctly (NOTES.md: the printed Eqs. 62-63 swap them): parallel 1 - 9/16 a/l (first order) or
 Faxen's 5th-order form, perpendicular 1 - 9/8 a/l or Brenner's exact series. The radius a is the shell's
 translational hydrodynamic radius and M0 = 1/(6 pi mu a) its unbounded mobility, both extrapolated here
-(openmmselm.mobility.unboundedRigidMobility, as in fig05) unless given. The paper instead normalises by the
+(openmmselm.physics.mobility.unboundedRigidMobility, as in fig05) unless given. The paper instead normalises by the
 simulated mobility at mid-channel; that ratio is printed too.
 
 Finite size: the 120 nm period adds an excess parallel mobility (a mean Poiseuille back-flow of the periodic
@@ -35,9 +35,9 @@ import matplotlib
 matplotlib.use('Agg')
 import matplotlib.pyplot as plt
 
-from openmmselm import hydrodynamics as hd
-from openmmselm.mobility import SteadyProbe, rigidBodyResponse, unboundedRigidMobility
-from openmmselm.models import WATER_VISCOSITY, ShellParameters, addShell, channelSystem, waterIntegrator
+from openmmselm.physics import hydrodynamics as hd
+from openmmselm.physics.mobility import SteadyProbe, rigidBodyResponse, unboundedRigidMobility
+from openmmselm.physics.models import WATER_VISCOSITY, ShellParameters, addShell, channelSystem, waterIntegrator
 
 MU = WATER_VISCOSITY
 RADIUS = 5.0

@@ -37,9 +37,9 @@ import matplotlib
 matplotlib.use('Agg')
 import matplotlib.pyplot as plt
 
-from openmmselm import hydrodynamics as hd
-from openmmselm.mobility import SteadyProbe, rigidBodyResponse, unboundedRigidMobility
-from openmmselm.models import WATER_VISCOSITY, ShellParameters, addShell, channelSystem, waterIntegrator
+from openmmselm.physics import hydrodynamics as hd
+from openmmselm.physics.mobility import SteadyProbe, rigidBodyResponse, unboundedRigidMobility
+from openmmselm.physics.models import WATER_VISCOSITY, ShellParameters, addShell, channelSystem, waterIntegrator
 
 MU = WATER_VISCOSITY
 SEMI_AXES = (5.0, 2.5, 2.5)

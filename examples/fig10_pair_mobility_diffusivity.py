@@ -5,7 +5,7 @@ The trimers are Table 2's (water reading of ../shared/paper/NOTES.md: three bead
 6 pi mu (5 nm), m = 19 200 Da, dt = 0.1 ps, T = 298.15 K), lying side by side along y, their centres
 separated by s along x, at height z0 above the wall z = 0 of a channel 20 nm wide (Table 2; walls z = 0, 20).
 The paper's conventions: M_ab is the mean velocity of trimer a's beads per unit force split over trimer b's
-(Eq. 65; openmmselm.mobility.centroidMobility), D = <dX dX^T>/dt over dt = 50 steps (Eq. 66), and
+(Eq. 65; openmmselm.physics.mobility.centroidMobility), D = <dX dX^T>/dt over dt = 50 steps (Eq. 66), and
 Stokes-Einstein reads D = 2 kT M (Eq. 64). Components are along the line of centres (xx), along the trimers
 (yy) and normal to the wall (zz).
 
@@ -24,7 +24,7 @@ Standard errors are batch means over time (20 batches).
 What to expect: the fluid is water, with viscous time a^2/nu of a few ps and the
 channel's H^2/(pi^2 nu) = 40 ps, so at dt = 5 ps the steady Stokes flow has not formed and D is well below
 2 kT M. The fluctuation-dissipation theorem gives the finite-lag relation exactly: <dX_a dX_b>(t) = 2 kT
-chi_ab(t), chi the mean displacement at time t per unit force switched on at 0 (openmmselm.mobility.stepResponse);
+chi_ab(t), chi the mean displacement at time t per unit force switched on at 0 (openmmselm.physics.mobility.stepResponse);
 that generalised Stokes-Einstein relation, 2 kT chi(dt)/dt, is the prediction the measured D must meet, and
 2 kT M is its limit for dt >> 40 ps. --scheme steady-stokes runs quasi-steady Brownian dynamics instead,
 where chi(dt)/dt = M up to the trimer's internal relaxation.
@@ -48,9 +48,10 @@ import matplotlib
 matplotlib.use('Agg')
 import matplotlib.pyplot as plt
 
-from openmmselm import hydrodynamics as hd
-from openmmselm.mobility import SteadyProbe, batchMean, centroidMobility, stepResponse
-from openmmselm.models import BOLTZMANN, WATER_VISCOSITY, TrimerParameters, addTrimers, channelSystem, waterIntegrator
+from openmmselm.physics import hydrodynamics as hd
+from openmmselm.physics.mobility import SteadyProbe, batchMean, centroidMobility, stepResponse
+from openmmselm.physics.constants import BOLTZMANN
+from openmmselm.physics.models import WATER_VISCOSITY, TrimerParameters, addTrimers, channelSystem, waterIntegrator
 
 MU = WATER_VISCOSITY
 WIDTH = 20

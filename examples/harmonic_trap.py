@@ -29,7 +29,7 @@ import openmm.app as app
 import openmm.unit as unit
 
 import openmmselm
-from openmmselm.models import BOLTZMANN
+from openmmselm.physics.constants import BOLTZMANN
 
 BOLTZ = BOLTZMANN
 

@@ -7,18 +7,18 @@ against Langevin, dilute (100 trimers) and dense (1050), driven (Fig. 12) and at
     PYTHONPATH=build/python /usr/bin/python3 examples/rods_channel.py                # everything, paper lengths
 
 It writes the scenes (OUTPUT/scenes/{dilute,dense}/: system.xml, selm.xml, langevin.xml, state.xml, scene.json;
-openmmselm.rods.writeSceneXml), runs each of the eight runs below with the XML runner, one after the other,
-recording to OUTPUT/runs/LABEL_*.npz, and writes OUTPUT/report/report.html (openmmselm.rodreport). The runs are
+openmmselm.paper.rods.writeSceneXml), runs each of the eight runs below with the XML runner, one after the other,
+recording to OUTPUT/runs/LABEL_*.npz, and writes OUTPUT/report/report.html (openmmselm.paper.rodreport). The runs are
 independent: on several machines, run the printed commands (from OUTPUT, after writing the scenes with
 --scenes-only) in parallel, then `--report-only`.
 
 The full runs (the paper's 1e6 steps, dt = 0.1 ps: 100 ns each), per density D and integrator I:
-    driven       python3 -m openmmselm.run scenes/D/system.xml scenes/D/I.xml scenes/D/state.xml --steps 1000000
+    driven       python3 -m openmmselm.tools.run scenes/D/system.xml scenes/D/I.xml scenes/D/state.xml --steps 1000000
                  --equilibrate 20000 --record runs/D-I-driven --record-interval 200 --record-precision single
                  [SELM: --fluid-interval 100] --report-interval 10000 --log runs/D-I-driven.log
     equilibrium  the same with --set fieldForce=0 --record-lag 5 [SELM: --fluid-interval 10]
 and --resume on each: Ctrl-C or SIGTERM stops a run with a resume point (one is also written with every chunk
-of 1000 frames), and the same command continues it, bit for bit for SELM (see openmmselm.run); so does running
+of 1000 frames), and the same command continues it, bit for bit for SELM (see openmmselm.tools.run); so does running
 this script again. Delete OUTPUT/runs to start afresh.
 Measured on this machine (CPU platform, 1 thread each, two runs side by side; --estimate measures speeds): the
 two dilute SELM runs took 1 h 41 min (5.9 ms/step); Langevin 0.17 ms/step dilute (3 min a run) and 1.0 ms/step
@@ -41,8 +41,8 @@ import time
 
 import openmm.unit as unit
 
-from openmmselm import rodreport, rods
-from openmmselm import run as runner
+from openmmselm.paper import rodreport, rods
+from openmmselm.tools import run as runner
 
 DENSITIES = ('dilute', 'dense')
 INTEGRATORS = ('selm', 'langevin')
@@ -142,7 +142,7 @@ def main(argv=None):
 
     print('cd %s' % shlex.quote(output))
     for label, runArgs in runs:
-        print('python3 -m openmmselm.run ' + ' '.join(shlex.quote(a) for a in runArgs))
+        print('python3 -m openmmselm.tools.run ' + ' '.join(shlex.quote(a) for a in runArgs))
     if args.dry_run:
         return None
 
@@ -163,18 +163,18 @@ def main(argv=None):
         os.makedirs(os.path.join(output, 'runs'), exist_ok=True)
         for label, runArgs in runs:
             print('== %s' % label, flush=True)
-            status = runChild([sys.executable, '-m', 'openmmselm.run'] + runArgs, output)
+            status = runChild([sys.executable, '-m', 'openmmselm.tools.run'] + runArgs, output)
             if status > 128:
                 print('%s stopped by a signal; run this script again to continue it' % label, file=sys.stderr)
                 raise SystemExit(status)
             if status:
-                raise subprocess.CalledProcessError(status, 'openmmselm.run ' + ' '.join(runArgs))
+                raise subprocess.CalledProcessError(status, 'openmmselm.tools.run ' + ' '.join(runArgs))
     labels = {label: os.path.join(output, 'runs', label) for label, _ in runs}
     intro = ('Sec. 5.5 of Wang, Lei & Atzberger (2018) with OpenMM forces: %s. Water reading of Table 2 (rho = mu = '
              '602.2 in Da/nm^3, Da/(nm ps); bead 19 200 Da; K_short 24 000, K_long 6 000 Da/ps^2; drag 6 pi mu (5 nm); '
              'dt 0.1 ps; 298.15 K). WCA sigma = 1 nm, epsilon = kT between beads of different rods and to both walls; '
              'driving force kT/nm per bead along x (driven runs) or 0 (equilibrium runs); Langevin friction 1/(m M0), '
-             'M0 = 8.78e-5 ps/Da the free-space bead mobility. See openmmselm.rods and openmmselm.rodreport.'
+             'M0 = 8.78e-5 ps/Da the free-space bead mobility. See openmmselm.paper.rods and openmmselm.paper.rodreport.'
              % ('QUICK version: 24 x 24 x 12 nm channel, 40 and 200 trimers, %d recorded steps per run'
                 % (args.steps or protocol['steps']) if args.quick else
                 ('the 60 x 30 x 20 nm channel, 100 and 1050 trimers, %s'

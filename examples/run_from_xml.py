@@ -2,16 +2,15 @@
 
     PYTHONPATH=build/python /usr/bin/python3 examples/run_from_xml.py system.xml integrator.xml state.xml --steps 2000
 
-The integrator comes back from XML as a SELMChannelIntegrator (importing openmmselm loads the plugin and
+The integrator comes back from XML as a SELMChannelIntegrator (openmmselm.tools.run loads the plugin, which
 teaches XmlSerializer the class); the run reports progress and writes the final state.
 """
 import sys
 
-import openmmselm
-import openmmselm.run
+import openmmselm.tools.run
 
 if __name__ == '__main__':
-    simulation = openmmselm.run.main(sys.argv[1:])
+    simulation = openmmselm.tools.run.main(sys.argv[1:])
     integrator = simulation.integrator
     print('ran %s on a %s grid; fluid kinetic energy %s over %d fluid modes' % (
         type(integrator).__name__, integrator.getGridSize(), integrator.getFluidKineticEnergy(), integrator.getFluidDegreesOfFreedom()))

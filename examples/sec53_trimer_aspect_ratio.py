@@ -3,12 +3,12 @@ Perrin's Eq. (60) (the paper finds p = c/a = 0.6).
 
 The trimer is Table 2's (water reading of ../shared/paper/NOTES.md): three beads 1 nm apart on a line, each
 coupled with the drag 6 pi mu (5 nm), h = 1 nm. Its unbounded mobilities come from channels of growing
-size (openmmselm.mobility.unboundedRigidMobility: exact lateral image correction, walls extrapolated in
+size (openmmselm.physics.mobility.unboundedRigidMobility: exact lateral image correction, walls extrapolated in
 1/H), for two readings of "the trimer's mobility":
   rigid:   the trimer held straight (a rigid body of three beads; what the Appendix B protocol reaches for the
            axial and transverse loads once the bonds have relaxed),
   instant: the mean bead velocity under a force split equally over the beads, before the shape relaxes
-           (openmmselm.mobility.centroidMobility; the mobility behind the short-time diffusivity).
+           (openmmselm.physics.mobility.centroidMobility; the mobility behind the short-time diffusivity).
 A single bead's hydrodynamic radius is measured the same way.
 
 Three inversions give the equivalent prolate spheroid:
@@ -34,9 +34,9 @@ import matplotlib
 matplotlib.use('Agg')
 import matplotlib.pyplot as plt
 
-from openmmselm import hydrodynamics as hd
-from openmmselm.mobility import SteadyProbe, centroidMobility, unboundedRigidMobility, wallSeriesPowers
-from openmmselm.models import WATER_VISCOSITY, TrimerParameters, addTrimers, channelSystem, waterIntegrator
+from openmmselm.physics import hydrodynamics as hd
+from openmmselm.physics.mobility import SteadyProbe, centroidMobility, unboundedRigidMobility, wallSeriesPowers
+from openmmselm.physics.models import WATER_VISCOSITY, TrimerParameters, addTrimers, channelSystem, waterIntegrator
 
 MU = WATER_VISCOSITY
 PAPER_P = 0.6

@@ -3,7 +3,7 @@
 Eight beads (water reading of Table 2: 19 200 Da, drag 6 pi mu (5 nm)) in traps in a 16 x 16 x 10 nm channel,
 kept off the walls by a WCA wall repulsion (CustomExternalForce). Run it with the next example or with
 
-    PYTHONPATH=build/python /usr/bin/python3 -m openmmselm.run system.xml integrator.xml state.xml --steps 2000
+    PYTHONPATH=build/python /usr/bin/python3 -m openmmselm.tools.run system.xml integrator.xml state.xml --steps 2000
 """
 import argparse
 import math

@@ -4,42 +4,42 @@
     integrator = openmmselm.SELMChannelIntegrator(stepSize, temperature, gridSize, gridSpacing,
                                                   fluidDensity, fluidViscosity, drag)
 
-Importing the package loads its kernel plugin into OpenMM and teaches openmm.XmlSerializer to hand back
-SELMChannelIntegrator objects.
+The package:
+    openmmselm                  SELMChannelIntegrator, SELMError, the scheme tables (FLUID_SCHEMES, ...), loadPlugins
+    openmmselm.tools            what a user runs: run (python3 -m openmmselm.tools.run), recorder
+    openmmselm.physics          reusable physics: models, mobility, hydrodynamics (theories), constants
+    openmmselm.paper            the paper's reproduction: rods (the Sec. 5.5 scene), analysis, rodreport, report
+
+The plugin libraries load when first needed: on the first use of SELMChannelIntegrator or SELMError, or by
+loadPlugins(). Loading them registers the kernels with OpenMM and teaches openmm.XmlSerializer to hand back
+SELMChannelIntegrator objects. Until then nothing imports OpenMM, so the analysis of saved data
+(openmmselm.paper.analysis, report, rodreport, openmmselm.tools.recorder.loadTrajectory,
+openmmselm.physics.hydrodynamics) works on a machine without it.
 """
-import os as _os
+from .schemes import EXCHANGE_SCHEMES, FLUID_SCHEMES, KERNELS, THERMAL_FORCINGS
 
-import openmm as _mm
-
-# The kernel plugins (Reference, CPU) live in a directory of their own; OpenMM's default plugins (the CPU
-# platform) are loaded by `import openmm` first, so the plugins can register their kernels on every platform.
-_pluginDirectory = _os.path.join(_os.path.dirname(__file__), 'plugins')
-_loaded = _mm.Platform.loadPluginsFromDirectory(_pluginDirectory)
-if not all(any(lib in name for name in _loaded) for lib in ('OpenMMSELMReference', 'OpenMMSELMCPU')):
-    _failures = _mm.Platform.getPluginLoadFailures()
-    raise ImportError('openmmselm: could not load its kernel plugin from %s: %s' % (_pluginDirectory, list(_failures)))
-
-from ._errors import SELMError
-from .selm import SELMChannelIntegrator
-
-FLUID_SCHEMES = ('crank-nicolson', 'euler-maruyama', 'steady-stokes')
-EXCHANGE_SCHEMES = ('midpoint', 'backward-euler', 'explicit')
-KERNELS = ('peskin3', 'peskin4', 'peskin6')
-THERMAL_FORCINGS = ('spectral', 'stochastic-stress')
+#: The names that need OpenMM and the compiled plugin.
+_PLUGIN_NAMES = ('SELMChannelIntegrator', 'SELMError')
 
 
-def _adoptingDeserializer(original):
-    def deserialize(*args, **kwargs):
-        return SELMChannelIntegrator._adopt(original(*args, **kwargs))
-    deserialize._selmOriginal = original
-    return staticmethod(deserialize)
+def loadPlugins():
+    """Load the API library and the kernel plugins into OpenMM (once) and return the module that holds
+    SELMChannelIntegrator and SELMError. ImportError, naming what is missing, where OpenMM or the plugin is."""
+    from . import _plugin
+    return _plugin
 
 
-# XmlSerializer.deserialize / clone return plain openmm.Integrator proxies for classes openmm does not
-# know; wrap them so that a SELMChannelIntegrator comes back as one.
-for _name in ('_deserializeIntegrator', '_cloneIntegrator'):
-    _original = getattr(_mm.XmlSerializer, _name)
-    if not hasattr(_original, '_selmOriginal'):
-        setattr(_mm.XmlSerializer, _name, _adoptingDeserializer(_original))
+def __getattr__(name):
+    if name in _PLUGIN_NAMES:
+        value = getattr(loadPlugins(), name)
+        globals()[name] = value
+        return value
+    raise AttributeError('module %r has no attribute %r' % (__name__, name))
 
-__all__ = ['SELMChannelIntegrator', 'SELMError', 'FLUID_SCHEMES', 'EXCHANGE_SCHEMES', 'KERNELS', 'THERMAL_FORCINGS']
+
+def __dir__():
+    return sorted(set(globals()) | set(_PLUGIN_NAMES))
+
+
+__all__ = ['SELMChannelIntegrator', 'SELMError', 'FLUID_SCHEMES', 'EXCHANGE_SCHEMES', 'KERNELS', 'THERMAL_FORCINGS',
+           'loadPlugins']

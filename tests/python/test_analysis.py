@@ -1,33 +1,18 @@
-"""Known-answer tests of openmmselm.analysis (Figs. 12-16 of the paper's Section 5.5) and of the HTML
+"""Known-answer tests of openmmselm.paper.analysis (Figs. 12-16 of the paper's Section 5.5) and of the HTML
 report builder, on synthetic trajectories with fixed seeds.
 
-The modules are loaded from their files, since the package's __init__ needs the compiled plugin.
+Neither module needs OpenMM or the compiled plugin (test_without_openmm.py checks that they import without it).
 Statistical tolerances are 4 standard errors (the SE each test compares with is named where it is
 used), so with fixed seeds a correct estimator passes and a biased one fails.
-    cd python && /usr/bin/python3 -m pytest ../tests/python/test_analysis.py -q
-(add --noconftest where the package's plugin is not built: this file needs neither OpenMM nor the
-plugin, but conftest.py imports both).
+    PYTHONPATH=build/python /usr/bin/python3 -m pytest tests/python/test_analysis.py -q
+(add --noconftest where OpenMM is missing: this file does not need it, but conftest.py imports it).
 """
-import importlib.util
-import os
-import sys
 
 import numpy as np
 import pytest
 
-PACKAGE_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..', 'python', 'openmmselm')
-
-
-def _load(name):
-    spec = importlib.util.spec_from_file_location('openmmselm_' + name, os.path.join(PACKAGE_DIR, name + '.py'))
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module   # dataclasses look their module up here
-    spec.loader.exec_module(module)
-    return module
-
-
-an = _load('analysis')
-report = _load('report')
+from openmmselm.paper import analysis as an
+from openmmselm.paper import report
 
 LZ = 20.0   # channel height of the paper, nm
 

@@ -1,4 +1,4 @@
-"""Tests of openmmselm.hydrodynamics (the theory of Section 5) and of the checks of issue 5 against it:
+"""Tests of openmmselm.physics.hydrodynamics (the theory of Section 5) and of the checks of issue 5 against it:
 the finite-size corrections, a low-level shell against Stokes, the Stokes-Einstein relation of a trimer,
 and the figure examples' CI-size runs.
 
@@ -13,11 +13,12 @@ import openmm as mm
 import openmm.unit as unit
 import pytest
 
-from openmmselm import hydrodynamics as hd
-from openmmselm.mobility import (SteadyProbe, batchMean, centroidMobility, rigidBodyResponse, stepResponse,
-                                 unboundedRigidMobility)
-from openmmselm.models import (BOLTZMANN, WATER_VISCOSITY, ShellParameters, TrimerParameters, addShell, addTrimers,
-                               channelSystem, waterIntegrator)
+from openmmselm.physics import hydrodynamics as hd
+from openmmselm.physics.constants import BOLTZMANN
+from openmmselm.physics.mobility import (SteadyProbe, batchMean, centroidMobility, rigidBodyResponse, stepResponse,
+                                         unboundedRigidMobility)
+from openmmselm.physics.models import (WATER_VISCOSITY, ShellParameters, TrimerParameters, addShell, addTrimers,
+                                       channelSystem, waterIntegrator)
 
 MU = WATER_VISCOSITY
 KT = BOLTZMANN * TrimerParameters().temperature
@@ -214,7 +215,7 @@ def test_small_shell_in_a_channel_is_stokes_with_faxens_midplane_correction(smal
 # With the inertial (default) fluid the steady Stokes flow takes the channel's viscous time H^2/(pi^2 nu)
 # = 15 ps to form, so at dt = 5 ps the displacement is far from M F dt: the fluctuation-dissipation theorem
 # gives instead <dX^2>(t)/2 = kT chi(t), chi the mean displacement per unit force switched on at 0, from rest
-# (openmmselm.mobility.stepResponse, from 12 configurations of the run). That generalised Stokes-Einstein
+# (openmmselm.physics.mobility.stepResponse, from 12 configurations of the run). That generalised Stokes-Einstein
 # relation is what the run must meet; chi(dt)/(M dt) = 0.3 here, so kT M itself is far off. The quasi-steady 'steady-stokes' scheme has no
 # fluid inertia, and D = kT M up to the trimer's internal (bond) relaxation, chi(dt)/(M dt) - 1 ~ -1%.
 

@@ -1,4 +1,4 @@
-"""Tests of openmmselm.mobility: the Appendix B protocol on blobs, a level-1 shell and a trimer.
+"""Tests of openmmselm.physics.mobility: the Appendix B protocol on blobs, a level-1 shell and a trimer.
 
 The channel is small (16^3 cells of h = 1 nm, water) so that every relaxation takes at most a few
 seconds. Walls and periodic images make the mobilities differ from Stokes' 1/(6 pi mu a), so the
@@ -12,8 +12,8 @@ import openmm as mm
 import pytest
 
 import openmmselm
-from openmmselm.mobility import angularVelocity, measureMobility, rotationLoad, translationLoad
-from openmmselm.models import WATER_DENSITY, WATER_VISCOSITY, ShellParameters, addShell, addTrimers
+from openmmselm.physics.mobility import angularVelocity, measureMobility, rotationLoad, translationLoad
+from openmmselm.physics.models import WATER_DENSITY, WATER_VISCOSITY, ShellParameters, addShell, addTrimers
 
 CELLS = 16                   # Nx = Ny = Nz, h = 1 nm
 MID = CELLS / 2.0
@@ -230,8 +230,8 @@ def test_measurement_leaves_the_system_alone_and_reports_no_steady_state():
 
 # --- the direct probe: rigid bodies, bead clusters and the step response --------------------------------
 
-from openmmselm.mobility import (SteadyProbe, batchMean, centroidMobility, rigidBasis, rigidBodyMobility,  # noqa: E402
-                                 rigidBodyResponse, stepResponse)
+from openmmselm.physics.mobility import (SteadyProbe, batchMean, centroidMobility, rigidBasis, rigidBodyMobility,  # noqa: E402
+                                         rigidBodyResponse, stepResponse)
 
 
 def shellProbe(params=SHELL):

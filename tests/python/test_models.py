@@ -1,10 +1,10 @@
-"""Tests of openmmselm.models: the shell (icosphere) and trimer builders of Section 5 and their defaults."""
+"""Tests of openmmselm.physics.models: the shell (icosphere) and trimer builders of Section 5 and their defaults."""
 import numpy as np
 import openmm as mm
 import pytest
 
-from openmmselm.models import (WATER_DENSITY, WATER_VISCOSITY, ShellParameters, TrimerParameters, addShell,
-                               addTrimers, icosahedron, icosphere, shellGeometry, trimerGeometry)
+from openmmselm.physics.models import (WATER_DENSITY, WATER_VISCOSITY, ShellParameters, TrimerParameters, addShell,
+                                       addTrimers, icosahedron, icosphere, shellGeometry, trimerGeometry)
 
 
 def periodicSystem(box=(30.0, 30.0, 30.0)):
@@ -194,7 +194,7 @@ def test_defaults_are_the_water_reading_of_tables_1_and_2():
 
 def test_channel_system_and_water_integrator_match():
     """channelSystem's box is the integrator's channel, so a Context accepts the pair."""
-    from openmmselm.models import channelSystem, waterIntegrator
+    from openmmselm.physics.models import channelSystem, waterIntegrator
     system = channelSystem((12, 10, 8), gridSpacing=0.5)
     box = system.getDefaultPeriodicBoxVectors()
     assert [box[i][i].value_in_unit(mm.unit.nanometer) for i in range(3)] == [6.0, 5.0, 4.0]

@@ -1,7 +1,7 @@
-"""The rod scene of Sec. 5.5 (openmmselm.rods), its runner and recorder, and the physics of Figs. 12-16 on
-CI-size runs (openmmselm.rodreport).
+"""The rod scene of Sec. 5.5 (openmmselm.paper.rods), its runner and recorder, and the physics of Figs. 12-16 on
+CI-size runs (openmmselm.paper.rodreport).
 
-Two small scenes run through `python3 -m openmmselm.run` (in-process), both in a 24 x 24 x 12 nm channel:
+Two small scenes run through `python3 -m openmmselm.tools.run` (in-process), both in a 24 x 24 x 12 nm channel:
   driven       200 trimers, the dense suspension's number density (1050 / 36 000 nm^3), field on (F = kT/nm);
                2000 + 3000 steps SELM and Langevin, frames every 10 steps, fluid layers every 5 steps.
   equilibrium  40 trimers (volume fraction 0.009: dilute), fieldForce = 0; 8000 steps SELM and Langevin,
@@ -18,9 +18,9 @@ import openmm.unit as unit
 import pytest
 
 import openmmselm
-from openmmselm import rodreport, rods
-from openmmselm import run as runner
-from openmmselm.recorder import TrajectoryRecorder, loadTrajectory
+from openmmselm.paper import rodreport, rods
+from openmmselm.tools import run as runner
+from openmmselm.tools.recorder import TrajectoryRecorder, loadTrajectory
 
 KT = rods.KT_298
 CI_GRID = (24, 24, 12)
@@ -363,7 +363,7 @@ def test_sigterm_stops_the_command_and_resume_completes_the_uninterrupted_record
     d = tinySceneDir
     prefix = str(tmp_path / 'long')
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
-    process = subprocess.Popen([sys.executable, '-m', 'openmmselm.run'] + _recordingArgs(d, 'selm', prefix, 10 ** 6),
+    process = subprocess.Popen([sys.executable, '-m', 'openmmselm.tools.run'] + _recordingArgs(d, 'selm', prefix, 10 ** 6),
                                env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 120
     while not os.path.exists(prefix + '_resume.npz') and process.poll() is None and time.time() < deadline:
@@ -398,7 +398,7 @@ def test_example_passes_a_ctrl_c_on_to_its_run_and_waits_for_the_clean_stop(tiny
     prefix = str(tmp_path / 'child')
     examples = os.path.join(os.path.dirname(__file__), '..', '..', 'examples')
     script = ('import sys; sys.path.insert(0, %r); import rods_channel; '
-              'sys.exit(rods_channel.runChild([sys.executable, "-m", "openmmselm.run"] + %r, %r))'
+              'sys.exit(rods_channel.runChild([sys.executable, "-m", "openmmselm.tools.run"] + %r, %r))'
               % (examples, _recordingArgs(d, 'selm', prefix, 10 ** 6), str(tmp_path)))
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
     parent = subprocess.Popen([sys.executable, '-c', script], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
@@ -672,7 +672,7 @@ def test_example_quick_version_writes_scenes_runs_and_report(tmp_path):
     # The documented full-run commands are printed, eight of them, and run from the output directory.
     dry = subprocess.run([sys.executable, script, '--dry-run', '--output', str(tmp_path / 'full')], capture_output=True,
                          text=True, env=os.environ)
-    commands = [line for line in dry.stdout.splitlines() if line.startswith('python3 -m openmmselm.run')]
+    commands = [line for line in dry.stdout.splitlines() if line.startswith('python3 -m openmmselm.tools.run')]
     assert len(commands) == 8 and all('--steps 1000000' in c and c.endswith('--resume') for c in commands)
     assert sum('--set fieldForce=0' in c for c in commands) == 4
 
@@ -682,7 +682,7 @@ def test_rotational_diffusion_is_fitted_while_the_angles_are_small():
     a quarter of the run): the fit over the last quarter of the lags would be meaningless; the small-angle window
     (<theta^2> <= 0.3 rad^2) gives D_r within 6% (the curve's own bend there costs about 4%, and 400 axes over
     5000 frames have a statistical error near 1%)."""
-    from openmmselm import analysis as A
+    from openmmselm.paper import analysis as A
     rng = np.random.default_rng(7)
     Dr, dt, frames, rods_ = 0.01, 1.0, 1000 * 5, 400
     u = np.empty((frames, rods_, 3))

@@ -3,10 +3,10 @@ rods in a slit channel, driven along the channel by a constant force on every be
 SELMChannelIntegrator (hydrodynamic coupling) and with OpenMM's LangevinIntegrator on the very same System
 (no hydrodynamics), for the comparison of Figs. 12-16.
 
-    from openmmselm import rods
+    from openmmselm.paper import rods
     scene = rods.buildRodScene(rods.diluteParameters())       # 100 trimers; rods.denseParameters(): 1050
     rods.writeSceneXml(scene, 'scenes/dilute')                # system.xml selm.xml langevin.xml state.xml scene.json
-    # then: python3 -m openmmselm.run scenes/dilute/system.xml scenes/dilute/selm.xml scenes/dilute/state.xml ...
+    # then: python3 -m openmmselm.tools.run scenes/dilute/system.xml scenes/dilute/selm.xml scenes/dilute/state.xml ...
 
 Units are OpenMM's: nm, ps, Da, kJ/mol, K (1 kJ/mol/nm^2 = 1 Da/ps^2).
 
@@ -61,9 +61,9 @@ import numpy as np
 import openmm as mm
 import openmm.unit as unit
 
-from . import models
-from .hydrodynamics import extrapolateInverseSize
-from .models import TrimerParameters
+from ..physics import models
+from ..physics.hydrodynamics import extrapolateInverseSize
+from ..physics.models import TrimerParameters
 
 __all__ = ['KT_298', 'RodSceneParameters', 'RodScene', 'diluteParameters', 'denseParameters',
            'placeTrimers', 'buildRodSystem', 'buildSELMIntegrator', 'buildLangevinIntegrator',
@@ -296,7 +296,7 @@ def buildRodSystem(params, centres=None, directions=None):
 def buildSELMIntegrator(params):
     """The SELMChannelIntegrator of the scene: Table 2's step, temperature and drag on the channel grid,
     default schemes (Crank-Nicolson fluid, midpoint exchange), seeded with params.integratorSeed."""
-    from . import SELMChannelIntegrator
+    from .. import SELMChannelIntegrator
     integrator = SELMChannelIntegrator(
         stepSize=params.trimer.stepSize, temperature=params.trimer.temperature, gridSize=tuple(params.gridSize),
         gridSpacing=params.gridSpacing, fluidDensity=params.fluidDensity, fluidViscosity=params.fluidViscosity,
@@ -448,7 +448,7 @@ def wallEnergy(z, params):
 # ----------------------------------------------------------------------------------------------
 
 def _probeContext(boxSize, numParticles, viscosity, drag, spacing, mass=19200.0):
-    from . import SELMChannelIntegrator
+    from .. import SELMChannelIntegrator
     n = int(round(boxSize / spacing))
     system = mm.System()
     system.setDefaultPeriodicBoxVectors(mm.Vec3(n * spacing, 0, 0), mm.Vec3(0, n * spacing, 0),

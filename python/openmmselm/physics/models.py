@@ -20,15 +20,9 @@ from typing import NamedTuple
 
 import numpy as np
 import openmm as mm
-import openmm.unit as unit
 
-#: Density of water at 298 K (Da/nm^3), i.e. 1000 kg/m^3.
-# The molar gas constant in kJ/(mol K): kT = BOLTZMANN * T in OpenMM's energy unit.
-BOLTZMANN = unit.MOLAR_GAS_CONSTANT_R.value_in_unit(unit.kilojoule_per_mole / unit.kelvin)
+from .constants import WATER_DENSITY, WATER_VISCOSITY
 
-WATER_DENSITY = 602.2
-#: Viscosity of water at 298 K (Da/(nm ps)), i.e. 1 mPa s.
-WATER_VISCOSITY = 602.2
 
 
 @dataclass(frozen=True)
@@ -289,6 +283,6 @@ def waterIntegrator(gridSize, stepSize, drag, temperature=298.15, gridSpacing=1.
     """A SELMChannelIntegrator for water (the water reading of Tables 1-2: rho = mu = 602.2 in Da/nm^3 and
     Da/(nm ps)) on `gridSize` cells of `gridSpacing` nm, with the given step (ps), drag (Da/ps) and
     temperature (K); default schemes."""
-    from . import SELMChannelIntegrator
+    from .. import SELMChannelIntegrator
     return SELMChannelIntegrator(stepSize, temperature, tuple(int(n) for n in gridSize), gridSpacing,
                                  WATER_DENSITY, WATER_VISCOSITY, drag)

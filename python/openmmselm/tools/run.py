@@ -1,6 +1,6 @@
 """Run a scene from its XML files alone:
 
-    python3 -m openmmselm.run system.xml integrator.xml state.xml --steps 100000 [--platform CPU]
+    python3 -m openmmselm.tools.run system.xml integrator.xml state.xml --steps 100000 [--platform CPU]
         [--report-interval 1000] [--log log.csv] [--dcd trajectory.dcd --dcd-interval 100]
         [--checkpoint run.chk --checkpoint-interval 10000] [--final-state final.xml]
         [--set NAME=VALUE ...] [--seed N] [--equilibrate STEPS]
@@ -14,7 +14,7 @@ comparison without hydrodynamics). Progress (step, time, speed, remaining time) 
 equilibrium runs of a rod scene, whose System drives the beads by default); --seed replaces the integrator's
 random number seed (SELMChannelIntegrator.setRandomNumberSeed, LangevinIntegrator.setRandomNumberSeed);
 --equilibrate runs that many steps, with progress but without trajectory output, before the --steps that are
-recorded. --record writes a rod trajectory (openmmselm.recorder.TrajectoryRecorder): frames of unwrapped
+recorded. --record writes a rod trajectory (openmmselm.tools.recorder.TrajectoryRecorder): frames of unwrapped
 positions and step-averaged velocities every --record-interval steps, positions --record-lag steps after each
 frame (for displacement correlations), slab-averaged fluid velocity every --fluid-interval steps (SELM only).
 
@@ -35,7 +35,7 @@ import sys
 import openmm as mm
 import openmm.app as app
 
-import openmmselm  # noqa: F401  (loads the plugin; XmlSerializer then knows SELMChannelIntegrator)
+import openmmselm
 
 
 def anonymousTopology(numParticles):
@@ -48,6 +48,7 @@ def anonymousTopology(numParticles):
 
 
 def readXml(path):
+    openmmselm.loadPlugins()   # XmlSerializer then knows SELMChannelIntegrator
     with open(path) as f:
         return mm.XmlSerializer.deserialize(f.read())
 

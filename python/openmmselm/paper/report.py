@@ -1,7 +1,7 @@
 """One HTML page (report.html) showing the rod-analysis figures with captions and tables of their key
 numbers, for a person to open in a browser.
 
-    from openmmselm.report import ReportSection, build_report
+    from openmmselm.paper.report import ReportSection, build_report
     build_report('out/report.html', [
         ReportSection('Fig. 12: velocity profile', images=['out/fig12.png'],
                       caption='Vx(z)/Vx0 ...', numbers={'SELM': fit.summary()},

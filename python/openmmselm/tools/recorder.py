@@ -1,6 +1,6 @@
 """A trajectory recorder for rod runs: an OpenMM reporter writing .npz files of what Figs. 12-16 need.
 
-    from openmmselm.recorder import TrajectoryRecorder, loadTrajectory
+    from openmmselm.tools.recorder import TrajectoryRecorder, loadTrajectory
     simulation.reporters.append(TrajectoryRecorder('runs/dilute_selm', interval=100, lag=5, fluidInterval=5))
     simulation.step(100000)
     recorder.close()                              # writes the last chunk (run.py does this)
@@ -36,7 +36,6 @@ import os
 import time
 
 import numpy as np
-import openmm.unit as unit
 
 __all__ = ['TrajectoryRecorder', 'loadTrajectory', 'Trajectory']
 
@@ -113,6 +112,7 @@ class TrajectoryRecorder:
         return (steps, wantsPositions, wantsPositions, False, False, False)
 
     def report(self, simulation, state):
+        import openmm.unit as unit   # here, not at the top: loadTrajectory works without OpenMM
         step = simulation.currentStep
         integrator = simulation.integrator
         self._simulation = simulation
@@ -151,10 +151,12 @@ class TrajectoryRecorder:
         return self.chunk * max(1, self.interval // self.fluidInterval)
 
     def _positions(self, state):
+        import openmm.unit as unit
         return state.getPositions(asNumpy=True).value_in_unit(unit.nanometer).astype(self.dtype)
 
     @staticmethod
     def _stepAveragedVelocities(integrator, state):
+        import openmm.unit as unit
         if hasattr(integrator, 'getStepAveragedVelocities'):
             return integrator.getStepAveragedVelocities()
         return state.getVelocities(asNumpy=True).value_in_unit(unit.nanometer / unit.picosecond)
@@ -174,6 +176,7 @@ class TrajectoryRecorder:
                 'precision': self.precision, 'integrator': type(integrator).__name__}
 
     def _writeMeta(self, simulation):
+        import openmm.unit as unit
         integrator = simulation.integrator
         meta = dict(self._settings(integrator),
                     **{'stepSize': integrator.getStepSize().value_in_unit(unit.picosecond),

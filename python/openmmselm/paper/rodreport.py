@@ -1,10 +1,10 @@
 """From recorded rod runs to Figs. 12-16 of Section 5.5 and one HTML report page.
 
-    python3 -m openmmselm.rodreport --output report \\
+    python3 -m openmmselm.paper.rodreport --output report \\
         --run dilute-selm-driven=runs/dilute_selm_driven --run dilute-langevin-driven=runs/dilute_langevin_driven \\
         --run dense-selm-equilibrium=runs/dense_selm_eq ...
 
-A run is a recording of openmmselm.recorder (python3 -m openmmselm.run ... --record PREFIX), named by a label
+A run is a recording of openmmselm.tools.recorder (python3 -m openmmselm.tools.run ... --record PREFIX), named by a label
 DENSITY-INTEGRATOR-MODE: DENSITY is any word (dilute, dense, ...), INTEGRATOR 'selm' or 'langevin', MODE
 'driven' (the field on: Fig. 12) or 'equilibrium' (fieldForce=0: Figs. 13-16). The scene (trimer indices,
 channel) comes from scene.json next to the run's system.xml (rods.writeSceneXml), or from the System itself.
@@ -41,12 +41,10 @@ import os
 from typing import NamedTuple
 
 import numpy as np
-import openmm as mm
-import openmm.unit as unit
 
 from . import analysis as A
-from .models import BOLTZMANN
-from .recorder import loadTrajectory
+from ..physics.constants import BOLTZMANN
+from ..tools.recorder import loadTrajectory
 from .report import ReportSection, build_report
 
 __all__ = ['RodRun', 'loadRun', 'parseLabel', 'trimmedProfile', 'velocityProfileAnalysis', 'structureAnalysis',
@@ -124,6 +122,8 @@ def loadRun(label, prefix, scene=None):
         sceneMeta = rods.readSceneMetadata(scene)
         trimers, channel = sceneMeta['trimers'], tuple(sceneMeta['channelSize'])
     else:
+        import openmm as mm
+        import openmm.unit as unit
         with open(meta['system']) as f:
             system = mm.XmlSerializer.deserialize(f.read())
         trimers = rods.trimersFromSystem(system)
@@ -403,7 +403,7 @@ def pairDiffusionAnalysis(run, n_slabs=None, n_blocks=10):
     their own heights (PairDiffusion.tent). Returns {'diffusion', 'theory' (n_slabs, n_slabs), 'curve'
     (z0, z) -> 2 kT M(z; z0), 'relaxation' (ps)}. Raises ValueError when a time block holds fewer than 5 of
     the longer lag (consecutive blocks share that many frames of displacement, which the error does not see)."""
-    from . import hydrodynamics
+    from ..physics import hydrodynamics
     p = run.scene['parameters']
     n_slabs = _defaultSlabs(run) if n_slabs is None else n_slabs
     Lx, Ly, H = run.channel

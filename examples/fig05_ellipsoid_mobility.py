@@ -30,35 +30,23 @@ make the theory match at each aspect ratio.
 
 Writes fig05_ellipsoid_mobility.png and .csv; prints the table and the run time.
 """
-import argparse
-import csv
-import os
 import time
 
 import numpy as np
 from scipy import optimize
 
-import matplotlib
-matplotlib.use('Agg')
-import matplotlib.pyplot as plt
-
 from openmmselm.physics import hydrodynamics as hd
-from openmmselm.physics.mobility import SteadyProbe, measureMobility, rigidBodyResponse, unboundedRigidMobility, wallSeriesPowers
+from openmmselm.physics.mobility import SteadyProbe, measureMobility, rigidBodyResponse, wallSeriesPowers
 from openmmselm.physics.models import WATER_VISCOSITY, ShellParameters, addShell, channelSystem, waterIntegrator
+
+from figure_common import ExampleOutput, optionParser, plt, unboundedShellMobility
 
 MU = WATER_VISCOSITY
 SEMI_MAJOR = 5.0
 
-# OpenMM platform of every Context; Reference: single-threaded, as fast as CPU on these grids and polite on a
-# shared machine (--platform CPU to use the threaded kernel).
-PLATFORM = ['Reference']
-
 
 def options():
-    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
-    parser.add_argument('--output', default='fig05_output', help='directory for the PNG and CSV')
-    parser.add_argument('--platform', default='Reference', help='OpenMM platform (Reference or CPU)')
-    parser.add_argument('--quick', action='store_true', help='CI size: level 3, H = 16, 24, 32, two aspect ratios')
+    parser = optionParser(__doc__, 'fig05_output', 'level 3, H = 16, 24, 32, two aspect ratios')
     parser.add_argument('--aspect-ratios', type=float, nargs='+', help='p = c/a values (default 1, 0.9, ..., 0.3)')
     parser.add_argument('--heights', type=int, nargs='+', help='channel widths H in cells (default 24 32 40 48 64)')
     parser.add_argument('--level', type=int, help='icosphere refinement level (default 4, Table 1)')
@@ -66,7 +54,6 @@ def options():
                         help='also run the Appendix B protocol (bonded shell, T = 0, Table 1 step) for the sphere\'s '
                              'rotation in a CELLS^3 channel and compare it with the rigid probe (30 s at 24)')
     args = parser.parse_args()
-    PLATFORM[0] = args.platform
     if args.quick:
         args.aspect_ratios = args.aspect_ratios or [1.0, 0.5]
         args.heights = args.heights or [16, 24, 32]
@@ -81,14 +68,8 @@ def options():
 
 def ellipsoidMobility(p, args):
     """The unbounded 6x6 rigid mobility of the shell with semi-axes (5, 5p, 5p), axis along x."""
-    params = ShellParameters(level=args.level)
-    semiAxes = (SEMI_MAJOR, SEMI_MAJOR * p, SEMI_MAJOR * p)
-
-    def addBody(system, center):
-        shell = addShell(system, center, semiAxes=semiAxes, params=params)
-        return shell.indices, shell.positions
-
-    return unboundedRigidMobility(addBody, params.drag, heights=args.heights, platform=PLATFORM[0])
+    return unboundedShellMobility(args.level, args.platform, semiAxes=(SEMI_MAJOR, SEMI_MAJOR * p, SEMI_MAJOR * p),
+                                  heights=args.heights)
 
 
 def theory(p, deltaT, deltaR):
@@ -121,7 +102,7 @@ def fittedThickness(p, mobility, kind):
     return optimize.brentq(mismatch, 0.0, 3.0, xtol=1e-10)
 
 
-def protocolCheck(cells, level):
+def protocolCheck(cells, level, platform):
     """The sphere's rotational mobility about x in a cells^3 channel: the Appendix B relaxation of the bonded
     shell (temperature 0, Table 1's step and bonds, the paper's unit torque and 1e-6 step-to-step stop)
     against the rigid-body solve from the probe."""
@@ -133,9 +114,9 @@ def protocolCheck(cells, level):
     # The paper's unit torque: with 2562 nodes a 1e-3 load puts ~1e-7 kJ/mol/nm on a node, and the bond forces'
     # round-off (1e-16 K d ~ 2e-12 per bond) would then hold the step-to-step change above 1e-6.
     relaxed = measureMobility(system, shell.positions, shell.indices, integrator, (1, 0, 0), kind='rotation', load=1.0,
-                              maxSteps=30000, platform=PLATFORM[0])
+                              maxSteps=30000, platform=platform)
     seconds = time.time() - start
-    probe = SteadyProbe(system, shell.positions, integrator, PLATFORM[0])
+    probe = SteadyProbe(system, shell.positions, integrator, platform)
     start = time.time()
     rigid = rigidBodyResponse(probe, [shell.indices], [[0, 0, 0, 1, 0, 0]])
     print('Appendix B protocol vs rigid probe (sphere, rotation about x, %d^3 channel): %.6e vs %.6e ps/(Da nm^2), '
@@ -147,10 +128,9 @@ def protocolCheck(cells, level):
 
 def main():
     args = options()
-    os.makedirs(args.output, exist_ok=True)
-    start = time.time()
+    output = ExampleOutput(args.output)
     if args.protocol_check:
-        protocolCheck(args.protocol_check, args.level)
+        protocolCheck(args.protocol_check, args.level, args.platform)
     results = {}
     for p in sorted(args.aspect_ratios, reverse=True):
         result = ellipsoidMobility(p, args)
@@ -216,16 +196,12 @@ def main():
           'largest relative fit residual %.1e' % (list(args.heights), *wallSeriesPowers(len(args.heights)),
                                                   max(r['fit_residual_max'] for r in rows)))
 
-    csvPath = os.path.join(args.output, 'fig05_ellipsoid_mobility.csv')
-    with open(csvPath, 'w', newline='') as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    plot(rows, radiusT, radiusR, os.path.join(args.output, 'fig05_ellipsoid_mobility.png'))
-    print('\nwrote %s and fig05_ellipsoid_mobility.png; run time %.0f s' % (csvPath, time.time() - start))
+    csvPath = output.writeCsv('fig05_ellipsoid_mobility.csv', rows)
+    plot(rows, radiusT, radiusR, output)
+    print('\nwrote %s and fig05_ellipsoid_mobility.png; run time %.0f s' % (csvPath, output.seconds()))
 
 
-def plot(rows, radiusT, radiusR, path):
+def plot(rows, radiusT, radiusR, output):
     p = np.array([r['p'] for r in rows])
     grid = np.linspace(0.25, 1.0, 76)
     stokes, stokesRot = hd.stokesMobility(SEMI_MAJOR, MU), hd.stokesRotationalMobility(SEMI_MAJOR, MU)
@@ -257,9 +233,7 @@ def plot(rows, radiusT, radiusR, path):
     right.set_ylabel('M_rot 8 pi mu (5 nm)^3')
     right.legend(fontsize=8)
     right.set_title('rotation (unbounded, extrapolated)')
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    output.savePlot(fig, 'fig05_ellipsoid_mobility.png')
 
 
 if __name__ == '__main__':

@@ -24,35 +24,21 @@ heights with another period to show the corrected values do not depend on it.
 
 Writes fig07_sphere_in_slit.png and .csv; prints the table and the run time.
 """
-import argparse
-import csv
-import os
-import time
-
 import numpy as np
 
-import matplotlib
-matplotlib.use('Agg')
-import matplotlib.pyplot as plt
-
 from openmmselm.physics import hydrodynamics as hd
-from openmmselm.physics.mobility import SteadyProbe, rigidBodyResponse, unboundedRigidMobility
+from openmmselm.physics.mobility import SteadyProbe, rigidBodyResponse
 from openmmselm.physics.models import WATER_VISCOSITY, ShellParameters, addShell, channelSystem, waterIntegrator
+
+from figure_common import UNBOUNDED_HEIGHTS, ExampleOutput, optionParser, plt, unboundedShellMobility
 
 MU = WATER_VISCOSITY
 RADIUS = 5.0
 WIDTH = 30
 
-# OpenMM platform of every Context; Reference: single-threaded, as fast as CPU on these grids and polite on a
-# shared machine (--platform CPU to use the threaded kernel).
-PLATFORM = ['Reference']
-
 
 def options():
-    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
-    parser.add_argument('--output', default='fig07_output')
-    parser.add_argument('--platform', default='Reference', help='OpenMM platform (Reference or CPU)')
-    parser.add_argument('--quick', action='store_true', help='CI size: level 3, period 48 nm, three heights')
+    parser = optionParser(__doc__, 'fig07_output', 'level 3, period 48 nm, three heights')
     parser.add_argument('--period', type=int, help='periodic length in x and y, cells (default 120)')
     parser.add_argument('--heights', type=float, nargs='+', help='centre-to-wall distances l (nm)')
     parser.add_argument('--level', type=int, help='icosphere level (default 4)')
@@ -60,14 +46,10 @@ def options():
                         help='the shell\'s unbounded hydrodynamic radius (nm); default: extrapolated here')
     parser.add_argument('--check-period', type=int, help='a second period (cells) for a few heights (default 60)')
     args = parser.parse_args()
-    PLATFORM[0] = args.platform
     if args.quick:
         args.period = args.period or 48
         args.heights = args.heights or [6.5, 10.0, 15.0]
         args.level = 3 if args.level is None else args.level
-        args.unbounded_heights = (24, 32, 48)
-    else:
-        args.unbounded_heights = (24, 32, 40, 48, 64)
     args.period = args.period or 120
     args.heights = args.heights or [5.75, 6.0, 6.5, 7.0, 7.5, 8.0, 9.0, 10.0, 11.0, 12.0, 13.5, 15.0]
     args.level = 4 if args.level is None else args.level
@@ -77,24 +59,17 @@ def options():
 
 def unboundedRadius(args):
     """The shell's translational hydrodynamic radius in an unbounded fluid (nm), from channels H = 24 ... 64."""
-    params = ShellParameters(level=args.level)
-
-    def addBody(system, center):
-        shell = addShell(system, center, radius=RADIUS, params=params)
-        return shell.indices, shell.positions
-
-    heights = args.unbounded_heights
-    result = unboundedRigidMobility(addBody, params.drag, heights=heights, columns=(0, 2),
-                                    platform=PLATFORM[0])
+    result = unboundedShellMobility(args.level, args.platform, radius=RADIUS, heights=UNBOUNDED_HEIGHTS[args.quick],
+                                    columns=(0, 2))
     mobility = (result.mobility[0, 0] + result.mobility[2, 2]) / 2
     return hd.stokesRadius(mobility, MU), result
 
 
-def slitMobilities(l, period, params):
+def slitMobilities(l, period, params, platform):
     """Parallel (x) and perpendicular (z) mobility (ps/Da) of the rigid shell centred at height l, force only."""
     system = channelSystem((period, period, WIDTH))
     shell = addShell(system, (period / 2, period / 2, l), radius=RADIUS, params=params)
-    probe = SteadyProbe(system, shell.positions, waterIntegrator((period, period, WIDTH), 0.01, params.drag, 0), PLATFORM[0])
+    probe = SteadyProbe(system, shell.positions, waterIntegrator((period, period, WIDTH), 0.01, params.drag, 0), platform)
     parallel = rigidBodyResponse(probe, [shell.indices], [[1, 0, 0, 0, 0, 0]])
     perpendicular = rigidBodyResponse(probe, [shell.indices], [[0, 0, 1, 0, 0, 0]])
     excess = hd.lateralPeriodicCorrection(shell.positions[:, 2], WIDTH, period, MU)
@@ -105,8 +80,7 @@ def slitMobilities(l, period, params):
 
 def main():
     args = options()
-    os.makedirs(args.output, exist_ok=True)
-    start = time.time()
+    output = ExampleOutput(args.output)
     params = ShellParameters(level=args.level)
     if args.effective_radius:
         radius, how = args.effective_radius, 'given'
@@ -115,11 +89,11 @@ def main():
         how = 'extrapolated from H = %s (x and z: %.4f / %.4f nm)' % (
             list(unbounded.heights), hd.stokesRadius(unbounded.mobility[0, 0], MU), hd.stokesRadius(unbounded.mobility[2, 2], MU))
     M0 = hd.stokesMobility(radius, MU)
-    print('unbounded shell: a = %.4f nm (%s), M0 = %.5e ps/Da; %.0f s' % (radius, how, M0, time.time() - start), flush=True)
+    print('unbounded shell: a = %.4f nm (%s), M0 = %.5e ps/Da; %.0f s' % (radius, how, M0, output.seconds()), flush=True)
 
     rows = []
     for l in args.heights:
-        m = slitMobilities(l, args.period, params)
+        m = slitMobilities(l, args.period, params, args.platform)
         row = dict(l=l, M_parallel_raw=m['parallel'], M_parallel=m['parallelCorrected'], M_perpendicular=m['perpendicular'],
                    Omega_y_per_Fx=m['rotationUnderParallelForce'])
         for direction, key in (('parallel', 'M_parallel'), ('perpendicular', 'M_perpendicular')):
@@ -144,7 +118,7 @@ def main():
 
     checks = []
     for l in [h for h in (6.5, 10.0, 15.0) if h in args.heights] or args.heights[:1]:
-        other = slitMobilities(l, args.check_period, params)
+        other = slitMobilities(l, args.check_period, params, args.platform)
         main_row = next(r for r in rows if r['l'] == l)
         checks.append((l, main_row['M_parallel_raw'], other['parallel'], main_row['M_parallel'], other['parallelCorrected'],
                        main_row['M_perpendicular'], other['perpendicular']))
@@ -168,16 +142,12 @@ def main():
         print('  l = %5.2f: parallel raw %.5e vs %.5e (%+.2e), corrected %.5e vs %.5e (%+.2e); perpendicular %+.2e'
               % (l, raw1, raw2, raw2 / raw1 - 1, corr1, corr2, corr2 / corr1 - 1, perp2 / perp1 - 1))
 
-    csvPath = os.path.join(args.output, 'fig07_sphere_in_slit.csv')
-    with open(csvPath, 'w', newline='') as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    plot(rows, radius, M0, os.path.join(args.output, 'fig07_sphere_in_slit.png'))
-    print('\nwrote %s and fig07_sphere_in_slit.png; run time %.0f s' % (csvPath, time.time() - start))
+    csvPath = output.writeCsv('fig07_sphere_in_slit.csv', rows)
+    plot(rows, radius, M0, output)
+    print('\nwrote %s and fig07_sphere_in_slit.png; run time %.0f s' % (csvPath, output.seconds()))
 
 
-def plot(rows, radius, M0, path):
+def plot(rows, radius, M0, output):
     l = np.array([r['l'] for r in rows])
     grid = np.linspace(radius * 1.02, WIDTH / 2, 200)
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
@@ -192,9 +162,7 @@ def plot(rows, radius, M0, path):
     ax.set_ylabel('M / M0')
     ax.set_title('sphere r = 5 nm (a = %.2f nm) in a %d nm slit' % (radius, WIDTH))
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    output.savePlot(fig, 'fig07_sphere_in_slit.png')
 
 
 if __name__ == '__main__':

@@ -26,20 +26,13 @@ and from M_rot,x (lateralPeriodicRotationCorrection, < 0.2% here); the z respons
 
 Writes fig08_ellipsoid_near_wall.png and .csv; prints the table and the run time.
 """
-import argparse
-import csv
-import os
-import time
-
 import numpy as np
 
-import matplotlib
-matplotlib.use('Agg')
-import matplotlib.pyplot as plt
-
 from openmmselm.physics import hydrodynamics as hd
-from openmmselm.physics.mobility import SteadyProbe, rigidBodyResponse, unboundedRigidMobility
+from openmmselm.physics.mobility import SteadyProbe, rigidBodyResponse
 from openmmselm.physics.models import WATER_VISCOSITY, ShellParameters, addShell, channelSystem, waterIntegrator
+
+from figure_common import UNBOUNDED_HEIGHTS, ExampleOutput, optionParser, plt, unboundedShellMobility
 
 MU = WATER_VISCOSITY
 SEMI_AXES = (5.0, 2.5, 2.5)
@@ -50,28 +43,17 @@ QUANTITIES = ('M_xx', 'M_zz', 'Mrot_x', 'Mrot_z')
 # The load column (order Fx, Fy, Fz, Tx, Ty, Tz) whose diagonal response each quantity is.
 LOADS = {'M_xx': 0, 'M_zz': 2, 'Mrot_x': 3, 'Mrot_z': 5}
 
-# OpenMM platform of every Context; Reference: single-threaded, as fast as CPU on these grids and polite on a
-# shared machine (--platform CPU to use the threaded kernel).
-PLATFORM = ['Reference']
-
 
 def options():
-    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
-    parser.add_argument('--output', default='fig08_output')
-    parser.add_argument('--platform', default='Reference', help='OpenMM platform (Reference or CPU)')
-    parser.add_argument('--quick', action='store_true', help='CI size: level 3, period 48 nm, three gaps')
+    parser = optionParser(__doc__, 'fig08_output', 'level 3, period 48 nm, three gaps')
     parser.add_argument('--period', type=int, help='periodic length in x and y, cells (default 90)')
     parser.add_argument('--gaps', type=float, nargs='+', help='surface-to-wall distances d (nm), default 2 ... 10')
     parser.add_argument('--level', type=int, help='icosphere level (default 4)')
     args = parser.parse_args()
-    PLATFORM[0] = args.platform
     if args.quick:
         args.period = args.period or 48
         args.gaps = args.gaps or [2.0, 5.0, 10.0]
         args.level = 3 if args.level is None else args.level
-        args.unbounded_heights = (24, 32, 48)
-    else:
-        args.unbounded_heights = (24, 32, 40, 48, 64)
     args.period = args.period or 90
     args.gaps = args.gaps or [2.0, 3.0, 4.0, 6.0, 8.0, 10.0]
     args.level = 4 if args.level is None else args.level
@@ -80,15 +62,8 @@ def options():
 
 def unboundedMobilities(args):
     """The ellipsoid's unbounded axial/transverse translational and spin/tumble rotational mobilities."""
-    params = ShellParameters(level=args.level)
-
-    def addBody(system, center):
-        shell = addShell(system, center, semiAxes=SEMI_AXES, params=params)
-        return shell.indices, shell.positions
-
-    heights = args.unbounded_heights
-    result = unboundedRigidMobility(addBody, params.drag, heights=heights, columns=(0, 2, 3, 5),
-                                    platform=PLATFORM[0])
+    result = unboundedShellMobility(args.level, args.platform, semiAxes=SEMI_AXES, heights=UNBOUNDED_HEIGHTS[args.quick],
+                                    columns=(0, 2, 3, 5))
     m = result.mobility
     return dict(axial=m[0, 0], transverse=m[2, 2], spin=m[3, 3], tumble=m[5, 5]), result
 
@@ -122,7 +97,7 @@ def wallMobilities(orientation, gap, args):
     L = args.period
     system = channelSystem((L, L, WIDTH))
     shell = addShell(system, (L / 2, L / 2, z0), semiAxes=SEMI_AXES, orientation=rotation, params=params)
-    probe = SteadyProbe(system, shell.positions, waterIntegrator((L, L, WIDTH), 0.01, params.drag, 0), PLATFORM[0])
+    probe = SteadyProbe(system, shell.positions, waterIntegrator((L, L, WIDTH), 0.01, params.drag, 0), args.platform)
     values, iterations = {}, 0
     for quantity, column in LOADS.items():
         load = np.zeros(6)
@@ -138,8 +113,7 @@ def wallMobilities(orientation, gap, args):
 
 def main():
     args = options()
-    os.makedirs(args.output, exist_ok=True)
-    start = time.time()
+    output = ExampleOutput(args.output)
     unbounded, result = unboundedMobilities(args)
     print('unbounded ellipsoid shell (extrapolated from H = %s, %.0f s): axial %.5e, transverse %.5e ps/Da, '
           'spin %.5e, tumble %.5e ps/(Da nm^2)' % (list(result.heights), result.seconds, unbounded['axial'],
@@ -173,16 +147,12 @@ def main():
             r['orientation'], r['gap'], *[v for q in QUANTITIES for v in (r[q + '_over_unbounded'], r['rel_' + q])]))
     print('\nFinite size: lateral images removed exactly from M_xx and Mrot_x; unbounded reference extrapolated in 1/H.')
 
-    csvPath = os.path.join(args.output, 'fig08_ellipsoid_near_wall.csv')
-    with open(csvPath, 'w', newline='') as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    plot(rows, unbounded, os.path.join(args.output, 'fig08_ellipsoid_near_wall.png'))
-    print('\nwrote %s and fig08_ellipsoid_near_wall.png; run time %.0f s' % (csvPath, time.time() - start))
+    csvPath = output.writeCsv('fig08_ellipsoid_near_wall.csv', rows)
+    plot(rows, unbounded, output)
+    print('\nwrote %s and fig08_ellipsoid_near_wall.png; run time %.0f s' % (csvPath, output.seconds()))
 
 
-def plot(rows, unbounded, path):
+def plot(rows, unbounded, output):
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.3))
     styles = {'M_xx': ('C0', 'translation x'), 'M_zz': ('C3', 'translation z'),
               'Mrot_x': ('C2', 'rotation about x'), 'Mrot_z': ('C1', 'rotation about z')}
@@ -199,9 +169,7 @@ def plot(rows, unbounded, path):
         ax.set_ylabel('M / M_unbounded')
         ax.set_title('axis %s to the wall (dashed: far-field LSA)' % orientation)
         ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    output.savePlot(fig, 'fig08_ellipsoid_near_wall.png')
 
 
 if __name__ == '__main__':

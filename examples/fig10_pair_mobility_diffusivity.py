@@ -35,23 +35,18 @@ where chi(dt)/dt = M up to the trimer's internal relaxation.
 Writes fig10_pair_mobility.csv (deterministic curves), fig10_pair_diffusivity.csv (stochastic runs) and
 fig10_pair_mobility_diffusivity.png; prints the numbers and the run time.
 """
-import argparse
-import csv
-import os
 import time
 
 import numpy as np
 import openmm as mm
 import openmm.unit as unit
 
-import matplotlib
-matplotlib.use('Agg')
-import matplotlib.pyplot as plt
-
 from openmmselm.physics import hydrodynamics as hd
 from openmmselm.physics.mobility import SteadyProbe, batchMean, centroidMobility, stepResponse
 from openmmselm.physics.constants import BOLTZMANN
 from openmmselm.physics.models import WATER_VISCOSITY, TrimerParameters, addTrimers, channelSystem, waterIntegrator
+
+from figure_common import ExampleOutput, optionParser, plt
 
 MU = WATER_VISCOSITY
 WIDTH = 20
@@ -61,16 +56,9 @@ LAG = 50                      # Table 2: dt = 50 steps
 STRIDE = 10                   # frames every 10 steps; intervals start at every frame (overlapping windows)
 AXES = 'xyz'
 
-# OpenMM platform of every Context; Reference: single-threaded, as fast as CPU on these grids and polite on a
-# shared machine (--platform CPU to use the threaded kernel).
-PLATFORM = ['Reference']
-
 
 def options():
-    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
-    parser.add_argument('--output', default='fig10_output')
-    parser.add_argument('--platform', default='Reference', help='OpenMM platform (Reference or CPU)')
-    parser.add_argument('--quick', action='store_true', help='CI size: a 24 x 24 x 20 box, one stochastic run of 2000 steps')
+    parser = optionParser(__doc__, 'fig10_output', 'a 24 x 24 x 20 box, one stochastic run of 2000 steps')
     parser.add_argument('--heights', type=float, nargs='+', help='trimer heights z0 (nm); default 2 10 (--quick: 10)')
     parser.add_argument('--separations', type=float, nargs='+', help='separations of the stochastic runs (nm)')
     parser.add_argument('--steps', type=int, help='steps per stochastic run (default 24000)')
@@ -78,7 +66,6 @@ def options():
     parser.add_argument('--scheme', default='crank-nicolson', help='fluid scheme of the stochastic runs')
     parser.add_argument('--seed', type=int, default=2018)
     args = parser.parse_args()
-    PLATFORM[0] = args.platform
     if args.quick:
         args.deterministic_box = 24
         args.curve = [3.0, 5.0, 8.0]
@@ -138,7 +125,7 @@ def deterministicCurves(args):
             system, trimers = pairSystem(box, z0, s)
             integrator = waterIntegrator((box, box, WIDTH), PARAMS.stepSize, PARAMS.drag, 0)
             integrator.setFluidScheme(args.scheme)      # 'steady-stokes' has no slip: its M lacks the F/drag term
-            probe = SteadyProbe(system, trimers.positions.reshape(-1, 3), integrator, PLATFORM[0])
+            probe = SteadyProbe(system, trimers.positions.reshape(-1, 3), integrator, args.platform)
             M11, M12 = pairMobility(probe, trimers)
             row = dict(z0=z0, separation=s, box=box, lateral_excess=excess)
             for k, axis in enumerate(AXES):
@@ -149,13 +136,13 @@ def deterministicCurves(args):
     return rows
 
 
-def inertialResponse(system, positions, trimers, integrator):
+def inertialResponse(system, positions, trimers, integrator, platform):
     """chi_ab(dt) at the given positions (mean displacement of trimer a after LAG steps per unit force on trimer 1,
     per axis), shape (2, 3): a = 1 (self) and a = 2 (pair)."""
     chi = np.empty((2, 3))
     for k, direction in enumerate(np.eye(3)):
         response = stepResponse(system, positions, [trimers.indices[0], trimers.indices[1]], integrator, direction, LAG,
-                                platform=PLATFORM[0])
+                                platform=platform)
         chi[:, k] = response[LAG - 1, :, k]
     return chi
 
@@ -170,7 +157,7 @@ def stochasticRun(z0, separation, args, seed, chiSamples=12):
     integrator.setRandomNumberSeed(seed)
     deltaT = LAG * PARAMS.stepSize
 
-    context = mm.Context(system, integrator, mm.Platform.getPlatformByName(PLATFORM[0]))
+    context = mm.Context(system, integrator, mm.Platform.getPlatformByName(args.platform))
     context.setPositions(trimers.positions.reshape(-1, 3))
     context.setVelocitiesToTemperature(PARAMS.temperature, seed)
     probe = SteadyProbe.ofContext(context, integrator)
@@ -184,7 +171,7 @@ def stochasticRun(z0, separation, args, seed, chiSamples=12):
             selfMobility.append(np.diag(M11))
             pairMobilityAlong.append(np.diag(M12))
         if step % chiEvery == 0:
-            chis.append(inertialResponse(system, probe.positions, trimers, integrator))
+            chis.append(inertialResponse(system, probe.positions, trimers, integrator, args.platform))
         integrator.step(STRIDE)
         x = context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(unit.nanometer)
         frames.append([x[trimers.indices[0]].mean(axis=0), x[trimers.indices[1]].mean(axis=0)])
@@ -212,8 +199,7 @@ def stochasticRun(z0, separation, args, seed, chiSamples=12):
 
 def main():
     args = options()
-    os.makedirs(args.output, exist_ok=True)
-    start = time.time()
+    output = ExampleOutput(args.output)
     curves = deterministicCurves(args)
     print('Pair mobility (deterministic, %d x %d x %d nm box, lateral images removed), ps/Da:' % (
         args.deterministic_box, args.deterministic_box, WIDTH))
@@ -221,8 +207,8 @@ def main():
     for r in curves:
         print('%5.1f %6.2f | %10.4e %10.4e %10.4e | %10.4e %10.4e %10.4e' % (
             r['z0'], r['separation'], r['M11_xx'], r['M11_yy'], r['M11_zz'], r['M12_xx'], r['M12_yy'], r['M12_zz']))
-    print('(%.0f s)' % (time.time() - start), flush=True)
-    writeCsv(os.path.join(args.output, 'fig10_pair_mobility.csv'), curves)
+    print('(%.0f s)' % output.seconds(), flush=True)
+    output.writeCsv('fig10_pair_mobility.csv', curves)
 
     runs = []
     seed = args.seed
@@ -258,7 +244,7 @@ def main():
                         row['2kTM%s_%s' % (name, c)], row['z_vs_chi_D%s_%s' % (name, c)], row['D%s_over_2kTM_%s' % (name, c)],
                         row['z_vs_M_D%s_%s' % (name, c)]))
             print(flush=True)
-    writeCsv(os.path.join(args.output, 'fig10_pair_diffusivity.csv'), runs)
+    output.writeCsv('fig10_pair_diffusivity.csv', runs)
     worst = max((abs(r['z_vs_chi_D%s_%s' % (n, a * 2)]) for r in runs for n in ('11', '12') for a in AXES))
     print('Generalised Stokes-Einstein D = 2 kT chi(dt)/dt: largest deviation %.2f standard errors over %d components' % (
         worst, 6 * len(runs)))
@@ -268,19 +254,12 @@ def main():
     print('Stokes-Einstein with the steady mobility, D/(2kT M) at dt = %g ps: self xx %s; paired (D - 2kT M)/SE: '
           'rms %.2f, mean %+.2f, largest %.2f' % (LAG * PARAMS.stepSize, ', '.join('%.2f' % r['D11_over_2kTM_xx'] for r in runs),
                                                   np.sqrt(np.mean(zM ** 2)), zM.mean(), np.abs(zM).max()))
-    plot(curves, runs, args, os.path.join(args.output, 'fig10_pair_mobility_diffusivity.png'))
+    plot(curves, runs, args, output)
     print('\nwrote fig10_pair_mobility.csv, fig10_pair_diffusivity.csv and fig10_pair_mobility_diffusivity.png in %s; '
-          'run time %.0f s' % (args.output, time.time() - start))
+          'run time %.0f s' % (args.output, output.seconds()))
 
 
-def writeCsv(path, rows):
-    with open(path, 'w', newline='') as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-
-
-def plot(curves, runs, args, path):
+def plot(curves, runs, args, output):
     fig, axes = plt.subplots(1, len(args.heights), figsize=(5.5 * len(args.heights), 4.3), squeeze=False)
     for ax, z0 in zip(axes[0], args.heights):
         sub = [r for r in curves if r['z0'] == z0]
@@ -302,9 +281,7 @@ def plot(curves, runs, args, path):
         ax.set_ylabel('mobility (1e-5 ps/Da)')
         ax.set_title('trimers at z0 = %g nm (wall z = 0, channel %d nm)' % (z0, WIDTH))
         ax.legend(fontsize=6)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    output.savePlot(fig, 'fig10_pair_mobility_diffusivity.png')
 
 
 if __name__ == '__main__':

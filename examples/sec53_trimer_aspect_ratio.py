@@ -22,38 +22,23 @@ Three inversions give the equivalent prolate spheroid:
 
 Writes sec53_trimer_aspect_ratio.png and .csv; prints the numbers and the run time.
 """
-import argparse
-import csv
-import os
-import time
-
 import numpy as np
 from scipy import optimize
-
-import matplotlib
-matplotlib.use('Agg')
-import matplotlib.pyplot as plt
 
 from openmmselm.physics import hydrodynamics as hd
 from openmmselm.physics.mobility import SteadyProbe, centroidMobility, unboundedRigidMobility, wallSeriesPowers
 from openmmselm.physics.models import WATER_VISCOSITY, TrimerParameters, addTrimers, channelSystem, waterIntegrator
 
+from figure_common import ExampleOutput, optionParser, plt
+
 MU = WATER_VISCOSITY
 PAPER_P = 0.6
 
-# OpenMM platform of every Context; Reference: single-threaded, as fast as CPU on these grids and polite on a
-# shared machine (--platform CPU to use the threaded kernel).
-PLATFORM = ['Reference']
-
 
 def options():
-    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
-    parser.add_argument('--output', default='sec53_output')
-    parser.add_argument('--platform', default='Reference', help='OpenMM platform (Reference or CPU)')
-    parser.add_argument('--quick', action='store_true', help='CI size: H = 12, 16, 24')
+    parser = optionParser(__doc__, 'sec53_output', 'H = 12, 16, 24')
     parser.add_argument('--heights', type=int, nargs='+', help='channel widths (cells), default 16 24 32 48 64')
     args = parser.parse_args()
-    PLATFORM[0] = args.platform
     args.heights = args.heights or ([12, 16, 24] if args.quick else [16, 24, 32, 48, 64])
     return args
 
@@ -68,7 +53,7 @@ def beadAdder(system, center):
     return np.array([index]), np.array([center], dtype=float)
 
 
-def instantUnbounded(heights):
+def instantUnbounded(heights, platform):
     """The instant (centroid) mobility along and across the axis, with the same finite-size treatment."""
     drag = TrimerParameters().drag
     values = []
@@ -76,7 +61,7 @@ def instantUnbounded(heights):
         L = int(round(1.5 * H))
         system = channelSystem((L, L, H))
         trimer = addTrimers(system, (L / 2, L / 2, H / 2), (1, 0, 0))
-        probe = SteadyProbe(system, trimer.positions.reshape(-1, 3), waterIntegrator((L, L, H), 0.01, drag, 0), PLATFORM[0])
+        probe = SteadyProbe(system, trimer.positions.reshape(-1, 3), waterIntegrator((L, L, H), 0.01, drag, 0), platform)
         m = centroidMobility(probe, [trimer.indices[0]])
         excess = hd.lateralPeriodicCorrection(H / 2, H, L, MU)
         values.append([m[0, 0] - excess, m[1, 1] - excess, m[2, 2]])
@@ -104,16 +89,15 @@ def inversions(axial, transverse, tumble, beadRadius):
 
 def main():
     args = options()
-    os.makedirs(args.output, exist_ok=True)
-    start = time.time()
+    output = ExampleOutput(args.output)
     drag = TrimerParameters().drag
-    bead = unboundedRigidMobility(beadAdder, drag, heights=args.heights, columns=(0, 2), platform=PLATFORM[0])
+    bead = unboundedRigidMobility(beadAdder, drag, heights=args.heights, columns=(0, 2), platform=args.platform)
     beadRadius = hd.stokesRadius((bead.mobility[0, 0] + bead.mobility[2, 2]) / 2, MU)
     rigid = unboundedRigidMobility(trimerAdder, drag, heights=args.heights, columns=(0, 1, 2, 4, 5),
-                                   platform=PLATFORM[0])
+                                   platform=args.platform)
     m = rigid.mobility
     rigidValues = dict(axial=m[0, 0], transverse=(m[1, 1] + m[2, 2]) / 2, tumble=(m[4, 4] + m[5, 5]) / 2)
-    instant = instantUnbounded(args.heights)
+    instant = instantUnbounded(args.heights, args.platform)
     instantValues = dict(axial=instant[0], transverse=(instant[1] + instant[2]) / 2, tumble=rigidValues['tumble'])
 
     print('one bead (drag %.0f Da/ps): hydrodynamic radius %.4f nm (x %.4f, z %.4f)' % (
@@ -133,16 +117,12 @@ def main():
     print('\nFinite size: lateral images subtracted exactly, walls extrapolated in 1/H over H = %s nm (largest '
           'relative fit residual %.1e).' % (list(args.heights), np.nanmax(np.diag(rigid.residual)[[0, 1, 2, 4, 5]])))
 
-    csvPath = os.path.join(args.output, 'sec53_trimer_aspect_ratio.csv')
-    with open(csvPath, 'w', newline='') as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    plot(rows, beadRadius, os.path.join(args.output, 'sec53_trimer_aspect_ratio.png'))
-    print('\nwrote %s and sec53_trimer_aspect_ratio.png; run time %.0f s' % (csvPath, time.time() - start))
+    csvPath = output.writeCsv('sec53_trimer_aspect_ratio.csv', rows)
+    plot(rows, beadRadius, output)
+    print('\nwrote %s and sec53_trimer_aspect_ratio.png; run time %.0f s' % (csvPath, output.seconds()))
 
 
-def plot(rows, beadRadius, path):
+def plot(rows, beadRadius, output):
     """Perrin's mean mobility against p at the fixed semi-major axis, with the trimer's measured values."""
     a = 1.0 + beadRadius
     grid = np.linspace(0.2, 1.0, 161)
@@ -157,9 +137,7 @@ def plot(rows, beadRadius, path):
     ax.set_ylabel('orientation-averaged mobility (1e-5 ps/Da)')
     ax.legend(fontsize=8)
     ax.set_title('Sec. 5.3: the trimer as a prolate spheroid')
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    output.savePlot(fig, 'sec53_trimer_aspect_ratio.png')
 
 
 if __name__ == '__main__':

@@ -65,6 +65,6 @@ configure_file(openmmselm/_paths.py.in "${CMAKE_CURRENT_BINARY_DIR}/install/_pat
 # Installed: the Python files (sub-packages, selm.py) and the SWIG module with an RPATH to the installed API
 # library; the API library and the plugins themselves go to lib/ and the plugin folder (top-level CMakeLists).
 install(DIRECTORY "${SELM_PACKAGE_DIR}/" DESTINATION "${SELM_PACKAGE_INSTALL_DIR}" FILES_MATCHING PATTERN "*.py"
-        PATTERN "__pycache__" EXCLUDE PATTERN "plugins" EXCLUDE)
+        PATTERN "__pycache__" EXCLUDE PATTERN "plugins" EXCLUDE PATTERN "_paths.py" EXCLUDE)
 install(FILES "${CMAKE_CURRENT_BINARY_DIR}/install/_paths.py" DESTINATION "${SELM_PACKAGE_INSTALL_DIR}")
 install(TARGETS _selm LIBRARY DESTINATION "${SELM_PACKAGE_INSTALL_DIR}")

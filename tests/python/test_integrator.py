@@ -2,6 +2,7 @@
 import copy
 import io
 import pickle
+import re
 
 import numpy as np
 import openmm as mm
@@ -29,10 +30,6 @@ def test_constructor_takes_keywords_quantities_and_plain_numbers():
     assert a.getDrag().value_in_unit(unit.dalton / unit.picosecond) == pytest.approx(5.676e4)
     assert a.getFluidScheme() == 'crank-nicolson' and a.getExchangeScheme() == 'midpoint'
     assert a.getKernel() == 'peskin4' and a.getThermalForcing() == 'spectral'
-    assert set(openmmselm.FLUID_SCHEMES) == {'crank-nicolson', 'euler-maruyama', 'steady-stokes'}
-    assert set(openmmselm.EXCHANGE_SCHEMES) == {'midpoint', 'backward-euler', 'explicit'}
-    assert set(openmmselm.KERNELS) == {'peskin3', 'peskin4', 'peskin6'}
-    assert set(openmmselm.THERMAL_FORCINGS) == {'spectral', 'stochastic-stress'}
     a.setStepSize(2 * unit.femtoseconds)
     assert a.getStepSize() == 0.002 * unit.picoseconds
 
@@ -168,6 +165,21 @@ def test_bad_parameters_raise_a_value_error_that_names_them(name, value, fragmen
     with pytest.raises(ValueError, match=fragment.replace('(', r'\(').replace(')', r'\)')) as error:
         openmmselm.SELMChannelIntegrator(**arguments)
     assert isinstance(error.value, mm.OpenMMException)
+
+
+@pytest.mark.parametrize('table, option', [('FLUID_SCHEMES', 'FluidScheme'), ('EXCHANGE_SCHEMES', 'ExchangeScheme'),
+                                           ('KERNELS', 'Kernel'), ('THERMAL_FORCINGS', 'ThermalForcing')])
+def test_scheme_tables_are_the_plugins(table, option):
+    """openmmselm's tables (schemes.py, read without OpenMM) against the compiled plugin: it accepts every name
+    and reads it back, and the names it lists when it refuses an unknown one are the table's, in its order."""
+    names = getattr(openmmselm, table)
+    integrator = waterIntegrator()
+    for name in names:
+        getattr(integrator, 'set' + option)(name)
+        assert getattr(integrator, 'get' + option)() == name
+    with pytest.raises(openmmselm.SELMError) as error:
+        getattr(integrator, 'set' + option)('no-such-name')
+    assert tuple(re.findall(r"'([^']*)'", str(error.value).split(' are ')[-1])) == names
 
 
 def test_bad_schemes_box_and_particles_raise(platform):

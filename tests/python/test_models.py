@@ -3,8 +3,14 @@ import numpy as np
 import openmm as mm
 import pytest
 
+from openmmselm.physics.constants import BOLTZMANN
 from openmmselm.physics.models import (WATER_DENSITY, WATER_VISCOSITY, ShellParameters, TrimerParameters, addShell,
                                        addTrimers, icosahedron, icosphere, shellGeometry, trimerGeometry)
+
+
+def test_boltzmann_constant_is_openmms():
+    """physics.constants holds the molar gas constant without importing OpenMM: it must be OpenMM's, to the bit."""
+    assert BOLTZMANN == mm.unit.MOLAR_GAS_CONSTANT_R.value_in_unit(mm.unit.kilojoule_per_mole / mm.unit.kelvin)
 
 
 def periodicSystem(box=(30.0, 30.0, 30.0)):

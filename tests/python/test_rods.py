@@ -446,9 +446,9 @@ def drivenRuns(tmp_path_factory):
     extra = ['--equilibrate', str(DRIVEN_EQUILIBRATION), '--record-interval', '10']
     return {
         'selm': rodreport.loadRun('ci-selm-driven', _run(scene, 'selm', str(base / 'selm'), DRIVEN_STEPS,
-                                                          extra + ['--fluid-interval', '5'])),
+                                                         extra + ['--fluid-interval', '5'])),
         'langevin': rodreport.loadRun('ci-langevin-driven', _run(scene, 'langevin', str(base / 'langevin'),
-                                                                  DRIVEN_STEPS, extra))}
+                                                                 DRIVEN_STEPS, extra))}
 
 
 @pytest.fixture(scope='module')
@@ -459,9 +459,9 @@ def equilibriumRuns(tmp_path_factory):
     extra = ['--set', 'fieldForce=0', '--record-interval', '10', '--record-lag', '5']
     return {
         'selm': rodreport.loadRun('dilute-selm-equilibrium', _run(scene, 'selm', str(base / 'selm'), EQUILIBRIUM_STEPS,
-                                                                   extra + ['--fluid-interval', '5'])),
+                                                                  extra + ['--fluid-interval', '5'])),
         'langevin': rodreport.loadRun('dilute-langevin-equilibrium', _run(scene, 'langevin', str(base / 'langevin'),
-                                                                           EQUILIBRIUM_STEPS, extra))}
+                                                                          EQUILIBRIUM_STEPS, extra))}
 
 
 def _zeroTemperatureMomentumBalance(stepSize, spinUp=1000.0, window=300.0):
@@ -509,7 +509,7 @@ def test_fig12_langevin_profile_is_flat_and_drifts_at_the_free_bead_mobility(dri
     # Curvature a of a z(Lz - z) + s within 4 of its errors (weighted fit; bin errors by batch means over 10
     # blocks of 30 ps, far longer than the 1.7 ps momentum relaxation).
     for which in ('beads', 'centres'):
-        assert result[which][2].is_flat, result[which][1].summary()
+        assert result[which][2].isFlat, result[which][1].summary()
     # Every Langevin bead drifts at F/(m gamma) = M0 F = 2.18e-4 nm/ps whatever its z; the batch-means error of
     # the mean over all beads is about 4e-5 nm/ps.
     drift, sem = result['meanDrift']
@@ -523,12 +523,12 @@ def test_fig12_selm_profile_is_poiseuille_driven_by_the_beads_force(drivenRuns):
     langevin = rodreport.velocityProfileAnalysis(drivenRuns['langevin'])
     for which in ('beads', 'centres'):
         profile, fit, flat = result[which]
-        # Poiseuille curvature positive and significant: a/a_err was 12-24 in trial runs (errors as above).
-        assert not flat.is_flat and fit.a > 4 * fit.a_err, fit.summary()
+        # Poiseuille curvature positive and significant: a/aErr was 12-24 in trial runs (errors as above).
+        assert not flat.isFlat and fit.a > 4 * fit.aErr, fit.summary()
     # The beads ride the flow they drive: the channel-centre velocity is many times the drift M0 F = 2.2e-4 nm/ps
     # of a lone bead (about 6e-3 nm/ps: the fluid collects the force of all 600 beads), and the Langevin mean drift
     # is that of a lone bead.
-    assert result['beads'][1].centre_velocity > 10 * KT * rods.freeSpaceBeadMobility()
+    assert result['beads'][1].centreVelocity > 10 * KT * rods.freeSpaceBeadMobility()
     assert langevin['meanDrift'][0] < 2 * KT * rods.freeSpaceBeadMobility()
     # Momentum balance: what the field puts in, N F = 1487 kJ/mol/nm, leaves through the walls, mu (2/h)(U_0 +
     # U_last) Lx Ly, or accumulates as momentum of fluid and beads (rodreport.momentumBalance; exact to 0.3% at
@@ -549,7 +549,7 @@ def test_fig13_dilute_pair_angles_match_the_isotropic_sin_theta(equilibriumRuns)
         # that of one frame of independent isotropic rods, sqrt(N p (1 - p)) for N = 780 pairs: pair indicators
         # of such rods are pairwise uncorrelated (checked over 300 random placements: the z-scores have standard
         # deviation 1.00 +- 0.05), and averaging correlated frames can only shrink the error.
-        edges, counts, expected, z = rodreport.pairAngleZScores(run.axes, 9, frame_stride=10)
+        edges, counts, expected, z = rodreport.pairAngleZScores(run.axes, 9, frameStride=10)
         assert np.all(np.abs(z) < 4), z
         assert counts.sum() == pytest.approx(780)
         structure = rodreport.structureAnalysis(run)
@@ -560,13 +560,13 @@ def test_fig13_dilute_pair_angles_match_the_isotropic_sin_theta(equilibriumRuns)
 def test_fig14_msds_grow_linearly_at_long_times(equilibriumRuns):
     results = {}
     for name, run in equilibriumRuns.items():
-        result = rodreport.diffusionAnalysis(run, n_sigma=4.0)
+        result = rodreport.diffusionAnalysis(run, nSigma=4.0)
         # Early and late halves of the window [50, 200] ps have the same slope within 4 batch-means errors (10
         # blocks; the window starts far past the 1.7 ps Langevin momentum relaxation and the 15 ps slowest
         # viscous mode of the 12 nm channel).
         for key in ('msd_x', 'msd_z', 'msa'):
-            assert result[key][2].is_linear, (name, key, result[key][2].summary())
-            assert result[key][1].slope > 4 * result[key][1].slope_err
+            assert result[key][2].isLinear, (name, key, result[key][2].summary())
+            assert result[key][1].slope > 4 * result[key][1].slopeErr
         results[name] = result
     # Langevin rods diffuse along the channel at kT/(3 m gamma) = 7.26e-5 nm^2/ps (internal forces cancel and
     # walls push only along z; collisions are rare at this dilution); error from the 10 block fits, ~5e-6.
@@ -580,21 +580,21 @@ def test_fig14_msds_grow_linearly_at_long_times(equilibriumRuns):
 
 def test_fig15_fluid_layer_variance_is_equipartition_and_the_centre_decorrelates_slowest(equilibriumRuns):
     run = equilibriumRuns['selm']
-    result = rodreport.fluidAutocorrelationAnalysis(run, n_blocks=20)
+    result = rodreport.fluidAutocorrelationAnalysis(run, nBlocks=20)
     acf, theory = result['acf'], result['equipartition']
     assert theory == pytest.approx(KT / (602.2 * 24 * 24), rel=1e-9)
     # C(0) of each layer's mean u_x: kT/(rho h^3 Nx Ny) = 7.15e-6 nm^2/ps^2 within 5 errors (20 blocks of 40 ps,
     # errors about 4% of C(0)); the mean over the 12 independent layers within 4 of its error.
-    assert np.all(np.abs(acf.c0 - theory) < 5 * acf.c0_sem), (acf.c0, acf.c0_sem)
-    assert abs(acf.c0.mean() - theory) < 4 * np.sqrt(np.sum(acf.c0_sem ** 2)) / len(acf.c0)
-    assert np.all(np.abs(result['acf_y'].c0 - theory) < 5 * result['acf_y'].c0_sem)
+    assert np.all(np.abs(acf.c0 - theory) < 5 * acf.c0Sem), (acf.c0, acf.c0Sem)
+    assert abs(acf.c0.mean() - theory) < 4 * np.sqrt(np.sum(acf.c0Sem ** 2)) / len(acf.c0)
+    assert np.all(np.abs(result['acf_y'].c0 - theory) < 5 * result['acf_y'].c0Sem)
     # The wall layers lose their momentum to the no-slip walls faster than the centre layers to their neighbours
     # (the discrete viscous exchange of a layer next to a wall is 3 nu/h^2 against 2 nu/h^2 inside): at
     # tau = 0.5 ps C(tau)/C(0) of the centre layers (5, 6) exceeds that of the wall layers (0, 11), here about
     # 0.44 against 0.26, by more than 4 errors (batch means over 10 blocks of 80 ps per layer; the layers are
     # independent modes, so their errors add in quadrature; about 0.03).
-    acf = rodreport.fluidAutocorrelationAnalysis(run, n_blocks=10)['acf']
-    lag = int(round(0.5 / (acf.lag_times[1] - acf.lag_times[0])))
+    acf = rodreport.fluidAutocorrelationAnalysis(run, nBlocks=10)['acf']
+    lag = int(round(0.5 / (acf.lagTimes[1] - acf.lagTimes[0])))
     c, e = acf.normalised[lag], acf.sem[lag]
     difference = c[[5, 6]].mean() - c[[0, -1]].mean()
     error = np.sqrt(np.sum(e[[5, 6, 0, -1]] ** 2)) / 2
@@ -603,8 +603,8 @@ def test_fig15_fluid_layer_variance_is_equipartition_and_the_centre_decorrelates
 
 def test_fig16_langevin_displacements_of_distinct_rods_are_uncorrelated(equilibriumRuns):
     for name, run in equilibriumRuns.items():
-        dc = rodreport.displacementCorrelationAnalysis(run, lagSteps=5, n_slabs=4, n_blocks=20)
-        assert dc.lag_time == pytest.approx(0.5)
+        dc = rodreport.displacementCorrelationAnalysis(run, lagSteps=5, nSlabs=4, nBlocks=20)
+        assert dc.lagTime == pytest.approx(0.5)
         np.testing.assert_allclose(dc.xx, dc.xx.T, rtol=1e-9, atol=1e-18)
         assert np.all(np.isfinite(dc.xx)) and np.all(dc.pairs > 0)
         if name == 'langevin':
@@ -616,16 +616,16 @@ def test_fig16_langevin_displacements_of_distinct_rods_are_uncorrelated(equilibr
 
 def test_fig16_at_frame_lags_langevin_rods_move_independently(equilibriumRuns):
     for name, run in equilibriumRuns.items():
-        correlations = rodreport.frameLagCorrelations(run, lagFrames=(1, 5), n_slabs=4, n_blocks=20)
+        correlations = rodreport.frameLagCorrelations(run, lagFrames=(1, 5), nSlabs=4, nBlocks=20)
         assert sorted(correlations) == [10, 50]
         for lagSteps, dc in correlations.items():
-            assert dc.lag_time == pytest.approx(0.1 * lagSteps)
-            coefficient, sem = dc.xx_coefficient()
+            assert dc.lagTime == pytest.approx(0.1 * lagSteps)
+            coefficient, sem = dc.xxCoefficient()
             assert np.all(np.isfinite(coefficient)) and np.all(sem > 0)
             # A rod's own <dx^2> over 1 and 5 ps: at least the ballistic start's, no more than a free bead's
             # diffusion plus its thermal velocity's ballistic share, kT/(3m) tau^2 + 2 kT M0 tau.
             kT_m = KT / (3 * run.scene['parameters']['trimer']['beadMass'])
-            assert 0 < dc.msd_x < kT_m * dc.lag_time ** 2 + 2 * KT * rods.freeSpaceBeadMobility() * dc.lag_time
+            assert 0 < dc.msdX < kT_m * dc.lagTime ** 2 + 2 * KT * rods.freeSpaceBeadMobility() * dc.lagTime
             if name == 'langevin':
                 # Distinct rods without hydrodynamics: coefficient 0 within 4 batch-means errors (20 blocks),
                 # every pair of slabs.
@@ -642,7 +642,7 @@ def test_fig16_pair_diffusion_lags_and_theory(equilibriumRuns):
     assert rodreport.pairDiffusionLags(run) == (pytest.approx(relaxation, rel=1e-12), (lag1, 3 * lag1))
     # The CI runs (800 frames) are too short for time blocks of 5 such lags.
     with pytest.raises(ValueError, match='shorter than 5 times the lag'):
-        rodreport.pairDiffusionAnalysis(run, n_blocks=2)
+        rodreport.pairDiffusionAnalysis(run, nBlocks=2)
 
 
 def test_report_page_has_every_figure(drivenRuns, equilibriumRuns, tmp_path):
@@ -699,12 +699,12 @@ def test_rotational_diffusion_is_fitted_while_the_angles_are_small():
             step = rng.normal(scale=np.sqrt(2 * Dr * dt / 10), size=(rods_, 3))
         u[t] = v
     times = np.arange(frames) * dt
-    curve = A.angular_msd(u, times, A.log_spaced_lags(frames, 30))
+    curve = A.angularMsd(u, times, A.logSpacedLags(frames, 30))
     assert curve.mean.max() > 2.5                                   # saturated at the longest lags
-    naive = A.rotational_diffusion_coefficient(A.fit_linear_growth(curve))[0]
+    naive = A.rotationalDiffusionCoefficient(A.fitLinearGrowth(curve))[0]
     assert naive < 0.2 * Dr
     limit = rodreport.smallAngleLimit(curve)
     assert limit is not None
-    fitted = A.rotational_diffusion_coefficient(A.fit_linear_growth(curve, t_max=limit))[0]
+    fitted = A.rotationalDiffusionCoefficient(A.fitLinearGrowth(curve, tMax=limit))[0]
     print("D_r fitted %.5f, naive %.5f, window up to %.1f ps" % (fitted, naive, limit))
     assert fitted == pytest.approx(Dr, rel=0.06)

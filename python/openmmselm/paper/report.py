@@ -1,16 +1,16 @@
 """One HTML page (report.html) showing the rod-analysis figures with captions and tables of their key
 numbers, for a person to open in a browser.
 
-    from openmmselm.paper.report import ReportSection, build_report
-    build_report('out/report.html', [
+    from openmmselm.paper.report import ReportSection, buildReport
+    buildReport('out/report.html', [
         ReportSection('Fig. 12: velocity profile', images=['out/fig12.png'],
                       caption='Vx(z)/Vx0 ...', numbers={'SELM': fit.summary()},
-                      csv_files=['out/fig12_selm.csv']),
+                      csvFiles=['out/fig12_selm.csv']),
     ], title='Collective drift-diffusion of rods')
 
 Images are linked by paths relative to the page, so the page and its PNGs can be moved together.
 Only the standard library is used; numbers may come from dicts (e.g. the summary() of the analysis
-results) or from CSV files written by analysis.save_csv.
+results) or from CSV files written by analysis.saveCsv.
 """
 import csv
 import html
@@ -19,7 +19,7 @@ import os
 from dataclasses import dataclass, field
 from typing import Mapping, Optional, Sequence
 
-__all__ = ['ReportSection', 'build_report', 'format_value']
+__all__ = ['ReportSection', 'buildReport', 'formatValue']
 
 _STYLE = """
 body { font-family: sans-serif; max-width: 1100px; margin: 2em auto; padding: 0 1em; color: #222; }
@@ -40,104 +40,104 @@ class ReportSection:
 
     images: PNG paths (absolute, or relative to the current directory); caption: plain text;
     numbers: key numbers, either {name: value} or {row: {column: value}} (e.g. {label: fit.summary()});
-    csv_files: CSV tables to show, each cut to csv_max_rows rows."""
+    csvFiles: CSV tables to show, each cut to csvMaxRows rows."""
     title: str
     images: Sequence[str] = ()
     caption: str = ''
     numbers: Optional[Mapping] = None
-    csv_files: Sequence[str] = ()
-    csv_max_rows: int = 25
+    csvFiles: Sequence[str] = ()
+    csvMaxRows: int = 25
     notes: Sequence[str] = field(default_factory=tuple)
 
 
-def format_value(value):
+def formatValue(value):
     """Text for a table cell: 4 significant digits for reals, 'v ± e' for a (value, error) pair."""
     if isinstance(value, bool) or type(value).__name__ == 'bool_':   # also numpy booleans
         return 'yes' if value else 'no'
     if isinstance(value, tuple) and len(value) == 2 and all(isinstance(v, numbers.Real) for v in value):
-        return '%s ± %s' % (format_value(value[0]), format_value(value[1]))
+        return '%s ± %s' % (formatValue(value[0]), formatValue(value[1]))
     if isinstance(value, numbers.Integral):
         return str(int(value))
     if isinstance(value, numbers.Real):
         return '%.4g' % value
     if isinstance(value, str):
         try:
-            return format_value(int(value)) if value.strip().lstrip('-').isdigit() else format_value(float(value))
+            return formatValue(int(value)) if value.strip().lstrip('-').isdigit() else formatValue(float(value))
         except ValueError:
             return value
     return str(value)
 
 
 def _cell(tag, value):
-    return '<%s>%s</%s>' % (tag, html.escape(format_value(value)), tag)
+    return '<%s>%s</%s>' % (tag, html.escape(formatValue(value)), tag)
 
 
-def _rows_table(header, rows):
+def _rowsTable(header, rows):
     head = '<tr>%s</tr>' % ''.join('<th>%s</th>' % html.escape(str(h)) for h in header)
     body = ''.join('<tr>%s</tr>' % ''.join(_cell('td', v) for v in row) for row in rows)
     return '<table>%s%s</table>' % (head, body)
 
 
-def _numbers_table(numbers_):
+def _numbersTable(numbers_):
     """{name: value} as a two-column table, or {row: {column: value}} as a grid."""
     if all(isinstance(v, Mapping) for v in numbers_.values()):
         columns = []
         for inner in numbers_.values():
             columns += [c for c in inner if c not in columns]
         rows = [[name] + [inner.get(c, '') for c in columns] for name, inner in numbers_.items()]
-        return _rows_table([''] + columns, rows)
-    return _rows_table(['quantity', 'value'], list(numbers_.items()))
+        return _rowsTable([''] + columns, rows)
+    return _rowsTable(['quantity', 'value'], list(numbers_.items()))
 
 
-def _csv_table(path, max_rows):
+def _csvTable(path, maxRows):
     with open(path, newline='') as f:
         rows = list(csv.reader(f))
     if not rows:
         return '<p class="missing">(empty table %s)</p>' % html.escape(str(path))
     header, body = rows[0], rows[1:]
     note = ''
-    if len(body) > max_rows:
+    if len(body) > maxRows:
         note = '<p class="caption">first %d of %d rows; full table in %s</p>' % (
-            max_rows, len(body), html.escape(os.path.basename(path)))
-        body = body[:max_rows]
-    return _rows_table(header, body) + note
+            maxRows, len(body), html.escape(os.path.basename(path)))
+        body = body[:maxRows]
+    return _rowsTable(header, body) + note
 
 
-def _figure_html(image, page_dir):
+def _figureHtml(image, pageDir):
     if not os.path.exists(image):
         return '<p class="missing">(missing figure: %s)</p>' % html.escape(str(image))
-    src = os.path.relpath(os.path.abspath(image), page_dir).replace(os.sep, '/')
+    src = os.path.relpath(os.path.abspath(image), pageDir).replace(os.sep, '/')
     name = html.escape(os.path.basename(image))
     return '<figure><img src="%s" alt="%s"><figcaption>%s</figcaption></figure>' % (
         html.escape(src, quote=True), name, name)
 
 
-def _section_html(section, page_dir):
+def _sectionHtml(section, pageDir):
     parts = ['<section><h2>%s</h2>' % html.escape(section.title)]
-    parts += [_figure_html(image, page_dir) for image in section.images]
+    parts += [_figureHtml(image, pageDir) for image in section.images]
     if section.caption:
         parts.append('<p class="caption">%s</p>' % html.escape(section.caption))
     if section.numbers:
-        parts.append(_numbers_table(section.numbers))
-    for path in section.csv_files:
+        parts.append(_numbersTable(section.numbers))
+    for path in section.csvFiles:
         parts.append('<h3>%s</h3>' % html.escape(os.path.basename(path)))
-        parts.append(_csv_table(path, section.csv_max_rows) if os.path.exists(path)
+        parts.append(_csvTable(path, section.csvMaxRows) if os.path.exists(path)
                      else '<p class="missing">(missing table: %s)</p>' % html.escape(str(path)))
     parts += ['<p class="caption">%s</p>' % html.escape(n) for n in section.notes]
     parts.append('</section>')
     return '\n'.join(parts)
 
 
-def build_report(path, sections, title='Collective drift-diffusion of rods', intro=''):
+def buildReport(path, sections, title='Collective drift-diffusion of rods', intro=''):
     """Write the HTML page to path (e.g. out/report.html) and return path.  Missing figures or
     tables are marked on the page rather than stopping it from being written."""
-    page_dir = os.path.dirname(os.path.abspath(path))
-    os.makedirs(page_dir, exist_ok=True)
-    body = '\n'.join(_section_html(s, page_dir) for s in sections)
-    intro_html = '<p>%s</p>' % html.escape(intro) if intro else ''
+    pageDir = os.path.dirname(os.path.abspath(path))
+    os.makedirs(pageDir, exist_ok=True)
+    body = '\n'.join(_sectionHtml(s, pageDir) for s in sections)
+    introHtml = '<p>%s</p>' % html.escape(intro) if intro else ''
     page = ('<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
             '<title>%s</title><style>%s</style></head>\n<body><h1>%s</h1>%s\n%s\n</body></html>\n'
-            % (html.escape(title), _STYLE, html.escape(title), intro_html, body))
+            % (html.escape(title), _STYLE, html.escape(title), introHtml, body))
     with open(path, 'w', encoding='utf-8') as f:
         f.write(page)
     return str(path)

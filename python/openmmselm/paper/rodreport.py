@@ -11,7 +11,7 @@ channel) comes from scene.json next to the run's system.xml (rods.writeSceneXml)
 
 What each figure uses
     Fig. 12  driven runs: Vx(z) of beads and of trimer centres from displacements over one frame interval
-             (analysis.velocity_profile_from_trajectory), SELM against Langevin; Poiseuille fit a z(Lz - z) + s
+             (analysis.velocityProfileFromTrajectory), SELM against Langevin; Poiseuille fit a z(Lz - z) + s
              over the bins the beads reach (bins with under 5% of the median count are left out of the fit:
              the wall WCA keeps bead centres about 1 nm off the walls), flatness test at 4 sigma; the mean
              drift against M0 F (what every Langevin bead has exactly).
@@ -45,12 +45,14 @@ import numpy as np
 from . import analysis as A
 from ..physics.constants import BOLTZMANN
 from ..tools.recorder import loadTrajectory
-from .report import ReportSection, build_report
+from .report import ReportSection, buildReport
 
 __all__ = ['RodRun', 'loadRun', 'parseLabel', 'trimmedProfile', 'velocityProfileAnalysis', 'structureAnalysis',
            'pairAngleZScores', 'diffusionAnalysis', 'fluidAutocorrelationAnalysis', 'displacementCorrelationAnalysis',
            'frameLagCorrelations', 'pairDiffusionLags', 'pairDiffusionAnalysis', 'slabEquipartitionVariance',
-           'drivingForce', 'wallShearForce', 'momentumBalance', 'buildRodReport', 'main']
+           'drivingForce', 'wallShearForce', 'momentumBalance', 'fig12VelocityProfiles', 'fig13Structure',
+           'fig14Diffusion', 'fig15FluidAutocorrelation', 'fig16DisplacementCorrelation', 'fig16FrameLags',
+           'fig16PairDiffusion', 'FIGURES', 'buildRodReport', 'main']
 
 KT_PER_KELVIN = BOLTZMANN
 #: The slab pairs whose Fig. 16 values the report lists.
@@ -85,11 +87,11 @@ class RodRun(NamedTuple):
 
     @property
     def centres(self):
-        return A.trimer_centres(self.positions, self.trimers)
+        return A.trimerCentres(self.positions, self.trimers)
 
     @property
     def axes(self):
-        return A.trimer_axes(self.positions, self.trimers)
+        return A.trimerAxes(self.positions, self.trimers)
 
     @property
     def Lz(self):
@@ -152,33 +154,33 @@ def trimmedProfile(profile, minFraction=0.05):
     return dataclasses.replace(profile, vx=vx, sem=sem, vx0=float(vx0))
 
 
-def velocityProfileAnalysis(run, nbins=None, lag=1, n_blocks=10, n_sigma=4.0):
+def velocityProfileAnalysis(run, nBins=None, lag=1, nBlocks=10, nSigma=4.0):
     """Fig. 12 for one driven run: {'beads': (profile, fit, flatness), 'centres': (...), 'meanDrift': (v, sem),
     'drivingForce': N F, and with fluid records 'wallForce': (mean, sem) of wallShearForce}.
 
-    nbins: default one bin per nm of channel. Velocities are displacements over `lag` frames divided by the
+    nBins: default one bin per nm of channel. Velocities are displacements over `lag` frames divided by the
     time, attributed to the z where the interval starts; profiles are trimmedProfile's, the Poiseuille fit is
-    weighted by their errors, flatness is |a| < n_sigma a_err. meanDrift is the mean x velocity of all beads
+    weighted by their errors, flatness is |a| < nSigma aErr. meanDrift is the mean x velocity of all beads
     with its batch-means error (nm/ps)."""
-    nbins = int(round(run.Lz)) if nbins is None else nbins
+    nBins = int(round(run.Lz)) if nBins is None else nBins
     result = {}
     for name, positions in (('beads', run.positions), ('centres', run.centres)):
-        profile = trimmedProfile(A.velocity_profile_from_trajectory(positions, run.times, run.Lz, nbins, lag, n_blocks))
-        fit = A.fit_poiseuille(profile)
-        result[name] = (profile, fit, A.flatness_test(fit, n_sigma))
-    _, vx = A.x_velocities(run.positions, run.times, lag)
-    result['meanDrift'] = _batchMean(vx.mean(axis=1), n_blocks)
+        profile = trimmedProfile(A.velocityProfileFromTrajectory(positions, run.times, run.Lz, nBins, lag, nBlocks))
+        fit = A.fitPoiseuille(profile)
+        result[name] = (profile, fit, A.flatnessTest(fit, nSigma))
+    _, vx = A.xVelocities(run.positions, run.times, lag)
+    result['meanDrift'] = _batchMean(vx.mean(axis=1), nBlocks)
     result['drivingForce'] = drivingForce(run)
     if 'fluid_ux' in run.trajectory:
-        result['wallForce'] = wallShearForce(run, n_blocks)
-        result['momentumBalance'] = momentumBalance(run, n_blocks)
+        result['wallForce'] = wallShearForce(run, nBlocks)
+        result['momentumBalance'] = momentumBalance(run, nBlocks)
     return result
 
 
-def _batchMean(series, n_blocks):
-    """(mean, batch-means standard error) of a time series split into n_blocks contiguous blocks."""
-    means = np.array([b.mean() for b in np.array_split(np.asarray(series, dtype=float), n_blocks)])
-    return float(np.mean(series)), float(np.std(means, ddof=1) / np.sqrt(n_blocks))
+def _batchMean(series, nBlocks):
+    """(mean, batch-means standard error) of a time series split into nBlocks contiguous blocks."""
+    means = np.array([b.mean() for b in np.array_split(np.asarray(series, dtype=float), nBlocks)])
+    return float(np.mean(series)), float(np.std(means, ddof=1) / np.sqrt(nBlocks))
 
 
 def drivingForce(run):
@@ -188,7 +190,7 @@ def drivingForce(run):
     return float(meta.get('numParticles', run.positions.shape[1]) * field)
 
 
-def wallShearForce(run, n_blocks=10):
+def wallShearForce(run, nBlocks=10):
     """(mean, sem) of the total x force (kJ/mol/nm) between the fluid and the two walls, mu (2/h) (U_0 + U_last)
     Lx Ly, with U_0, U_last the x-y averaged u_x of the cell layers next to the walls, whose centres lie h/2
     from the no-slip walls (the discrete wall shear rate is U/(h/2)). In a steady driven state the fluid's
@@ -201,11 +203,11 @@ def wallShearForce(run, n_blocks=10):
     h = p['gridSpacing']
     lx, ly, _ = run.channel
     ux = run.trajectory['fluid_ux']
-    return _batchMean(p['fluidViscosity'] * (2.0 / h) * (ux[:, 0] + ux[:, -1]) * lx * ly, n_blocks)
+    return _batchMean(p['fluidViscosity'] * (2.0 / h) * (ux[:, 0] + ux[:, -1]) * lx * ly, nBlocks)
 
 
-def momentumBalance(run, n_blocks=10):
-    """(mean, sem) of (wall impulse + increase of the total x momentum) / time over n_blocks stretches of the run,
+def momentumBalance(run, nBlocks=10):
+    """(mean, sem) of (wall impulse + increase of the total x momentum) / time over nBlocks stretches of the run,
     in kJ/mol/nm: by momentum conservation it equals the total driving force N F whether or not the flow has
     reached its steady state (the driven flow spins up over (1 + M_beads/M_fluid) Lz^2/(pi^2 nu), tens to
     hundreds of ps).
@@ -224,57 +226,57 @@ def momentumBalance(run, n_blocks=10):
     beadMomentum = p['trimer']['beadMass'] * tr['velocities'][:, :, 0].sum(axis=1)
     where = np.searchsorted(fluidSteps, tr['steps'])
     shared = np.nonzero((where < len(fluidSteps)) & (fluidSteps[np.minimum(where, len(fluidSteps) - 1)] == tr['steps']))[0]
-    if len(shared) < n_blocks + 1:
+    if len(shared) < nBlocks + 1:
         raise ValueError('momentumBalance: too few frames with a fluid record at the same step')
     fluidInterval = (fluidSteps[1] - fluidSteps[0]) * run.stepSize
     momentum = fluidMomentum[where[shared]] + beadMomentum[shared]
-    cuts = np.round(np.linspace(0, len(shared) - 1, n_blocks + 1)).astype(int)
+    cuts = np.round(np.linspace(0, len(shared) - 1, nBlocks + 1)).astype(int)
     values = []
-    for k in range(n_blocks):
+    for k in range(nBlocks):
         first, last = tr['steps'][shared[cuts[k]]], tr['steps'][shared[cuts[k + 1]]]
         inside = (fluidSteps > first) & (fluidSteps <= last)
         values.append((wall[inside].sum() * fluidInterval + momentum[cuts[k + 1]] - momentum[cuts[k]])
                       / ((last - first) * run.stepSize))
     values = np.array(values)
-    return float(values.mean()), float(np.std(values, ddof=1) / np.sqrt(n_blocks))
+    return float(values.mean()), float(np.std(values, ddof=1) / np.sqrt(nBlocks))
 
 
 # ----------------------------------------------------------------------------------------------
 # Fig. 13
 # ----------------------------------------------------------------------------------------------
 
-def pairAngleZScores(axes, nbins=9, frame_stride=1):
+def pairAngleZScores(axes, nBins=9, frameStride=1):
     """Pair-angle counts over all pairs of rods, averaged over frames, against (1/2) sin(theta).
 
     Returns (edges, mean counts per frame, expected counts, z-scores): z = (count - N p) / sqrt(N p (1 - p))
     with N = n(n-1)/2 pairs of one frame and p the bin's isotropic probability, the exact standard error of
     one frame of independent isotropic rods (an upper bound for the average of correlated frames)."""
-    a = np.asarray(axes, dtype=float)[::frame_stride]
+    a = np.asarray(axes, dtype=float)[::frameStride]
     n = a.shape[1]
     pairs = n * (n - 1) // 2
-    edges = np.linspace(0.0, np.pi, nbins + 1)
+    edges = np.linspace(0.0, np.pi, nBins + 1)
     p = 0.5 * (np.cos(edges[:-1]) - np.cos(edges[1:]))
-    counts = np.mean([np.histogram(A.pair_angles(frame), edges)[0] for frame in a], axis=0)
+    counts = np.mean([np.histogram(A.pairAngles(frame), edges)[0] for frame in a], axis=0)
     return edges, counts, pairs * p, (counts - pairs * p) / np.sqrt(pairs * p * (1 - p))
 
 
-def structureAnalysis(run, nbins_density=None, nbins_angle=18, frame_stride=None):
+def structureAnalysis(run, nBinsDensity=None, nBinsAngle=18, frameStride=None):
     """Fig. 13 for one equilibrium run: {'density': Histogram, 'angles': Histogram (all pairs, batch-means
-    errors), 'zscores': pairAngleZScores(..., 9 bins), 'isotropy': analysis.isotropy_test or None}.
+    errors), 'zscores': pairAngleZScores(..., 9 bins), 'isotropy': analysis.isotropyTest or None}.
 
-    frame_stride: frames between those used for the pair angles; default so that at most 500 frames are used
+    frameStride: frames between those used for the pair angles; default so that at most 500 frames are used
     (all n(n-1)/2 pairs of 1050 rods in each; orientations decorrelate over thousands of ps anyway)."""
-    nbins_density = 2 * int(round(run.Lz)) if nbins_density is None else nbins_density
-    frame_stride = max(1, len(run.times) // 500) if frame_stride is None else frame_stride
+    nBinsDensity = 2 * int(round(run.Lz)) if nBinsDensity is None else nBinsDensity
+    frameStride = max(1, len(run.times) // 500) if frameStride is None else frameStride
     axes = run.axes
-    result = {'density': A.centre_of_mass_density(run.centres[:, :, 2], run.Lz, nbins_density),
-              'angles': A.pair_angle_distribution(axes, nbins_angle, frame_stride=frame_stride),
-              'zscores': pairAngleZScores(axes, 9, frame_stride)}
+    result = {'density': A.centreOfMassDensity(run.centres[:, :, 2], run.Lz, nBinsDensity),
+              'angles': A.pairAngleDistribution(axes, nBinsAngle, frameStride=frameStride),
+              'zscores': pairAngleZScores(axes, 9, frameStride)}
     try:
         # Disjoint pairs of frames a rotational correlation time apart; the stride is a guess at 1/(2 D_r)
         # of about 5000 ps, so short runs give one or two frames and often too few pairs.
         stride = max(1, int(5000.0 / (run.times[1] - run.times[0])))
-        result['isotropy'] = A.isotropy_test(axes, nbins=6, frame_stride=stride)
+        result['isotropy'] = A.isotropyTest(axes, nBins=6, frameStride=stride)
     except ValueError:
         result['isotropy'] = None
     return result
@@ -297,30 +299,30 @@ SMALL_ANGLE_MSA = 0.3
 
 def smallAngleLimit(curve):
     """The longest lag (ps) for the MSA fit: the whole curve, or the last lag with <theta^2> <= SMALL_ANGLE_MSA
-    if that leaves at least 4 lags in the window [t_max/4, t_max]."""
-    small = curve.lag_times[curve.mean <= SMALL_ANGLE_MSA]
-    if len(small) == 0 or small.max() >= curve.lag_times.max():
+    if that leaves at least 4 lags in the window [tMax/4, tMax]."""
+    small = curve.lagTimes[curve.mean <= SMALL_ANGLE_MSA]
+    if len(small) == 0 or small.max() >= curve.lagTimes.max():
         return None
-    t_max = small.max()
-    return t_max if ((curve.lag_times >= t_max / 4) & (curve.lag_times <= t_max)).sum() >= 4 else None
+    tMax = small.max()
+    return tMax if ((curve.lagTimes >= tMax / 4) & (curve.lagTimes <= tMax)).sum() >= 4 else None
 
 
-def diffusionAnalysis(run, n_lags=30, n_sigma=4.0):
+def diffusionAnalysis(run, nLags=30, nSigma=4.0):
     """Fig. 14 for one run: {'msd_x' | 'msd_z' | 'msa': (LagCurve, SlopeFit, LinearityCheck)} over lags up to
     a quarter of the run, and 'D_x', 'D_z' (nm^2/ps), 'D_r' (1/ps) as (value, error). A driven run's drift is
-    removed (analysis.translational_msd remove_drift). The MSA is fitted where the angles are still small
+    removed (analysis.translationalMsd removeDrift). The MSA is fitted where the angles are still small
     (smallAngleLimit), the MSDs over the last quarter of the lags."""
-    lags = A.log_spaced_lags(len(run.times), n_lags)
+    lags = A.logSpacedLags(len(run.times), nLags)
     centres, drift = run.centres, run.mode == 'driven'
     result = {}
-    for key, curve in (('msd_x', A.translational_msd(centres, run.times, lags, 0, remove_drift=drift)),
-                       ('msd_z', A.translational_msd(centres, run.times, lags, 2, remove_drift=drift)),
-                       ('msa', A.angular_msd(run.axes, run.times, lags))):
-        fit = A.fit_linear_growth(curve, t_max=smallAngleLimit(curve) if key == 'msa' else None)
-        result[key] = (curve, fit, A.linearity_check(curve, fit, n_sigma))
-    result['D_x'] = A.diffusion_coefficient(result['msd_x'][1])
-    result['D_z'] = A.diffusion_coefficient(result['msd_z'][1])
-    result['D_r'] = A.rotational_diffusion_coefficient(result['msa'][1])
+    for key, curve in (('msd_x', A.translationalMsd(centres, run.times, lags, 0, removeDrift=drift)),
+                       ('msd_z', A.translationalMsd(centres, run.times, lags, 2, removeDrift=drift)),
+                       ('msa', A.angularMsd(run.axes, run.times, lags))):
+        fit = A.fitLinearGrowth(curve, tMax=smallAngleLimit(curve) if key == 'msa' else None)
+        result[key] = (curve, fit, A.linearityCheck(curve, fit, nSigma))
+    result['D_x'] = A.diffusionCoefficient(result['msd_x'][1])
+    result['D_z'] = A.diffusionCoefficient(result['msd_z'][1])
+    result['D_r'] = A.rotationalDiffusionCoefficient(result['msa'][1])
     return result
 
 
@@ -336,19 +338,19 @@ def slabEquipartitionVariance(run):
     return kT / (p['fluidDensity'] * p['gridSpacing'] ** 3 * nx * ny)
 
 
-def fluidAutocorrelationAnalysis(run, max_lag_time=None, n_blocks=10):
+def fluidAutocorrelationAnalysis(run, maxLagTime=None, nBlocks=10):
     """Fig. 15 for an equilibrium SELM run with fluid records: {'acf': Autocorrelation of the layer averages of
     u_x, 'acf_y': the same for u_y, 'tau': integrated correlation times (ps) per layer, 'equipartition':
-    kT/(rho h^3 Nx Ny)}. max_lag_time (ps): default a fifth of a time block."""
+    kT/(rho h^3 Nx Ny)}. maxLagTime (ps): default a fifth of a time block."""
     tr = run.trajectory
     times = tr['fluid_times']
     dt = times[1] - times[0]
-    block = len(times) // n_blocks
-    max_lag = max(1, min(block - 1, int(round(max_lag_time / dt)) if max_lag_time else block // 5))
+    block = len(times) // nBlocks
+    maxLag = max(1, min(block - 1, int(round(maxLagTime / dt)) if maxLagTime else block // 5))
     z = (np.arange(tr['fluid_ux'].shape[1]) + 0.5) * run.scene['parameters']['gridSpacing']
-    acf = A.velocity_autocorrelation(tr['fluid_ux'], times, z, max_lag, n_blocks)
-    acf_y = A.velocity_autocorrelation(tr['fluid_uy'], times, z, max_lag, n_blocks)
-    return {'acf': acf, 'acf_y': acf_y, 'tau': A.correlation_time(acf), 'equipartition': slabEquipartitionVariance(run)}
+    acf = A.velocityAutocorrelation(tr['fluid_ux'], times, z, maxLag, nBlocks)
+    acfY = A.velocityAutocorrelation(tr['fluid_uy'], times, z, maxLag, nBlocks)
+    return {'acf': acf, 'acf_y': acfY, 'tau': A.correlationTime(acf), 'equipartition': slabEquipartitionVariance(run)}
 
 
 # ----------------------------------------------------------------------------------------------
@@ -360,28 +362,28 @@ def _defaultSlabs(run):
     return max(2, int(round(run.Lz / 2)))
 
 
-def displacementCorrelationAnalysis(run, lagSteps=5, n_slabs=None, n_blocks=10):
-    """Fig. 16: analysis.displacement_correlation of trimer-centre displacements over lagSteps steps.
+def displacementCorrelationAnalysis(run, lagSteps=5, nSlabs=None, nBlocks=10):
+    """Fig. 16: analysis.displacementCorrelation of trimer-centre displacements over lagSteps steps.
 
     Uses the lagged partner frames (recorded lagSteps after each frame) when the recording has them, else
     frames a whole number of intervals apart. With partners the frames and partners are interleaved into one
     trajectory A0, B0, A1, B1, ... on a uniform time axis of step tau, and origins are taken every second frame,
     so each displacement is exactly B_i - A_i (the times enter only as the lag time tau)."""
-    n_slabs = _defaultSlabs(run) if n_slabs is None else n_slabs
+    nSlabs = _defaultSlabs(run) if nSlabs is None else nSlabs
     tr, meta = run.trajectory, run.trajectory.meta
     tau = lagSteps * run.stepSize
     if 'lag_positions' in tr and meta.get('lag') == lagSteps:
         start = run.centres
-        end = A.trimer_centres(tr['lag_positions'], run.trimers)
+        end = A.trimerCentres(tr['lag_positions'], run.trimers)
         frames = np.empty((2 * len(start),) + start.shape[1:])
         frames[0::2], frames[1::2] = start, end
-        return A.displacement_correlation(frames, np.arange(len(frames)) * tau, run.Lz, n_slabs, 1, n_blocks,
-                                          origin_stride=2)
+        return A.displacementCorrelation(frames, np.arange(len(frames)) * tau, run.Lz, nSlabs, 1, nBlocks,
+                                         originStride=2)
     interval = meta['interval']
     if lagSteps % interval:
         raise ValueError('displacementCorrelationAnalysis: the run has neither lagged frames of %d steps nor a frame '
                          'interval (%d) dividing it' % (lagSteps, interval))
-    return A.displacement_correlation(run.centres, run.times, run.Lz, n_slabs, lagSteps // interval, n_blocks)
+    return A.displacementCorrelation(run.centres, run.times, run.Lz, nSlabs, lagSteps // interval, nBlocks)
 
 
 def pairDiffusionLags(run):
@@ -396,25 +398,25 @@ def pairDiffusionLags(run):
     return relaxation, (lag1, 3 * lag1)
 
 
-def pairDiffusionAnalysis(run, n_slabs=None, n_blocks=10):
-    """Fig. 16 at long lags: analysis.pair_diffusion between lags of 3 and 9 relaxation times of the channel's
+def pairDiffusionAnalysis(run, nSlabs=None, nBlocks=10):
+    """Fig. 16 at long lags: analysis.pairDiffusion between lags of 3 and 9 relaxation times of the channel's
     slowest shear mode, (1 + M_beads/M_fluid) H^2/(pi^2 nu) (the beads follow the fluid, so the suspension's
     inertia slows it), against 2 kT hydrodynamics.planeAveragedPairMobility averaged over the same pairs at
-    their own heights (PairDiffusion.tent). Returns {'diffusion', 'theory' (n_slabs, n_slabs), 'curve'
+    their own heights (PairDiffusion.tent). Returns {'diffusion', 'theory' (nSlabs, nSlabs), 'curve'
     (z0, z) -> 2 kT M(z; z0), 'relaxation' (ps)}. Raises ValueError when a time block holds fewer than 5 of
     the longer lag (consecutive blocks share that many frames of displacement, which the error does not see)."""
     from ..physics import hydrodynamics
     p = run.scene['parameters']
-    n_slabs = _defaultSlabs(run) if n_slabs is None else n_slabs
+    nSlabs = _defaultSlabs(run) if nSlabs is None else nSlabs
     Lx, Ly, H = run.channel
     relaxation, (lag1, lag2) = pairDiffusionLags(run)
     frame = run.times[1] - run.times[0]
-    if (len(run.times) - lag2) // n_blocks < 5 * lag2:
+    if (len(run.times) - lag2) // nBlocks < 5 * lag2:
         raise ValueError('pairDiffusionAnalysis: %d frames of %g ps make %d time blocks shorter than 5 times the lag '
                          'of %d frames (%g ps, 9 relaxation times)'
-                         % (len(run.times), frame, n_blocks, lag2, lag2 * frame))
-    diffusion = A.pair_diffusion(run.centres, run.times, H, n_slabs, (lag1, lag2), n_blocks,
-                                 remove_slab_drift=(run.mode == 'driven'))
+                         % (len(run.times), frame, nBlocks, lag2, lag2 * frame))
+    diffusion = A.pairDiffusion(run.centres, run.times, H, nSlabs, (lag1, lag2), nBlocks,
+                                removeSlabDrift=(run.mode == 'driven'))
     kT = KT_PER_KELVIN * p['trimer']['temperature']
 
     def curve(z0, z):
@@ -423,33 +425,38 @@ def pairDiffusionAnalysis(run, n_slabs=None, n_blocks=10):
     return {'diffusion': diffusion, 'theory': theory, 'curve': curve, 'relaxation': relaxation}
 
 
-def frameLagCorrelations(run, lagFrames=(1, 5), n_slabs=None, n_blocks=10):
+def frameLagCorrelations(run, lagFrames=(1, 5), nSlabs=None, nBlocks=10):
     """Fig. 16 at lags of whole frame intervals (run.centres), where the hydrodynamic correlation of distinct
     rods has had time to build: the coupling carries a rod's momentum into the fluid within m/Upsilon (0.34 ps for
     Table 2's bead) and the fluid hands it on, so over the 5 steps of Fig. 16 rods have barely begun to move
     together. Returns {lag in steps: analysis.DisplacementCorrelation} for the lags the recording holds."""
     interval = run.trajectory.meta['interval']
-    return {k * interval: displacementCorrelationAnalysis(run, k * interval, n_slabs, n_blocks)
-            for k in lagFrames if k < len(run.centres) // n_blocks}
+    return {k * interval: displacementCorrelationAnalysis(run, k * interval, nSlabs, nBlocks)
+            for k in lagFrames if k < len(run.centres) // nBlocks}
 
 
 # ----------------------------------------------------------------------------------------------
 # The report
 # ----------------------------------------------------------------------------------------------
 
-def _pm(value_error):
-    return (float(value_error[0]), float(value_error[1]))
+def _pm(valueError):
+    return (float(valueError[0]), float(valueError[1]))
 
 
-def _slabPairs(n_slabs, names):
+def _slabPairs(nSlabs, names):
     """(name, (k0, k)) for the named slab pairs among 'wall', 'quarter' and 'centre' (slabs 0, n/4 and n/2)."""
-    index = {'wall': 0, 'quarter': n_slabs // 4, 'centre': n_slabs // 2}
+    index = {'wall': 0, 'quarter': nSlabs // 4, 'centre': nSlabs // 2}
     return [('%s, %s' % pair, (index[pair[0]], index[pair[1]])) for pair in names]
 
 
 def _slabPairNumbers(template, values, errors, pairs):
-    """{template % name: value +- error} of (n_slabs, n_slabs) arrays at the slab pairs of _slabPairs."""
+    """{template % name: value +- error} of (nSlabs, nSlabs) arrays at the slab pairs of _slabPairs."""
     return {template % name: _pm((values[i, j], errors[i, j])) for name, (i, j) in pairs}
+
+
+def _inFolder(output):
+    """name -> output/name."""
+    return lambda name: os.path.join(output, name)
 
 
 def _speedNote(runs):
@@ -467,38 +474,31 @@ def _speedNote(runs):
     return notes
 
 
-def buildRodReport(runs, output, title='Collective drift-diffusion of rods (Sec. 5.5)', intro=''):
-    """Analyse RodRuns (or {label: prefix}) into output/: fig12_*.png ... fig16_*.png, CSV tables and
-    report.html. Returns (path of report.html, {figure: {run label: key numbers}})."""
-    if isinstance(runs, dict):
-        runs = [loadRun(label, prefix) for label, prefix in runs.items()]
-    os.makedirs(output, exist_ok=True)
-    out = lambda name: os.path.join(output, name)  # noqa: E731
-    sections, numbers = [], {}
-    driven = [r for r in runs if r.mode == 'driven']
-    equilibrium = [r for r in runs if r.mode == 'equilibrium']
-
-    # Fig. 12
+def fig12VelocityProfiles(driven, output):
+    """Fig. 12 from the driven runs: per density, Vx(z) of beads and centres, SELM against Langevin.
+    Writes its PNG and CSV files into output/; returns (report sections, {run label: key numbers})."""
+    out = _inFolder(output)
+    sections = []
     fig12 = {}
     for density in sorted({r.density for r in driven}):
         group = sorted([r for r in driven if r.density == density], key=lambda r: r.integrator)
         results = {r.label: velocityProfileAnalysis(r) for r in group}
         images, csvs = [], []
         for which in ('beads', 'centres'):
-            path = A.plot_velocity_profile(out('fig12_%s_%s.png' % (density, which)),
-                                           [results[r.label][which][0] for r in group],
-                                           [results[r.label][which][1] for r in group],
-                                           ['%s: %s' % (r.title, which) for r in group])
+            path = A.plotVelocityProfile(out('fig12_%s_%s.png' % (density, which)),
+                                         [results[r.label][which][0] for r in group],
+                                         [results[r.label][which][1] for r in group],
+                                         ['%s: %s' % (r.title, which) for r in group])
             images.append(path)
             for r in group:
-                csvs.append(A.save_csv(out('fig12_%s_%s.csv' % (r.label, which)), results[r.label][which][0]))
+                csvs.append(A.saveCsv(out('fig12_%s_%s.csv' % (r.label, which)), results[r.label][which][0]))
         for r in group:
             res = results[r.label]
-            row = {'bead a (1/(nm ps))': _pm((res['beads'][1].a, res['beads'][1].a_err)),
-                   'bead a/err': res['beads'][2].z_score, 'bead flat (4 sigma)': res['beads'][2].is_flat,
-                   'bead slip s (nm/ps)': _pm((res['beads'][1].s, res['beads'][1].s_err)),
+            row = {'bead a (1/(nm ps))': _pm((res['beads'][1].a, res['beads'][1].aErr)),
+                   'bead a/err': res['beads'][2].zScore, 'bead flat (4 sigma)': res['beads'][2].isFlat,
+                   'bead slip s (nm/ps)': _pm((res['beads'][1].s, res['beads'][1].sErr)),
                    'bead slip/centre': res['beads'][1].summary()['slip_fraction'],
-                   'centre a/err': res['centres'][2].z_score,
+                   'centre a/err': res['centres'][2].zScore,
                    'mean drift (nm/ps)': _pm(res['meanDrift']),
                    'M0 F (nm/ps)': r.scene.get('beadMobility', np.nan) * r.scene['parameters']['fieldForce']
                    if 'parameters' in r.scene else np.nan,
@@ -509,91 +509,111 @@ def buildRodReport(runs, output, title='Collective drift-diffusion of rods (Sec.
             fig12[r.label] = row
         sections.append(ReportSection(
             'Fig. 12: velocity across the channel, %s' % density, images=images, numbers={k: v for k, v in fig12.items()
-                                                                                     if k.startswith(density + '-')},
+                                                                                          if k.startswith(density + '-')},
             caption='Vx(z)/Vx0 of beads and of trimer centres under the driving field, Langevin (no hydrodynamics) '
                     'against SELM, with the fit a z (Lz - z) + s over the bins the beads reach. Langevin: every bead '
                     'drifts at M0 F whatever its z, a flat profile. SELM: the beads push the fluid, which flows as '
-                    'a Poiseuille profile between the no-slip walls; s is the slip at the walls.', csv_files=csvs[:1]))
-    numbers['fig12'] = fig12
+                    'a Poiseuille profile between the no-slip walls; s is the slip at the walls.', csvFiles=csvs[:1]))
+    return sections, fig12
 
-    # Fig. 13
+
+def fig13Structure(equilibrium, output):
+    """Fig. 13 from the equilibrium runs: centre-of-mass density and pair angles, a section per run.
+    Writes its PNG and CSV files into output/; returns (report sections, {run label: key numbers})."""
+    out = _inFolder(output)
+    sections = []
     fig13 = {}
     for r in equilibrium:
         res = structureAnalysis(r)
         edges, counts, expected, z = res['zscores']
-        images = [A.plot_com_density(out('fig13_%s_density.png' % r.label), res['density'], r.title),
-                  A.plot_pair_angle_distribution(out('fig13_%s_angles.png' % r.label), res['angles'], res['isotropy'],
-                                                 r.title)]
-        csvs = [A.save_csv(out('fig13_%s_density.csv' % r.label), res['density']),
-                A.save_csv(out('fig13_%s_angles.csv' % r.label), res['angles'])]
+        images = [A.plotComDensity(out('fig13_%s_density.png' % r.label), res['density'], r.title),
+                  A.plotPairAngleDistribution(out('fig13_%s_angles.png' % r.label), res['angles'], res['isotropy'],
+                                              r.title)]
+        csvs = [A.saveCsv(out('fig13_%s_density.csv' % r.label), res['density']),
+                A.saveCsv(out('fig13_%s_angles.csv' % r.label), res['angles'])]
         row = {'rods': len(r.trimers), 'frames': len(r.times), 'pair-angle max |z| (9 bins)': float(np.max(np.abs(z))),
                'pair-angle sum z^2 (9 bins)': float(np.sum(z ** 2)),
                'COM density, middle half / uniform': float(np.mean(_middleHalf(res['density'].density)) * r.Lz)}
         if res['isotropy'] is not None:
             row.update({'isotropy chi2/dof': '%.1f/%d' % (res['isotropy'].chi2, res['isotropy'].dof),
-                        'isotropy p': res['isotropy'].p_value})
+                        'isotropy p': res['isotropy'].pValue})
         fig13[r.label] = row
         sections.append(ReportSection('Fig. 13: centre-of-mass density and pair angles, %s' % r.title, images=images,
-                                      numbers={r.label: row}, csv_files=csvs[1:],
+                                      numbers={r.label: row}, csvFiles=csvs[1:],
                                       caption='Left: density of rod centres across the channel (uniform 1/Lz dashed). '
                                               'Right: density of the angle between the axes of pairs of rods against '
                                               '(1/2) sin(theta) (isotropic rods). z: per-bin deviation in units of the '
                                               'standard error of independent isotropic rods (see rodreport).'))
-    numbers['fig13'] = fig13
+    return sections, fig13
 
-    # Fig. 14
+
+def fig14Diffusion(equilibrium, output):
+    """Fig. 14 from the equilibrium runs: MSD along x and z and the mean-squared angle, one section.
+    Writes its PNG and CSV files into output/; returns (report sections, {run label: key numbers})."""
+    out = _inFolder(output)
+    sections = []
     fig14, panels, fits = {}, {'MSD x (drift removed if driven)': {}, 'MSD z': {}, 'MSA': {}}, {}
     for r in equilibrium:
         res = diffusionAnalysis(r)
         for panel, key in zip(panels, ('msd_x', 'msd_z', 'msa')):
             panels[panel][r.title] = res[key][0]
             fits.setdefault(panel, {})[r.title] = res[key][1]
-            A.save_csv(out('fig14_%s_%s.csv' % (r.label, key)), res[key][0])
+            A.saveCsv(out('fig14_%s_%s.csv' % (r.label, key)), res[key][0])
         fig14[r.label] = {'D_x (nm^2/ps)': _pm(res['D_x']), 'D_z (nm^2/ps)': _pm(res['D_z']),
-                          'D_r (1/ps)': _pm(res['D_r']), 'MSD x linear': res['msd_x'][2].is_linear,
-                          'MSD z linear': res['msd_z'][2].is_linear, 'MSA linear': res['msa'][2].is_linear,
-                          'fit window (ps)': '%.3g-%.3g' % (res['msd_x'][1].t_min, res['msd_x'][1].t_max)}
+                          'D_r (1/ps)': _pm(res['D_r']), 'MSD x linear': res['msd_x'][2].isLinear,
+                          'MSD z linear': res['msd_z'][2].isLinear, 'MSA linear': res['msa'][2].isLinear,
+                          'fit window (ps)': '%.3g-%.3g' % (res['msd_x'][1].tMin, res['msd_x'][1].tMax)}
         if r.integrator == 'langevin' and 'langevinFriction' in r.scene:
             p = r.scene['parameters']
             fig14[r.label]['kT/(3 m gamma) (nm^2/ps)'] = KT_PER_KELVIN * p['trimer']['temperature'] / (
                 3 * p['trimer']['beadMass'] * r.scene['langevinFriction'])
     if equilibrium:
         sections.append(ReportSection('Fig. 14: MSD along x and z, mean-squared angle', numbers=fig14,
-                                      images=[A.plot_msd(out('fig14_msd.png'), panels, fits)],
+                                      images=[A.plotMsd(out('fig14_msd.png'), panels, fits)],
                                       caption='Translational MSD of trimer centres along the channel (x) and across '
                                               'it (z), and the mean-squared angle of the rod axes; lines: linear fits '
                                               'over the long-time window. D = slope/2, D_r = slope/4.'))
-    numbers['fig14'] = fig14
+    return sections, fig14
 
-    # Fig. 15
+
+def fig15FluidAutocorrelation(equilibrium, output):
+    """Fig. 15 from the equilibrium runs with fluid records: C(tau)/C(0) of layer-averaged u_x.
+    Writes its PNG and CSV files into output/; returns (report sections, {run label: key numbers})."""
+    out = _inFolder(output)
+    sections = []
     fig15 = {}
     for r in [r for r in equilibrium if 'fluid_ux' in r.trajectory]:
         res = fluidAutocorrelationAnalysis(r)
         acf = res['acf']
         nz = len(acf.z)
         slabs = sorted({0, nz // 4, nz // 2 - 1})
-        image = A.plot_velocity_autocorrelation(out('fig15_%s.png' % r.label), acf, slabs, r.title)
-        csv = A.save_csv(out('fig15_%s.csv' % r.label), acf)
+        image = A.plotVelocityAutocorrelation(out('fig15_%s.png' % r.label), acf, slabs, r.title)
+        csv = A.saveCsv(out('fig15_%s.csv' % r.label), acf)
         row = {'kT/(rho h^3 Nx Ny) (nm^2/ps^2)': res['equipartition'],
                'C(0) mean over layers': float(acf.c0.mean()),
-               'C(0) wall layer': _pm((acf.c0[0], acf.c0_sem[0])),
-               'C(0) centre layer': _pm((acf.c0[nz // 2], acf.c0_sem[nz // 2])),
+               'C(0) wall layer': _pm((acf.c0[0], acf.c0Sem[0])),
+               'C(0) centre layer': _pm((acf.c0[nz // 2], acf.c0Sem[nz // 2])),
                'tau_c wall layer (ps)': float(res['tau'][0]), 'tau_c centre layer (ps)': float(res['tau'][nz // 2])}
         for t in (0.5, 2.0):
             # The nearest recorded lag after 0 (0.5 ps may fall between records), named by its own time.
-            lag = max(1, int(round(t / (acf.lag_times[1] - acf.lag_times[0]))))
-            if lag < len(acf.lag_times):
+            lag = max(1, int(round(t / (acf.lagTimes[1] - acf.lagTimes[0]))))
+            if lag < len(acf.lagTimes):
                 for name, k in (('wall', 0), ('centre', nz // 2)):
-                    row['C(%.3g ps)/C(0) %s layer' % (acf.lag_times[lag], name)] = _pm((acf.normalised[lag, k], acf.sem[lag, k]))
+                    row['C(%.3g ps)/C(0) %s layer' % (acf.lagTimes[lag], name)] = _pm((acf.normalised[lag, k], acf.sem[lag, k]))
         fig15[r.label] = row
         sections.append(ReportSection('Fig. 15: fluid velocity autocorrelation across the channel, %s' % r.title,
-                                      images=[image], numbers={r.label: row}, csv_files=[csv], csv_max_rows=12,
+                                      images=[image], numbers={r.label: row}, csvFiles=[csv], csvMaxRows=12,
                                       caption='C(tau)/C(0) of the x-y average of u_x in cell layers near the wall, at '
                                               'a quarter and at the centre. The centre decorrelates more slowly: there '
                                               'shear acts against other fluid, at the wall against the no-slip wall.'))
-    numbers['fig15'] = fig15
+    return sections, fig15
 
-    # Fig. 16
+
+def fig16DisplacementCorrelation(equilibrium, output):
+    """Fig. 16 from the equilibrium runs with lagged frames: Phi_xx of distinct rods, tau = 5 steps.
+    Writes its PNG and CSV files into output/; returns (report sections, {run label: key numbers})."""
+    out = _inFolder(output)
+    sections = []
     fig16, fig16images = {}, []
     for r in equilibrium:
         try:
@@ -601,11 +621,11 @@ def buildRodReport(runs, output, title='Collective drift-diffusion of rods (Sec.
         except ValueError:
             continue
         ns = len(dc.z)
-        scale = slabEquipartitionVariance(r) * dc.lag_time ** 2 if 'parameters' in r.scene else 1.0
-        fig16images.append(A.plot_displacement_correlation(out('fig16_%s.png' % r.label), dc, sorted({0, ns // 2}),
-                                                           scale, r.title))
-        A.save_csv(out('fig16_%s.csv' % r.label), dc)
-        fig16[r.label] = {'tau (ps)': dc.lag_time, 'scale C0 tau^2 (nm^2)': scale}
+        scale = slabEquipartitionVariance(r) * dc.lagTime ** 2 if 'parameters' in r.scene else 1.0
+        fig16images.append(A.plotDisplacementCorrelation(out('fig16_%s.png' % r.label), dc, sorted({0, ns // 2}),
+                                                         scale, r.title))
+        A.saveCsv(out('fig16_%s.csv' % r.label), dc)
+        fig16[r.label] = {'tau (ps)': dc.lagTime, 'scale C0 tau^2 (nm^2)': scale}
         fig16[r.label].update(_slabPairNumbers('Phi_xx(%s)/scale', dc.xx / scale, dc.sem[:, :, 0, 0] / scale,
                                                _slabPairs(ns, FIG16_SLAB_PAIRS)))
     if fig16:
@@ -619,9 +639,14 @@ def buildRodReport(runs, output, title='Collective drift-diffusion of rods (Sec.
                                               'bead\'s drag time m/Upsilon, too short for momentum to pass from one rod '
                                               'through the fluid to others; the sections below show the correlation '
                                               'at longer lags.'))
-    numbers['fig16'] = fig16
+    return sections, fig16
 
-    # Fig. 16 at frame lags
+
+def fig16FrameLags(equilibrium, output):
+    """Fig. 16 at lags of whole frames: the correlation coefficient of distinct rods' x displacements.
+    Writes its PNG and CSV files into output/; returns (report sections, {run label: key numbers})."""
+    out = _inFolder(output)
+    sections = []
     fig16f, fig16fImages = {}, []
     for r in equilibrium:
         correlations = frameLagCorrelations(r)
@@ -629,15 +654,15 @@ def buildRodReport(runs, output, title='Collective drift-diffusion of rods (Sec.
             continue
         row = {}
         for lagSteps, dc in correlations.items():
-            tag = 'tau %g ps' % dc.lag_time
-            row['%s: <dx^2> (nm^2)' % tag] = dc.msd_x
-            row.update(_slabPairNumbers(tag + ': coefficient(%s)', *dc.xx_coefficient(),
+            tag = 'tau %g ps' % dc.lagTime
+            row['%s: <dx^2> (nm^2)' % tag] = dc.msdX
+            row.update(_slabPairNumbers(tag + ': coefficient(%s)', *dc.xxCoefficient(),
                                         _slabPairs(len(dc.z), FIG16_SLAB_PAIRS)))
-            A.save_csv(out('fig16_%s_lag%d.csv' % (r.label, lagSteps)), dc)
+            A.saveCsv(out('fig16_%s_lag%d.csv' % (r.label, lagSteps)), dc)
         lagSteps, dc = max(correlations.items())
-        fig16fImages.append(A.plot_displacement_correlation(out('fig16_%s_lag%d.png' % (r.label, lagSteps)), dc,
-                                                            sorted({0, len(dc.z) // 2}), dc.msd_x, r.title,
-                                                            ylabel='Φxx(z; z0) / <dx²>'))
+        fig16fImages.append(A.plotDisplacementCorrelation(out('fig16_%s_lag%d.png' % (r.label, lagSteps)), dc,
+                                                          sorted({0, len(dc.z) // 2}), dc.msdX, r.title,
+                                                          ylabel='Φxx(z; z0) / <dx²>'))
         fig16f[r.label] = row
     if fig16f:
         sections.append(ReportSection('Fig. 16 at lags of whole frames: distinct rods move together with hydrodynamics',
@@ -649,9 +674,14 @@ def buildRodReport(runs, output, title='Collective drift-diffusion of rods (Sec.
                                               'displacements correlate; the coupling needs longer than the 5 steps '
                                               'of Fig. 16 to build it. Without (Langevin) the coefficient is zero '
                                               'within its error.'))
-    numbers['fig16frames'] = fig16f
+    return sections, fig16f
 
-    # Fig. 16 at long lags: pair diffusion against the channel's mean flow
+
+def fig16PairDiffusion(equilibrium, output):
+    """Fig. 16 at long lags: the pair diffusion of distinct rods against the channel's mean flow.
+    Writes its PNG and CSV files into output/; returns (report sections, {run label: key numbers})."""
+    out = _inFolder(output)
+    sections = []
     fig16d, fig16dImages = {}, []
     for r in equilibrium:
         try:
@@ -661,10 +691,10 @@ def buildRodReport(runs, output, title='Collective drift-diffusion of rods (Sec.
         d, theory = result['diffusion'], result['theory']
         ns = len(d.z)
         c, q = ns // 2, ns // 4
-        fig16dImages.append(A.plot_pair_diffusion(out('fig16_%s_pairdiffusion.png' % r.label), d, sorted({0, q, c}),
-                                                  r.Lz, result['curve'], r.title))
-        A.save_csv(out('fig16_%s_pairdiffusion.csv' % r.label), d)
-        row = {'relaxation time (ps)': result['relaxation'], 'lags (ps)': '%g, %g' % d.lag_times}
+        fig16dImages.append(A.plotPairDiffusion(out('fig16_%s_pairdiffusion.png' % r.label), d, sorted({0, q, c}),
+                                                r.Lz, result['curve'], r.title))
+        A.saveCsv(out('fig16_%s_pairdiffusion.csv' % r.label), d)
+        row = {'relaxation time (ps)': result['relaxation'], 'lags (ps)': '%g, %g' % d.lagTimes}
         pairs = _slabPairs(ns, (('centre', 'centre'), ('quarter', 'centre'), ('quarter', 'quarter'),
                                 ('wall', 'centre'), ('wall', 'wall')))
         for pair in pairs:
@@ -684,12 +714,30 @@ def buildRodReport(runs, output, title='Collective drift-diffusion of rods (Sec.
                                               'takes pairs as spread evenly over the plane and the rods as points: '
                                               'near contact (excluded volume) and within a kernel\'s reach of z0 (the '
                                               'rounded peak) it overestimates the pair mobility.'))
-    numbers['fig16pairs'] = fig16d
+    return sections, fig16d
 
+
+#: The report's figures in their order: (key of their numbers, the function, the mode of the runs it reads).
+FIGURES = (('fig12', fig12VelocityProfiles, 'driven'), ('fig13', fig13Structure, 'equilibrium'),
+           ('fig14', fig14Diffusion, 'equilibrium'), ('fig15', fig15FluidAutocorrelation, 'equilibrium'),
+           ('fig16', fig16DisplacementCorrelation, 'equilibrium'), ('fig16frames', fig16FrameLags, 'equilibrium'),
+           ('fig16pairs', fig16PairDiffusion, 'equilibrium'))
+
+
+def buildRodReport(runs, output, title='Collective drift-diffusion of rods (Sec. 5.5)', intro=''):
+    """Analyse RodRuns (or {label: prefix}) into output/: fig12_*.png ... fig16_*.png, CSV tables and
+    report.html. Returns (path of report.html, {figure: {run label: key numbers}})."""
+    if isinstance(runs, dict):
+        runs = [loadRun(label, prefix) for label, prefix in runs.items()]
+    os.makedirs(output, exist_ok=True)
+    sections, numbers = [], {}
+    for key, figure, mode in FIGURES:
+        figureSections, numbers[key] = figure([r for r in runs if r.mode == mode], output)
+        sections += figureSections
     notes = _speedNote(runs)
     if notes:
         sections.append(ReportSection('Run times', notes=notes))
-    return build_report(out('report.html'), sections, title, intro), numbers
+    return buildReport(os.path.join(output, 'report.html'), sections, title, intro), numbers
 
 
 def main(argv=None):

@@ -62,6 +62,7 @@ import openmm as mm
 import openmm.unit as unit
 
 from ..physics import models
+from ..physics.constants import BOLTZMANN
 from ..physics.hydrodynamics import extrapolateInverseSize
 from ..physics.models import TrimerParameters
 
@@ -72,7 +73,7 @@ __all__ = ['KT_298', 'RodSceneParameters', 'RodScene', 'diluteParameters', 'dens
            'FORCE_GROUPS', 'SCENE_FILES']
 
 #: kT at 298.15 K in kJ/mol (OpenMM's gas constant).
-KT_298 = models.BOLTZMANN * 298.15
+KT_298 = BOLTZMANN * 298.15
 
 #: Force group of each force of the scene.
 FORCE_GROUPS = {'TrimerBonds': 0, 'TrimerWCA': 1, 'ChannelWalls': 2, 'DrivingField': 3}
@@ -328,7 +329,7 @@ def buildLangevinIntegrator(params):
 def maxwellVelocities(params, numParticles, rng=None):
     """Bead velocities (nm/ps), (numParticles, 3), Gaussian with variance kT/m per component."""
     rng = np.random.default_rng(params.placementSeed + 1) if rng is None else rng
-    kT = models.BOLTZMANN * params.trimer.temperature
+    kT = BOLTZMANN * params.trimer.temperature
     return rng.normal(scale=np.sqrt(kT / params.trimer.beadMass), size=(numParticles, 3))
 
 

@@ -278,3 +278,9 @@ public:
         return real
     %}
 }
+
+// Imported by itself (pickle names this module, not the package), the module still loads the kernel plugins;
+// imported through openmmselm._plugin, this finds that module already under way and returns at once.
+%pythoncode %{
+from . import _plugin  # noqa: E402,F401
+%}

@@ -3,6 +3,9 @@ import copy
 import io
 import pickle
 import re
+import subprocess
+import sys
+import textwrap
 
 import numpy as np
 import openmm as mm
@@ -153,6 +156,31 @@ def test_xml_serializer_copy_and_pickle_give_back_the_integrator():
         assert other.getKernel() == 'peskin6' and other.getThermalForcing() == 'stochastic-stress'
         assert other.getRandomNumberSeed() == 42 and other.getGridSize() == (8, 8, 6)
         assert mm.XmlSerializer.serialize(other) == xml
+
+
+def test_a_fresh_process_unpickles_a_pickled_integrator_and_runs_it(platform):
+    """pickle imports openmmselm.selm, not the package's integrator: that import alone loads the kernel plugins, and
+    after openmmselm.loadPlugins() XmlSerializer hands back the integrator (the plugin loads on first need)."""
+    integrator = waterIntegrator()
+    integrator.setRandomNumberSeed(3)
+    child = textwrap.dedent('''
+        import pickle, sys
+        import openmm as mm
+        integrator = pickle.loads(sys.stdin.buffer.read())
+        system = mm.System()
+        system.setDefaultPeriodicBoxVectors(mm.Vec3(8, 0, 0), mm.Vec3(0, 8, 0), mm.Vec3(0, 0, 6))
+        system.addParticle(2000.0)
+        context = mm.Context(system, integrator, mm.Platform.getPlatformByName(sys.argv[1]))
+        context.setPositions([mm.Vec3(4, 4, 3)])
+        integrator.step(5)
+        import openmmselm
+        openmmselm.loadPlugins()
+        again = mm.XmlSerializer.deserialize(mm.XmlSerializer.serialize(integrator))
+        print(type(integrator).__name__, type(again).__name__, integrator.getRandomNumberSeed(), context.getPlatform().getName())
+    ''')
+    result = subprocess.run([sys.executable, '-c', child, platform.getName()], input=pickle.dumps(integrator), capture_output=True)
+    assert result.returncode == 0, result.stderr.decode()
+    assert result.stdout.decode().split() == ['SELMChannelIntegrator', 'SELMChannelIntegrator', '3', platform.getName()]
 
 
 @pytest.mark.parametrize('name, value, fragment', [

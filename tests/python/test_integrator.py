@@ -2,6 +2,10 @@
 import copy
 import io
 import pickle
+import re
+import subprocess
+import sys
+import textwrap
 
 import numpy as np
 import openmm as mm
@@ -161,6 +165,31 @@ def test_xml_serializer_copy_and_pickle_give_back_the_integrator():
         assert mm.XmlSerializer.serialize(other) == xml
 
 
+def test_a_fresh_process_unpickles_a_pickled_integrator_and_runs_it(platform):
+    """pickle imports openmmselm.selm, not the package's integrator: that import alone loads the kernel plugins, and
+    after openmmselm.loadPlugins() XmlSerializer hands back the integrator (the plugin loads on first need)."""
+    integrator = waterIntegrator()
+    integrator.setRandomNumberSeed(3)
+    child = textwrap.dedent('''
+        import pickle, sys
+        import openmm as mm
+        integrator = pickle.loads(sys.stdin.buffer.read())
+        system = mm.System()
+        system.setDefaultPeriodicBoxVectors(mm.Vec3(8, 0, 0), mm.Vec3(0, 8, 0), mm.Vec3(0, 0, 6))
+        system.addParticle(2000.0)
+        context = mm.Context(system, integrator, mm.Platform.getPlatformByName(sys.argv[1]))
+        context.setPositions([mm.Vec3(4, 4, 3)])
+        integrator.step(5)
+        import openmmselm
+        openmmselm.loadPlugins()
+        again = mm.XmlSerializer.deserialize(mm.XmlSerializer.serialize(integrator))
+        print(type(integrator).__name__, type(again).__name__, integrator.getRandomNumberSeed(), context.getPlatform().getName())
+    ''')
+    result = subprocess.run([sys.executable, '-c', child, platform.getName()], input=pickle.dumps(integrator), capture_output=True)
+    assert result.returncode == 0, result.stderr.decode()
+    assert result.stdout.decode().split() == ['SELMChannelIntegrator', 'SELMChannelIntegrator', '3', platform.getName()]
+
+
 @pytest.mark.parametrize('name, value, fragment', [
     ('stepSize', -1.0, 'stepSize = -1'), ('temperature', -5.0, 'temperature = -5'), ('gridSpacing', 0.0, 'gridSpacing = 0'),
     ('fluidDensity', -1.0, 'fluidDensity = -1'), ('fluidViscosity', 0.0, 'fluidViscosity = 0'), ('drag', -2.0, 'drag = -2'),
@@ -171,6 +200,21 @@ def test_bad_parameters_raise_a_value_error_that_names_them(name, value, fragmen
     with pytest.raises(ValueError, match=fragment.replace('(', r'\(').replace(')', r'\)')) as error:
         openmmselm.SELMChannelIntegrator(**arguments)
     assert isinstance(error.value, mm.OpenMMException)
+
+
+@pytest.mark.parametrize('table, option', [('FLUID_SCHEMES', 'FluidScheme'), ('EXCHANGE_SCHEMES', 'ExchangeScheme'),
+                                           ('KERNELS', 'Kernel'), ('THERMAL_FORCINGS', 'ThermalForcing')])
+def test_scheme_tables_are_the_plugins(table, option):
+    """openmmselm's tables (the core's one table, through getSchemeNames) against the setters: the plugin accepts every name
+    and reads it back, and the names it lists when it refuses an unknown one are the table's, in its order."""
+    names = getattr(openmmselm, table)
+    integrator = waterIntegrator()
+    for name in names:
+        getattr(integrator, 'set' + option)(name)
+        assert getattr(integrator, 'get' + option)() == name
+    with pytest.raises(openmmselm.SELMError) as error:
+        getattr(integrator, 'set' + option)('no-such-name')
+    assert tuple(re.findall(r"'([^']*)'", str(error.value).split(' are ')[-1])) == names
 
 
 def test_bad_schemes_box_and_particles_raise(platform):

@@ -1,10 +1,16 @@
-"""Tests of openmmselm.models: the shell (icosphere) and trimer builders of Section 5 and their defaults."""
+"""Tests of openmmselm.physics.models: the shell (icosphere) and trimer builders of Section 5 and their defaults."""
 import numpy as np
 import openmm as mm
 import pytest
 
-from openmmselm.models import (WATER_DENSITY, WATER_VISCOSITY, ShellParameters, TrimerParameters, addShell,
-                               addTrimers, icosahedron, icosphere, shellGeometry, trimerGeometry)
+from openmmselm.physics.constants import BOLTZMANN
+from openmmselm.physics.models import (WATER_DENSITY, WATER_VISCOSITY, ShellParameters, TrimerParameters, addShell,
+                                       addTrimers, icosahedron, icosphere, shellGeometry, trimerGeometry)
+
+
+def test_boltzmann_constant_is_openmms():
+    """physics.constants holds the molar gas constant without importing OpenMM: it must be OpenMM's, to the bit."""
+    assert BOLTZMANN == mm.unit.MOLAR_GAS_CONSTANT_R.value_in_unit(mm.unit.kilojoule_per_mole / mm.unit.kelvin)
 
 
 def periodicSystem(box=(30.0, 30.0, 30.0)):
@@ -194,7 +200,7 @@ def test_defaults_are_the_water_reading_of_tables_1_and_2():
 
 def test_channel_system_and_water_integrator_match():
     """channelSystem's box is the integrator's channel, so a Context accepts the pair."""
-    from openmmselm.models import channelSystem, waterIntegrator
+    from openmmselm.physics.models import channelSystem, waterIntegrator
     system = channelSystem((12, 10, 8), gridSpacing=0.5)
     box = system.getDefaultPeriodicBoxVectors()
     assert [box[i][i].value_in_unit(mm.unit.nanometer) for i in range(3)] == [6.0, 5.0, 4.0]

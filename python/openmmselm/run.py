@@ -132,9 +132,10 @@ def stepUntil(simulation, endStep, stop=None, block=100):
     return True
 
 
-def main(argv=None, stop=None):
+def main(argv=None, stop=None, reporters=()):
     """Run the command line argv; returns the Simulation. stop: a StopRequest (the command installs one for
-    SIGINT and SIGTERM); when it ends the run early the recording is suspended with a resume point."""
+    SIGINT and SIGTERM); when it ends the run early the recording is suspended with a resume point. reporters:
+    more OpenMM reporters, attached through equilibration and the recorded steps (openmmselm.sweep's progress)."""
     parser = argparse.ArgumentParser(description='Run an OpenMM scene (System, Integrator, State XML) with progress reporting.')
     parser.add_argument('system')
     parser.add_argument('integrator')
@@ -189,6 +190,7 @@ def main(argv=None, stop=None):
     else:
         if args.equilibrate:
             addReporters(simulation, args.equilibrate, args.report_interval)
+            simulation.reporters += list(reporters)
             if not stepUntil(simulation, simulation.currentStep + args.equilibrate, stop, args.stop_check):
                 print('stopped during equilibration (step %d): nothing recorded' % simulation.currentStep, file=sys.stderr)
                 simulation.stopped = True
@@ -211,6 +213,7 @@ def main(argv=None, stop=None):
                  args.checkpoint, args.checkpoint_interval, append=resumed)
     if recorder is not None:
         simulation.reporters.append(recorder)
+    simulation.reporters += list(reporters)
     finished = stepUntil(simulation, endStep, stop, args.stop_check)
     if recorder is not None:
         if finished:

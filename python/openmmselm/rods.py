@@ -67,7 +67,7 @@ from .models import TrimerParameters
 
 __all__ = ['KT_298', 'RodSceneParameters', 'RodScene', 'diluteParameters', 'denseParameters',
            'placeTrimers', 'buildRodSystem', 'buildSELMIntegrator', 'buildLangevinIntegrator',
-           'buildRodScene', 'writeSceneXml', 'readSceneMetadata', 'trimersFromSystem', 'channelHeightFromSystem',
+           'buildRodScene', 'sceneObjects', 'writeSceneXml', 'readSceneMetadata', 'trimersFromSystem', 'channelHeightFromSystem',
            'freeSpaceBeadMobility', 'langevinFriction', 'wcaEnergy', 'wallEnergy',
            'FORCE_GROUPS', 'SCENE_FILES']
 
@@ -349,6 +349,18 @@ def sceneState(scene):
     context.setPositions(scene.positions)
     context.setVelocities(scene.velocities)
     return context.getState(getPositions=True, getVelocities=True, getParameters=True)
+
+
+def sceneObjects(density='dilute', integrator='selm', **overrides):
+    """A builder for openmmselm.sweep: {'system', 'integrator', 'state'} of the dilute or dense scene with
+    RodSceneParameters overrides (gridSize as a list is taken as the tuple), integrator 'selm' or 'langevin'."""
+    if density not in ('dilute', 'dense') or integrator not in ('selm', 'langevin'):
+        raise ValueError("sceneObjects: density must be 'dilute' or 'dense' and integrator 'selm' or 'langevin', not %r, %r"
+                         % (density, integrator))
+    overrides = {k: tuple(v) if isinstance(v, list) else v for k, v in overrides.items()}
+    scene = buildRodScene((diluteParameters if density == 'dilute' else denseParameters)(**overrides))
+    return {'system': scene.system, 'integrator': scene.selm if integrator == 'selm' else scene.langevin,
+            'state': sceneState(scene)}
 
 
 def writeSceneXml(scene, directory):

@@ -65,6 +65,9 @@ __all__ = ['Run', 'Sweep', 'grid', 'replicas', 'loadSpec', 'execute', 'recording
 
 RUN_KINDS = ('simulation', 'function')
 RECORD_KEYS = ('interval', 'lag', 'fluidInterval', 'chunk', 'precision')
+#: Run settings that a grid axis of the same name sets.
+_AXIS_FIELDS = ('steps', 'equilibrate', 'seed', 'platform', 'threads', 'reportInterval')
+_DICT_FIELDS = ('args', 'parameters', 'record', 'integratorSettings', 'builderArgs')
 
 
 @dataclasses.dataclass
@@ -191,11 +194,11 @@ def _jsonable(value):
 # ----------------------------------------------------------------------------------------------
 
 def grid(base, **axes):
-    """The runs of every combination of the axes' values: each axis name is a parameter of the run; a name that is
-    a Run field (steps, seed, platform, threads, ...) sets that field, 'args.NAME' a function argument,
-    'parameters.NAME' a Context parameter, 'record.NAME' a recorder setting, 'integratorSettings.NAME' an
-    integrator setter, 'builderArgs.NAME' a builder argument; any other name only keys the run (and fills {name}
-    in its strings). base: a Run or a list of Runs (each expanded)."""
+    """The runs of every combination of the axes' values: each axis name is a parameter of the run; the names
+    %s set those settings of the run, 'args.NAME' a function argument, 'parameters.NAME' a Context parameter,
+    'record.NAME' a recorder setting, 'integratorSettings.NAME' an integrator setter, 'builderArgs.NAME' a builder
+    argument; any other name (e.g. 'integrator': selm or langevin) only keys the run and fills {name} in its
+    strings (file names). base: a Run or a list of Runs (each expanded).""" % (', '.join(_AXIS_FIELDS),)
     bases = base if isinstance(base, (list, tuple)) else [base]
     runs = []
     names = list(axes)
@@ -216,8 +219,6 @@ def replicas(base, n, firstSeed=1):
     return grid(base, seed=range(firstSeed, firstSeed + n))
 
 
-_FIELDS = {f.name for f in dataclasses.fields(Run)}
-_DICT_FIELDS = ('args', 'parameters', 'record', 'integratorSettings', 'builderArgs')
 
 
 def _setField(run, name, value):
@@ -226,7 +227,7 @@ def _setField(run, name, value):
         if head not in _DICT_FIELDS:
             raise ValueError('grid axis %r: only %s take a dotted name' % (name, list(_DICT_FIELDS)))
         getattr(run, head)[rest] = value
-    elif name in _FIELDS and name not in ('params',) + _DICT_FIELDS:
+    elif name in _AXIS_FIELDS:
         setattr(run, name, value)
 
 
@@ -284,6 +285,9 @@ def loadFunction(target):
     if not hasattr(loaded, function):
         raise ValueError('%s has no function %r' % (module, function))
     return getattr(loaded, function)
+
+
+_FIELDS = {f.name for f in dataclasses.fields(Run)}
 
 
 # ----------------------------------------------------------------------------------------------
@@ -622,21 +626,21 @@ class Sweep:
                               'key': r.key, 'name': r.name, 'seconds': None}
                 records[r.name] = record
                 say(_doneLine(record))
-            line = self._progressLine(futures.values(), records, session, time.time() - start)
+            line = self._progressLine(futures.values(), records, session)
             if line != lastLine:
-                say(line)
+                say('[%6.0f s] %s' % (time.time() - start, line))
                 lastLine = line
         return records
 
-    def _progressLine(self, waiting, records, session, elapsed):
+    def _progressLine(self, waiting, records, session):
         running = []
         for r in waiting:
             progress = _readJson(os.path.join(self.folder(r), 'progress.json'))
             if progress and progress.get('session') == session and progress.get('phase') in ('starting', 'running'):
                 running.append((r, progress))
         failed = sum(1 for rec in records.values() if rec['status'] != 'done')
-        parts = ['[%6.0f s] done %d  running %d  queued %d  failed %d'
-                 % (elapsed, len(records) - failed, len(running), len(list(waiting)) - len(running), failed)]
+        parts = ['done %d  running %d  queued %d  failed %d'
+                 % (len(records) - failed, len(running), len(list(waiting)) - len(running), failed)]
         for r, p in running[:8]:
             text = r.name
             if p.get('total', 0) > 1:
@@ -644,6 +648,9 @@ class Sweep:
                 if p.get('stepsPerSecond'):
                     eta = (p['total'] - p['step']) / p['stepsPerSecond']
                     text += ' %.0f steps/s (%s left)' % (p['stepsPerSecond'], _duration(eta))
+            silent = time.time() - p.get('time', time.time())
+            if silent > 30:    # its worker may have died: dask will run it again, from its last resume point
+                text += ' (silent for %s)' % _duration(silent)
             parts.append(text)
         if len(running) > 8:
             parts.append('... %d more' % (len(running) - 8))

@@ -103,23 +103,63 @@ def slitMobilities(l, period, params):
                 iterations=parallel.iterations + perpendicular.iterations)
 
 
+def checkHeights(heights):
+    """The heights repeated with the second period."""
+    return [h for h in (6.5, 10.0, 15.0) if h in heights] or heights[:1]
+
+
+def radiusPoint(level, heights, platform='Reference'):
+    """One scan point (openmmselm.sweep): the unbounded shell's radius, {'radius', 'how'}."""
+    PLATFORM[0] = platform
+    radius, unbounded = unboundedRadius(argparse.Namespace(level=level, unbounded_heights=tuple(heights)))
+    how = 'extrapolated from H = %s (x and z: %.4f / %.4f nm)' % (
+        list(unbounded.heights), hd.stokesRadius(unbounded.mobility[0, 0], MU), hd.stokesRadius(unbounded.mobility[2, 2], MU))
+    return {'radius': radius, 'how': how}
+
+
+def slitPoint(l, period, level, platform='Reference'):
+    """One scan point (openmmselm.sweep): slitMobilities at height l with the given period (cells) and level."""
+    PLATFORM[0] = platform
+    return slitMobilities(l, period, ShellParameters(level=level))
+
+
 def main():
     args = options()
     os.makedirs(args.output, exist_ok=True)
     start = time.time()
-    params = ShellParameters(level=args.level)
     if args.effective_radius:
-        radius, how = args.effective_radius, 'given'
+        unbounded = {'radius': args.effective_radius, 'how': 'given'}
     else:
-        radius, unbounded = unboundedRadius(args)
-        how = 'extrapolated from H = %s (x and z: %.4f / %.4f nm)' % (
-            list(unbounded.heights), hd.stokesRadius(unbounded.mobility[0, 0], MU), hd.stokesRadius(unbounded.mobility[2, 2], MU))
-    M0 = hd.stokesMobility(radius, MU)
-    print('unbounded shell: a = %.4f nm (%s), M0 = %.5e ps/Da; %.0f s' % (radius, how, M0, time.time() - start), flush=True)
-
-    rows = []
+        unbounded = radiusPoint(args.level, args.unbounded_heights, args.platform)
+    print('unbounded shell: a = %.4f nm (%s); %.0f s' % (unbounded['radius'], unbounded['how'], time.time() - start), flush=True)
+    slit = {}
     for l in args.heights:
-        m = slitMobilities(l, args.period, params)
+        slit[l] = slitPoint(l, args.period, args.level, args.platform)
+        print('l = %5.2f nm: M_par %.5e, M_perp %.5e  [%d CG iterations]'
+              % (l, slit[l]['parallelCorrected'], slit[l]['perpendicular'], slit[l]['iterations']), flush=True)
+    checks = {l: slitPoint(l, args.check_period, args.level, args.platform) for l in checkHeights(args.heights)}
+    report(args.output, unbounded, slit, checks, args.period, args.check_period)
+    print('run time %.0f s' % (time.time() - start))
+
+
+def sweepReport(table, output):
+    """The figure from a sweep's table (examples/sweeps/fig07_*.toml): rows with what = radius, slit or check."""
+    rows = [row for row in table if row['status'] == 'done']
+    unbounded = next(row['result'] for row in rows if row['what'] == 'radius')
+    slit = {row['l']: row['result'] for row in rows if row['what'] == 'slit'}
+    checks = {row['l']: row['result'] for row in rows if row['what'] == 'check'}
+    period = next(row['period'] for row in rows if row['what'] == 'slit')
+    checkPeriod = next(row['period'] for row in rows if row['what'] == 'check')
+    report(output, unbounded, slit, checks, period, checkPeriod)
+
+
+def report(output, unbounded, slit, checks, period, checkPeriod):
+    """Table, CSV and PNG from the scan points: unbounded {'radius', 'how'}, slit and checks {l: slitMobilities}."""
+    radius = unbounded['radius']
+    M0 = hd.stokesMobility(radius, MU)
+    print('unbounded shell: a = %.4f nm (%s), M0 = %.5e ps/Da' % (radius, unbounded['how'], M0))
+    rows = []
+    for l, m in slit.items():
         row = dict(l=l, M_parallel_raw=m['parallel'], M_parallel=m['parallelCorrected'], M_perpendicular=m['perpendicular'],
                    Omega_y_per_Fx=m['rotationUnderParallelForce'])
         for direction, key in (('parallel', 'M_parallel'), ('perpendicular', 'M_perpendicular')):
@@ -133,8 +173,6 @@ def main():
         row['LSA_perpendicular_as_printed'] = float(M0 / (1 / hd.faxenParallel(radius / l, 1)
                                                           + 1 / hd.faxenParallel(radius / (WIDTH - l), 1) - 1))
         rows.append(row)
-        print('l = %5.2f nm: M_par %.5e (raw %.5e), M_perp %.5e  [%d CG iterations]'
-              % (l, row['M_parallel'], row['M_parallel_raw'], row['M_perpendicular'], m['iterations']), flush=True)
 
     centre = min(rows, key=lambda r: abs(r['l'] - WIDTH / 2))
     for r in rows:
@@ -142,14 +180,13 @@ def main():
             lsaCentre = float(hd.lsaMobility(M0, radius, centre['l'], WIDTH, direction, 'first-order'))
             r['rel_%s_paper_normalisation' % direction] = (r[key] / centre[key]) / (r['LSA_%s_first-order' % direction] / lsaCentre) - 1
 
-    checks = []
-    for l in [h for h in (6.5, 10.0, 15.0) if h in args.heights] or args.heights[:1]:
-        other = slitMobilities(l, args.check_period, params)
+    checkRows = []
+    for l, other in checks.items():
         main_row = next(r for r in rows if r['l'] == l)
-        checks.append((l, main_row['M_parallel_raw'], other['parallel'], main_row['M_parallel'], other['parallelCorrected'],
-                       main_row['M_perpendicular'], other['perpendicular']))
+        checkRows.append((l, main_row['M_parallel_raw'], other['parallel'], main_row['M_parallel'], other['parallelCorrected'],
+                          main_row['M_perpendicular'], other['perpendicular']))
 
-    print('\nSphere r = 5 nm (a = %.3f nm) in a %d nm slit, period %d nm: mobility / M0, and simulation / LSA - 1' % (radius, WIDTH, args.period))
+    print('\nSphere r = 5 nm (a = %.3f nm) in a %d nm slit, period %d nm: mobility / M0, and simulation / LSA - 1' % (radius, WIDTH, period))
     print('%6s | %8s %8s %8s %8s %8s | %8s %8s %8s %8s %8s' % ('l', 'M_par', 'LSA1', 'rel1', 'LSAho', 'relho',
                                                             'M_perp', 'LSA1', 'rel1', 'Brenner', 'relho'))
     for r in rows:
@@ -163,18 +200,19 @@ def main():
               max((r['rel_parallel_paper_normalisation'] for r in rows), key=abs),
               max((r['rel_perpendicular_paper_normalisation'] for r in rows), key=abs)))
     print('\nFinite size: the parallel mobility has the periodic images\' excess 3<z(H-z)>^2/(2 mu H^3 L^2) subtracted; '
-          'check with period %d nm:' % args.check_period)
-    for l, raw1, raw2, corr1, corr2, perp1, perp2 in checks:
+          'check with period %d nm:' % checkPeriod)
+    for l, raw1, raw2, corr1, corr2, perp1, perp2 in checkRows:
         print('  l = %5.2f: parallel raw %.5e vs %.5e (%+.2e), corrected %.5e vs %.5e (%+.2e); perpendicular %+.2e'
               % (l, raw1, raw2, raw2 / raw1 - 1, corr1, corr2, corr2 / corr1 - 1, perp2 / perp1 - 1))
 
-    csvPath = os.path.join(args.output, 'fig07_sphere_in_slit.csv')
+    os.makedirs(output, exist_ok=True)
+    csvPath = os.path.join(output, 'fig07_sphere_in_slit.csv')
     with open(csvPath, 'w', newline='') as handle:
         writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
-    plot(rows, radius, M0, os.path.join(args.output, 'fig07_sphere_in_slit.png'))
-    print('\nwrote %s and fig07_sphere_in_slit.png; run time %.0f s' % (csvPath, time.time() - start))
+    plot(rows, radius, M0, os.path.join(output, 'fig07_sphere_in_slit.png'))
+    print('\nwrote %s and fig07_sphere_in_slit.png' % csvPath)
 
 
 def plot(rows, radius, M0, path):

@@ -63,7 +63,7 @@ def sceneParameters(density, quick):
     return dataclasses.replace(base, **QUICK_SCENES[density]) if quick else base
 
 
-def runArguments(density, integrator, mode, protocol, steps=None, equilibrate=None):
+def runArguments(density, integrator, mode, protocol, steps=None, equilibrate=None, threads=None):
     """The runner's argument list of one run, with paths relative to the output directory."""
     scene = os.path.join('scenes', density)
     label = '%s-%s-%s' % (density, integrator, mode)
@@ -77,6 +77,8 @@ def runArguments(density, integrator, mode, protocol, steps=None, equilibrate=No
         args += ['--set', 'fieldForce=0', '--record-lag', str(protocol['lag'])]
     if integrator == 'selm':
         args += ['--fluid-interval', str(protocol['fluidDriven' if mode == 'driven' else 'fluidEquilibrium'])]
+    if threads:
+        args += ['--threads', str(threads)]
     if protocol['resume']:
         args.append('--resume')
     return label, args
@@ -130,12 +132,13 @@ def main(argv=None):
     parser.add_argument('--scenes-only', action='store_true')
     parser.add_argument('--report-only', action='store_true', help='build the report from existing recordings')
     parser.add_argument('--only', nargs='*', help='labels (DENSITY-INTEGRATOR-MODE) to run; default all eight')
+    parser.add_argument('--threads', type=int, help="each run's CPU threads (default: every core)")
     args = parser.parse_args(argv)
     protocol = dict(QUICK if args.quick else FULL)
     if args.record_interval:
         protocol['interval'] = args.record_interval
     output = args.output
-    runs = [runArguments(d, i, m, protocol, args.steps, args.equilibrate)
+    runs = [runArguments(d, i, m, protocol, args.steps, args.equilibrate, args.threads)
             for d in DENSITIES for i in INTEGRATORS for m in MODES]
     if args.only:
         runs = [(label, a) for label, a in runs if label in args.only]
@@ -170,17 +173,33 @@ def main(argv=None):
             if status:
                 raise subprocess.CalledProcessError(status, 'openmmselm.run ' + ' '.join(runArgs))
     labels = {label: os.path.join(output, 'runs', label) for label, _ in runs}
-    intro = ('Sec. 5.5 of Wang, Lei & Atzberger (2018) with OpenMM forces: %s. Water reading of Table 2 (rho = mu = '
-             '602.2 in Da/nm^3, Da/(nm ps); bead 19 200 Da; K_short 24 000, K_long 6 000 Da/ps^2; drag 6 pi mu (5 nm); '
-             'dt 0.1 ps; 298.15 K). WCA sigma = 1 nm, epsilon = kT between beads of different rods and to both walls; '
-             'driving force kT/nm per bead along x (driven runs) or 0 (equilibrium runs); Langevin friction 1/(m M0), '
-             'M0 = 8.78e-5 ps/Da the free-space bead mobility. See openmmselm.rods and openmmselm.rodreport.'
-             % ('QUICK version: 24 x 24 x 12 nm channel, 40 and 200 trimers, %d recorded steps per run'
-                % (args.steps or protocol['steps']) if args.quick else
-                ('the 60 x 30 x 20 nm channel, 100 and 1050 trimers, %s'
-                 % ('the recorded steps of each run as listed under Run times' if args.report_only and not args.steps
-                    else '%d recorded steps per run' % (args.steps or protocol['steps'])))))
+    intro = reportIntro(args.quick, args.steps or protocol['steps'], args.report_only and not args.steps)
     page, _ = rodreport.buildRodReport(labels, os.path.join(output, 'report'), intro=intro)
+    print('wrote', page)
+    return page
+
+
+def reportIntro(quick, steps, stepsAsListed=False):
+    return ('Sec. 5.5 of Wang, Lei & Atzberger (2018) with OpenMM forces: %s. Water reading of Table 2 (rho = mu = '
+            '602.2 in Da/nm^3, Da/(nm ps); bead 19 200 Da; K_short 24 000, K_long 6 000 Da/ps^2; drag 6 pi mu (5 nm); '
+            'dt 0.1 ps; 298.15 K). WCA sigma = 1 nm, epsilon = kT between beads of different rods and to both walls; '
+            'driving force kT/nm per bead along x (driven runs) or 0 (equilibrium runs); Langevin friction 1/(m M0), '
+            'M0 = 8.78e-5 ps/Da the free-space bead mobility. See openmmselm.rods and openmmselm.rodreport.'
+            % ('QUICK version: 24 x 24 x 12 nm channel, 40 and 200 trimers, %d recorded steps per run' % steps if quick else
+               ('the 60 x 30 x 20 nm channel, 100 and 1050 trimers, %s'
+                % ('the recorded steps of each run as listed under Run times' if stepsAsListed
+                   else '%d recorded steps per run' % steps))))
+
+
+def sweepReport(table, output, quick=False, steps=None):
+    """The report of the eight runs made by a sweep (examples/sweeps/sec55_*.toml): its table's rows are keyed by
+    density, integrator and mode, each with its recording. Writes OUTPUT/report/report.html."""
+    order = {(d, i, m): n for n, (d, i, m) in enumerate((d, i, m) for d in DENSITIES for i in INTEGRATORS for m in MODES)}
+    rows = sorted((row for row in table if row['status'] == 'done'),
+                  key=lambda row: order[row['density'], row['integrator'], row['mode']])
+    labels = {'%s-%s-%s' % (row['density'], row['integrator'], row['mode']): row['recording'] for row in rows}
+    page, _ = rodreport.buildRodReport(labels, os.path.join(output, 'report'),
+                                       intro=reportIntro(quick, steps, stepsAsListed=steps is None))
     print('wrote', page)
     return page
 

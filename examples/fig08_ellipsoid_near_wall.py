@@ -136,34 +136,79 @@ def wallMobilities(orientation, gap, args):
     return z0, values, iterations, nearest
 
 
-def main():
-    args = options()
-    os.makedirs(args.output, exist_ok=True)
-    start = time.time()
-    unbounded, result = unboundedMobilities(args)
+def unboundedPoint(level, heights, platform='Reference'):
+    """One scan point (openmmselm.sweep): unboundedMobilities as {'mobilities', 'heights', 'seconds'}."""
+    PLATFORM[0] = platform
+    unbounded, result = unboundedMobilities(argparse.Namespace(level=level, unbounded_heights=tuple(heights)))
+    return {'mobilities': unbounded, 'heights': list(result.heights), 'seconds': result.seconds}
+
+
+def wallPoint(orientation, gap, level, period, platform='Reference'):
+    """One scan point (openmmselm.sweep): wallMobilities as {'z0', 'values', 'iterations', 'nearest'}."""
+    PLATFORM[0] = platform
+    z0, values, iterations, nearest = wallMobilities(orientation, gap, argparse.Namespace(level=level, period=period))
+    return {'z0': z0, 'values': values, 'iterations': iterations, 'nearest': nearest}
+
+
+def printUnbounded(unbounded):
+    u = unbounded['mobilities']
     print('unbounded ellipsoid shell (extrapolated from H = %s, %.0f s): axial %.5e, transverse %.5e ps/Da, '
-          'spin %.5e, tumble %.5e ps/(Da nm^2)' % (list(result.heights), result.seconds, unbounded['axial'],
-                                                   unbounded['transverse'], unbounded['spin'], unbounded['tumble']))
+          'spin %.5e, tumble %.5e ps/(Da nm^2)' % (unbounded['heights'], unbounded['seconds'], u['axial'],
+                                                   u['transverse'], u['spin'], u['tumble']))
     exact = hd.spheroidMobilities(*SEMI_AXES[:2], MU)
     print('  (the nominal spheroid: axial %.5e, transverse %.5e, spin %.5e, tumble %.5e)' % (
         exact['axialTranslation'], exact['transverseTranslation'], exact['axialRotation'], exact['transverseRotation']), flush=True)
 
-    rows = []
+
+def printPoint(orientation, gap, point):
+    values = point['values']
+    print('%-13s d = %4.1f nm (centre %4.1f): M_xx %.4e M_zz %.4e Mrot_x %.4e Mrot_z %.4e [%d CG iterations]'
+          % (orientation, gap, point['z0'], values['M_xx'], values['M_zz'], values['Mrot_x'], values['Mrot_z'],
+             point['iterations']), flush=True)
+
+
+def main():
+    args = options()
+    os.makedirs(args.output, exist_ok=True)
+    start = time.time()
+    unbounded = unboundedPoint(args.level, args.unbounded_heights, args.platform)
+    printUnbounded(unbounded)
+    points = []
     for orientation in ORIENTATIONS:
-        Minf = unboundedInLab(unbounded, orientation)
         for gap in args.gaps:
-            z0, values, iterations, nearest = wallMobilities(orientation, gap, args)
-            row = dict(orientation=orientation, gap=gap, z_centre=z0, z_nearest_node=nearest)
-            for q in QUANTITIES:
-                theory = farFieldTheory(q, Minf[q], z0)
-                row[q] = values[q]
-                row[q + '_over_unbounded'] = values[q] / Minf[q]
-                row[q + '_farfield_LSA'] = theory
-                row['rel_' + q] = values[q] / theory - 1
-            rows.append(row)
-            print('%-13s d = %4.1f nm (centre %4.1f): M_xx %.4e M_zz %.4e Mrot_x %.4e Mrot_z %.4e [%d CG iterations]'
-                  % (orientation, gap, z0, values['M_xx'], values['M_zz'], values['Mrot_x'], values['Mrot_z'], iterations),
-                  flush=True)
+            points.append((orientation, gap, wallPoint(orientation, gap, args.level, args.period, args.platform)))
+            printPoint(*points[-1])
+    report(args.output, unbounded, points)
+    print('run time %.0f s' % (time.time() - start))
+
+
+def sweepReport(table, output):
+    """The figure from a sweep's table (examples/sweeps/fig08_*.toml): one row with what = unbounded, the others
+    what = wall keyed by orientation and gap."""
+    rows = [row for row in table if row['status'] == 'done']
+    unbounded = next(row['result'] for row in rows if row['what'] == 'unbounded')
+    printUnbounded(unbounded)
+    points = [(row['orientation'], row['gap'], row['result']) for row in rows if row['what'] == 'wall']
+    for point in points:
+        printPoint(*point)
+    report(output, unbounded, points)
+
+
+def report(output, unbounded, points):
+    """Table, CSV and PNG from unboundedPoint's result and [(orientation, gap, wallPoint's result)]."""
+    unbounded = unbounded['mobilities']
+    rows = []
+    for orientation, gap, point in points:
+        Minf = unboundedInLab(unbounded, orientation)
+        z0, values = point['z0'], point['values']
+        row = dict(orientation=orientation, gap=gap, z_centre=z0, z_nearest_node=point['nearest'])
+        for q in QUANTITIES:
+            theory = farFieldTheory(q, Minf[q], z0)
+            row[q] = values[q]
+            row[q + '_over_unbounded'] = values[q] / Minf[q]
+            row[q + '_farfield_LSA'] = theory
+            row['rel_' + q] = values[q] / theory - 1
+        rows.append(row)
 
     print('\nEllipsoid a = 5, b = c = 2.5 nm in a %d nm slit: mobility / unbounded, and simulation / far-field LSA - 1' % WIDTH)
     print('%-13s %5s | %7s %8s | %7s %8s | %7s %8s | %7s %8s' % ('axis', 'd', 'M_xx', 'rel', 'M_zz', 'rel', 'Mrot_x', 'rel',
@@ -173,13 +218,14 @@ def main():
             r['orientation'], r['gap'], *[v for q in QUANTITIES for v in (r[q + '_over_unbounded'], r['rel_' + q])]))
     print('\nFinite size: lateral images removed exactly from M_xx and Mrot_x; unbounded reference extrapolated in 1/H.')
 
-    csvPath = os.path.join(args.output, 'fig08_ellipsoid_near_wall.csv')
+    os.makedirs(output, exist_ok=True)
+    csvPath = os.path.join(output, 'fig08_ellipsoid_near_wall.csv')
     with open(csvPath, 'w', newline='') as handle:
         writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
-    plot(rows, unbounded, os.path.join(args.output, 'fig08_ellipsoid_near_wall.png'))
-    print('\nwrote %s and fig08_ellipsoid_near_wall.png; run time %.0f s' % (csvPath, time.time() - start))
+    plot(rows, unbounded, os.path.join(output, 'fig08_ellipsoid_near_wall.png'))
+    print('\nwrote %s and fig08_ellipsoid_near_wall.png' % csvPath)
 
 
 def plot(rows, unbounded, path):

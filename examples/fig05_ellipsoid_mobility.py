@@ -145,6 +145,21 @@ def protocolCheck(cells, level):
                                                relaxed.relativeChange, rigid.iterations, time.time() - start))
 
 
+def aspectPoint(p, level, heights, platform='Reference'):
+    """One scan point (openmmselm.sweep): ellipsoidMobility at aspect ratio p as a dict (mobility, residual,
+    heights, iterations, seconds)."""
+    PLATFORM[0] = platform
+    result = ellipsoidMobility(p, argparse.Namespace(level=level, heights=list(heights)))
+    return {'mobility': result.mobility, 'residual': result.residual, 'heights': list(result.heights),
+            'iterations': [{str(k): v for k, v in i.items()} for i in result.iterations], 'seconds': result.seconds}
+
+
+def printPoint(p, result):
+    print('p = %.2f: extrapolated from H = %s (%.0f s, %d-%d CG iterations per column)'
+          % (p, list(result['heights']), result['seconds'], min(min(i.values()) for i in result['iterations']),
+             max(max(i.values()) for i in result['iterations'])), flush=True)
+
+
 def main():
     args = options()
     os.makedirs(args.output, exist_ok=True)
@@ -153,18 +168,30 @@ def main():
         protocolCheck(args.protocol_check, args.level)
     results = {}
     for p in sorted(args.aspect_ratios, reverse=True):
-        result = ellipsoidMobility(p, args)
-        results[p] = result
-        print('p = %.2f: extrapolated from H = %s (%.0f s, %d-%d CG iterations per column)'
-              % (p, list(result.heights), result.seconds, min(min(i.values()) for i in result.iterations),
-                 max(max(i.values()) for i in result.iterations)), flush=True)
+        results[p] = aspectPoint(p, args.level, args.heights, args.platform)
+        printPoint(p, results[p])
+    report(args.output, args.level, args.heights, results)
+    print('run time %.0f s' % (time.time() - start))
 
+
+def sweepReport(table, output, level, heights):
+    """The figure from a sweep's table (examples/sweeps/fig05_*.toml): one row per aspect ratio p (1 among them)."""
+    results = {row['p']: row['result'] for row in table if row['status'] == 'done'}
+    for p in sorted(results, reverse=True):
+        printPoint(p, results[p])
+    report(output, level, heights, results)
+
+
+def report(output, level, heights, results):
+    """Tables, CSV and PNG from {p: aspectPoint's result}."""
+    results = {p: argparse.Namespace(mobility=np.asarray(r['mobility'], dtype=float), residual=np.asarray(r['residual'], dtype=float))
+               for p, r in results.items()}
     sphere = results[1.0].mobility
     radiusT = hd.stokesRadius(np.mean(np.diag(sphere)[:3]), MU)
     radiusR = hd.rotationalRadius(np.mean(np.diag(sphere)[3:]), MU)
     deltaT, deltaR = radiusT - SEMI_MAJOR, radiusR - SEMI_MAJOR
     print('\nThe r = 5 nm shell (level %d, h = 1 nm): translational hydrodynamic radius %.4f nm, rotational %.4f nm '
-          '(the paper: 5.45 nm)' % (args.level, radiusT, radiusR))
+          '(the paper: 5.45 nm)' % (level, radiusT, radiusR))
 
     rows = []
     for p, result in sorted(results.items()):
@@ -213,16 +240,17 @@ def main():
     print('delta_fit: the thickness added to both semi-axes that makes the theory match; it grows as the body thins '
           '(a line of nodes would have the 4-point blob\'s radius, about 1.25 h).')
     print('\nFinite size: lateral images subtracted exactly, walls extrapolated in 1/H over H = %s nm (powers %s / %s); '
-          'largest relative fit residual %.1e' % (list(args.heights), *wallSeriesPowers(len(args.heights)),
+          'largest relative fit residual %.1e' % (list(heights), *wallSeriesPowers(len(heights)),
                                                   max(r['fit_residual_max'] for r in rows)))
 
-    csvPath = os.path.join(args.output, 'fig05_ellipsoid_mobility.csv')
+    os.makedirs(output, exist_ok=True)
+    csvPath = os.path.join(output, 'fig05_ellipsoid_mobility.csv')
     with open(csvPath, 'w', newline='') as handle:
         writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
-    plot(rows, radiusT, radiusR, os.path.join(args.output, 'fig05_ellipsoid_mobility.png'))
-    print('\nwrote %s and fig05_ellipsoid_mobility.png; run time %.0f s' % (csvPath, time.time() - start))
+    plot(rows, radiusT, radiusR, os.path.join(output, 'fig05_ellipsoid_mobility.png'))
+    print('\nwrote %s and fig05_ellipsoid_mobility.png' % csvPath)
 
 
 def plot(rows, radiusT, radiusR, path):

@@ -127,25 +127,27 @@ def pairMobility(probe, trimers):
     return (m[:3, :3] + m[3:, 3:]) / 2, (m[:3, 3:] + m[3:, :3]) / 2
 
 
+def curvePoint(z0, separation, box, scheme='crank-nicolson', platform='Reference'):
+    """One scan point (openmmselm.sweep): M11, M12 at height z0 and separation s in the deterministic box (cells),
+    lateral images removed."""
+    PLATFORM[0] = platform
+    excess = hd.lateralPeriodicCorrection(z0, WIDTH, box, MU)
+    system, trimers = pairSystem(box, z0, separation)
+    integrator = waterIntegrator((box, box, WIDTH), PARAMS.stepSize, PARAMS.drag, 0)
+    integrator.setFluidScheme(scheme)      # 'steady-stokes' has no slip: its M lacks the F/drag term
+    probe = SteadyProbe(system, trimers.positions.reshape(-1, 3), integrator, PLATFORM[0])
+    M11, M12 = pairMobility(probe, trimers)
+    row = dict(z0=z0, separation=separation, box=box, lateral_excess=excess)
+    for k, axis in enumerate(AXES):
+        correction = excess if axis != 'z' else 0.0
+        row['M11_' + axis * 2] = M11[k, k] - correction
+        row['M12_' + axis * 2] = M12[k, k] - correction
+    return row
+
+
 def deterministicCurves(args):
     """M11, M12 against s at each height in the deterministic box, lateral images removed."""
-    rows = []
-    box = args.deterministic_box
-    for z0 in args.heights:
-        excess = hd.lateralPeriodicCorrection(z0, WIDTH, box, MU)
-        for s in args.curve:
-            system, trimers = pairSystem(box, z0, s)
-            integrator = waterIntegrator((box, box, WIDTH), PARAMS.stepSize, PARAMS.drag, 0)
-            integrator.setFluidScheme(args.scheme)      # 'steady-stokes' has no slip: its M lacks the F/drag term
-            probe = SteadyProbe(system, trimers.positions.reshape(-1, 3), integrator, PLATFORM[0])
-            M11, M12 = pairMobility(probe, trimers)
-            row = dict(z0=z0, separation=s, box=box, lateral_excess=excess)
-            for k, axis in enumerate(AXES):
-                correction = excess if axis != 'z' else 0.0
-                row['M11_' + axis * 2] = M11[k, k] - correction
-                row['M12_' + axis * 2] = M12[k, k] - correction
-            rows.append(row)
-    return rows
+    return [curvePoint(z0, s, args.deterministic_box, args.scheme, PLATFORM[0]) for z0 in args.heights for s in args.curve]
 
 
 def inertialResponse(system, positions, trimers, integrator):
@@ -209,55 +211,76 @@ def stochasticRun(z0, separation, args, seed, chiSamples=12):
                 seconds=seconds, lowestBead=lowest, intervals=len(d), chiSamples=len(chis))
 
 
+def diffusivityPoint(z0, separation, box, steps, scheme, seed, platform='Reference'):
+    """One scan point (openmmselm.sweep): the stochastic run of a tethered pair (stochasticRun) as its CSV row."""
+    PLATFORM[0] = platform
+    result = stochasticRun(z0, separation, argparse.Namespace(box=box, steps=steps, scheme=scheme), seed)
+    row = dict(z0=z0, separation=separation, box=box, scheme=scheme, steps=steps, seed=seed,
+               intervals=result['intervals'], seconds=result['seconds'], lowest_bead_z=result['lowestBead'])
+    for k, axis in enumerate(AXES):
+        c = axis * 2
+        for name in ('11', '12'):
+            D = result['D' + name]
+            row['D%s_%s' % (name, c)] = D.value[k]
+            row['SE_D%s_%s' % (name, c)] = D.standardError[k]
+            row['2kTM%s_%s' % (name, c)] = result['twoKTM' + name][k]
+            row['2kTchi%s_%s' % (name, c)] = result['twoKTchi' + name][k]
+            row['z_vs_chi_D%s_%s' % (name, c)] = (D.value[k] - result['twoKTchi' + name][k]) / D.standardError[k]
+            row['D%s_over_2kTM_%s' % (name, c)] = D.value[k] / result['twoKTM' + name][k]
+            excess = result['excess' + name]
+            row['z_vs_M_D%s_%s' % (name, c)] = excess.value[k] / excess.standardError[k]
+            row['inertial_factor%s_%s' % (name, c)] = result['inertialFactor' + name][k]
+    return row
+
+
 def main():
     args = options()
     os.makedirs(args.output, exist_ok=True)
     start = time.time()
     curves = deterministicCurves(args)
-    print('Pair mobility (deterministic, %d x %d x %d nm box, lateral images removed), ps/Da:' % (
-        args.deterministic_box, args.deterministic_box, WIDTH))
-    print('%5s %6s | %10s %10s %10s | %10s %10s %10s' % ('z0', 's', 'M11_xx', 'M11_yy', 'M11_zz', 'M12_xx', 'M12_yy', 'M12_zz'))
-    for r in curves:
-        print('%5.1f %6.2f | %10.4e %10.4e %10.4e | %10.4e %10.4e %10.4e' % (
-            r['z0'], r['separation'], r['M11_xx'], r['M11_yy'], r['M11_zz'], r['M12_xx'], r['M12_yy'], r['M12_zz']))
     print('(%.0f s)' % (time.time() - start), flush=True)
-    writeCsv(os.path.join(args.output, 'fig10_pair_mobility.csv'), curves)
-
     runs = []
     seed = args.seed
     for z0 in args.heights:
         for s in args.separations:
             seed += 1
-            result = stochasticRun(z0, s, args, seed)
-            row = dict(z0=z0, separation=s, box=args.box, scheme=args.scheme, steps=args.steps, seed=seed,
-                       intervals=result['intervals'], seconds=result['seconds'], lowest_bead_z=result['lowestBead'])
-            for k, axis in enumerate(AXES):
+            runs.append(diffusivityPoint(z0, s, args.box, args.steps, args.scheme, seed, args.platform))
+    report(args.output, curves, runs, args.heights, args.deterministic_box, args.box, args.scheme)
+    print('run time %.0f s' % (time.time() - start))
+
+
+def sweepReport(table, output, heights, deterministicBox, box, scheme='crank-nicolson'):
+    """The figure from a sweep's table (examples/sweeps/fig10_*.toml): rows with what = curve or diffusivity."""
+    rows = [row for row in table if row['status'] == 'done']
+    report(output, [r['result'] for r in rows if r['what'] == 'curve'], [r['result'] for r in rows if r['what'] == 'diffusivity'],
+           heights, deterministicBox, box, scheme)
+
+
+def report(output, curves, runs, heights, deterministicBox, box, scheme):
+    """Tables, CSVs and PNG from curvePoint's rows (curves) and diffusivityPoint's (runs)."""
+    os.makedirs(output, exist_ok=True)
+    print('Pair mobility (deterministic, %d x %d x %d nm box, lateral images removed), ps/Da:' % (
+        deterministicBox, deterministicBox, WIDTH))
+    print('%5s %6s | %10s %10s %10s | %10s %10s %10s' % ('z0', 's', 'M11_xx', 'M11_yy', 'M11_zz', 'M12_xx', 'M12_yy', 'M12_zz'))
+    for r in curves:
+        print('%5.1f %6.2f | %10.4e %10.4e %10.4e | %10.4e %10.4e %10.4e' % (
+            r['z0'], r['separation'], r['M11_xx'], r['M11_yy'], r['M11_zz'], r['M12_xx'], r['M12_yy'], r['M12_zz']))
+    writeCsv(os.path.join(output, 'fig10_pair_mobility.csv'), curves)
+
+    for row in runs:
+        print('\nz0 = %.0f nm, s = %.1f nm: %d steps of %s in %.0f s (lowest bead z = %.2f nm)' % (
+            row['z0'], row['separation'], row['steps'], row['scheme'], row['seconds'], row['lowest_bead_z']))
+        print('   %4s  %11s %9s  %10s  %10s %13s  %7s %12s' % ('', 'D (nm^2/ps)', 'SE', '2kT chi/dt', '2kT M',
+                                                              '(D-2kTchi)/SE', 'D/2kTM', '(D-2kTM)/SE'))
+        for k, axis in enumerate(AXES):
+            for name in ('11', '12'):
                 c = axis * 2
-                for name in ('11', '12'):
-                    D = result['D' + name]
-                    row['D%s_%s' % (name, c)] = D.value[k]
-                    row['SE_D%s_%s' % (name, c)] = D.standardError[k]
-                    row['2kTM%s_%s' % (name, c)] = result['twoKTM' + name][k]
-                    row['2kTchi%s_%s' % (name, c)] = result['twoKTchi' + name][k]
-                    row['z_vs_chi_D%s_%s' % (name, c)] = (D.value[k] - result['twoKTchi' + name][k]) / D.standardError[k]
-                    row['D%s_over_2kTM_%s' % (name, c)] = D.value[k] / result['twoKTM' + name][k]
-                    excess = result['excess' + name]
-                    row['z_vs_M_D%s_%s' % (name, c)] = excess.value[k] / excess.standardError[k]
-                    row['inertial_factor%s_%s' % (name, c)] = result['inertialFactor' + name][k]
-            runs.append(row)
-            print('\nz0 = %.0f nm, s = %.1f nm: %d steps of %s in %.0f s (lowest bead z = %.2f nm)' % (
-                z0, s, args.steps, args.scheme, result['seconds'], result['lowestBead']))
-            print('   %4s  %11s %9s  %10s  %10s %13s  %7s %12s' % ('', 'D (nm^2/ps)', 'SE', '2kT chi/dt', '2kT M',
-                                                                  '(D-2kTchi)/SE', 'D/2kTM', '(D-2kTM)/SE'))
-            for k, axis in enumerate(AXES):
-                for name in ('11', '12'):
-                    c = axis * 2
-                    print('   D%s_%s  %11.4e %9.2e  %10.4e  %10.4e %+13.2f  %7.3f %+12.2f' % (
-                        name, c, row['D%s_%s' % (name, c)], row['SE_D%s_%s' % (name, c)], row['2kTchi%s_%s' % (name, c)],
-                        row['2kTM%s_%s' % (name, c)], row['z_vs_chi_D%s_%s' % (name, c)], row['D%s_over_2kTM_%s' % (name, c)],
-                        row['z_vs_M_D%s_%s' % (name, c)]))
-            print(flush=True)
-    writeCsv(os.path.join(args.output, 'fig10_pair_diffusivity.csv'), runs)
+                print('   D%s_%s  %11.4e %9.2e  %10.4e  %10.4e %+13.2f  %7.3f %+12.2f' % (
+                    name, c, row['D%s_%s' % (name, c)], row['SE_D%s_%s' % (name, c)], row['2kTchi%s_%s' % (name, c)],
+                    row['2kTM%s_%s' % (name, c)], row['z_vs_chi_D%s_%s' % (name, c)], row['D%s_over_2kTM_%s' % (name, c)],
+                    row['z_vs_M_D%s_%s' % (name, c)]))
+        print(flush=True)
+    writeCsv(os.path.join(output, 'fig10_pair_diffusivity.csv'), runs)
     worst = max((abs(r['z_vs_chi_D%s_%s' % (n, a * 2)]) for r in runs for n in ('11', '12') for a in AXES))
     print('Generalised Stokes-Einstein D = 2 kT chi(dt)/dt: largest deviation %.2f standard errors over %d components' % (
         worst, 6 * len(runs)))
@@ -267,9 +290,9 @@ def main():
     print('Stokes-Einstein with the steady mobility, D/(2kT M) at dt = %g ps: self xx %s; paired (D - 2kT M)/SE: '
           'rms %.2f, mean %+.2f, largest %.2f' % (LAG * PARAMS.stepSize, ', '.join('%.2f' % r['D11_over_2kTM_xx'] for r in runs),
                                                   np.sqrt(np.mean(zM ** 2)), zM.mean(), np.abs(zM).max()))
-    plot(curves, runs, args, os.path.join(args.output, 'fig10_pair_mobility_diffusivity.png'))
-    print('\nwrote fig10_pair_mobility.csv, fig10_pair_diffusivity.csv and fig10_pair_mobility_diffusivity.png in %s; '
-          'run time %.0f s' % (args.output, time.time() - start))
+    plot(curves, runs, argparse.Namespace(heights=heights, deterministic_box=deterministicBox, box=box, scheme=scheme),
+         os.path.join(output, 'fig10_pair_mobility_diffusivity.png'))
+    print('\nwrote fig10_pair_mobility.csv, fig10_pair_diffusivity.csv and fig10_pair_mobility_diffusivity.png in %s' % output)
 
 
 def writeCsv(path, rows):

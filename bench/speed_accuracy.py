@@ -250,6 +250,38 @@ def plot(rows, path):
     fig.savefig(path, dpi=120)
 
 
+def measureSetting(s, options):
+    """The row of one setting (a dict of settings()): every measurement, or 'refused' with the integrator's reason."""
+    row = dict(label=s['label'], fluid=s['fluid'], exchange=s['exchange'], forcing=s['forcing'], kernel=s['kernel'], dt=s['dt'], h=s['h'])
+    try:
+        # The quasi-steady scheme has no fluid or particle inertia: no fluid energy, no velocity distribution.
+        inertial = s['fluid'] != 'steady-stokes'
+        if inertial:
+            (row['fluid_ke_err'], row['fluid_ke_err_se']) = fluidEquipartition(s, options)
+        (row['x2_err'], row['x2_err_se']), v2 = trappedBeads(s, options)
+        if inertial:
+            (row['v2_err'], row['v2_err_se']) = v2
+        for key, (error, ratio) in steadyMobilities(s, options).items():
+            name = 'mob_' + key.replace(' ', '_')
+            row[name + '_err'], row[name + '_wall_ratio'] = error, ratio
+        (row['diffusion_err'], row['diffusion_err_se']), row['ms_per_step'] = freeDiffusion(s, options)
+        row['ns_per_day'] = s['dt'] / row['ms_per_step'] * 1e-3 * 86400
+    except mm.OpenMMException as error:
+        row['refused'] = str(error).split(': ', 1)[-1][:120]
+    return row
+
+
+def settingPoint(index, quick, steps, trapTime, diffusionTime, platform='CPU', threads=2):
+    """One scan point (openmmselm.sweep): the row of settings(quick)[index]."""
+    options = argparse.Namespace(steps=steps, trapTime=trapTime, diffusionTime=diffusionTime, platform=platform, threads=threads)
+    return measureSetting(settings(quick)[index], options)
+
+
+def printRow(row, seconds=None):
+    print('%-50s dt %-7g %s%s' % (row['label'], row['dt'], {k: round(v, 4) for k, v in row.items() if isinstance(v, float) and k != 'dt'},
+                                  '  (%.0f s)' % seconds if seconds is not None else ''), flush=True)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--output', default='bench/results')
@@ -267,42 +299,38 @@ def main():
         options.trapTime = 400.0 if options.quick else 2000.0
     if options.diffusionTime is None:
         options.diffusionTime = 600.0 if options.quick else 3000.0
-    os.makedirs(options.output, exist_ok=True)
     rows = []
     for s in settings(options.quick):
         began = time.time()
-        row = dict(label=s['label'], fluid=s['fluid'], exchange=s['exchange'], forcing=s['forcing'], kernel=s['kernel'], dt=s['dt'], h=s['h'])
-        try:
-            # The quasi-steady scheme has no fluid or particle inertia: no fluid energy, no velocity distribution.
-            inertial = s['fluid'] != 'steady-stokes'
-            if inertial:
-                (row['fluid_ke_err'], row['fluid_ke_err_se']) = fluidEquipartition(s, options)
-            (row['x2_err'], row['x2_err_se']), v2 = trappedBeads(s, options)
-            if inertial:
-                (row['v2_err'], row['v2_err_se']) = v2
-            for key, (error, ratio) in steadyMobilities(s, options).items():
-                name = 'mob_' + key.replace(' ', '_')
-                row[name + '_err'], row[name + '_wall_ratio'] = error, ratio
-            (row['diffusion_err'], row['diffusion_err_se']), row['ms_per_step'] = freeDiffusion(s, options)
-            row['ns_per_day'] = s['dt'] / row['ms_per_step'] * 1e-3 * 86400
-        except mm.OpenMMException as error:
-            row['refused'] = str(error).split(': ', 1)[-1][:120]
-        rows.append(row)
-        print('%-50s dt %-7g %s  (%.0f s)' % (s['label'], s['dt'], {k: round(v, 4) for k, v in row.items() if isinstance(v, float) and k != 'dt'},
-                                              time.time() - began), flush=True)
+        rows.append(measureSetting(s, options))
+        printRow(rows[-1], time.time() - began)
+    report(rows, options.output)
+
+
+def sweepReport(table, output):
+    """The tables and figure from a sweep's table (examples/sweeps/speed_accuracy_*.toml): one row per setting."""
+    rows = [row['result'] for row in table if row['status'] == 'done']
+    for row in rows:
+        printRow(row)
+    report(rows, output)
+
+
+def report(rows, output):
+    """speed_accuracy.csv, .md and .png from the settings' rows."""
+    os.makedirs(output, exist_ok=True)
     # The wall ratios against the finest h and smallest dt of the default scheme.
     finest = min((r for r in rows if r['label'] in ('default', 'h = 0.75 nm') and 'refused' not in r), key=lambda r: (r['h'], r['dt']))
     for r in rows:
         for key in [k for k in r if k.endswith('_wall_ratio')]:
             r[key.replace('_wall_ratio', '_ratio_err')] = r[key] / finest[key] - 1
     keys = sorted({k for r in rows for k in r}, key=lambda k: (k not in ('label', 'fluid', 'exchange', 'forcing', 'kernel', 'dt', 'h'), k))
-    with open(os.path.join(options.output, 'speed_accuracy.csv'), 'w', newline='') as f:
+    with open(os.path.join(output, 'speed_accuracy.csv'), 'w', newline='') as f:
         writer = csv.DictWriter(f, fieldnames=keys)
         writer.writeheader()
         writer.writerows(rows)
     shown = ['label', 'dt', 'h', 'ms_per_step', 'ns_per_day', 'fluid_ke_err', 'x2_err', 'v2_err', 'diffusion_err', 'mob_parallel_2h_err',
              'mob_perpendicular_2h_err', 'mob_parallel_2h_ratio_err', 'refused']
-    with open(os.path.join(options.output, 'speed_accuracy.md'), 'w') as f:
+    with open(os.path.join(output, 'speed_accuracy.md'), 'w') as f:
         f.write('| ' + ' | '.join(shown) + ' |\n|' + '---|' * len(shown) + '\n')
         for r in rows:
             cells = []
@@ -311,8 +339,8 @@ def main():
                 se = r.get(k + '_se')
                 cells.append(('%.3g +- %.2g' % (v, se)) if se is not None else ('%.3g' % v if isinstance(v, float) else str(v)))
             f.write('| ' + ' | '.join(cells) + ' |\n')
-    plot([r for r in rows if 'refused' not in r], os.path.join(options.output, 'speed_accuracy.png'))
-    print('wrote', os.path.join(options.output, 'speed_accuracy.{csv,md,png}'))
+    plot([r for r in rows if 'refused' not in r], os.path.join(output, 'speed_accuracy.png'))
+    print('wrote', os.path.join(output, 'speed_accuracy.{csv,md,png}'))
 
 
 if __name__ == '__main__':

@@ -26,8 +26,9 @@ parameter and {output} for the sweep's folder.
 
 Faults: every simulation writes resume points (the recorder's, one with every chunk); a task is idempotent (it
 skips a finished run and resumes an unfinished one), so when a worker dies dask runs it again elsewhere and it
-continues from its last resume point: for SELMChannelIntegrator bit for bit the uninterrupted recording
-(openmmselm.recorder; OpenMM 7.7's CPU LangevinIntegrator continues with another valid noise history). A rerun of
+continues from its last resume point: for SELMChannelIntegrator on Reference bit for bit the uninterrupted
+recording (on CPU to round-off, the FFTW plans being timed per process; OpenMM 7.7's CPU LangevinIntegrator
+continues with another valid noise history; docs/sweeps.md). A rerun of
 the same sweep skips finished runs (same settings: OUTPUT/runs/NAME/result.json) and resumes unfinished ones. A run
 that fails (bad input, a particle through a wall) is reported with its error in the table and in
 OUTPUT/runs/NAME/error.txt; the others go on.

@@ -244,3 +244,31 @@ args = {density = "dilute"}
     with pytest.raises(ValueError, match='unknown settings'):
         (tmp_path / 'bad.toml').write_text('[[runs]]\nsystme = "x"\n')
         loadSpec(str(tmp_path / 'bad.toml'))
+
+
+def test_spec_with_functions_prepare_and_report_through_the_command(tmp_path):
+    (tmp_path / 'scan.py').write_text('''
+import json, os
+def prepare(output):
+    os.makedirs(output, exist_ok=True)
+    open(os.path.join(output, 'prepared'), 'w').write('yes')
+def point(x, offset, seed):
+    return {'y': x * x + offset + seed, 'cwd': os.path.basename(os.getcwd()), 'array': [x, seed]}
+def report(table, output, scale):
+    json.dump({'%s/%s' % (row['x'], row['seed']): scale * row['y'] for row in table}, open(os.path.join(output, 'report.json'), 'w'))
+''')
+    (tmp_path / 'scan.json').write_text(json.dumps({
+        'output': str(tmp_path / 'out'), 'prepare': {'function': 'scan.py:prepare', 'args': {'output': '{output}'}},
+        'report': {'function': 'scan.py:report', 'args': {'scale': 10}},
+        'runs': [{'function': 'scan.py:point', 'args': {'offset': 0.5}, 'grid': {'args.x': [1.0, 2.0]}, 'seeds': [3, 4]}]}))
+    from openmmselm import sweep
+    table = sweep.main([str(tmp_path / 'scan.json'), '--in-process'])
+    assert (tmp_path / 'out' / 'prepared').read_text() == 'yes'
+    assert [(row['x'], row['seed'], row['y'], row['cwd']) for row in table] == [
+        (1.0, 3, 4.5, 'x=1.0_seed=3'), (1.0, 4, 5.5, 'x=1.0_seed=4'), (2.0, 3, 7.5, 'x=2.0_seed=3'), (2.0, 4, 8.5, 'x=2.0_seed=4')]
+    assert table[0]['result']['array'] == [1.0, 3]
+    assert json.loads((tmp_path / 'out' / 'report.json').read_text()) == {'1.0/3': 45.0, '1.0/4': 55.0, '2.0/3': 75.0, '2.0/4': 85.0}
+    with open(tmp_path / 'out' / 'sweep.csv') as f:
+        assert f.readline().strip().split(',') == ['x', 'seed', 'status', 'error', 'seconds', 'skipped', 'folder', 'y', 'cwd']
+    again = sweep.main([str(tmp_path / 'scan.json'), '--in-process'])
+    assert all(row['skipped'] for row in again) and [row['y'] for row in again] == [row['y'] for row in table]

@@ -149,6 +149,8 @@ class Run:
             raise ValueError('Run %s: record has unknown settings %s (known: %s)' % (self.name, sorted(unknown), list(RECORD_KEYS)))
         if int(self.record.get('interval', 100)) < 1:
             raise ValueError('Run %s: record interval must be >= 1 step, not %r' % (self.name, self.record['interval']))
+        if self.record.get('precision', 'double') not in ('double', 'single'):
+            raise ValueError("Run %s: record precision must be 'double' or 'single', not %r" % (self.name, self.record['precision']))
         return self
 
     def settings(self):
@@ -521,7 +523,7 @@ def execute(run, folder, session=None):
     try:
         result = (_callFunction if run.function else _simulate)(run, folder, session)
         record.update(status='done', error='', result=result)
-    except Exception as error:    # a failed run is a result: reported, and the others go on
+    except (Exception, SystemExit) as error:    # a failed run is a result (SystemExit: the runner's argparse)
         record.update(status='failed', error='%s: %s' % (type(error).__name__, error), result={})
         with open(errorPath, 'w') as f:
             f.write(traceback.format_exc())
@@ -594,7 +596,7 @@ class Sweep:
                     say(_doneLine(records[r.name]))
             else:
                 with _client(scheduler, client, workers or self.workers) as c:
-                    if getattr(c, 'dashboard_link', None) and _hasDashboard(c):
+                    if getattr(c, 'dashboard_link', None) and _hasDashboard():
                         say('dask dashboard: %s' % c.dashboard_link)
                     records.update(self._submitAndWatch(c, pending, session, poll, say))
         table = [self._row(r, records[r.name]) for r in self.runs]
@@ -695,7 +697,7 @@ def _duration(seconds):
     return '%.1f h' % (seconds / 3600)
 
 
-def _hasDashboard(client):
+def _hasDashboard():
     try:
         import bokeh  # noqa: F401  (distributed serves its dashboard only with bokeh)
         return True
@@ -718,7 +720,7 @@ def _client(scheduler, client, workers):
         raise ValueError('workers must be >= 1, not %r' % workers)
     import logging
     with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                      dashboard_address=':0' if _hasDashboard(None) else None, silence_logs=logging.ERROR) as cluster, \
+                      dashboard_address=':0' if _hasDashboard() else None, silence_logs=logging.ERROR) as cluster, \
             Client(cluster) as c:
         yield c
 

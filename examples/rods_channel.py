@@ -10,7 +10,8 @@ It writes the scenes (OUTPUT/scenes/{dilute,dense}/: system.xml, selm.xml, lange
 openmmselm.rods.writeSceneXml), runs each of the eight runs below with the XML runner, one after the other,
 recording to OUTPUT/runs/LABEL_*.npz, and writes OUTPUT/report/report.html (openmmselm.rodreport). The runs are
 independent: on several machines, run the printed commands (from OUTPUT, after writing the scenes with
---scenes-only) in parallel, then `--report-only`.
+--scenes-only) in parallel, then `--report-only`; or let dask do it: `python3 -m openmmselm.sweep
+examples/sweeps/sec55_paper.toml [--scheduler ADDRESS]` runs the eight as a sweep (docs/sweeps.md).
 
 The full runs (the paper's 1e6 steps, dt = 0.1 ps: 100 ns each), per density D and integrator I:
     driven       python3 -m openmmselm.run scenes/D/system.xml scenes/D/I.xml scenes/D/state.xml --steps 1000000

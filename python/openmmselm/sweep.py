@@ -64,7 +64,6 @@ import numpy as np
 
 __all__ = ['Run', 'Sweep', 'grid', 'replicas', 'loadSpec', 'execute', 'recordingHash', 'main']
 
-RUN_KINDS = ('simulation', 'function')
 RECORD_KEYS = ('interval', 'lag', 'fluidInterval', 'chunk', 'precision')
 #: Run settings that a grid axis of the same name sets.
 _AXIS_FIELDS = ('steps', 'equilibrate', 'seed', 'platform', 'threads', 'reportInterval')
@@ -74,24 +73,24 @@ _DICT_FIELDS = ('args', 'parameters', 'record', 'integratorSettings', 'builderAr
 @dataclasses.dataclass
 class Run:
     """One independent run of a sweep (see the module docstring). Paths are made absolute when the Sweep is made."""
-    params: dict = dataclasses.field(default_factory=dict)
-    # simulation: the scene
+    params: dict = dataclasses.field(default_factory=dict)        # labels of the run (with grid values and seed: its key)
+    # A simulation: the scene as XML files, or a builder 'module:function' returning {'system', 'integrator', 'state'}
     system: str = None
     integrator: str = None
     state: str = None
     builder: str = None
     builderArgs: dict = dataclasses.field(default_factory=dict)
-    integratorSettings: dict = dataclasses.field(default_factory=dict)
-    parameters: dict = dataclasses.field(default_factory=dict)
+    integratorSettings: dict = dataclasses.field(default_factory=dict)  # setter name -> value ({'stepSize': 0.05}, ps)
+    parameters: dict = dataclasses.field(default_factory=dict)    # Context global parameters (the runner's --set)
     platform: str = 'CPU'
-    threads: int = 1
-    steps: int = 0
-    equilibrate: int = 0
-    seed: int = None
-    record: dict = dataclasses.field(default_factory=lambda: {'interval': 100})
-    reportInterval: int = 1000
-    finalState: bool = False
-    # function
+    threads: int = 1                                              # the CPU platform's Threads; None: every core
+    steps: int = 0                                                # recorded steps
+    equilibrate: int = 0                                          # steps before recording
+    seed: int = None                                              # replaces the integrator's random number seed
+    record: dict = dataclasses.field(default_factory=lambda: {'interval': 100})  # TrajectoryRecorder settings (steps)
+    reportInterval: int = 1000                                    # steps between lines of log.csv
+    finalState: bool = False                                      # write final_state.xml
+    # A function run: 'module:function' or 'file.py:function', called with args (and seed=)
     function: str = None
     args: dict = dataclasses.field(default_factory=dict)
 

@@ -272,3 +272,57 @@ def report(table, output, scale):
         assert f.readline().strip().split(',') == ['x', 'seed', 'status', 'error', 'seconds', 'skipped', 'folder', 'y', 'cwd']
     again = sweep.main([str(tmp_path / 'scan.json'), '--in-process'])
     assert all(row['skipped'] for row in again) and [row['y'] for row in again] == [row['y'] for row in table]
+
+
+SPECS = os.path.join(os.path.dirname(__file__), '..', '..', 'examples', 'sweeps')
+
+
+def _options(argv):
+    """A runner argument list as {option: value} (flags: True), positional files under 0, 1, 2."""
+    options, files, i = {}, [], 0
+    while i < len(argv):
+        if argv[i].startswith('--'):
+            if i + 1 < len(argv) and not argv[i + 1].startswith('--'):
+                options.setdefault(argv[i], []).append(argv[i + 1])
+                i += 2
+            else:
+                options[argv[i]] = True
+                i += 1
+        else:
+            files.append(argv[i])
+            i += 1
+    return files, options
+
+
+@pytest.mark.parametrize('quick', [False, True])
+def test_sec55_specs_are_the_scripts_eight_runner_commands(tmp_path, quick):
+    from openmmselm.sweep import loadFunction
+    rodsChannel = loadFunction(os.path.join(SPECS, '..', 'rods_channel.py') + ':runArguments').__globals__
+    sweep = loadSpec(os.path.join(SPECS, 'sec55_quick.toml' if quick else 'sec55_paper.toml'), output=str(tmp_path))
+    assert len(sweep.runs) == 8
+    defaults = {'--platform': ['CPU'], '--record-lag': ['0'], '--fluid-interval': ['0'], '--record-chunk': ['1000'],
+                '--record-precision': ['double'], '--threads': ['1']}
+    for run in sweep.runs:
+        density, integrator, mode = run.key['density'], run.key['integrator'], run.key['mode']
+        label, script = rodsChannel['runArguments'](density, integrator, mode, rodsChannel['QUICK' if quick else 'FULL'], threads=1)
+        files, mine = _options(run.runnerArguments('runs/' + label))
+        scriptFiles, theirs = _options(script)
+        assert files == [str(tmp_path / f) for f in scriptFiles]
+        theirs = dict(defaults, **theirs)
+        theirs['--resume'] = True
+        theirs.pop('--log')
+        mine['--set'] = [s.replace('=0.0', '=0') for s in mine.get('--set', [])] or None
+        if mine['--set'] is None:
+            del mine['--set']
+        assert mine == theirs, label
+
+
+def test_scan_specs_load_and_name_their_functions():
+    from openmmselm.sweep import loadFunction
+    expected = {'fig05_paper': 8, 'fig05_quick': 2, 'fig07_paper': 16, 'fig07_quick': 7, 'fig08_paper': 13, 'fig08_quick': 7,
+                'fig10_paper': 30, 'fig10_quick': 4, 'speed_accuracy_paper': 14, 'speed_accuracy_quick': 8}
+    for name, count in expected.items():
+        sweep = loadSpec(os.path.join(SPECS, name + '.toml'), output='/nonexistent')
+        assert len(sweep.runs) == count, name
+        for target in {r.function for r in sweep.runs} | {sweep.report['function']}:
+            assert callable(loadFunction(target)), target

@@ -26,6 +26,8 @@ and from M_rot,x (lateralPeriodicRotationCorrection, < 0.2% here); the z respons
 
 Writes fig08_ellipsoid_near_wall.png and .csv; prints the table and the run time.
 """
+import argparse
+
 import numpy as np
 
 from openmmselm.physics import hydrodynamics as hd
@@ -60,10 +62,9 @@ def options():
     return args
 
 
-def unboundedMobilities(args):
+def unboundedMobilities(level, platform, heights):
     """The ellipsoid's unbounded axial/transverse translational and spin/tumble rotational mobilities."""
-    result = unboundedShellMobility(args.level, args.platform, semiAxes=SEMI_AXES, heights=UNBOUNDED_HEIGHTS[args.quick],
-                                    columns=(0, 2, 3, 5))
+    result = unboundedShellMobility(level, platform, semiAxes=SEMI_AXES, heights=heights, columns=(0, 2, 3, 5))
     m = result.mobility
     return dict(axial=m[0, 0], transverse=m[2, 2], spin=m[3, 3], tumble=m[5, 5]), result
 
@@ -111,33 +112,76 @@ def wallMobilities(orientation, gap, args):
     return z0, values, iterations, nearest
 
 
-def main():
-    args = options()
-    output = ExampleOutput(args.output)
-    unbounded, result = unboundedMobilities(args)
+def unboundedPoint(level, heights, platform='Reference'):
+    """One scan point (openmmselm.sweep): unboundedMobilities as {'mobilities', 'heights', 'seconds'}."""
+    unbounded, result = unboundedMobilities(level, platform, tuple(heights))
+    return {'mobilities': unbounded, 'heights': list(result.heights), 'seconds': result.seconds}
+
+
+def wallPoint(orientation, gap, level, period, platform='Reference'):
+    """One scan point (openmmselm.sweep): wallMobilities as {'z0', 'values', 'iterations', 'nearest'}."""
+    z0, values, iterations, nearest = wallMobilities(orientation, gap, argparse.Namespace(level=level, period=period, platform=platform))
+    return {'z0': z0, 'values': values, 'iterations': iterations, 'nearest': nearest}
+
+
+def printUnbounded(unbounded):
+    u = unbounded['mobilities']
     print('unbounded ellipsoid shell (extrapolated from H = %s, %.0f s): axial %.5e, transverse %.5e ps/Da, '
-          'spin %.5e, tumble %.5e ps/(Da nm^2)' % (list(result.heights), result.seconds, unbounded['axial'],
-                                                   unbounded['transverse'], unbounded['spin'], unbounded['tumble']))
+          'spin %.5e, tumble %.5e ps/(Da nm^2)' % (unbounded['heights'], unbounded['seconds'], u['axial'],
+                                                   u['transverse'], u['spin'], u['tumble']))
     exact = hd.spheroidMobilities(*SEMI_AXES[:2], MU)
     print('  (the nominal spheroid: axial %.5e, transverse %.5e, spin %.5e, tumble %.5e)' % (
         exact['axialTranslation'], exact['transverseTranslation'], exact['axialRotation'], exact['transverseRotation']), flush=True)
 
-    rows = []
+
+def printPoint(orientation, gap, point):
+    values = point['values']
+    print('%-13s d = %4.1f nm (centre %4.1f): M_xx %.4e M_zz %.4e Mrot_x %.4e Mrot_z %.4e [%d CG iterations]'
+          % (orientation, gap, point['z0'], values['M_xx'], values['M_zz'], values['Mrot_x'], values['Mrot_z'],
+             point['iterations']), flush=True)
+
+
+def main():
+    args = options()
+    output = ExampleOutput(args.output)
+    unbounded = unboundedPoint(args.level, UNBOUNDED_HEIGHTS[args.quick], args.platform)
+    printUnbounded(unbounded)
+    points = []
     for orientation in ORIENTATIONS:
-        Minf = unboundedInLab(unbounded, orientation)
         for gap in args.gaps:
-            z0, values, iterations, nearest = wallMobilities(orientation, gap, args)
-            row = dict(orientation=orientation, gap=gap, z_centre=z0, z_nearest_node=nearest)
-            for q in QUANTITIES:
-                theory = farFieldTheory(q, Minf[q], z0)
-                row[q] = values[q]
-                row[q + '_over_unbounded'] = values[q] / Minf[q]
-                row[q + '_farfield_LSA'] = theory
-                row['rel_' + q] = values[q] / theory - 1
-            rows.append(row)
-            print('%-13s d = %4.1f nm (centre %4.1f): M_xx %.4e M_zz %.4e Mrot_x %.4e Mrot_z %.4e [%d CG iterations]'
-                  % (orientation, gap, z0, values['M_xx'], values['M_zz'], values['Mrot_x'], values['Mrot_z'], iterations),
-                  flush=True)
+            points.append((orientation, gap, wallPoint(orientation, gap, args.level, args.period, args.platform)))
+            printPoint(*points[-1])
+    report(output, unbounded, points)
+    print('run time %.0f s' % output.seconds())
+
+
+def sweepReport(table, output):
+    """The figure from a sweep's table (examples/sweeps/fig08_*.toml): one row with what = unbounded, the others
+    what = wall keyed by orientation and gap."""
+    rows = [row for row in table if row['status'] == 'done']
+    unbounded = next(row['result'] for row in rows if row['what'] == 'unbounded')
+    printUnbounded(unbounded)
+    points = [(row['orientation'], row['gap'], row['result']) for row in rows if row['what'] == 'wall']
+    for point in points:
+        printPoint(*point)
+    report(ExampleOutput(output), unbounded, points)
+
+
+def report(output, unbounded, points):
+    """Table, CSV and PNG from unboundedPoint's result and [(orientation, gap, wallPoint's result)]."""
+    unbounded = unbounded['mobilities']
+    rows = []
+    for orientation, gap, point in points:
+        Minf = unboundedInLab(unbounded, orientation)
+        z0, values = point['z0'], point['values']
+        row = dict(orientation=orientation, gap=gap, z_centre=z0, z_nearest_node=point['nearest'])
+        for q in QUANTITIES:
+            theory = farFieldTheory(q, Minf[q], z0)
+            row[q] = values[q]
+            row[q + '_over_unbounded'] = values[q] / Minf[q]
+            row[q + '_farfield_LSA'] = theory
+            row['rel_' + q] = values[q] / theory - 1
+        rows.append(row)
 
     print('\nEllipsoid a = 5, b = c = 2.5 nm in a %d nm slit: mobility / unbounded, and simulation / far-field LSA - 1' % WIDTH)
     print('%-13s %5s | %7s %8s | %7s %8s | %7s %8s | %7s %8s' % ('axis', 'd', 'M_xx', 'rel', 'M_zz', 'rel', 'Mrot_x', 'rel',
@@ -149,7 +193,7 @@ def main():
 
     csvPath = output.writeCsv('fig08_ellipsoid_near_wall.csv', rows)
     plot(rows, unbounded, output)
-    print('\nwrote %s and fig08_ellipsoid_near_wall.png; run time %.0f s' % (csvPath, output.seconds()))
+    print('\nwrote %s and fig08_ellipsoid_near_wall.png' % csvPath)
 
 
 def plot(rows, unbounded, output):

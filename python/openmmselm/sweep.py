@@ -277,11 +277,20 @@ def loadFunction(target):
             spec = importlib.util.spec_from_file_location(name, module)
             loaded = importlib.util.module_from_spec(spec)
             sys.modules[name] = loaded
+            # As when the file runs as a script, its own folder is on the path: it may import its neighbours
+            # (the figure examples share examples/figure_common.py).
+            folder = os.path.dirname(os.path.abspath(module))
+            added = folder not in sys.path
+            if added:
+                sys.path.insert(0, folder)
             try:
                 spec.loader.exec_module(loaded)
             except BaseException:
                 del sys.modules[name]
                 raise
+            finally:
+                if added:
+                    sys.path.remove(folder)
     else:
         loaded = importlib.import_module(module)
     if not hasattr(loaded, function):

@@ -25,6 +25,9 @@ Walls (x = a/l, l the distance of the centre from the wall)
         or 1 - 9/8 x (order 1). NOTES.md: the printed Eqs. (62)-(63) swap 9/16 and 9/8.
     faxenMidplaneParallel: the sphere midway between two walls (Faxen), for the checks.
     lsaMobility: the linear superposition of two walls' resistances, M = M0 (1/m(l) + 1/m(L - l) - 1)^-1.
+    twoWallReflectionCoefficients, twoWallMobility: the sphere between two walls exact to O(x^3),
+        1 - c1 x + c3 x^3, from the slit's point-force reflection (mid-channel parallel: Faxen's 1.004 and
+        0.418; perpendicular: 1.4516 and 0.7908, against the LSA's 9/4 at first order).
 
 Periodic boxes
     hasimotoCorrection: M/M0 in a cubic periodic box, 1 - 2.837297 a/L + 4.19 (a/L)^3.
@@ -268,6 +271,100 @@ def lsaMobility(M0, a, l, width, direction='parallel', singleWall='first-order')
     l = np.asarray(l, dtype=float)
     return M0 / (1 / m(a / l) + 1 / m(a / (width - l)) - 1)
 
+
+
+# --- two walls, exact to third order: the slit's point-force reflection --------------------------------
+#
+# A point force F at height z0 between no-slip walls z = 0 and z = H, in horizontal Fourier modes (wave number
+# k): the vertical velocity obeys mu (D^2 - k^2)^2 w = k^2 F_z delta(z - z0) + i k.F_h delta'(z - z0), the
+# vertical vorticity mu (D^2 - k^2) omega = (i k x F_h).e_z delta(z - z0); at the walls w = Dw = omega = 0.
+# The free-space solution is (1 + k|s|) e^{-k|s|} / (4 mu k) (perpendicular force), s = z - z0, and
+# -i k_x s e^{-k|s|} / (4 mu k), -i k_y e^{-k|s|} / (2 mu k) (force along x: w and omega); the walls add the
+# homogeneous solutions e^{-kz}, z e^{-kz}, e^{-k(H-z)}, (H-z) e^{-k(H-z)} (w) and e^{-kz}, e^{-k(H-z)}
+# (omega) that cancel it there. Horizontally u_h = i k Dw / k^2 + i (k_y, -k_x) omega / k^2: for a force along
+# x, with w = -i k_x W and omega = -i k_y Omega, the x velocity averaged over the direction of k is
+# (DW + Omega) / 2. The reflected velocity at
+# the source, G_R = (1/2 pi) int_0^inf u_R(k) k dk, is the first reflection of a small sphere's Stokeslet;
+# Faxen's law and the sphere's own a^2/6 Laplacian term add (a^2/3) Laplacian(G_R) (the reflected field is
+# symmetric in source and field point). For a sphere of radius a this gives the mobility exactly to O(a^3):
+#     M / M0 = 1 + 6 pi mu a [G_R + a^2/3 Laplacian G_R] + O(a^4),
+# the next term being the reflection of the stresslet that the reflected strain induces (not computed here).
+# Checks (tests/python/test_hydrodynamics.py): one wall, 9/16 x - 1/8 x^3 (Faxen) and 9/8 x - 1/2 x^3
+# (Lorentz; Brenner's series); mid-channel parallel, Faxen's 1.004 x - 0.418 x^3.
+
+def _slitPoloidal(k, H, values):
+    """Coefficients of e^{-kz}, z e^{-kz}, e^{-k(H-z)}, (H-z) e^{-k(H-z)} with the given (w(0), Dw(0), w(H), Dw(H))."""
+    e = np.exp(-k * H)
+    matrix = np.array([[1, 0, e, H * e],
+                       [-k, 1, k * e, (k * H - 1) * e],
+                       [e, H * e, 1, 0],
+                       [-k * e, (1 - k * H) * e, k, -1]])
+    return np.linalg.solve(matrix, values)
+
+
+def _slitBasis(k, z, H):
+    """The four poloidal basis functions at z and their first three derivatives, shape (4, 4): [derivative, function]."""
+    a, b, u = np.exp(-k * z), np.exp(-k * (H - z)), H - z
+    return np.array([[a, z * a, b, u * b],
+                     [-k * a, (1 - k * z) * a, k * b, (k * u - 1) * b],
+                     [k * k * a, (k * k * z - 2 * k) * a, k * k * b, (k * k * u - 2 * k) * b],
+                     [-k ** 3 * a, (3 * k * k - k ** 3 * z) * a, k ** 3 * b, (k ** 3 * u - 3 * k * k) * b]])
+
+
+def _slitReflectionIntegrand(k, z0, H, direction, laplacian):
+    """k u_R(k) / (2 pi) at the source (mu = 1, unit force), or the same of the reflected field's Laplacian."""
+    s0, s1 = z0, H - z0
+    basis = _slitBasis(k, z0, H)
+    if direction == 'perpendicular':
+        free = [(1 + k * s0) * np.exp(-k * s0) / (4 * k), k * s0 * np.exp(-k * s0) / 4,
+                (1 + k * s1) * np.exp(-k * s1) / (4 * k), -k * s1 * np.exp(-k * s1) / 4]
+        c = _slitPoloidal(k, H, -np.asarray(free))
+        value = c @ (basis[2] - k * k * basis[0]) if laplacian else c @ basis[0]
+        return k * value / (2 * np.pi)
+    # Along x: w = -i k_x W, omega = -i k_y Omega; u averaged over the direction of k is (DW + Omega)/2.
+    free = [-s0 * np.exp(-k * s0) / (4 * k), (1 - k * s0) * np.exp(-k * s0) / (4 * k),
+            s1 * np.exp(-k * s1) / (4 * k), (1 - k * s1) * np.exp(-k * s1) / (4 * k)]
+    c = _slitPoloidal(k, H, -np.asarray(free))
+    if laplacian:
+        # Omega_R solves (D^2 - k^2) Omega_R = 0: its Laplacian vanishes.
+        return k * 0.5 * (c @ (basis[3] - k * k * basis[1])) / (2 * np.pi)
+    e = np.exp(-k * H)
+    ab = np.linalg.solve(np.array([[1, e], [e, 1]]), [-np.exp(-k * s0) / (2 * k), -np.exp(-k * s1) / (2 * k)])
+    omega = ab[0] * np.exp(-k * z0) + ab[1] * np.exp(-k * s1)
+    return k * 0.5 * (c @ basis[1] + omega) / (2 * np.pi)
+
+
+def twoWallReflectionCoefficients(l, width, direction='parallel'):
+    """(c1, c3): a sphere of radius a centred at distance l from one wall of a slit of width L moves with
+    M/M0 = 1 - c1 x + c3 x^3 + O(x^4), x = a/l, along ('parallel') or across ('perpendicular') the walls.
+
+    Exact coefficients from the slit's point-force reflection (the comment above): c1 = -6 pi mu l G_R,
+    c3 = 2 pi mu l^3 Laplacian(G_R), by quadrature over the horizontal wave number. One wall (L -> inf):
+    9/16, 1/8 and 9/8, 1/2. Mid-channel (l = L/2), parallel: Faxen's 1.004, 0.418 (Happel & Brenner 7-4.39).
+    """
+    if direction not in ('parallel', 'perpendicular'):
+        raise ValueError('twoWallReflectionCoefficients: direction parallel or perpendicular, not %r' % (direction,))
+    if not 0 < l < width:
+        raise ValueError('twoWallReflectionCoefficients: need 0 < l < width, not l = %r, width = %r' % (l, width))
+    # Lengths in units of l (the result is dimensionless); the integrand decays like exp(-2 k min(z0, H - z0)).
+    H, z0 = width / l, 1.0
+    near = min(z0, H - z0)
+    edges = [1e-7 / near] + [x / near for x in (0.1, 1, 3, 10, 30, 100)]
+    out = []
+    for laplacian in (False, True):
+        total = sum(integrate.quad(_slitReflectionIntegrand, lo, hi, args=(z0, H, direction, laplacian), epsabs=0,
+                                   epsrel=1e-11, limit=200)[0] for lo, hi in zip(edges[:-1], edges[1:]))
+        out.append(total)
+    return -6 * np.pi * out[0], 2 * np.pi * out[1]
+
+
+def twoWallMobility(M0, a, l, width, direction='parallel'):
+    """The sphere's slit mobility exact to third order, M0 (1 - c1 x + c3 x^3), x = a/l
+    (twoWallReflectionCoefficients); its error is O(x^4) (for comparison: the x^4 coefficient is -45/256 for
+    one wall parallel, +0.21 mid-channel parallel)."""
+    c1, c3 = twoWallReflectionCoefficients(l, width, direction)
+    x = a / l
+    return M0 * (1 - c1 * x + c3 * x ** 3)
 
 # --- periodic boxes ------------------------------------------------------------------------------------
 

@@ -96,6 +96,47 @@ def test_wall_coefficients_are_assigned_correctly():
     assert hd.lsaMobility(M0, a, 3.0, 1e9, 'perpendicular', 'higher-order') == pytest.approx(hd.brennerPerpendicular(1 / 3), rel=1e-6)
 
 
+def test_brenner_series_converges_and_has_its_asymptotes():
+    """Brenner's (1961) series: converged in its terms (200 against 800 terms to 1e-12 down to a gap of a/20);
+    far away 1 - M/M0 = 9/8 x (Lorentz) to O(x^3); near contact lubrication, lambda = a/(l - a) + O(log):
+    eps lambda -> 1 with eps = (l - a)/a, and the logarithm's coefficient, from eps = 1e-3 and 3e-4, is 1/5
+    (Cox & Brenner's 1967 inner expansion, lambda = 1/eps + ln(1/eps)/5 + const + O(eps ln eps); found 0.19973,
+    the O(eps ln eps) remainder ~2e-3 there; 1e-2 and 3e-3 give 0.1979)."""
+    for x in (0.2, 0.6, 0.95):
+        assert hd.brennerPerpendicular(x) == pytest.approx(hd.brennerPerpendicular(x, terms=800), rel=1e-12)
+    x = 1e-4
+    assert (1 - hd.brennerPerpendicular(x)) / x == pytest.approx(9 / 8, rel=1e-6)
+    remainder = {}
+    for eps in (1e-3, 3e-4):
+        lam = 1 / hd.brennerPerpendicular(1 / (1 + eps), terms=3000)
+        assert eps * lam == pytest.approx(1, rel=0.01)
+        remainder[eps] = lam - 1 / eps
+    assert (remainder[3e-4] - remainder[1e-3]) / np.log(1e-3 / 3e-4) == pytest.approx(1 / 5, abs=1e-3)
+
+
+def test_two_wall_reflection_reproduces_faxen_and_the_single_wall_series():
+    """The slit's point-force reflection (exact to O(x^3)): one wall far away, the single-wall series 9/16, 1/8
+    (Faxen) and 9/8, 1/2 (Lorentz; the expansion of Brenner's series) to 1e-6; mid-channel parallel,
+    Faxen's published 1.004 and 0.418 (Happel & Brenner, Eq. 7-4.39; 3 digits, so to 5e-4); symmetric about
+    the midplane; and the LSA's first order (9/8 (1 + l/(L - l)), 9/4 at mid-channel) is far above the exact
+    1.45 for perpendicular motion there."""
+    for direction, (c1, c3) in (('parallel', (9 / 16, 1 / 8)), ('perpendicular', (9 / 8, 1 / 2))):
+        got = hd.twoWallReflectionCoefficients(1.0, 1e4, direction)
+        assert got == (pytest.approx(c1, rel=1e-6), pytest.approx(c3, rel=1e-6))
+    c1, c3 = hd.twoWallReflectionCoefficients(15.0, 30.0, 'parallel')
+    assert (c1, c3) == (pytest.approx(1.004, abs=5e-4), pytest.approx(0.418, abs=5e-4))
+    c1, c3 = hd.twoWallReflectionCoefficients(15.0, 30.0, 'perpendicular')
+    assert 1.4 < c1 < 1.5 < 9 / 4
+    # The mobility depends on the distance to each wall only: l and L - l give the same M (x scales with l).
+    for direction in ('parallel', 'perpendicular'):
+        assert hd.twoWallMobility(1.0, 1.0, 4.0, 30.0, direction) == pytest.approx(
+            hd.twoWallMobility(1.0, 1.0, 26.0, 30.0, direction), rel=1e-9)
+    with pytest.raises(ValueError, match='direction'):
+        hd.twoWallReflectionCoefficients(1.0, 3.0, 'sideways')
+    with pytest.raises(ValueError, match='0 < l < width'):
+        hd.twoWallReflectionCoefficients(3.0, 3.0)
+
+
 def test_hasimoto_and_extrapolation_helpers():
     assert hd.hasimotoCorrection(1.0, 10.0) == pytest.approx(1 - 0.2837297 + 0.00419, rel=1e-12)
     sizes = np.array([16.0, 24.0, 32.0, 48.0])

@@ -14,6 +14,10 @@ translational hydrodynamic radius and M0 = 1/(6 pi mu a) its unbounded mobility,
 (openmmselm.mobility.unboundedRigidMobility, as in fig05) unless given. The paper instead normalises by the
 simulated mobility at mid-channel; that ratio is printed too.
 
+The exact reference (openmmselm.hydrodynamics.twoWallMobility): the sphere between two walls to O(x^3),
+M0 (1 - c1 x + c3 x^3), x = a/l, from the slit's point-force reflection (mid-channel parallel: Faxen's
+1.004 and 0.418; perpendicular 1.452 and 0.791, where the LSA's first order is 9/4); its truncation is O(x^4).
+
 Finite size: the 120 nm period adds an excess parallel mobility (a mean Poiseuille back-flow of the periodic
 images) that is subtracted exactly (hydrodynamics.lateralPeriodicCorrection, 3 <z(H - z)>^2 / (2 mu H^3 L^2),
 2-3% here); the perpendicular mobility has none (exponentially small in L/H). --check-period repeats a few
@@ -52,7 +56,9 @@ def options():
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--output', default='fig07_output')
     parser.add_argument('--platform', default='Reference', help='OpenMM platform (Reference or CPU)')
-    parser.add_argument('--quick', action='store_true', help='CI size: level 3, period 48 nm, three heights')
+    parser.add_argument('--quick', action='store_true',
+                        help='CI size: period 60 nm, l = 10 and 15 nm, check period 45 nm (pass --effective-radius '
+                             'to skip the unbounded extrapolation)')
     parser.add_argument('--period', type=int, help='periodic length in x and y, cells (default 120)')
     parser.add_argument('--heights', type=float, nargs='+', help='centre-to-wall distances l (nm)')
     parser.add_argument('--level', type=int, help='icosphere level (default 4)')
@@ -62,9 +68,9 @@ def options():
     args = parser.parse_args()
     PLATFORM[0] = args.platform
     if args.quick:
-        args.period = args.period or 48
-        args.heights = args.heights or [6.5, 10.0, 15.0]
-        args.level = 3 if args.level is None else args.level
+        args.period = args.period or 60
+        args.heights = args.heights or [10.0, 15.0]
+        args.check_period = args.check_period or 45
         args.unbounded_heights = (24, 32, 48)
     else:
         args.unbounded_heights = (24, 32, 40, 48, 64)
@@ -120,13 +126,20 @@ def main():
     rows = []
     for l in args.heights:
         m = slitMobilities(l, args.period, params)
-        row = dict(l=l, M_parallel_raw=m['parallel'], M_parallel=m['parallelCorrected'], M_perpendicular=m['perpendicular'],
+        row = dict(l=l, a_eff=radius, M_parallel_raw=m['parallel'], M_parallel=m['parallelCorrected'], M_perpendicular=m['perpendicular'],
                    Omega_y_per_Fx=m['rotationUnderParallelForce'])
         for direction, key in (('parallel', 'M_parallel'), ('perpendicular', 'M_perpendicular')):
             for form in ('first-order', 'higher-order'):
                 theory = float(hd.lsaMobility(M0, radius, l, WIDTH, direction, form))
                 row['LSA_%s_%s' % (direction, form)] = theory
                 row['rel_%s_%s' % (direction, form)] = row[key] / theory - 1
+        # The two-wall mobility exact to O(x^3) (the slit's point-force reflection): the reference the LSA
+        # approximates; x^4 is the size of its truncation.
+        for direction, key in (('parallel', 'M_parallel'), ('perpendicular', 'M_perpendicular')):
+            exact = float(hd.twoWallMobility(M0, radius, l, WIDTH, direction))
+            row['twoWall_O3_%s' % direction] = exact
+            row['rel_%s_twoWall_O3' % direction] = row[key] / exact - 1
+        row['x4'] = (radius / l) ** 4
         # The printed Eqs. (62)-(63), with the coefficients swapped, for comparison.
         row['LSA_parallel_as_printed'] = float(M0 / (1 / hd.perpendicularSeries(radius / l, 1)
                                                      + 1 / hd.perpendicularSeries(radius / (WIDTH - l), 1) - 1))
@@ -158,6 +171,16 @@ def main():
             r['LSA_parallel_higher-order'] / M0, r['rel_parallel_higher-order'],
             r['M_perpendicular'] / M0, r['LSA_perpendicular_first-order'] / M0, r['rel_perpendicular_first-order'],
             r['LSA_perpendicular_higher-order'] / M0, r['rel_perpendicular_higher-order']))
+    print('\nAgainst the two-wall mobility exact to O(x^3), x = a/l (hydrodynamics.twoWallMobility; its truncation is '
+          'O(x^4)): simulation / exact - 1')
+    print('%6s | %8s %8s | %8s %8s | %8s' % ('l', 'par_O3', 'rel', 'perp_O3', 'rel', 'x^4'))
+    for r in rows:
+        print('%6.2f | %8.4f %+8.4f | %8.4f %+8.4f | %8.4f' % (
+            r['l'], r['twoWall_O3_parallel'] / M0, r['rel_parallel_twoWall_O3'], r['twoWall_O3_perpendicular'] / M0,
+            r['rel_perpendicular_twoWall_O3'], r['x4']))
+    midplane = hd.faxenMidplaneParallel(radius / (WIDTH / 2))
+    print('Mid-channel: Faxen\'s series M_par/M0 = %.4f at x = %.3f: a %d nm slit keeps the sphere %.0f%% below its '
+          'free-space mobility' % (midplane, radius / (WIDTH / 2), WIDTH, 100 * (1 - midplane)))
     print('With the paper\'s normalisation (M(l)/M(centre) against LSA(l)/LSA(centre)), the largest deviations are '
           '%+.4f (parallel) and %+.4f (perpendicular)' % (
               max((r['rel_parallel_paper_normalisation'] for r in rows), key=abs),
@@ -187,6 +210,9 @@ def plot(rows, radius, M0, path):
                 label='LSA, first order (%s)' % ('9/16' if direction == 'parallel' else '9/8'))
         ax.plot(grid, hd.lsaMobility(M0, radius, grid, WIDTH, direction, 'higher-order') / M0, '--', color=colour,
                 label='LSA, %s' % ('Faxen 5th order' if direction == 'parallel' else 'Brenner exact'))
+        coarse = np.linspace(grid[0], grid[-1], 16)
+        exact = [hd.twoWallMobility(M0, radius, x, WIDTH, direction) / M0 for x in coarse]
+        ax.plot(coarse, exact, ':', color=colour, lw=2, label='two walls, exact to O(x^3)')
     # (Eqs. 62-63 as printed are these two first-order curves with the labels swapped; the CSV keeps them.)
     ax.set_xlabel('distance of the centre to the wall l (nm)')
     ax.set_ylabel('M / M0')

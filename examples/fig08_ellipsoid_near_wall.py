@@ -15,7 +15,10 @@ force or torque at its centre, whatever the body's shape, so to leading order in
 distance) a wall changes the unbounded mobility M_inf by -(9/16)/(6 pi mu l) along it, -(9/8)/(6 pi mu l)
 across it, -(5/16)/(8 pi mu l^3) for rotation about an axis along it, -(1/8)/(8 pi mu l^3) about its normal
 (the sphere's Faxen, Lorentz and rotlet coefficients); the two walls are superposed as resistances (LSA).
-M_inf, the shell's unbounded mobility, is extrapolated as in fig05. This far-field theory is expected to
+M_inf, the shell's unbounded mobility, is extrapolated as in fig05. The superposition misses the walls'
+mutual reflections, which matter across the gap; the exact first reflection of the slit (the point force's
+Green's function between both walls, hydrodynamics.twoWallReflectionCoefficients) is printed for the
+translations too. This far-field theory is expected to
 hold when the gap is large against the body; near contact lubrication takes over.
 
 Finite size: the periodic images' exact excess is subtracted from M_xx (hydrodynamics.lateralPeriodicCorrection)
@@ -113,6 +116,16 @@ def farFieldTheory(quantity, Minf, l):
     return 1 / (1 / single(l) + 1 / single(WIDTH - l) - 1 / Minf)
 
 
+def exactFirstReflection(quantity, Minf, l):
+    """M_inf plus the slit's exact point-force reflection at the centre (translations only): the two walls'
+    first reflection without superposing them, -c1(l)/(6 pi mu l) (hydrodynamics.twoWallReflectionCoefficients);
+    NaN for the rotations."""
+    if quantity not in ('M_xx', 'M_zz'):
+        return float('nan')
+    c1, _ = hd.twoWallReflectionCoefficients(l, WIDTH, 'parallel' if quantity == 'M_xx' else 'perpendicular')
+    return Minf - c1 / (6 * np.pi * MU * l)
+
+
 def wallMobilities(orientation, gap, args):
     """The four mobilities of the rigid ellipsoid shell at the given gap, lateral images removed."""
     params = ShellParameters(level=args.level)
@@ -160,6 +173,9 @@ def main():
                 row[q + '_over_unbounded'] = values[q] / Minf[q]
                 row[q + '_farfield_LSA'] = theory
                 row['rel_' + q] = values[q] / theory - 1
+                exact = exactFirstReflection(q, Minf[q], z0)
+                row[q + '_farfield_exact'] = exact
+                row['rel_exact_' + q] = values[q] / exact - 1
             rows.append(row)
             print('%-13s d = %4.1f nm (centre %4.1f): M_xx %.4e M_zz %.4e Mrot_x %.4e Mrot_z %.4e [%d CG iterations]'
                   % (orientation, gap, z0, values['M_xx'], values['M_zz'], values['Mrot_x'], values['Mrot_z'], iterations),
@@ -171,6 +187,11 @@ def main():
     for r in rows:
         print('%-13s %5.1f | %7.4f %+8.4f | %7.4f %+8.4f | %7.4f %+8.4f | %7.4f %+8.4f' % (
             r['orientation'], r['gap'], *[v for q in QUANTITIES for v in (r[q + '_over_unbounded'], r['rel_' + q])]))
+    print('\nTranslations against the exact two-wall first reflection (the slit\'s point-force Green\'s function, no '
+          'superposition): simulation / theory - 1')
+    print('%-13s %5s | %8s %8s' % ('axis', 'd', 'M_xx', 'M_zz'))
+    for r in rows:
+        print('%-13s %5.1f | %+8.4f %+8.4f' % (r['orientation'], r['gap'], r['rel_exact_M_xx'], r['rel_exact_M_zz']))
     print('\nFinite size: lateral images removed exactly from M_xx and Mrot_x; unbounded reference extrapolated in 1/H.')
 
     csvPath = os.path.join(args.output, 'fig08_ellipsoid_near_wall.csv')
@@ -195,9 +216,13 @@ def plot(rows, unbounded, path):
         for q, (colour, label) in styles.items():
             ax.plot(gaps, [r[q + '_over_unbounded'] for r in sub], 'o', color=colour, label=label)
             ax.plot(fine, [farFieldTheory(q, Minf[q], g + halfHeight) / Minf[q] for g in fine], '--', color=colour)
+            if q in ('M_xx', 'M_zz'):
+                coarse = np.linspace(gaps.min(), gaps.max(), 12)
+                ax.plot(coarse, [exactFirstReflection(q, Minf[q], g + halfHeight) / Minf[q] for g in coarse], ':',
+                        color=colour, lw=2)
         ax.set_xlabel('gap between the surface and the wall d (nm)')
         ax.set_ylabel('M / M_unbounded')
-        ax.set_title('axis %s to the wall (dashed: far-field LSA)' % orientation)
+        ax.set_title('axis %s (dashed: far-field LSA; dotted: exact first reflection)' % orientation, fontsize=10)
         ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=120)

@@ -347,13 +347,14 @@ def twoWallReflectionCoefficients(l, width, direction='parallel'):
     if not 0 < l < width:
         raise ValueError('twoWallReflectionCoefficients: need 0 < l < width, not l = %r, width = %r' % (l, width))
     # Lengths in units of l (the result is dimensionless); the integrand decays like exp(-2 k min(z0, H - z0)).
+    # The coefficients are O(0.1-1): an absolute floor of 1e-15 keeps quad from chasing the tails' round-off.
     H, z0 = width / l, 1.0
     near = min(z0, H - z0)
     edges = [1e-7 / near] + [x / near for x in (0.1, 1, 3, 10, 30, 100)]
     out = []
     for laplacian in (False, True):
-        total = sum(integrate.quad(_slitReflectionIntegrand, lo, hi, args=(z0, H, direction, laplacian), epsabs=0,
-                                   epsrel=1e-11, limit=200)[0] for lo, hi in zip(edges[:-1], edges[1:]))
+        total = sum(integrate.quad(_slitReflectionIntegrand, lo, hi, args=(z0, H, direction, laplacian),
+                                   epsabs=1e-15, epsrel=1e-11, limit=200)[0] for lo, hi in zip(edges[:-1], edges[1:]))
         out.append(total)
     return -6 * np.pi * out[0], 2 * np.pi * out[1]
 

@@ -210,7 +210,8 @@ def plot(rows, radius, M0, path):
                 label='LSA, first order (%s)' % ('9/16' if direction == 'parallel' else '9/8'))
         ax.plot(grid, hd.lsaMobility(M0, radius, grid, WIDTH, direction, 'higher-order') / M0, '--', color=colour,
                 label='LSA, %s' % ('Faxen 5th order' if direction == 'parallel' else 'Brenner exact'))
-        coarse = np.linspace(grid[0], grid[-1], 16)
+        # Only where its truncation, about x^4 / 2, is below 5%: x = a/l < 0.56.
+        coarse = np.linspace(max(grid[0], radius / 0.56), grid[-1], 12)
         exact = [hd.twoWallMobility(M0, radius, x, WIDTH, direction) / M0 for x in coarse]
         ax.plot(coarse, exact, ':', color=colour, lw=2, label='two walls, exact to O(x^3)')
     # (Eqs. 62-63 as printed are these two first-order curves with the labels swapped; the CSV keeps them.)

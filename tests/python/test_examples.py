@@ -1,17 +1,48 @@
-"""The examples run (short versions) and produce what they promise."""
+"""The examples run and their numbers hold: the figure examples at reduced size (--quick), asserted against
+theory or against the full-size results committed in examples/results, with tolerances set by what the
+reduced size changes (stated in each test)."""
+import csv
 import os
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
+from openmmselm import hydrodynamics as hd
+from openmmselm.models import WATER_VISCOSITY as MU
+
 EXAMPLES = os.path.join(os.path.dirname(__file__), '..', '..', 'examples')
+RESULTS = os.path.join(EXAMPLES, 'results')
 
 
 def run(script, *args, cwd=None):
     result = subprocess.run([sys.executable, os.path.join(EXAMPLES, script), *args], capture_output=True, text=True, cwd=cwd, env=os.environ)
     assert result.returncode == 0, result.stdout + result.stderr
     return result.stdout
+
+
+def _number(text):
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def readCsv(path):
+    with open(path) as handle:
+        return [{k: _number(v) for k, v in row.items()} for row in csv.DictReader(handle)]
+
+
+def committed(example, name=None):
+    """The full-size result of an example, as committed in examples/results/<example>/<name>.csv."""
+    return readCsv(os.path.join(RESULTS, example, (name or example) + '.csv'))
+
+
+def rowWhere(rows, **match):
+    found = [r for r in rows if all(r[k] == v for k, v in match.items())]
+    assert len(found) == 1, (match, len(found))
+    return found[0]
 
 
 def test_xml_files_written_by_one_example_run_in_the_other(tmp_path):
@@ -28,3 +59,139 @@ def test_harmonic_trap_demo_short_run(tmp_path):
     out = run('harmonic_trap.py', '--steps', '300', '--equilibration', '10', '--output', str(tmp_path))
     assert 'position std' in out and 'velocity std' in out and 'explicit exchange is refused' in out
     assert (tmp_path / 'harmonic_trap.png').exists() and (tmp_path / 'harmonic_trap.csv').exists()
+
+
+# --- Fig. 5 ----------------------------------------------------------------------------------------------
+
+def test_fig05_quick_rotation_agrees_with_the_full_run(tmp_path):
+    """--quick: level-3 shells in channels H = 16, 24, 32 nm; the full run: level 4, H = 24 ... 64 nm.
+    Rotation is what the quick size resolves: the walls' rotlet images go as 1/H^3, and the sphere's
+    thickness delta_R, taken from the same level, absorbs most of the node density. (i) The sphere's rotational
+    radius agrees with the full run's to 0.02 nm (found 0.0071 nm between levels 3 and 4 in the same quick
+    boxes, 0.0078 nm between levels 4 and 5 at h = 1 in examples/convergence_h.py; the box sizes add < 0.005).
+    (ii) The p = 0.5 spin against Chwang-Wu with that thickness agrees with the full run's to 5e-3 (found
+    1.6e-3 from the level, 1.7e-3 from the boxes), and both show the thin body's deficit (below -5%).
+    The quick translation is not asserted: from H <= 32 nm the 1/H wall series misses ~8% (its y/z check is
+    13%); examples/convergence_h.py --quick checks the translational radius instead."""
+    out = run('fig05_ellipsoid_mobility.py', '--quick', '--output', str(tmp_path))
+    assert 'run time' in out
+    quick, full = readCsv(tmp_path / 'fig05_ellipsoid_mobility.csv'), committed('fig05_ellipsoid_mobility')
+
+    def rotationalRadius(rows):
+        sphere = rowWhere(rows, p=1.0)
+        return hd.rotationalRadius(np.mean([sphere[k] for k in ('Mrot_axial', 'Mrot_transverse_y', 'Mrot_transverse_z')]), MU)
+
+    assert rotationalRadius(quick) == pytest.approx(rotationalRadius(full), abs=0.02)
+    spinQuick = rowWhere(quick, p=0.5)['rel_spin_vs_chwangWu_effective']
+    spinFull = rowWhere(full, p=0.5)['rel_spin_vs_chwangWu_effective']
+    assert spinQuick == pytest.approx(spinFull, abs=5e-3)
+    assert spinQuick < -0.05 and spinFull < -0.05
+
+
+# --- Fig. 7 ----------------------------------------------------------------------------------------------
+
+@pytest.fixture(scope='module')
+def fig07(tmp_path_factory):
+    """--quick with the full run's radius: the same level-4 shell at l = 10 and 15 nm, period 60 nm (full: 120)."""
+    out = tmp_path_factory.mktemp('fig07')
+    full = committed('fig07_sphere_in_slit')
+    radius = full[0]['a_eff']
+    stdout = run('fig07_sphere_in_slit.py', '--quick', '--effective-radius', repr(radius), '--output', str(out))
+    assert 'run time' in stdout
+    return readCsv(out / 'fig07_sphere_in_slit.csv'), full, radius
+
+
+def test_fig07_quick_parallel_mobility_agrees_with_the_full_run_and_the_LSA(fig07):
+    """The parallel mobility against the first-order LSA at l = 10 nm, and against Faxen's exact midplane series
+    at l = 15 nm: the quick run (period 60 nm) agrees with the full (120 nm) to 5e-3, twice what the full run's
+    own --check-period shows between these periods (2.4e-3 at l = 10, 1.5e-3 at l = 15, after the exact
+    lateral-image correction); and at l = 10 the LSA holds to 1%."""
+    quick, full, radius = fig07
+    q, f = rowWhere(quick, l=10.0), rowWhere(full, l=10.0)
+    assert q['rel_parallel_first-order'] == pytest.approx(f['rel_parallel_first-order'], abs=5e-3)
+    assert abs(q['rel_parallel_first-order']) < 0.01
+    M0 = hd.stokesMobility(radius, MU)
+    for rows in (quick, full):
+        midplane = rowWhere(rows, l=15.0)
+        rows_rel = midplane['M_parallel'] / (M0 * hd.faxenMidplaneParallel(radius / 15.0)) - 1
+        midplane['rel_faxen'] = rows_rel
+    assert rowWhere(quick, l=15.0)['rel_faxen'] == pytest.approx(rowWhere(full, l=15.0)['rel_faxen'], abs=5e-3)
+
+
+def test_fig07_perpendicular_gap_is_the_LSAs(fig07):
+    """Mid-channel (l = 15 nm, x = a/l = 0.37): the perpendicular mobility agrees with the two-wall result exact to
+    O(x^3) (hydrodynamics.twoWallMobility) within x^4 = 0.019 (its truncation, with a coefficient below 1: one
+    wall's is -0.53 perpendicular, Faxen's midplane +0.21 parallel), in the quick and the full run, while it
+    exceeds the LSA with Brenner's series by more than 10%: the LSA's first-order coefficient there is 9/4
+    against the exact 1.45."""
+    quick, full, radius = fig07
+    x4 = (radius / 15.0) ** 4
+    for rows in (quick, full):
+        r = rowWhere(rows, l=15.0)
+        assert abs(r['rel_perpendicular_twoWall_O3']) < x4
+        assert r['rel_perpendicular_higher-order'] > 0.10
+
+
+# --- Fig. 8 ----------------------------------------------------------------------------------------------
+
+def test_fig08_quick_rotation_follows_the_far_field_theory(tmp_path):
+    """--quick: level-3 ellipsoid, period 48 nm (full: level 4, 90 nm). At the largest gap, d = 10 nm, both
+    rotations follow the far-field rotlet theory (the walls' -(5/16), -(1/8) / (8 pi mu l^3), superposed) to
+    1% of M, in the quick and in the full run (found <= 0.3% in both): the wall effect there is 0.3-2% of M
+    and the theory's neglected terms are higher powers of 1/l. The quick translations are not asserted: their
+    unbounded reference, extrapolated from H <= 48 nm with one wall term, is off by ~4% (fig05's quick shows the
+    same)."""
+    out = run('fig08_ellipsoid_near_wall.py', '--quick', '--output', str(tmp_path))
+    assert 'run time' in out
+    quick, full = readCsv(tmp_path / 'fig08_ellipsoid_near_wall.csv'), committed('fig08_ellipsoid_near_wall')
+    for rows in (quick, full):
+        for orientation in ('parallel', 'perpendicular'):
+            r = rowWhere(rows, orientation=orientation, gap=10.0)
+            assert abs(r['rel_Mrot_x']) < 0.01 and abs(r['rel_Mrot_z']) < 0.01
+
+
+# --- Sec. 5.3 --------------------------------------------------------------------------------------------
+
+def test_sec53_trimer_equivalent_aspect_ratio_full_size(tmp_path):
+    """Full size (seconds): the rigid trimer's anisotropy M_axial/M_transverse gives the equivalent prolate
+    spheroid p = 0.63, the paper's 0.6 to its one digit (0.55 < p < 0.65), and the run reproduces the committed
+    result to 1e-6 (deterministic, up to the summation order of the platform)."""
+    out = run('sec53_trimer_aspect_ratio.py', '--output', str(tmp_path))
+    assert 'run time' in out
+    rows, full = readCsv(tmp_path / 'sec53_trimer_aspect_ratio.csv'), committed('sec53_trimer_aspect_ratio')
+    p = rowWhere(rows, model='rigid', inversion='anisotropy')['p']
+    assert 0.55 < p < 0.65
+    assert p == pytest.approx(rowWhere(full, model='rigid', inversion='anisotropy')['p'], rel=1e-6)
+
+
+# --- Fig. 10 ---------------------------------------------------------------------------------------------
+
+def test_fig10_quick_generalised_stokes_einstein(tmp_path):
+    """--quick: one stochastic run (2000 steps, seed fixed) of two trimers at z0 = 10 nm, s = 4 nm. Every
+    component of D11 and D12 meets the generalised relation D = 2 kT chi(dt)/dt within 4 standard errors (batch
+    means over 20 batches; SE about 15% of D11), and the self terms lie far below 2 kT M (inertia: the steady
+    flow has not formed at dt = 5 ps; D11/(2 kT M) = 0.3 in the full run)."""
+    out = run('fig10_pair_mobility_diffusivity.py', '--quick', '--output', str(tmp_path))
+    assert 'run time' in out
+    row = readCsv(tmp_path / 'fig10_pair_diffusivity.csv')[0]
+    for pair in ('11', '12'):
+        for axis in ('xx', 'yy', 'zz'):
+            assert abs(row['z_vs_chi_D%s_%s' % (pair, axis)]) < 4
+    for axis in ('xx', 'yy', 'zz'):
+        assert row['D11_over_2kTM_%s' % axis] < 0.6
+
+
+# --- grid convergence --------------------------------------------------------------------------------------
+
+def test_convergence_quick_effective_radius_shrinks_with_h(tmp_path):
+    """--quick: the r = 3 nm shell at h = 1, 0.75 (level 3) and 0.5 nm (level 4) in an 18 nm slit, its
+    translational radius from Faxen's midplane series. The thickness delta = a - r that the kernel adds
+    shrinks at least as fast as h (first order would give ratios 0.75 and 0.67; found 0.67 and 0.60), and at
+    h = 1 it is the blob's ~h/2 to 3/4 h (found 0.69 h, the unbounded extrapolation 0.67 h)."""
+    out = run('convergence_h.py', '--quick', '--output', str(tmp_path))
+    assert 'run time' in out
+    rows = {r['h']: r for r in readCsv(tmp_path / 'convergence_h.csv')}
+    delta = {h: rows[h]['a_T_faxen'] - 3.0 for h in (1.0, 0.75, 0.5)}
+    assert 0.4 < delta[1.0] < 0.8
+    assert delta[0.75] < 0.8 * delta[1.0]
+    assert delta[0.5] < 0.8 * delta[0.75]

@@ -1,12 +1,9 @@
 """Tests of openmmselm.hydrodynamics (the theory of Section 5) and of the checks of issue 5 against it:
 the finite-size corrections, a low-level shell against Stokes, the Stokes-Einstein relation of a trimer,
-and the figure examples' CI-size runs.
+and the two-wall references (the figure examples: test_examples.py).
 
 Units: nm, ps, Da, kJ/mol; water (rho = mu = 602.2 in Da/nm^3, Da/(nm ps)).
 """
-import os
-import subprocess
-import sys
 
 import numpy as np
 import openmm as mm
@@ -21,7 +18,6 @@ from openmmselm.models import (BOLTZMANN, WATER_VISCOSITY, ShellParameters, Trim
 
 MU = WATER_VISCOSITY
 KT = BOLTZMANN * TrimerParameters().temperature
-EXAMPLES = os.path.join(os.path.dirname(__file__), '..', '..', 'examples')
 
 
 # --- unbounded spheres and spheroids -------------------------------------------------------------------
@@ -332,22 +328,3 @@ def test_trimer_self_diffusion_is_kT_M_without_fluid_inertia():
         assert abs(D.value[k] - kTchi[k]) < 4 * D.standardError[k]
     meanError = np.sqrt(np.sum(D.standardError ** 2)) / 3
     assert abs(D.value.mean() - kTM.mean()) < 4 * meanError + np.abs(factor - 1).max() * kTM.mean()
-
-
-# --- the figure examples, CI size -----------------------------------------------------------------------
-
-@pytest.mark.parametrize('script, outputs', [
-    ('fig05_ellipsoid_mobility.py', ['fig05_ellipsoid_mobility.png', 'fig05_ellipsoid_mobility.csv']),
-    ('fig07_sphere_in_slit.py', ['fig07_sphere_in_slit.png', 'fig07_sphere_in_slit.csv']),
-    ('fig08_ellipsoid_near_wall.py', ['fig08_ellipsoid_near_wall.png', 'fig08_ellipsoid_near_wall.csv']),
-    ('sec53_trimer_aspect_ratio.py', ['sec53_trimer_aspect_ratio.png', 'sec53_trimer_aspect_ratio.csv']),
-    ('fig10_pair_mobility_diffusivity.py', ['fig10_pair_mobility_diffusivity.png', 'fig10_pair_mobility.csv',
-                                            'fig10_pair_diffusivity.csv']),
-])
-def test_figure_example_quick_run(tmp_path, script, outputs):
-    result = subprocess.run([sys.executable, os.path.join(EXAMPLES, script), '--quick', '--output', str(tmp_path)],
-                            capture_output=True, text=True, env=os.environ)
-    assert result.returncode == 0, result.stdout + result.stderr
-    assert 'run time' in result.stdout
-    for name in outputs:
-        assert (tmp_path / name).exists(), name

@@ -319,7 +319,7 @@ def test_sec55_specs_are_the_scripts_eight_runner_commands(tmp_path, quick):
 
 def test_scan_specs_load_and_name_their_functions():
     from openmmselm.sweep import loadFunction
-    expected = {'fig05_paper': 8, 'fig05_quick': 2, 'fig07_paper': 16, 'fig07_quick': 7, 'fig08_paper': 13, 'fig08_quick': 7,
+    expected = {'fig05_paper': 8, 'fig05_quick': 2, 'fig07_paper': 16, 'fig07_quick': 5, 'fig08_paper': 13, 'fig08_quick': 7,
                 'fig10_paper': 30, 'fig10_quick': 4, 'speed_accuracy_paper': 14, 'speed_accuracy_quick': 8}
     for name, count in expected.items():
         sweep = loadSpec(os.path.join(SPECS, name + '.toml'), output='/nonexistent')

@@ -1,6 +1,9 @@
 add_subdirectory(core)
 add_subdirectory(reference)
 add_subdirectory(cpu)
+if(TARGET OpenMMSELMOpenCL)
+    add_subdirectory(opencl)
+endif()
 add_subdirectory(serialization)
 # The Python tests run under CTest as well, with the package from this build tree.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)

@@ -485,6 +485,16 @@ void readRaw(std::istream& in, T& x) {
 }
 } // namespace
 
+void ChannelDynamics::adoptState(const FaceField& fluid, std::uint64_t stepCount) {
+    finishFluidStep();
+    for (int c = 0; c < 3; c++)
+        if (fluid[c].size() != grid_.numComponent(c))
+            throw OpenMMException("SELMChannelIntegrator: adoptState: component " + std::to_string(c) + " has " + std::to_string(fluid[c].size()) +
+                                  " values, the grid needs " + std::to_string(grid_.numComponent(c)));
+    fluid_ = fluid;
+    stepCount_ = stepCount;
+}
+
 void ChannelDynamics::writeCheckpoint(std::ostream& out) const {
     finishFluidStep();
     out.write(CheckpointTag, sizeof(CheckpointTag));

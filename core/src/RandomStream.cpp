@@ -146,6 +146,11 @@ SELM_VECTORISED_INTEGER void philoxBlocks(std::uint32_t firstBlock, std::size_t 
 
 } // namespace
 
+void RandomStream::zigguratLayers(double* edges, double* ratios) {
+    std::copy(zigguratTables.x.begin(), zigguratTables.x.end(), edges);
+    std::copy(zigguratTables.ratio.begin(), zigguratTables.ratio.end(), ratios);
+}
+
 void RandomStream::philoxBlock(const std::uint32_t counter[4], const std::uint32_t key[2], std::uint32_t out[4]) {
     const Block r = philox4x32_10(Block{{counter[0], counter[1], counter[2], counter[3]}}, key[0], key[1]);
     for (int i = 0; i < 4; i++)

@@ -16,6 +16,9 @@ public:
     /** entry(i, j) is A(i, j) for 0 <= i - j <= bandwidth. Throws if A is not positive definite. */
     void factor(int n, int bandwidth, const std::function<double(int, int)>& entry);
     int size() const { return n_; }
+    int bandwidth() const { return b_; }
+    /** The factor row by row, [1/d_i, l_i,i-1, ..., l_i,i-b] (bandwidth() + 1 numbers a row): for solves run elsewhere (a device). */
+    const std::vector<double>& rows() const { return factor_; }
 
     template <class T>
     void solve(T* x) const {

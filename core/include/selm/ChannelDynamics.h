@@ -132,6 +132,12 @@ public:
      */
     void steadyVelocities(const std::vector<OpenMM::Vec3>& positions, const std::vector<OpenMM::Vec3>& forces, std::vector<OpenMM::Vec3>& velocities);
 
+    /**
+     * For a platform kernel that steps the fluid elsewhere (a device): takes over the fluid and the step count it
+     * reached as they are (no projection), so that the checkpoint and the queries see them.
+     */
+    void adoptState(const FaceField& fluid, std::uint64_t stepCount);
+
     void writeCheckpoint(std::ostream& out) const;
     void readCheckpoint(std::istream& in);
 

@@ -35,13 +35,16 @@ public:
     /** In place: s <- (a + b Lf) s, mode by mode (Lf with its no-slip wall rows). */
     void applyHelmholtz(double a, double b, SpectralArray& su, SpectralArray& sv, SpectralArray& sw) const;
 
-private:
+    /** One mode's symbols and factors, as configure() made them (kx * (Ny/2+1) + ky), for solves run elsewhere (a device). */
     struct Mode {
         double kappa2;
         Complex a, b;
         BandedLDLT horizontal;  // A, size Nz
         BandedLDLT vertical;    // kappa^2 A_w + Dz^T A Dz, size Nz-1
     };
+    const std::vector<Mode>& modes() const { return modes_; }
+
+private:
     static constexpr int Lanes = 4;  // modes solved side by side
     struct Scratch {
         std::vector<Complex> rs, rt, rw;  // Lanes columns each

@@ -25,6 +25,12 @@ public:
         fillNormals(step, stream, 0, count, out);
     }
 
+    /**
+     * The ziggurat's layer edges x[0..128] and ratios x[i+1]/x[i] (129 and 128 numbers), for generators run
+     * elsewhere (a device) that must draw the same normals.
+     */
+    static void zigguratLayers(double* edges, double* ratios);
+
     /** One Philox4x32-10 block (exposed for the known-answer test). */
     static void philoxBlock(const std::uint32_t counter[4], const std::uint32_t key[2], std::uint32_t out[4]);
 

@@ -20,6 +20,8 @@ public:
     /** Straight into the mode space: the z synthesis of the Hermitian coefficients, no xy transform at all. */
     bool generatesModes() const override { return true; }
     void addModes(const double* normals, double scale, SpectralArray* spectra) override;
+    /** sqrt(symbol) times the transforms' normalisations for component c, by (mode, level), for generators run elsewhere (a device). */
+    const GridArray& amplitudes(int c) const { return amplitude_[c]; }
 
 private:
     /** spectrum_ for component c <- the c2r input of g's xy synthesis, level by level (sine coefficients along z). */

@@ -1,0 +1,34 @@
+#include "OpenCLSELMKernels.h"
+#include "openmm/KernelFactory.h"
+#include "openmm/OpenMMException.h"
+#include "openmm/internal/ContextImpl.h"
+#include "openmm/internal/windowsExport.h"
+#include "openmm/opencl/OpenCLPlatform.h"
+
+using namespace SELM;
+
+namespace {
+class OpenCLSELMKernelFactory : public OpenMM::KernelFactory {
+public:
+    OpenMM::KernelImpl* createKernelImpl(std::string name, const OpenMM::Platform& platform, OpenMM::ContextImpl& context) const override {
+        if (name != IntegrateSELMChannelStepKernel::Name())
+            throw OpenMM::OpenMMException("SELM: the OpenCL kernel factory has no kernel named '" + name + "'");
+        auto& data = *static_cast<OpenMM::OpenCLPlatform::PlatformData*>(context.getPlatformData());
+        return new OpenCLIntegrateSELMChannelStepKernel(name, platform, *data.contexts[0]);
+    }
+};
+} // namespace
+
+extern "C" OPENMM_EXPORT void registerPlatforms() {}
+
+/** Registers the OpenCL kernel on OpenMM's OpenCL platform (present where an OpenCL driver is installed). */
+extern "C" OPENMM_EXPORT void registerSELMOpenCLKernelFactories() {
+    for (int i = 0; i < OpenMM::Platform::getNumPlatforms(); i++) {
+        OpenMM::Platform& platform = OpenMM::Platform::getPlatform(i);
+        if (platform.getName() == "OpenCL")
+            platform.registerKernelFactory(IntegrateSELMChannelStepKernel::Name(), new OpenCLSELMKernelFactory());
+    }
+}
+
+// OpenMM's plugin loader looks this up in each library (see the Reference plugin).
+extern "C" OPENMM_EXPORT void registerKernelFactories() { registerSELMOpenCLKernelFactories(); }

@@ -39,6 +39,7 @@ SCENES = {
     'dense x4 (120x60x20)': dict(gridSize=(120, 60, 20), numTrimers=4200),
 }
 CONFIGS = ['Reference', 'CPU 1 thread', 'CPU 2 threads', 'Langevin CPU 1 thread', 'Langevin CPU 2 threads']
+OPENCL = ['OpenCL', 'Langevin OpenCL']  # with --configs: OpenMM's OpenCL platform, double precision (PoCL here: no GPU)
 REDUCED = ['CPU 1 thread, T = 0', 'CPU 1 thread, all fixed', 'CPU 1 thread, steady-stokes', 'CPU 1 thread, exchange tolerance 1e-8',
            'CPU 2 threads, fluid step not overlapped']
 BLOCKS = 10  # rounds: each configuration of a scene times one block per round, in turns
@@ -81,8 +82,11 @@ def serveOne(sceneName, config):
                 system.setParticleMass(i, 0.0)
     if 'not overlapped' in config:
         os.environ['OPENMM_SELM_OVERLAP_FLUID'] = '0'  # read when the kernel is created
-    platform = mm.Platform.getPlatformByName('Reference' if config == 'Reference' else 'CPU')
-    properties = {} if config == 'Reference' else {'Threads': '1' if '1 thread' in config else '2'}
+    if 'OpenCL' in config:  # the SELM kernel on OpenMM's OpenCL platform runs in double precision
+        platform, properties = mm.Platform.getPlatformByName('OpenCL'), {'Precision': 'double'}
+    else:
+        platform = mm.Platform.getPlatformByName('Reference' if config == 'Reference' else 'CPU')
+        properties = {} if config == 'Reference' else {'Threads': '1' if '1 thread' in config else '2'}
     context = mm.Context(system, integrator, platform, properties)
     context.setPositions(positions)
     context.setVelocitiesToTemperature(params.trimer.temperature * unit.kelvin, 1)
@@ -105,7 +109,8 @@ def serveOne(sceneName, config):
         if not config.startswith('Langevin'):
             profile = integrator.getStepProfile()
             for key in ('forces', 'noise', 'exchange', 'fluid', 'coupling', 'overlapped', 'transforms', 'step'):
-                result['profile_' + key + '_ms'] = 1e3 * profile[key]
+                if key in profile:  # the OpenCL kernel times the whole step only
+                    result['profile_' + key + '_ms'] = 1e3 * profile[key]
             result['exchange_iterations'] = integrator.getLastExchangeIterations()
         print(json.dumps(result), flush=True)
         return
@@ -201,6 +206,12 @@ def summary(rows):
                            threads, s['ms_per_step'], s['ms_per_step'] / l['ms_per_step'], threads, l['ms_per_step'], roundRatios.min(),
                            roundRatios.max(), np.median(roundRatios), boundRatio(s),
                            s['profile_transforms_ms'], s['profile_forces_ms']))
+    for n in SCENES:
+        o, c, l = by.get((n, 'OpenCL')), by.get((n, 'CPU 2 threads')), by.get((n, 'Langevin OpenCL'))
+        if o is not None and (c is not None or l is not None):
+            out.append('%s, OpenCL (double): %.2f ms/step%s%s.' % (
+                n, o['ms_per_step'], ', %.2fx the CPU kernel on 2 threads (%.2f ms)' % (o['ms_per_step'] / c['ms_per_step'], c['ms_per_step']) if c else '',
+                ', %.2fx LangevinIntegrator on OpenCL (%.2f ms)' % (o['ms_per_step'] / l['ms_per_step'], l['ms_per_step']) if l else ''))
     for config in ('CPU 1 thread', 'CPU 2 threads', 'Langevin CPU 1 thread', 'Langevin CPU 2 threads'):
         sizes = [n for n in ('dense (1050 trimers)', 'dense x2 (120x30x20)', 'dense x4 (120x60x20)') if (n, config) in by]
         if len(sizes) >= 2:
@@ -219,6 +230,7 @@ def main():
     parser.add_argument('--output', default='bench/results')
     parser.add_argument('--quick', action='store_true')
     parser.add_argument('--scenes', nargs='*', default=list(SCENES))
+    parser.add_argument('--configs', nargs='*', help='these configurations only (of %s)' % ', '.join(CONFIGS + REDUCED + OPENCL))
     parser.add_argument('--serve', nargs=2, metavar=('SCENE', 'CONFIG'), help=argparse.SUPPRESS)
     options = parser.parse_args()
     if options.serve:
@@ -228,7 +240,7 @@ def main():
     hostBefore = host_pauses.describe(host_pauses.measure())
     rows = []
     for scene in options.scenes:
-        configs = CONFIGS + (REDUCED if scene == 'dense (1050 trimers)' else [])
+        configs = options.configs or (CONFIGS + (REDUCED if scene == 'dense (1050 trimers)' else []))
         for r in measureScene(scene, configs, options.quick):
             rows.append(r)
             print('%-24s %-30s %s' % (scene, r['config'], ('%.2f ms/step' % r['ms_per_step']) if 'ms_per_step' in r else r.get('error')),

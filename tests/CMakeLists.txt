@@ -8,4 +8,4 @@ add_subdirectory(serialization)
 # The Python tests run under CTest as well, with the package from this build tree.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME python COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
-set_tests_properties(python PROPERTIES ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;MPLBACKEND=Agg" LABELS python TIMEOUT 1800)
+set_tests_properties(python PROPERTIES ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;MPLBACKEND=Agg;POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache" LABELS python TIMEOUT 1800)

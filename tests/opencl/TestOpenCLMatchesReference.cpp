@@ -55,7 +55,8 @@ struct ChannelRun {
     std::unique_ptr<OpenMM::System> system;
     std::unique_ptr<SELMChannelIntegrator> integrator;
     std::unique_ptr<OpenMM::Context> context;
-    ChannelRun(const std::string& platform, double temperature, double tolerance = 1e-12) {
+    // crossBoundary: one particle starts at x < 0 (the kernel's stencils wrap periodically).
+    ChannelRun(const std::string& platform, double temperature, double tolerance = 1e-12, bool crossBoundary = true) {
         for (int i = 0; i < 12; i++)
             // Overlapping kernels. OpenMM's OpenCL platform keeps per-particle force parameters in single precision: trap
             // centres exact in float keep the forces the same as on Reference.
@@ -71,7 +72,8 @@ struct ChannelRun {
             start[i] += Vec3(0.1 * std::sin(i), 0.1 * std::cos(i), 0.05);
             velocities.push_back(Vec3(0.01 * std::cos(3.0 * i), 0.02, -0.01 * std::sin(i)));
         }
-        start[3][0] -= 4.0;  // across the periodic boundary (x < 0)
+        if (crossBoundary)
+            start[3][0] -= 4.0;  // across the periodic boundary (x < 0)
         context->setPositions(start);
         context->setVelocities(velocities);
     }
@@ -137,6 +139,27 @@ TEST(OpenCLMatchesReference, DeterministicTrajectoriesAgreeOver100Steps) {
     expectAgreement(o, r, 1e-9);
     EXPECT_GT(o.iterations, 0);
     EXPECT_EQ(o.positions[5], reference.centres[5] + Vec3(0.1 * std::sin(5.0), 0.1 * std::cos(5.0), 0.05));  // the fixed particle stayed
+}
+
+TEST(OpenCLMatchesReference, TrajectoriesAgreeAcrossOpenMMsAtomReordering) {
+    // With a cutoff force, OpenMM's OpenCL platform reorders the atoms in its arrays (and wraps their positions into
+    // the box) every 250 steps: the kernel's per-particle state and random numbers must follow the atoms.
+    REQUIRE_OPENCL();
+    // Every particle starts inside the box: once OpenMM has wrapped a particle's position into the box, its OpenCL
+    // CustomExternalForce (the traps) sees the wrapped x (Reference sees the unwrapped one).
+    ChannelRun reference("Reference", 298.15, 1e-12, false), opencl("OpenCL", 298.15, 1e-12, false);
+    for (ChannelRun* run : {&reference, &opencl}) {
+        auto* repulsion = new OpenMM::CustomNonbondedForce("0.0009765625/r^12");
+        repulsion->setNonbondedMethod(OpenMM::CustomNonbondedForce::CutoffPeriodic);
+        repulsion->setCutoffDistance(2.0);
+        for (int i = 0; i < run->system->getNumParticles(); i++)
+            repulsion->addParticle({});
+        run->system->addForce(repulsion);
+        run->context->reinitialize(true);
+    }
+    reference.integrator->step(260);
+    opencl.integrator->step(260);
+    expectAgreement(opencl.state(), reference.state(), 1e-9);
 }
 
 TEST(OpenCLMatchesReference, NoisyTrajectoriesWithTheSameSeedAgreeToRoundOff) {

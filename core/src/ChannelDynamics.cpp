@@ -131,6 +131,17 @@ double ChannelDynamics::fluidKineticEnergy() const {
     return 0.5 * params_.fluidDensity * grid_.cellVolume() * dot(visibleFluid(), visibleFluid());
 }
 
+void ChannelDynamics::adoptState(const FaceField& fluid, std::uint64_t stepCount) {
+    finishFluidStep();
+    for (int c = 0; c < 3; c++)
+        if (fluid[c].size() != grid_.numComponent(c))
+            throw Error("adoptState: component " + std::to_string(c) + " has " + std::to_string(fluid[c].size()) + " values, the grid needs " +
+                        std::to_string(grid_.numComponent(c)));
+    fluid_ = fluid;
+    stepCount_ = stepCount;
+    showsQuasiSteadyFlow_ = false;
+}
+
 void ChannelDynamics::writeCheckpoint(std::ostream& out) const {
     finishFluidStep();
     ChannelCheckpoint::write(out, grid_, random_.seed(), stepCount_, fluid_);

@@ -97,6 +97,12 @@ public:
     /** The steady velocities for forces at these positions (SteadyVelocityProbe); the fluid state is not touched. */
     void steadyVelocities(const std::vector<OpenMM::Vec3>& positions, const std::vector<OpenMM::Vec3>& forces, std::vector<OpenMM::Vec3>& velocities);
 
+    /**
+     * For a platform kernel that steps the fluid elsewhere (a device): takes over the fluid and the step count it
+     * reached as they are (no projection), so that the checkpoint and the queries see them.
+     */
+    void adoptState(const FaceField& fluid, std::uint64_t stepCount);
+
     /** The state in the ChannelCheckpoint format. */
     void writeCheckpoint(std::ostream& out) const;
     void readCheckpoint(std::istream& in);

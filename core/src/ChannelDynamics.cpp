@@ -42,8 +42,15 @@ void ChannelDynamics::setParameters(const ChannelParameters& p) {
     finishFluidStep();
     // The inertial fluid needs a state of its own distribution (see ChannelDynamics.h).
     const bool redraw = showsQuasiSteadyFlow_ && p.fluidScheme != FluidSchemeType::SteadyStokes;
+    const ChannelParameters previous = params_;
     params_ = p;
-    buildSchemes();
+    try {
+        buildSchemes();
+    } catch (...) {
+        // Refused (a stability limit): nothing was rebuilt, and the next step must see the change, and refuse it, again.
+        params_ = previous;
+        throw;
+    }
     if (redraw)
         sampleFluidEquilibrium();
 }

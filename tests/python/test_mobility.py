@@ -222,10 +222,10 @@ def test_trimer_moves_more_easily_along_its_axis():
 def test_measurement_leaves_the_system_alone_and_reports_no_steady_state():
     system, positions = blobs((MID, MID, MID))
     with pytest.raises(RuntimeError, match='no steady state'):
-        measureMobility(system, positions, [0], channelIntegrator(BLOB_STEP), (1, 0, 0), maxSteps=5)
+        measureMobility(system, positions, [0], channelIntegrator(BLOB_STEP), (1, 0, 0), maxSteps=5, platform='Reference')
     assert system.getNumForces() == 0
     with pytest.raises(ValueError):
-        measureMobility(system, positions, [0], channelIntegrator(BLOB_STEP), (1, 0, 0), kind='shear')
+        measureMobility(system, positions, [0], channelIntegrator(BLOB_STEP), (1, 0, 0), kind='shear', platform='Reference')
 
 
 # --- the direct probe: rigid bodies, bead clusters and the step response --------------------------------

@@ -648,7 +648,7 @@ def test_fig16_pair_diffusion_lags_and_theory(equilibriumRuns):
 def test_report_page_has_every_figure(drivenRuns, equilibriumRuns, tmp_path):
     runs = list(drivenRuns.values()) + list(equilibriumRuns.values())
     page, numbers = rodreport.buildRodReport(runs, str(tmp_path))
-    html = open(page).read()
+    html = open(page, encoding='utf-8').read()
     for figure in ('fig12', 'fig13', 'fig14', 'fig15', 'fig16'):
         assert numbers[figure], figure
         pngs = [f for f in os.listdir(tmp_path) if f.startswith(figure) and f.endswith('.png')]

@@ -65,7 +65,7 @@ CHILD = textwrap.dedent(r'''
     trajectory = recorder.loadTrajectory(prefix)
     assert trajectory.meta == {'stepSize': 0.5} and trajectory['positions'].shape == (3, 2, 3)
     page = report.buildReport(os.path.join(folder, 'report.html'), [report.ReportSection('a section', notes=['note'])])
-    assert 'a section' in open(page).read()
+    assert 'a section' in open(page, encoding='utf-8').read()
     assert callable(rodreport.buildRodReport)
 
     for name in ('SELMChannelIntegrator', 'SELMError'):

@@ -96,6 +96,21 @@ TEST_P(BadInput, ExplicitSchemesOutsideTheirLimitsAreRefusedAndNameTheStableChoi
     expectError([&] { OpenMM::Context context(*system, *exchange, platform()); }, {"explicit", "< 2", "midpoint"});
 }
 
+TEST_P(BadInput, AChangePastAStabilityLimitIsRefusedAtEveryStepUntilUndone) {
+    auto system = trappedParticles(channel, {Vec3(4, 4, 3)}, 1000.0, 10.0);
+    auto integrator = waterIntegrator(channel, 1.0, 10.0);  // nu dt / h^2 = 1: stable for crank-nicolson only
+    OpenMM::Context context(*system, *integrator, platform());
+    context.setPositions({Vec3(4, 4, 3)});
+    integrator->step(1);
+    integrator->setFluidScheme("euler-maruyama");
+    // Refused at the step after the change, and at every later one: the refusal does not adopt the parameters.
+    for (int attempt = 0; attempt < 2; attempt++)
+        expectError([&] { integrator->step(1); }, {"euler-maruyama", "1/6"});
+    integrator->setFluidScheme("crank-nicolson");
+    integrator->step(1);
+    EXPECT_EQ(context.getState(0).getStepCount(), 2);
+}
+
 TEST_P(BadInput, ConstraintsAreRefused) {
     auto system = trappedParticles(channel, {Vec3(4, 4, 3), Vec3(4, 4, 4)}, 1000.0, 10.0);
     system->addConstraint(0, 1, 1.0);

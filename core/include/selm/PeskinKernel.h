@@ -32,7 +32,7 @@ public:
     double phi(double r) const;
     /**
      * Weights of the width() grid points nearest to x (x in grid units, the points at the integers):
-     * first receives the index of the first point, w[m] = phi(x - first - m). Throws OpenMMException unless
+     * first receives the index of the first point, w[m] = phi(x - first - m). Throws Error unless
      * |x| <= MaxCoordinate (so that first is a well-defined int; NaN and infinities are refused).
      */
     void weights(double x, int& first, double* w) const;

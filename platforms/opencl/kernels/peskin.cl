@@ -74,6 +74,20 @@ __kernel void locateStencils(__global const double* restrict positions, __global
         x -= NX * floor(x / NX);
         y -= NY * floor(y / NY);
         const double z = positions[3 * p + 2] / H;
+        if (!(x >= 0.0 && x <= NX && y >= 0.0 && y <= NY && z >= -0.25 && z <= NZ + 0.25)) {
+            // No index from a position off the grid (NaN fails every comparison): an empty stencil, and the step's
+            // flags (outside the channel, not finite) stop the run when it ends, as the core's StencilBuilder refuses it.
+            for (int a = 0; a < 6; a++) {
+                for (int m = 0; m < WIDTH; m++) {
+                    stencilIndex[(6 * p + a) * WIDTH + m] = 0;
+                    stencilWeight[(6 * p + a) * WIDTH + m] = 0.0;
+                }
+                stencilCount[6 * p + a] = 0;
+            }
+            for (int c = 0; c < 3; c++)
+                squaredWeightSums[3 * p + c] = 0.0;
+            continue;
+        }
         const double coordinate[6] = {x, x - 0.5, y, y - 0.5, z - 1.0, z - 0.5};
         const int n[6] = {NX, NX, NY, NY, 0, 0};
         const int length[6] = {NX, NX, NY, NY, NZ - 1, NZ};

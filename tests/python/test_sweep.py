@@ -326,3 +326,23 @@ def test_scan_specs_load_and_name_their_functions():
         assert len(sweep.runs) == count, name
         for target in {r.function for r in sweep.runs} | {sweep.report['function']}:
             assert callable(loadFunction(target)), target
+
+
+def test_cpu_run_with_deterministic_transforms_continues_bit_for_bit_in_another_process(scene, tmp_path):
+    """On the CPU platform the SELM kernel times its FFTW plans in each process; with deterministicTransforms (in
+    the integrator XML) it uses the Reference kernel's plans, so a run stopped in one process and resumed in another
+    records exactly what one uninterrupted process records."""
+    xml = open(os.path.join(scene, 'selm.xml')).read()
+    assert 'deterministicTransforms="0"' in xml
+    integrator = str(tmp_path / 'deterministic.xml')
+    with open(integrator, 'w') as f:
+        f.write(xml.replace('deterministicTransforms="0"', 'deterministicTransforms="1"'))
+    full = tinyRun(scene, steps=300, integrator=integrator, platform='CPU', threads=2, seed=SEED_BASE)
+    half = tinyRun(scene, steps=150, integrator=integrator, platform='CPU', threads=2, seed=SEED_BASE)
+    command = [sys.executable, '-m', 'openmmselm.tools.run']
+    continued, alone = str(tmp_path / 'continued'), str(tmp_path / 'alone')
+    for argv in (half.runnerArguments(continued), full.runnerArguments(continued), full.runnerArguments(alone)):
+        subprocess.run(command + argv, check=True, capture_output=True, timeout=300)
+    with open(continued + '_meta.json') as f:
+        assert len(json.load(f)['resumedAtSteps']) == 1
+    assertSameRecording(loadTrajectory(continued), loadTrajectory(alone))

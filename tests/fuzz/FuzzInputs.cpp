@@ -65,7 +65,7 @@ std::vector<Mutation> xmlMutations(const std::string& xml, int count, std::mt199
         std::ostringstream what;
         auto pick = [&](std::size_t n) { return std::uniform_int_distribution<std::size_t>(0, n - 1)(rng); };
         // Kinds 0-1: garbage, 2-3: a number of any magnitude, 4-5: a small integer (a grid size, a seed), 6: random
-        // digits, signs and exponents, 7: the attribute deleted, 8: the text truncated, 9: random bytes in the value.
+        // digits, signs and exponents, 7: the attribute deleted, 8: the element cut before it, 9: random bytes in the value.
         const int kind = (int) pick(10);
         const auto [at, length] = values[pick(values.size())];
         const std::size_t nameStart = x.rfind(' ', at) + 1;
@@ -91,9 +91,13 @@ std::vector<Mutation> xmlMutations(const std::string& xml, int count, std::mt199
             x.erase(nameStart - 1, at + length + 1 - (nameStart - 1));
             what << name << " deleted";
         } else if (kind == 8) {
-            const std::size_t size = pick(x.size());
-            x.resize(size);
-            what << "truncated to " << size << " bytes";
+            // Cut between two attributes of the integrator's element and close it there: the proxy then misses the
+            // attributes after the cut. (A cut anywhere else is not the plugin's input: OpenMM 7.7's XML reader,
+            // irrXML, reads past the end of a document cut inside a tag before the proxy sees it, an out-of-bounds
+            // read AddressSanitizer reports in libOpenMM; openmmselm.tools.run checks a file's well-formedness first.)
+            const std::size_t cut = x.rfind(' ', nameStart - 1);
+            x = x.substr(0, cut) + "/>\n";
+            what << "truncated before " << name;
         } else {
             value = randomBytes(rng, 1 + (int) pick(4));
             x.replace(at, std::min(length, value.size()), value);

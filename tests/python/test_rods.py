@@ -708,3 +708,15 @@ def test_rotational_diffusion_is_fitted_while_the_angles_are_small():
     fitted = A.rotationalDiffusionCoefficient(A.fitLinearGrowth(curve, tMax=limit))[0]
     print("D_r fitted %.5f, naive %.5f, window up to %.1f ps" % (fitted, naive, limit))
     assert fitted == pytest.approx(Dr, rel=0.06)
+
+
+def test_the_runner_refuses_a_truncated_xml_file_naming_it(tmp_path):
+    """OpenMM 7.7's XML reader reads past the end of a document cut inside a tag; the runner checks first."""
+    integrator = openmmselm.SELMChannelIntegrator(0.1, 300.0, (8, 8, 6), 1.0, 602.2, 602.2, 1e4)
+    text = mm.XmlSerializer.serialize(integrator)
+    path = tmp_path / 'integrator.xml'
+    path.write_text(text[:text.index('kernel=') + 5])
+    with pytest.raises(ValueError, match=r'integrator.xml is not well-formed XML .* it may be truncated'):
+        runner.readXml(str(path))
+    path.write_text(text)
+    assert isinstance(runner.readXml(str(path)), openmmselm.SELMChannelIntegrator)

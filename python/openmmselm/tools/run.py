@@ -48,9 +48,17 @@ def anonymousTopology(numParticles):
 
 
 def readXml(path):
+    """The object an OpenMM XML file holds. The text must be well-formed XML (checked here first: OpenMM 7.7's XML
+    reader reads past the end of a document cut inside a tag), else ValueError naming the file and the place."""
+    import xml.etree.ElementTree as ElementTree
     openmmselm.loadPlugins()   # XmlSerializer then knows SELMChannelIntegrator
     with open(path) as f:
-        return mm.XmlSerializer.deserialize(f.read())
+        text = f.read()
+    try:
+        ElementTree.fromstring(text)
+    except ElementTree.ParseError as error:
+        raise ValueError('%s is not well-formed XML (%s); it may be truncated' % (path, error)) from None
+    return mm.XmlSerializer.deserialize(text)
 
 
 def simulationFromXml(systemXml, integratorXml, stateXml, platform='CPU', seed=None, threads=None):

@@ -107,19 +107,26 @@ def faxenRadius(mobility, width):
 
 
 def append(path, row):
-    new = not os.path.exists(path)
-    with open(path, 'a', newline='') as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(row))
-        if new:
-            writer.writeheader()
-        writer.writerow(row)
+    """Adds row to the CSV at path, widening its header when the row has columns the file lacks (the sphere's and
+    the ellipsoids' rows share one file); a run stopped midway keeps the rows it wrote."""
+    rows = _rawRows(path) + [{k: str(v) for k, v in row.items()}]
+    fields = list(dict.fromkeys(k for r in rows for k in r))
+    with open(path, 'w', newline='') as handle:
+        writer = csv.DictWriter(handle, fieldnames=fields, restval='')
+        writer.writeheader()
+        writer.writerows(rows)
 
 
-def readRows(path):
+def _rawRows(path):
     if not os.path.exists(path):
         return []
     with open(path) as handle:
-        return [{k: (float(v) if k not in ('part',) else v) for k, v in r.items()} for r in csv.DictReader(handle)]
+        return list(csv.DictReader(handle))
+
+
+def readRows(path):
+    """The rows of a CSV that append wrote, numbers as floats; a column a row does not have is left out."""
+    return [{k: (float(v) if k != 'part' else v) for k, v in r.items() if v != ''} for r in _rawRows(path)]
 
 
 def observedOrder(h, delta):

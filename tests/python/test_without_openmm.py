@@ -28,7 +28,7 @@ CHILD = textwrap.dedent(r'''
     import numpy as np
 
     import openmmselm
-    from openmmselm.paper import analysis, report, rodreport
+    from openmmselm.paper import analysis, continuum, report, rodreport
     from openmmselm.physics import constants, hydrodynamics
     from openmmselm.tools import recorder
 
@@ -67,6 +67,7 @@ CHILD = textwrap.dedent(r'''
     page = report.buildReport(os.path.join(folder, 'report.html'), [report.ReportSection('a section', notes=['note'])])
     assert 'a section' in open(page, encoding='utf-8').read()
     assert callable(rodreport.buildRodReport)
+    assert abs(continuum.fluidLayerAutocorrelation(6, 1.0, 0.1, [0])[0] - 1).max() < 1e-14
 
     for name in ('SELMChannelIntegrator', 'SELMError'):
         try:

@@ -614,6 +614,30 @@ def test_fig16_langevin_displacements_of_distinct_rods_are_uncorrelated(equilibr
             assert np.all(np.abs(dc.xx[i, j]) < 4 * dc.sem[i, j, 0, 0]), dc.xx / dc.sem[:, :, 0, 0]
 
 
+def test_fig16_at_the_papers_lag_only_the_self_plus_distinct_reading_has_a_signal_and_it_is_the_rods_own_msd(equilibriumRuns):
+    """The two readings of Phi_xx(z0; z0) at 5 steps, SELM, 4 slabs, 20 time blocks. Exact: off the diagonal they are
+    the same numbers, and on it the self plus distinct reading is the pair-weighted mean of the distinct one and each
+    rod's own <dx^2> (round-off). Statistics (4 batch-means errors): distinct rods are uncorrelated in every slab; the
+    self plus distinct reading is not zero in any slab, and it is its self part (the rods' own <dx^2>, weighted by
+    their share of the slab's pairs: about <dx^2> over the slab's occupancy) in every slab."""
+    run = equilibriumRuns['selm']
+    distinct = rodreport.displacementCorrelationAnalysis(run, lagSteps=5, nSlabs=4, nBlocks=20)
+    both = rodreport.displacementCorrelationAnalysis(run, lagSteps=5, nSlabs=4, nBlocks=20, includeSelf=True)
+    k = np.arange(4)
+    off = ~np.eye(4, dtype=bool)
+    np.testing.assert_array_equal(both.xx[off], distinct.xx[off])
+    np.testing.assert_array_equal(both.pairs[k, k], distinct.pairs[k, k] + distinct.rods)
+    weighted = (distinct.xx[k, k] * distinct.pairs[k, k] + distinct.rods * distinct.selfMsd[:, 0, 0]) / both.pairs[k, k]
+    np.testing.assert_allclose(both.xx[k, k], weighted, rtol=1e-12)
+    assert np.all(np.abs(distinct.xx[k, k]) < 4 * distinct.sem[k, k, 0, 0]), distinct.xx[k, k] / distinct.sem[k, k, 0, 0]
+    assert np.all(both.xx[k, k] > 4 * both.sem[k, k, 0, 0])
+    selfPart = distinct.rods * distinct.selfMsd[:, 0, 0] / both.pairs[k, k]
+    assert np.all(np.abs(both.xx[k, k] - selfPart) < 4 * both.sem[k, k, 0, 0])
+    readings = rodreport.fig16Readings(run, lagSteps=5, nSlabs=4, nBlocks=20)
+    assert readings['rodsPerOrigin'].sum() == pytest.approx(EQUILIBRIUM_TRIMERS, abs=0.5)
+    np.testing.assert_allclose(readings['selfPlusDistinct'] * readings['scale'], both.xx[k, k], rtol=1e-12)
+
+
 def test_fig16_at_frame_lags_langevin_rods_move_independently(equilibriumRuns):
     for name, run in equilibriumRuns.items():
         correlations = rodreport.frameLagCorrelations(run, lagFrames=(1, 5), nSlabs=4, nBlocks=20)

@@ -362,8 +362,9 @@ def _defaultSlabs(run):
     return max(2, int(round(run.Lz / 2)))
 
 
-def displacementCorrelationAnalysis(run, lagSteps=5, nSlabs=None, nBlocks=10):
-    """Fig. 16: analysis.displacementCorrelation of trimer-centre displacements over lagSteps steps.
+def displacementCorrelationAnalysis(run, lagSteps=5, nSlabs=None, nBlocks=10, includeSelf=False):
+    """Fig. 16: analysis.displacementCorrelation of trimer-centre displacements over lagSteps steps, of distinct rods
+    (default) or with each rod's pair with itself included (includeSelf: self plus distinct).
 
     Uses the lagged partner frames (recorded lagSteps after each frame) when the recording has them, else
     frames a whole number of intervals apart. With partners the frames and partners are interleaved into one
@@ -378,12 +379,30 @@ def displacementCorrelationAnalysis(run, lagSteps=5, nSlabs=None, nBlocks=10):
         frames = np.empty((2 * len(start),) + start.shape[1:])
         frames[0::2], frames[1::2] = start, end
         return A.displacementCorrelation(frames, np.arange(len(frames)) * tau, run.Lz, nSlabs, 1, nBlocks,
-                                         originStride=2)
+                                         originStride=2, includeSelf=includeSelf)
     interval = meta['interval']
     if lagSteps % interval:
         raise ValueError('displacementCorrelationAnalysis: the run has neither lagged frames of %d steps nor a frame '
                          'interval (%d) dividing it' % (lagSteps, interval))
-    return A.displacementCorrelation(run.centres, run.times, run.Lz, nSlabs, lagSteps // interval, nBlocks)
+    return A.displacementCorrelation(run.centres, run.times, run.Lz, nSlabs, lagSteps // interval, nBlocks,
+                                     includeSelf=includeSelf)
+
+
+def fig16Readings(run, lagSteps=5, nSlabs=None, nBlocks=10):
+    """Fig. 16's two readings at lagSteps on the diagonal slab pairs (z = z0), each divided by C(0) tau^2 with C(0)
+    the layer variance kT/(rho h^3 Nx Ny): {'z': slab centres, 'distinct', 'distinctSem': distinct rods only,
+    'selfPlusDistinct', 'selfPlusDistinctSem': pairs of a rod with itself counted too (per pair, as distinct),
+    'selfMsd': a rod's own <dx^2> by slab, 'rodsPerOrigin': the mean number of rods in the slab, 'scale'}.
+    Off the diagonal the two readings are the same numbers."""
+    distinct = displacementCorrelationAnalysis(run, lagSteps, nSlabs, nBlocks)
+    both = displacementCorrelationAnalysis(run, lagSteps, nSlabs, nBlocks, includeSelf=True)
+    scale = slabEquipartitionVariance(run) * distinct.lagTime ** 2
+    k = np.arange(len(distinct.z))
+    origins = (len(run.times) if 'lag_positions' in run.trajectory else len(run.times) - lagSteps // run.trajectory.meta['interval'])
+    return {'z': distinct.z, 'distinct': distinct.xx[k, k] / scale, 'distinctSem': distinct.sem[k, k, 0, 0] / scale,
+            'selfPlusDistinct': both.xx[k, k] / scale, 'selfPlusDistinctSem': both.sem[k, k, 0, 0] / scale,
+            'selfMsd': distinct.selfMsd[:, 0, 0] / scale, 'rodsPerOrigin': distinct.rods / origins, 'scale': scale,
+            'lagTime': distinct.lagTime}
 
 
 def pairDiffusionLags(run):
@@ -745,6 +764,9 @@ def main(argv=None):
     parser.add_argument('--run', action='append', required=True, metavar='LABEL=PREFIX',
                         help='DENSITY-{selm,langevin}-{driven,equilibrium}=recording prefix (repeatable)')
     parser.add_argument('--output', default='rod_report')
+    parser.add_argument('--fig16-readings', action='store_true',
+                        help="print Fig. 16's two readings (distinct rods; self plus distinct) on the diagonal slabs of "
+                             'each equilibrium run with lagged frames, instead of writing the report')
     args = parser.parse_args(argv)
     runs = {}
     for item in args.run:
@@ -752,6 +774,20 @@ def main(argv=None):
         if not sep:
             raise SystemExit('--run needs LABEL=PREFIX, not %r' % item)
         runs[label] = prefix
+    if args.fig16_readings:
+        table = {}
+        for label, prefix in runs.items():
+            run = loadRun(label, prefix)
+            if run.mode != 'equilibrium':
+                continue
+            table[label] = r = fig16Readings(run)
+            print('%s: tau = %g ps, divided by C(0) tau^2 = %.4g nm^2' % (label, r['lagTime'], r['scale']))
+            print('  z0 (nm)  rods  self <dx^2>  distinct          self plus distinct')
+            for i, z in enumerate(r['z']):
+                print('  %6.2f %6.1f %10.3f  %7.4f +- %.4f  %7.4f +- %.4f'
+                      % (z, r['rodsPerOrigin'][i], r['selfMsd'][i], r['distinct'][i], r['distinctSem'][i],
+                         r['selfPlusDistinct'][i], r['selfPlusDistinctSem'][i]))
+        return table
     path, numbers = buildRodReport(runs, args.output)
     for figure, rows in numbers.items():
         for label, row in rows.items():

@@ -4,7 +4,8 @@ in examples/results/rods_channel/.
 Fig. 15: the plane-averaged mode of u_x obeys the Crank-Nicolson step of the 1D wall Laplacian exactly (one step at
     temperature 0, to round-off); its autocorrelation is then the exact mode sum, checked against a thermal
     fluid-only run (8 x 8 x 12, fixed seed, 4 standard errors of 20 batch means) and compared with the committed
-    fig15 CSVs, where the rods speed up the decorrelation at the centre.
+    fig15 CSVs, where the rods speed up the decorrelation at the centre, as a two-fluid estimate of the beads'
+    momentum exchange accounts for.
 Fig. 12: the measured centre speed of the driven suspensions against the Stokes flow of the measured bead density,
     the dense gap explained by the rods' own drift and an effective viscosity proportional to the rod density.
 """
@@ -155,6 +156,38 @@ def test_committed_fig15_wall_layers_decorrelate_as_the_fluid_alone_and_the_cent
         drops[name] = 1 - c.mean() / theory[1, 9]
     print('centre at 1 ps: mode sum %.4f, relative drop dilute %.3f, dense %.3f' % (theory[1, 9], drops['dilute'], drops['dense']))
     assert 0.05 < drops['dilute'] < 0.2 and 0.4 < drops['dense'] < 0.6
+
+
+def test_bead_fluid_model_without_beads_is_the_fluid_alone_and_accounts_for_the_committed_fig15_drop():
+    """The two-fluid estimate (continuum.beadFluidLayerAutocorrelation: each layer's fluid and beads exchanging
+    momentum with the plugin's drag Upsilon = 6 pi mu (5 nm), bead counts per layer from the driven runs' profiles).
+    Exact: with no beads it is the fluid alone in continuous time, sum_m phi_m^2 exp(-nu lam_m t). Against the
+    committed runs (the CSVs' batch-means sem): the dilute run's wall and centre layers within 4 sem at 1, 2, 5 and
+    10 ps; for the dense run at 1 ps it gives 0.128-0.129 at the centre against 0.151 and 0.144 measured: the
+    measured drop from the fluid alone's 0.3085 (continuous time) is 0.87 and 0.92 of the model's, asserted between
+    0.75 and 1 (the drop's sem is about 2% of it)."""
+    nz = 20
+    lam, phi = continuum.wallModes(nz)
+    t = np.array([0.0, 1.0, 5.0, 20.0])
+    alone = continuum.beadFluidLayerAutocorrelation(np.zeros(nz), 19200.0, 1e4, 60, 30, WATER, WATER, t)
+    np.testing.assert_allclose(alone, np.exp(-NU * np.outer(t, lam)) @ (phi ** 2).T, rtol=1e-12, atol=1e-15)
+    lags = [1, 2, 5, 10]
+    fluidAlone = continuum.beadFluidLayerAutocorrelation(np.zeros(nz), 19200.0, 1e4, 60, 30, WATER, WATER, [1.0])[0]
+    drag = 6 * np.pi * WATER * 5.0
+    for density, trimers in (('dilute', 100), ('dense', 1050)):
+        profile = continuum.readProfileCsv(os.path.join(RESULTS, 'fig12_%s-selm-driven_beads.csv' % density))
+        beads = profile['count'] / (profile['count'].sum() / (3 * trimers))
+        model = continuum.beadFluidLayerAutocorrelation(beads, 19200.0, drag, 60, 30, WATER, WATER, lags)
+        run = fig15(density)
+        for k in (0, 9, 10, 19):
+            c, s = run['C_over_C0_z%.3g' % (k + 0.5)][lags], run['sem_z%.3g' % (k + 0.5)][lags]
+            if density == 'dilute':
+                assert np.all(np.abs(c - model[:, k]) < 4 * s), (k, c, model[:, k], s)
+            elif k in (9, 10):
+                share = (fluidAlone[k] - c[0]) / (fluidAlone[k] - model[0, k])
+                print('dense layer %d at 1 ps: measured %.4f, model %.4f, fluid alone %.4f: %.2f of the drop'
+                      % (k, c[0], model[0, k], fluidAlone[k], share))
+                assert 0.75 < share < 1.0
 
 
 # ----------------------------------------------------------------------------------------------

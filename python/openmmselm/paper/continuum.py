@@ -13,7 +13,8 @@ Fig. 15 (equilibrium, fluid alone): U^{n+1} = A U^n + noise with A the Crank-Nic
     (1 - nu dt L/2)^-1 (1 + nu dt L/2) and stationary covariance C0 I, so
     <U_k^n U_k^{n+s}> = C0 sum_m phi_m(k)^2 g_m^s, g_m = (1 - nu dt lambda_m/2)/(1 + nu dt lambda_m/2), where
     -lambda_m, phi_m are the eigenpairs of L (wallModes, in closed form: the DST-II basis).
-    (fluidLayerAutocorrelation.)
+    (fluidLayerAutocorrelation.) With the rods, beadFluidLayerAutocorrelation estimates the effect of the beads'
+    momentum exchange on the same mode (a two-fluid model, not an identity).
 
 Units: nm, ps, Da, kJ/mol. Only numpy is needed, except by rodSelfDrift (OpenMM and the plugin).
 """
@@ -22,7 +23,7 @@ import numpy as np
 __all__ = ['channelLaplacian', 'wallModes', 'stokesChannelFlow', 'beadForceDensity', 'readProfileCsv',
            'centreLayers', 'Fig12Comparison', 'fig12Comparison', 'peskin4Weights', 'planeAveragedSelfFlow',
            'rodSelfDrift', 'suspensionViscosityGap', 'crankNicolsonFactors', 'fluidLayerAutocorrelation',
-           'layerVariance']
+           'layerVariance', 'beadFluidLayerAutocorrelation']
 
 
 # ----------------------------------------------------------------------------------------------
@@ -208,3 +209,36 @@ def fluidLayerAutocorrelation(nz, nu, dt, steps, h=1.0):
     g = crankNicolsonFactors(nz, nu, dt, h)
     s = np.asarray(steps)
     return (g[None, :] ** s[:, None]) @ (phi ** 2).T
+
+
+def beadFluidLayerAutocorrelation(beadsPerLayer, beadMass, friction, nx, ny, density, viscosity, lagTimes, h=1.0):
+    """(len(lagTimes), nz): C_k(t)/C_k(0) of the layer averages of u_x in a two-fluid model of fluid and beads, in
+    continuous time: the layer's fluid (mass M_f = rho h^3 Nx Ny) and its beads (n_k beads of mass m, each held to
+    the layer's fluid velocity by the friction zeta) exchange momentum,
+        M_f dU_k/dt = mu h Nx Ny h^2 (L U)_k + zeta n_k (V_k - U_k),   m dV_k/dt = -zeta (V_k - U_k) + noise,
+    with the equipartition covariance diag(kT/M_f, kT/(m n_k)). Bonds, steric forces, the kernel's spread over
+    layers and the frequency dependence of a bead's friction are left out: an estimate of what the rods do to
+    Fig. 15, not an identity. The drift matrix D is symmetric in the covariance's metric, so
+    C(t) = S^(1/2) expm(S^(-1/2) D S^(1/2) t) S^(1/2) from one symmetric eigendecomposition."""
+    n = np.asarray(beadsPerLayer, dtype=float)
+    nz = len(n)
+    Mf = density * h ** 3 * nx * ny
+    nu = viscosity / density
+    L = channelLaplacian(nz, h)
+    D = np.zeros((2 * nz, 2 * nz))
+    D[:nz, :nz] = nu * L - np.diag(friction * n / Mf)
+    D[:nz, nz:] = np.diag(friction * n / Mf)
+    held = n > 0
+    # A layer without beads has no bead velocity to couple (its V is a decoupled placeholder).
+    D[nz:, :nz] = np.diag(held * friction / beadMass)
+    D[nz:, nz:] = -np.eye(nz) * friction / beadMass
+    s = np.r_[np.full(nz, 1.0 / Mf), np.where(held, 1.0 / (beadMass * np.where(held, n, 1.0)), 1.0 / beadMass)]
+    root = np.sqrt(s)
+    M = (D * root[None, :]) / root[:, None]
+    assert np.allclose(M, M.T, rtol=1e-12, atol=1e-12 * np.abs(M).max())
+    M = 0.5 * (M + M.T)
+    w, Q = np.linalg.eigh(M)
+    t = np.asarray(lagTimes, dtype=float)
+    # Diagonal of the fluid block of S^(1/2) Q exp(w t) Q^T S^(1/2), divided by its value at t = 0 (= 1/M_f).
+    Qf = Q[:nz]
+    return np.exp(np.outer(t, w)) @ (Qf ** 2).T

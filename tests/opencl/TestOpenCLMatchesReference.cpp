@@ -1,8 +1,10 @@
 // The OpenCL kernel (the whole step on the device) against the Reference kernel: the same seed gives the same
-// trajectory to round-off, deterministic or noisy (the random numbers are the core's counter-based streams);
-// runs on OpenCL are bit-identical (fixed-point spreading); checkpoints continue bit-identically; what the OpenCL
-// kernel lacks is refused at Context creation.
+// trajectory to round-off, deterministic or noisy (the random numbers are the core's counter-based streams), in
+// double precision, and to single precision's round-off in mixed and single (OpenMM's posq and velm in float);
+// equilibrium statistics in every Precision; runs on OpenCL are bit-identical (fixed-point spreading); checkpoints
+// continue bit-identically; what the OpenCL kernel lacks is refused at Context creation.
 #include "../reference/SELMTestSystems.h"
+#include "OpenCLSELMKernels.h"
 #include <cmath>
 #include <gtest/gtest.h>
 #include <iostream>
@@ -56,7 +58,8 @@ struct ChannelRun {
     std::unique_ptr<SELMChannelIntegrator> integrator;
     std::unique_ptr<OpenMM::Context> context;
     // crossBoundary: one particle starts at x < 0 (the kernel's stencils wrap periodically).
-    ChannelRun(const std::string& platform, double temperature, double tolerance = 1e-12, bool crossBoundary = true) {
+    ChannelRun(const std::string& platform, double temperature, double tolerance = 1e-12, bool crossBoundary = true,
+               const std::string& precision = "double") {
         for (int i = 0; i < 12; i++)
             // Overlapping kernels. OpenMM's OpenCL platform keeps per-particle force parameters in single precision: trap
             // centres exact in float keep the forces the same as on Reference.
@@ -66,7 +69,7 @@ struct ChannelRun {
         integrator = waterIntegrator(channel, 0.5, 3e4, temperature);
         integrator->setRandomNumberSeed(12);
         integrator->setExchangeTolerance(tolerance);
-        context = std::make_unique<OpenMM::Context>(*system, *integrator, OpenMM::Platform::getPlatformByName(platform), properties(platform));
+        context = std::make_unique<OpenMM::Context>(*system, *integrator, OpenMM::Platform::getPlatformByName(platform), properties(platform, precision));
         std::vector<Vec3> start = centres, velocities;
         for (std::size_t i = 0; i < start.size(); i++) {
             start[i] += Vec3(0.1 * std::sin(i), 0.1 * std::cos(i), 0.05);
@@ -139,6 +142,50 @@ TEST(OpenCLMatchesReference, DeterministicTrajectoriesAgreeOver100Steps) {
     expectAgreement(o, r, 1e-9);
     EXPECT_GT(o.iterations, 0);
     EXPECT_EQ(o.positions[5], reference.centres[5] + Vec3(0.1 * std::sin(5.0), 0.1 * std::cos(5.0), 0.05));  // the fixed particle stayed
+}
+
+TEST(OpenCLMatchesReference, DeterministicTrajectoriesAgreeOver100StepsInMixedAndSinglePrecision) {
+    // OpenMM's posq in float (plus its float correction in mixed), velm in float in single: the SELM step itself
+    // stays double, so the trajectory follows Reference to single precision's round-off of positions, velocities and
+    // OpenMM's forces (measured: positions 1.1e-8 and 2.0e-7, velocities 2.1e-7 and 1.7e-6, fluid 1.0e-6 and 2.8e-6
+    // relative in mixed and single).
+    REQUIRE_OPENCL();
+    ChannelRun reference("Reference", 0.0);
+    reference.integrator->step(100);
+    const Trajectory r = reference.state();
+    std::map<std::string, double> positionDifference;
+    for (const std::string precision : {"mixed", "single"}) {
+        ChannelRun opencl("OpenCL", 0.0, 1e-12, true, precision);
+        EXPECT_EQ(opencl.context->getPlatform().getPropertyValue(*opencl.context, "Precision"), precision);
+        opencl.integrator->step(100);
+        const Trajectory o = opencl.state();
+        std::cout << "Precision " << precision << ": ";
+        expectAgreement(o, r, 1e-4);
+        EXPECT_GT(o.iterations, 0);
+        positionDifference[precision] = relativeDifference(flat(o.positions), flat(r.positions));
+        // The fixed particle stayed where it was set: rounded to float in single; in mixed as OpenMM 7.7's setPositions
+        // left it (posq and posqCorrection; measured: to float rounding in some coordinates, better in others). The
+        // moving particles' positions carry the correction the step wrote in mixed (none is a float), and are floats
+        // in single.
+        const Vec3 fixed = reference.centres[5] + Vec3(0.1 * std::sin(5.0), 0.1 * std::cos(5.0), 0.05);
+        int floats = 0;
+        for (int i = 0; i < 12; i++)
+            for (int c = 0; c < 3; c++) {
+                if (i == 5 && precision == "single")
+                    EXPECT_EQ(o.positions[5][c], (double) (float) fixed[c]);
+                else if (i == 5)
+                    EXPECT_NEAR(o.positions[5][c], fixed[c], 0.5 * 4.8e-7);  // half a float ulp at 4 to 8 nm
+                else
+                    floats += (o.positions[i][c] == (double) (float) o.positions[i][c]);
+            }
+        EXPECT_EQ(floats, precision == "single" ? 33 : 0) << precision;
+        // Kinetic energies from OpenMM's velm in its precision.
+        const double kinetic = opencl.context->getState(OpenMM::State::Energy).getKineticEnergy();
+        const double expected = reference.context->getState(OpenMM::State::Energy).getKineticEnergy();
+        EXPECT_NEAR(kinetic, expected, 1e-4 * expected);
+    }
+    // posq + posqCorrection keeps the positions far closer than float posq does.
+    EXPECT_LT(positionDifference["mixed"], 0.2 * positionDifference["single"]);
 }
 
 TEST(OpenCLMatchesReference, TrajectoriesAgreeAcrossOpenMMsAtomReordering) {
@@ -226,7 +273,7 @@ TEST(OpenCLMatchesReference, FluidSettersAndProbeMatchReference) {
 
 TEST(OpenCLMatchesReference, WhatTheOpenCLKernelLacksIsRefusedAtContextCreation) {
     REQUIRE_OPENCL();
-    const std::string supported = "it runs fluid scheme 'crank-nicolson', exchange scheme 'midpoint', kernel 'peskin4' and thermal forcing 'spectral' in Precision 'double'";
+    const std::string supported = "it runs fluid scheme 'crank-nicolson', exchange scheme 'midpoint', kernel 'peskin4' and thermal forcing 'spectral' (in every Precision)";
     auto expectRefused = [&](SELMChannelIntegrator& integrator, const std::string& lacks, const std::string& precision = "double") {
         const std::string error = creationError(integrator, precision);
         EXPECT_NE(error.find("the OpenCL kernel does not support " + lacks), std::string::npos) << error;
@@ -249,9 +296,16 @@ TEST(OpenCLMatchesReference, WhatTheOpenCLKernelLacksIsRefusedAtContextCreation)
         integrator->setThermalForcing("stochastic-stress");
         expectRefused(*integrator, "thermal forcing 'stochastic-stress'");
     }
-    for (const std::string precision : {"single", "mixed"}) {
+    {
+        // A refusal names what is lacking whatever the Precision.
         auto integrator = fresh();
-        expectRefused(*integrator, "Precision '" + precision + "'", precision);
+        integrator->setKernel("peskin3");
+        expectRefused(*integrator, "kernel 'peskin3'", "single");
+    }
+    for (const std::string precision : {"single", "mixed", "double"}) {
+        // Every Precision runs the default method.
+        auto integrator = fresh();
+        EXPECT_EQ(creationError(*integrator, precision), "") << precision;
     }
     {
         // A setting changed after the Context exists is refused at the next step.
@@ -264,4 +318,25 @@ TEST(OpenCLMatchesReference, WhatTheOpenCLKernelLacksIsRefusedAtContextCreation)
             EXPECT_NE(std::string(e.what()).find("does not support fluid scheme 'steady-stokes'"), std::string::npos) << e.what();
         }
     }
+}
+
+TEST(OpenCLMatchesReference, ADeviceWithoutDoublePrecisionOrLongAtomicsIsRefusedNamingWhatItLacks) {
+    // PoCL has both; the check itself, on what a device would lack.
+    using SELM::OpenCLIntegrateSELMChannelStepKernel;
+    EXPECT_NO_THROW(OpenCLIntegrateSELMChannelStepKernel::checkDevice("Some GPU", true, true, "single"));
+    auto refusal = [](bool doublePrecision, bool longAtomics) {
+        try {
+            OpenCLIntegrateSELMChannelStepKernel::checkDevice("Some GPU", doublePrecision, longAtomics, "single");
+        } catch (const OpenMM::OpenMMException& e) {
+            return std::string(e.what());
+        }
+        return std::string();
+    };
+    const std::string noDouble = refusal(false, true);
+    EXPECT_NE(noDouble.find("the OpenCL device 'Some GPU' lacks the extension cl_khr_fp64, which the OpenCL kernel needs in every Precision "
+                            "(asked for: 'single')"), std::string::npos) << noDouble;
+    const std::string noAtomics = refusal(true, false);
+    EXPECT_NE(noAtomics.find("lacks the extension cl_khr_int64_base_atomics,"), std::string::npos) << noAtomics;
+    const std::string neither = refusal(false, false);
+    EXPECT_NE(neither.find("lacks the extensions cl_khr_fp64 and cl_khr_int64_base_atomics"), std::string::npos) << neither;
 }

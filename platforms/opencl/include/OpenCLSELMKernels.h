@@ -17,10 +17,12 @@ class DeviceXYTransforms;
  * the fluid, its mode factors, the kernel stencils and the random numbers live in device memory, and a step
  * copies no particle or fluid data between host and device (it reads back the exchange's residual norms and one
  * error word). It runs the default method: fluid scheme 'crank-nicolson', exchange scheme 'midpoint', kernel
- * 'peskin4', thermal forcing 'spectral', in double precision (OpenMM's Precision=double); anything else is
- * refused with an error that says so. The same numerics as the core (ChannelDynamics), whose host classes make
- * the factors, the initial fluid, the checkpoints and the steady probe; the random numbers are the core's
- * counter-based streams, so a trajectory matches the Reference kernel's with the same seed to round-off.
+ * 'peskin4', thermal forcing 'spectral', in every OpenMM Precision (single, mixed, double): OpenMM's posq and velm
+ * are read and written in their precision (posq + posqCorrection in mixed), while the fluid, the exchange and the
+ * coupling stay double precision (the device needs cl_khr_fp64); anything else is refused with an error that says
+ * so. The same numerics as the core (ChannelDynamics), whose host classes make the factors, the initial fluid, the
+ * checkpoints and the steady probe; the random numbers are the core's counter-based streams, so a trajectory
+ * matches the Reference kernel's with the same seed to round-off (to float round-off in mixed and single).
  */
 class OpenCLIntegrateSELMChannelStepKernel : public IntegrateSELMChannelStepKernel {
 public:
@@ -41,8 +43,14 @@ public:
     void createCheckpoint(OpenMM::ContextImpl& context, std::ostream& stream) const override;
     void loadCheckpoint(OpenMM::ContextImpl& context, std::istream& stream) override;
 
-    /** Throws, naming what the OpenCL kernel lacks and what it supports, unless it runs these parameters in this precision. */
-    static void checkSupported(const ChannelParameters& parameters, const std::string& precision);
+    /** Throws, naming what the OpenCL kernel lacks and what it supports, unless it runs these parameters. */
+    static void checkSupported(const ChannelParameters& parameters);
+    /**
+     * Throws, naming the device and what it lacks, unless it has double precision (cl_khr_fp64) and 64-bit global
+     * atomics (cl_khr_int64_base_atomics), which the kernel needs in every Precision (precision: the one asked for,
+     * for the message).
+     */
+    static void checkDevice(const std::string& deviceName, bool doublePrecision, bool longAtomics, const std::string& precision);
 
 private:
     /** A face field on the device: u, v, w, each a stack of z planes (coupling.cl). */

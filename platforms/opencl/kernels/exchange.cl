@@ -1,7 +1,9 @@
 // The particles' side of the step (the core's ChannelDynamics::stepInertial and the midpoint exchange's
 // conjugate gradients, DragExchange.cpp) on OpenMM's arrays: posq and velm by slot (OpenMM's atom order),
-// forces in OpenMM's fixed-point buffer. Per-slot vectors hold 3 numbers a slot and are 0 on uncoupled slots
-// (mass 0: velm.w = 0). flags[0] collects errors (bits below), flags[1] the original index of a particle concerned.
+// forces in OpenMM's fixed-point buffer. posq (real4) and velm (mixed4) are in OpenMM's Precision: float4 and
+// float4 in single, float4 (plus the float4 posqCorrection, as OpenMM's integrators keep it) and double4 in mixed,
+// double4 in double; everything computed from them here is double. Per-slot vectors hold 3 numbers a slot and are
+// 0 on uncoupled slots (mass 0: velm.w = 0). flags[0] collects errors (bits below), flags[1] the original index of a particle concerned.
 
 #define OUTSIDE_AT_START 1
 #define OUTSIDE_AT_MIDPOINT 2
@@ -16,7 +18,19 @@ void raise(__global int* flags, int bit, int atom) {
 int insideChannel(double z) { return z > 0.0 && z < CHANNEL_HEIGHT; }
 
 // B, then A to the midpoint: v' = v + dt F/m, X_mid = X + dt/2 v'; stride of v' into the step-averaged velocity.
-__kernel void kickToMidpoint(__global const real4* restrict posq, __global const mixed4* restrict velm, __global const long* restrict force,
+// In mixed precision a position is posq + posqCorrection (OpenMM's integration kernels); otherwise posqCorrection is
+// posq and is not read.
+double3 positionOf(__global const real4* posq, __global const real4* posqCorrection, int p) {
+    const real4 r = posq[p];
+#ifdef USE_MIXED_PRECISION
+    const real4 c = posqCorrection[p];
+    return (double3) ((double) r.x + (double) c.x, (double) r.y + (double) c.y, (double) r.z + (double) c.z);
+#else
+    return (double3) ((double) r.x, (double) r.y, (double) r.z);
+#endif
+}
+
+__kernel void kickToMidpoint(__global const real4* posq, __global const real4* posqCorrection, __global const mixed4* restrict velm, __global const long* restrict force,
                              int paddedNumAtoms, double dt, __global const int* restrict atomIndex, __global double* restrict midpoint,
                              __global double* restrict velocity, __global double* restrict averaged, __global int* restrict flags) {
     for (int p = get_global_id(0); p < PADDED_SLOTS; p += get_global_size(0)) {
@@ -27,7 +41,8 @@ __kernel void kickToMidpoint(__global const real4* restrict posq, __global const
             continue;
         }
         const double invm = velm[p].w;
-        const double r[3] = {posq[p].x, posq[p].y, posq[p].z};
+        const double3 position = positionOf(posq, posqCorrection, p);
+        const double r[3] = {position.x, position.y, position.z};
         const double v0[3] = {velm[p].x, velm[p].y, velm[p].z};
         if (!insideChannel(r[2]))
             raise(flags, OUTSIDE_AT_START, atomIndex[p]);
@@ -146,7 +161,7 @@ __kernel void applyImpulse(__global const double* restrict impulse, __global con
 }
 
 // A to the end of the step: X = X_mid + dt/2 v, the kept velocity v into OpenMM's arrays.
-__kernel void driftToEnd(__global real4* restrict posq, __global mixed4* restrict velm, double dt, __global const int* restrict atomIndex,
+__kernel void driftToEnd(__global real4* posq, __global real4* posqCorrection, __global mixed4* restrict velm, double dt, __global const int* restrict atomIndex,
                          __global const double* restrict midpoint, __global const double* restrict velocity, __global double* restrict averaged,
                          __global int* restrict flags) {
     for (int p = get_global_id(0); p < NUM_ATOMS; p += get_global_size(0)) {
@@ -156,14 +171,18 @@ __kernel void driftToEnd(__global real4* restrict posq, __global mixed4* restric
         mixed4 v = velm[p];
         const double vn[3] = {velocity[3 * p], velocity[3 * p + 1], velocity[3 * p + 2]};
         const double x[3] = {midpoint[3 * p] + vn[0] * (0.5 * dt), midpoint[3 * p + 1] + vn[1] * (0.5 * dt), midpoint[3 * p + 2] + vn[2] * (0.5 * dt)};
-        r.x = x[0];
-        r.y = x[1];
-        r.z = x[2];
-        v.x = vn[0];
-        v.y = vn[1];
-        v.z = vn[2];
+        // Rounded to OpenMM's precision; in mixed precision the rest goes into posqCorrection (OpenMM's layout).
+        r.x = (real) x[0];
+        r.y = (real) x[1];
+        r.z = (real) x[2];
+        v.x = (mixed) vn[0];
+        v.y = (mixed) vn[1];
+        v.z = (mixed) vn[2];
         posq[p] = r;
         velm[p] = v;
+#ifdef USE_MIXED_PRECISION
+        posqCorrection[p] = (real4) ((real) (x[0] - (double) r.x), (real) (x[1] - (double) r.y), (real) (x[2] - (double) r.z), (real) 0);
+#endif
         for (int c = 0; c < 3; c++) {
             averaged[3 * atomIndex[p] + c] += vn[c] * 0.5;
             if (!isfinite(x[c]) || !isfinite(vn[c]))

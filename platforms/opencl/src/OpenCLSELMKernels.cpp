@@ -106,7 +106,7 @@ struct OpenCLIntegrateSELMChannelStepKernel::Kernels {
         startConjugateGradients, exchangeProduct, conjugateGradientStep, conjugateDirection, sumTerms, applyImpulse, driftToEnd;
 };
 
-void OpenCLIntegrateSELMChannelStepKernel::checkSupported(const ChannelParameters& p, const std::string& precision) {
+void OpenCLIntegrateSELMChannelStepKernel::checkSupported(const ChannelParameters& p) {
     std::vector<std::string> lacks;
     if (p.fluidScheme != FluidSchemeType::CrankNicolsonStokes)
         lacks.push_back("fluid scheme '" + fluidSchemes().name(p.fluidScheme) + "'");
@@ -116,8 +116,6 @@ void OpenCLIntegrateSELMChannelStepKernel::checkSupported(const ChannelParameter
         lacks.push_back("kernel '" + kernels().name(p.kernel) + "'");
     if (p.thermalForcing != ThermalForcingType::Spectral)
         lacks.push_back("thermal forcing '" + thermalForcings().name(p.thermalForcing) + "'");
-    if (precision != "double")
-        lacks.push_back("Precision '" + precision + "'");
     if (lacks.empty())
         return;
     std::string what;
@@ -125,7 +123,26 @@ void OpenCLIntegrateSELMChannelStepKernel::checkSupported(const ChannelParameter
         what += (i == 0 ? "" : i + 1 == lacks.size() ? " and " : ", ") + lacks[i];
     throw OpenMMException("SELMChannelIntegrator: the OpenCL kernel does not support " + what +
                           "; it runs fluid scheme 'crank-nicolson', exchange scheme 'midpoint', kernel 'peskin4' and thermal forcing 'spectral' "
-                          "in Precision 'double'. Use the CPU or Reference platform for the others.");
+                          "(in every Precision). Use the CPU or Reference platform for the others.");
+}
+
+void OpenCLIntegrateSELMChannelStepKernel::checkDevice(const std::string& deviceName, bool doublePrecision, bool longAtomics, const std::string& precision) {
+    // The fluid, the exchange and the coupling are double precision in every Precision (docs/opencl.md): the device
+    // needs cl_khr_fp64 even where OpenMM's own single-precision kernels would not; the fixed-point spreading needs
+    // 64-bit atomics (as OpenMM judges them: some NVIDIA drivers have them without listing the extension).
+    std::vector<std::string> missing;
+    if (!doublePrecision)
+        missing.push_back("cl_khr_fp64");
+    if (!longAtomics)
+        missing.push_back("cl_khr_int64_base_atomics");
+    if (missing.empty())
+        return;
+    const std::string what = missing[0] + (missing.size() > 1 ? " and " + missing[1] : std::string());
+    throw OpenMMException("SELMChannelIntegrator: the OpenCL device '" + deviceName + "' lacks the extension" + (missing.size() > 1 ? "s " : " ") + what +
+                          ", which the OpenCL kernel needs in every Precision (asked for: '" + precision +
+                          "'): it keeps the fluid, the drag exchange and the coupling in double precision (cl_khr_fp64) and spreads in "
+                          "64-bit fixed point (cl_khr_int64_base_atomics). Use a device that has them (OpenCLPlatformIndex, DeviceIndex) "
+                          "or the CPU or Reference platform.");
 }
 
 OpenCLIntegrateSELMChannelStepKernel::OpenCLIntegrateSELMChannelStepKernel(std::string name, const OpenMM::Platform& platform, OpenMM::OpenCLContext& cl)
@@ -155,7 +172,8 @@ void OpenCLIntegrateSELMChannelStepKernel::initialize(const OpenMM::System& syst
     }
     params_ = channelParameters(integrator);
     params_.validate();
-    checkSupported(params_, precisionOf(cl_));
+    checkSupported(params_);
+    checkDevice(cl_.getDevice().getInfo<CL_DEVICE_NAME>(), cl_.getSupportsDoublePrecision(), cl_.getSupports64BitGlobalAtomics(), precisionOf(cl_));
     Vec3 box[3];
     system.getDefaultPeriodicBoxVectors(box[0], box[1], box[2]);
     checkBoxMatchesGrid(box, params_.grid);
@@ -506,7 +524,7 @@ void OpenCLIntegrateSELMChannelStepKernel::execute(OpenMM::ContextImpl& context,
     const ChannelParameters p = channelParameters(integrator);
     if (!(p == params_)) {
         p.validate();
-        checkSupported(p, precisionOf(cl_));
+        checkSupported(p);
         host_->setParameters(p);  // refuses a change of grid
         configure(p);
     }
@@ -516,7 +534,9 @@ void OpenCLIntegrateSELMChannelStepKernel::execute(OpenMM::ContextImpl& context,
     Kernels& k = *kernels_;
     const double dt = params_.timeStep;
     // B and A to the midpoint, the kernels located there.
-    setArgs(k.kickToMidpoint, cl_.getPosq(), cl_.getVelm(), cl_.getLongForceBuffer(), cl_.getPaddedNumAtoms(), dt, cl_.getAtomIndexArray(), midpoint_,
+    // posq and velm in OpenMM's precision (real4, mixed4); in mixed precision a position is posq + posqCorrection.
+    OpenCLArray& posqCorrection = cl_.getUseMixedPrecision() ? cl_.getPosqCorrection() : cl_.getPosq();
+    setArgs(k.kickToMidpoint, cl_.getPosq(), posqCorrection, cl_.getVelm(), cl_.getLongForceBuffer(), cl_.getPaddedNumAtoms(), dt, cl_.getAtomIndexArray(), midpoint_,
             velocity_, averaged_, flags_);
     cl_.executeKernel(k.kickToMidpoint, cl_.getPaddedNumAtoms());
     setArgs(k.locateStencils, midpoint_, cl_.getVelm(), numAtoms_, stencilIndex_, stencilWeight_, stencilCount_, squaredWeightSums_);
@@ -524,7 +544,7 @@ void OpenCLIntegrateSELMChannelStepKernel::execute(OpenMM::ContextImpl& context,
     // O: the exchange, then the fluid; A to the end of the step.
     midpointExchange();
     fluidStep();
-    setArgs(k.driftToEnd, cl_.getPosq(), cl_.getVelm(), dt, cl_.getAtomIndexArray(), midpoint_, velocity_, averaged_, flags_);
+    setArgs(k.driftToEnd, cl_.getPosq(), posqCorrection, cl_.getVelm(), dt, cl_.getAtomIndexArray(), midpoint_, velocity_, averaged_, flags_);
     cl_.executeKernel(k.driftToEnd, numAtoms_);
     throwIfFlagged();
     stepCount_++;
@@ -536,14 +556,25 @@ void OpenCLIntegrateSELMChannelStepKernel::execute(OpenMM::ContextImpl& context,
 }
 
 double OpenCLIntegrateSELMChannelStepKernel::computeKineticEnergy(OpenMM::ContextImpl& context, const SELMChannelIntegrator& integrator) {
-    std::vector<mm_double4> velm;
-    cl_.getVelm().download(velm);
+    // velm holds doubles in double and mixed precision, floats in single.
+    std::vector<Vec3> v(numAtoms_);
+    if (cl_.getUseDoublePrecision() || cl_.getUseMixedPrecision()) {
+        std::vector<mm_double4> velm;
+        cl_.getVelm().download(velm);
+        for (int p = 0; p < numAtoms_; p++)
+            v[p] = Vec3(velm[p].x, velm[p].y, velm[p].z);
+    } else {
+        std::vector<OpenMM::mm_float4> velm;
+        cl_.getVelm().download(velm);
+        for (int p = 0; p < numAtoms_; p++)
+            v[p] = Vec3(velm[p].x, velm[p].y, velm[p].z);
+    }
     const std::vector<int>& order = cl_.getAtomIndex();
     double sum = 0.0;
     for (int p = 0; p < numAtoms_; p++) {
         const double m = masses_[order[p]];
         if (m > 0.0)
-            sum += 0.5 * m * (velm[p].x * velm[p].x + velm[p].y * velm[p].y + velm[p].z * velm[p].z);
+            sum += 0.5 * m * v[p].dot(v[p]);
     }
     return sum;
 }

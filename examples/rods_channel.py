@@ -64,7 +64,7 @@ def sceneParameters(density, quick):
     return dataclasses.replace(base, **QUICK_SCENES[density]) if quick else base
 
 
-def runArguments(density, integrator, mode, protocol, steps=None, equilibrate=None, threads=None):
+def runArguments(density, integrator, mode, protocol, steps=None, equilibrate=None, threads=None, platform=None):
     """The runner's argument list of one run, with paths relative to the output directory."""
     scene = os.path.join('scenes', density)
     label = '%s-%s-%s' % (density, integrator, mode)
@@ -80,6 +80,8 @@ def runArguments(density, integrator, mode, protocol, steps=None, equilibrate=No
         args += ['--fluid-interval', str(protocol['fluidDriven' if mode == 'driven' else 'fluidEquilibrium'])]
     if threads:
         args += ['--threads', str(threads)]
+    if platform:
+        args += ['--platform', platform]
     if protocol['resume']:
         args.append('--resume')
     return label, args
@@ -94,11 +96,11 @@ def writeScenes(output, quick):
                  scene.langevin.getFriction().value_in_unit(unit.picosecond ** -1)))
 
 
-def measureSpeed(output, density, integrator, steps=50):
-    """ms per step of one scene and integrator on the CPU platform (after 5 warm-up steps)."""
+def measureSpeed(output, density, integrator, steps=50, platform='CPU'):
+    """ms per step of one scene and integrator on the platform (after 5 warm-up steps)."""
     scene = os.path.join(output, 'scenes', density)
     simulation = runner.simulationFromXml(os.path.join(scene, 'system.xml'), os.path.join(scene, integrator + '.xml'),
-                                          os.path.join(scene, 'state.xml'))
+                                          os.path.join(scene, 'state.xml'), platform)
     simulation.step(5)
     start = time.time()
     simulation.step(steps)
@@ -134,12 +136,14 @@ def main(argv=None):
     parser.add_argument('--report-only', action='store_true', help='build the report from existing recordings')
     parser.add_argument('--only', nargs='*', help='labels (DENSITY-INTEGRATOR-MODE) to run; default all eight')
     parser.add_argument('--threads', type=int, help="each run's CPU threads (default: every core)")
+    parser.add_argument('--platform', default=None,
+                        help="OpenMM platform of every run (default: the runner's, CPU); OpenCL runs in OpenMM's default Precision, single")
     args = parser.parse_args(argv)
     protocol = dict(QUICK if args.quick else FULL)
     if args.record_interval:
         protocol['interval'] = args.record_interval
     output = args.output
-    runs = [runArguments(d, i, m, protocol, args.steps, args.equilibrate, args.threads)
+    runs = [runArguments(d, i, m, protocol, args.steps, args.equilibrate, args.threads, args.platform)
             for d in DENSITIES for i in INTEGRATORS for m in MODES]
     if args.only:
         runs = [(label, a) for label, a in runs if label in args.only]
@@ -155,7 +159,7 @@ def main(argv=None):
     if args.estimate:
         for density in DENSITIES:
             for integrator in INTEGRATORS:
-                ms = measureSpeed(output, density, integrator)
+                ms = measureSpeed(output, density, integrator, platform=args.platform or 'CPU')
                 total = 2 * protocol['steps'] + protocol['equilibrateDriven'] + protocol['equilibrateEquilibrium']
                 print('%-7s %-8s %7.2f ms/step: the driven and the equilibrium run, %d steps, %.2f h'
                       % (density, integrator, ms, total, ms * total / 3.6e6))

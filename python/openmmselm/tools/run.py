@@ -53,14 +53,24 @@ def readXml(path):
         return mm.XmlSerializer.deserialize(f.read())
 
 
-def simulationFromXml(systemXml, integratorXml, stateXml, platform='CPU', seed=None, threads=None):
+PRECISIONS = ('single', 'mixed', 'double')
+
+
+def simulationFromXml(systemXml, integratorXml, stateXml, platform='CPU', seed=None, threads=None, precision=None):
     """A Simulation whose System, Integrator and starting State come from XML files; seed, if given, replaces
     the integrator's random number seed (before the Context exists: a Context reads it when it is made);
-    threads, if given, is the CPU platform's Threads property."""
+    threads, if given, is the CPU platform's Threads property; precision, if given, the OpenCL (or CUDA)
+    platform's Precision (single, mixed or double; OpenMM's default is single)."""
+    if precision is not None and precision not in PRECISIONS:
+        raise ValueError('precision must be one of %s, not %r' % (', '.join(PRECISIONS), precision))
+    if precision is not None and platform not in ('OpenCL', 'CUDA'):
+        raise ValueError('precision %r is a property of the OpenCL and CUDA platforms, not of platform %r' % (precision, platform))
     system, integrator = readXml(systemXml), readXml(integratorXml)
     if seed is not None:
         integrator.setRandomNumberSeed(int(seed))
     properties = {'Threads': str(int(threads))} if threads is not None and platform == 'CPU' else None
+    if precision is not None:
+        properties = {'Precision': precision}
     simulation = app.Simulation(anonymousTopology(system.getNumParticles()), system, integrator, mm.Platform.getPlatformByName(platform),
                                 properties)
     simulation.context.setState(readXml(stateXml))
@@ -144,6 +154,7 @@ def main(argv=None, stop=None, reporters=()):
     parser.add_argument('--steps', type=int, required=True)
     parser.add_argument('--platform', default='CPU')
     parser.add_argument('--threads', type=int, help="the CPU platform's Threads (default: every core)")
+    parser.add_argument('--precision', choices=PRECISIONS, help="the OpenCL platform's Precision (default: OpenMM's, single)")
     parser.add_argument('--report-interval', type=int, default=1000)
     parser.add_argument('--log')
     parser.add_argument('--dcd')
@@ -169,7 +180,11 @@ def main(argv=None, stop=None, reporters=()):
         raise ValueError('--resume continues a recording: it needs --record PREFIX')
     if args.stop_check < 1:
         raise ValueError('--stop-check must be >= 1 step, not %d' % args.stop_check)
-    simulation = simulationFromXml(args.system, args.integrator, args.state, args.platform, args.seed, args.threads)
+    simulation = simulationFromXml(args.system, args.integrator, args.state, args.platform, args.seed, args.threads, args.precision)
+    context = simulation.context
+    used = context.getPlatform()
+    print('platform %s%s' % (used.getName(), ' (Precision %s)' % used.getPropertyValue(context, 'Precision')
+                             if 'Precision' in used.getPropertyNames() else ''), file=sys.stderr)
     applyParameters(simulation, parameters)
     recorder, resumed = None, False
     if args.record:

@@ -1,5 +1,5 @@
 // Equilibrium statistics of the OpenCL kernel in every Precision OpenMM offers (single, mixed, double): trapped
-// beads coupled to the fluctuating fluid, one run per Precision with a fixed seed, sampled after every step.
+// beads coupled to the fluctuating fluid, one run per Precision with a fixed seed (5), sampled after each of 6000 steps.
 //   - fluid kinetic energy per divergence-free mode against kT/2;
 //   - a trapped bead's <x^2> against kT/K and <v^2> against kT/m (strong drag: drag dt/m = 167; the kept velocity
 //     and the position are Gibbs-Boltzmann distributed exactly at any stable step, TestSELMEquilibrium.cpp);
@@ -101,7 +101,7 @@ TEST_P(OpenCLEquilibrium, FluidModesTrappedBeadsAndSlabMeansSampleGibbsBoltzmann
     const double slabVariance = kT / (rho * grid.cellVolume() * c.nx * c.ny);
     BatchMean fluid, position, velocity, slab;
     std::vector<double> u, v, w;
-    const int steps = 3000;
+    const int steps = 6000;
     for (int s = 0; s < steps; s++) {
         integrator->step(1);
         const OpenMM::State state = context.getState(OpenMM::State::Positions | OpenMM::State::Velocities);
@@ -136,13 +136,13 @@ TEST_P(OpenCLEquilibrium, FluidModesTrappedBeadsAndSlabMeansSampleGibbsBoltzmann
             }
         slab.add(slabSum / (2 * c.nz));
     }
-    // Measured on PoCL (the three Precisions alike to the digits shown; the noise is the same): fluid 0.9985 +- 0.0011,
-    // <x^2> 0.9885 +- 0.0115, <v^2> 0.9978 +- 0.0077, slab means 0.9869 +- 0.0085 (standard errors). The bounds on the
-    // standard errors are about 1.7 times these; the tolerance is 4 standard errors: 0.4%, 4.6%, 3.1% and 3.4%.
-    expectWithinFourStandardErrors("fluid kinetic energy per mode / (kT/2)", fluid, 0.002);
-    expectWithinFourStandardErrors("bead <x^2> / (kT/K)", position, 0.02);
-    expectWithinFourStandardErrors("bead <v^2> / (kT/m)", velocity, 0.013);
-    expectWithinFourStandardErrors("slab-averaged <u^2> / (kT/(rho h^3 Nx Ny))", slab, 0.015);
+    // Measured on PoCL (the three Precisions alike to the digits shown; the noise is the same): fluid 0.9991 +- 0.0007,
+    // <x^2> 0.9929 +- 0.0071, <v^2> 0.9947 +- 0.0038, slab means 0.9873 +- 0.0055 (standard errors). The bounds on the
+    // standard errors are about 1.7 times these; the tolerance is 4 standard errors: 0.28%, 2.8%, 1.5% and 2.2%.
+    expectWithinFourStandardErrors("fluid kinetic energy per mode / (kT/2)", fluid, 0.0012);
+    expectWithinFourStandardErrors("bead <x^2> / (kT/K)", position, 0.012);
+    expectWithinFourStandardErrors("bead <v^2> / (kT/m)", velocity, 0.0065);
+    expectWithinFourStandardErrors("slab-averaged <u^2> / (kT/(rho h^3 Nx Ny))", slab, 0.0095);
 }
 
 INSTANTIATE_TEST_SUITE_P(Precisions, OpenCLEquilibrium, ::testing::Values("single", "mixed", "double"),

@@ -10,7 +10,9 @@ profile (OpenMM forces, noise, exchange, fluid, coupling) and the FFTW transform
 the peak memory of each process; the growth exponent of the cost over the dense scenes; and the cost when a scene
 needs less (temperature 0, all particles fixed, the quasi-steady scheme), with the exchange solved to 1e-8 instead of the
 default 1e-6, and on 2 threads with the fluid step run after the forces instead of beside them. Writes scenes.csv and
-scenes.md.
+scenes.md. With --configs, the OpenCL configurations: the SELM kernel on OpenMM's OpenCL platform ('OpenCL' in double,
+'OpenCL mixed', 'OpenCL single') and OpenMM's LangevinIntegrator there ('Langevin OpenCL', '... mixed', '... single'),
+and 'CPU N threads' for any N; with --scenes, also 'channel 256x256x64 (1e5 beads)' (bench/gpu_check.sh runs these).
 The host is shared and its speed drifts by tens of percent within minutes, so a scene's configurations are started
 together, each in its process, and time one block each per round, in turns: the table gives each one's best block and
 median, and the summary also the range of the dense scene's block-by-block ratios to LangevinIntegrator, and the host's
@@ -32,6 +34,7 @@ import numpy as np
 
 import host_pauses
 
+BIG_SCENE = 'channel 256x256x64 (1e5 beads)'
 SCENES = {
     'fluid 60x30x20': dict(gridSize=(60, 30, 20), numTrimers=0),
     'dilute (100 trimers)': dict(gridSize=(60, 30, 20), numTrimers=100),
@@ -40,9 +43,14 @@ SCENES = {
     'dense x4 (120x60x20)': dict(gridSize=(120, 60, 20), numTrimers=4200),
     'small 16x16x8 (20 trimers)': dict(gridSize=(16, 16, 8), numTrimers=20),
     'fluid 16x16x8': dict(gridSize=(16, 16, 8), numTrimers=0),
+    # A GPU-sized channel (bench/gpu_check.sh; only with --scenes): 256 x 256 x 64 cells, 33 334 trimers (100 002 beads)
+    # on a lattice (random sequential insertion of that many is too slow to set up).
+    BIG_SCENE: dict(gridSize=(256, 256, 64), numTrimers=33334, placement='lattice'),
 }
 CONFIGS = ['Reference', 'CPU 1 thread', 'CPU 2 threads', 'Langevin CPU 1 thread', 'Langevin CPU 2 threads']
-OPENCL = ['OpenCL', 'Langevin OpenCL']  # with --configs: OpenMM's OpenCL platform, double precision (PoCL here: no GPU)
+# With --configs: OpenMM's OpenCL platform (PoCL here: no GPU); the SELM kernel or OpenMM's LangevinIntegrator, in the
+# Precision a configuration names (double where it names none).
+OPENCL = ['OpenCL', 'OpenCL mixed', 'OpenCL single', 'Langevin OpenCL', 'Langevin OpenCL mixed', 'Langevin OpenCL single']
 REDUCED = ['CPU 1 thread, T = 0', 'CPU 1 thread, all fixed', 'CPU 1 thread, steady-stokes', 'CPU 1 thread, exchange tolerance 1e-8',
            'CPU 2 threads, fluid step not overlapped']
 # --threads-above-cores: the CPU kernel asked for more threads than this host has cores (the team is capped at the CPUs
@@ -51,6 +59,28 @@ THREADS_SCENES = ['small 16x16x8 (20 trimers)', 'fluid 16x16x8']
 THREADS_CONFIGS = ['CPU 2 threads', 'CPU 4 threads', 'CPU 16 threads', 'Langevin CPU 2 threads', 'Langevin CPU 16 threads']
 BLOCKS = 10  # rounds: each configuration of a scene times one block per round, in turns
 BEAD_MOBILITY = 8.78e-5  # rods.freeSpaceBeadMobility(), measured once (ps/Da)
+
+
+def latticeTrimers(params, seed=11):
+    """Trimers on random sites of a lattice, each with an isotropic random direction: sites 2 s + the WCA cutoff
+    apart (s the bead spacing) cannot overlap whatever the directions, and centres s + the wall cutoff from the walls
+    keep every bead out of the walls' WCA. Returns (centres, directions) as rods.placeTrimers does."""
+    rng = np.random.default_rng(seed)
+    s = params.trimer.beadSpacing
+    lx, ly, lz = params.channelSize
+    least = 2 * s + params.wcaCutoff
+    nx, ny = int(lx // least), int(ly // least)  # periodic in x and y: whole numbers of sites
+    zLow, zHigh = params.wallCutoff + s, lz - params.wallCutoff - s
+    nz = int((zHigh - zLow) // least) + 1
+    if nx * ny * nz < params.numTrimers:
+        raise ValueError('latticeTrimers: %d trimers do not fit on the %d x %d x %d lattice of the %g x %g x %g nm channel'
+                         % (params.numTrimers, nx, ny, nz, lx, ly, lz))
+    sites = rng.choice(nx * ny * nz, size=params.numTrimers, replace=False)
+    i, j, k = np.unravel_index(sites, (nx, ny, nz))
+    centres = np.column_stack([(i + 0.5) * lx / nx, (j + 0.5) * ly / ny, zLow + k * least])
+    directions = rng.normal(size=(params.numTrimers, 3))
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    return centres, directions
 
 
 def buildScene(spec):
@@ -62,8 +92,16 @@ def buildScene(spec):
         system.setDefaultPeriodicBoxVectors(*params.boxVectors)
         system.addParticle(0.0)  # OpenMM needs a particle; a fixed one costs nothing
         return params, system, [mm.Vec3(1.0, 1.0, 1.0)]
+    if spec.get('placement') == 'lattice':
+        system, _, positions = rods.buildRodSystem(params, *latticeTrimers(params))
+        return params, system, positions
     scene = rods.buildRodScene(params)
     return params, scene.system, scene.positions
+
+
+def openclPrecision(config):
+    """The OpenCL Precision a configuration names: 'single' or 'mixed' in its name, else double."""
+    return next((p for p in ('single', 'mixed') if config.split()[-1] == p), 'double')
 
 
 def serveOne(sceneName, config):
@@ -89,8 +127,8 @@ def serveOne(sceneName, config):
                 system.setParticleMass(i, 0.0)
     if 'not overlapped' in config:
         integrator.setFluidStepOverlap('never')  # read when the Context is created
-    if 'OpenCL' in config:  # the SELM kernel on OpenMM's OpenCL platform runs in double precision
-        platform, properties = mm.Platform.getPlatformByName('OpenCL'), {'Precision': 'double'}
+    if 'OpenCL' in config:
+        platform, properties = mm.Platform.getPlatformByName('OpenCL'), {'Precision': openclPrecision(config)}
     else:
         platform = mm.Platform.getPlatformByName('Reference' if config == 'Reference' else 'CPU')
         properties = {} if config == 'Reference' else {'Threads': re.search(r'CPU (\d+) thread', config).group(1)}
@@ -134,11 +172,26 @@ def measureScene(sceneName, configs, quick):
     def blockSteps(config):
         return max(1, stepsFor(sceneName, config, quick) // BLOCKS)
 
+    def reply(server, accept):
+        """The server's next line that accept() takes, skipping what else it prints on stdout (OpenMM's OpenCL
+        platform warns there about an OpenCL implementation it does not know, PoCL); '' at its end."""
+        for line in server.stdout:
+            if accept(line.strip()):
+                return line.strip()
+        return ''
+
+    def isNumber(text):
+        try:
+            float(text)
+            return True
+        except ValueError:
+            return False
+
     servers = {}
     for config in configs:
         command = [sys.executable, os.path.abspath(__file__), '--serve', sceneName, config]
         server = subprocess.Popen(command, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=os.environ)
-        ready = server.stdout.readline().strip() == 'ready'
+        ready = reply(server, lambda line: line == 'ready') == 'ready'
         servers[config] = (server, None) if ready else (None, lastError(server))
     for _ in range(BLOCKS):
         for config in configs:
@@ -147,7 +200,7 @@ def measureScene(sceneName, configs, quick):
                 continue
             server.stdin.write('block %d\n' % blockSteps(config))
             server.stdin.flush()
-            if not server.stdout.readline().strip():
+            if not reply(server, isNumber):
                 servers[config] = (None, lastError(server))
     rows = []
     for config in configs:
@@ -157,13 +210,17 @@ def measureScene(sceneName, configs, quick):
             continue
         server.stdin.write('result %d\n' % blockSteps(config))
         server.stdin.flush()
-        rows.append(json.loads(server.stdout.readline()))
+        rows.append(json.loads(reply(server, lambda line: line.startswith('{'))))
         server.wait()
     return rows
 
 
 def stepsFor(sceneName, config, quick):
     heavy = 'x4' in sceneName or 'x2' in sceneName
+    if sceneName == BIG_SCENE:  # 4.2 million cells: seconds per step on the CPU, milliseconds on a GPU
+        if 'OpenCL' in config:
+            return 20 if quick else 100
+        return 10 if quick else 20
     if sceneName in THREADS_SCENES:
         return 200 if quick else 2000  # a step of well under a millisecond: blocks of 200 steps
     if config == 'Reference':
@@ -218,11 +275,13 @@ def summary(rows):
                            roundRatios.max(), np.median(roundRatios), boundRatio(s),
                            s['profile_transforms_ms'], s['profile_forces_ms']))
     for n in SCENES:
-        o, c, l = by.get((n, 'OpenCL')), by.get((n, 'CPU 2 threads')), by.get((n, 'Langevin OpenCL'))
-        if o is not None and (c is not None or l is not None):
-            out.append('%s, OpenCL (double): %.2f ms/step%s%s.' % (
-                n, o['ms_per_step'], ', %.2fx the CPU kernel on 2 threads (%.2f ms)' % (o['ms_per_step'] / c['ms_per_step'], c['ms_per_step']) if c else '',
-                ', %.2fx LangevinIntegrator on OpenCL (%.2f ms)' % (o['ms_per_step'] / l['ms_per_step'], l['ms_per_step']) if l else ''))
+        for config in ('OpenCL', 'OpenCL mixed', 'OpenCL single'):
+            o, c, l = by.get((n, config)), cpuKernelRow(by, n), langevinOpenCLRow(by, n, openclPrecision(config))
+            if o is not None and (c is not None or l is not None):
+                out.append('%s, OpenCL (%s): %.2f ms/step%s%s.' % (
+                    n, openclPrecision(config), o['ms_per_step'],
+                    ', %.2fx the CPU kernel (%s, %.2f ms)' % (o['ms_per_step'] / c['ms_per_step'], c['config'], c['ms_per_step']) if c else '',
+                    ', %.2fx %s (%.2f ms)' % (o['ms_per_step'] / l['ms_per_step'], l['config'], l['ms_per_step']) if l else ''))
     for config in ('CPU 1 thread', 'CPU 2 threads', 'Langevin CPU 1 thread', 'Langevin CPU 2 threads'):
         sizes = [n for n in ('dense (1050 trimers)', 'dense x2 (120x30x20)', 'dense x4 (120x60x20)') if (n, config) in by]
         if len(sizes) >= 2:
@@ -253,11 +312,25 @@ def summary(rows):
     return out
 
 
+def cpuKernelRow(by, scene):
+    """The scene's CPU-kernel row with the most threads, or None."""
+    rows = [r for (n, config), r in by.items() if n == scene and re.fullmatch(r'CPU (\d+) threads?', config)]
+    return max(rows, key=lambda r: int(r['config'].split()[1]), default=None)
+
+
+def langevinOpenCLRow(by, scene, precision):
+    """The scene's LangevinIntegrator-on-OpenCL row in this precision, else in any, or None."""
+    rows = [r for (n, config), r in by.items() if n == scene and config.startswith('Langevin OpenCL')]
+    same = [r for r in rows if openclPrecision(r['config']) == precision]
+    return (same or rows or [None])[0]
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--output', default='bench/results')
     parser.add_argument('--quick', action='store_true')
-    parser.add_argument('--scenes', nargs='*', default=[n for n in SCENES if n not in THREADS_SCENES])
+    parser.add_argument('--scenes', nargs='*', default=[n for n in SCENES if n not in THREADS_SCENES and n != BIG_SCENE],
+                        help='these scenes (default all but the 16 x 16 x 8 ones and %r): %s' % (BIG_SCENE, ', '.join(SCENES)))
     parser.add_argument('--threads-above-cores', action='store_true',
                         help='only the 16 x 16 x 8 scenes, on 2, 4 and 16 threads (writes threads_above_cores.csv and .md)')
     parser.add_argument('--configs', nargs='*', help='these configurations only (of %s)' % ', '.join(CONFIGS + REDUCED + OPENCL))
@@ -270,6 +343,11 @@ def main():
     hostBefore = host_pauses.describe(host_pauses.measure())
     rows = []
     stem = 'threads_above_cores' if options.threads_above_cores else 'scenes'
+    unknown = [n for n in options.scenes + (options.configs or []) if n not in SCENES and n not in CONFIGS + REDUCED + OPENCL
+               and not re.fullmatch(r'(Langevin )?CPU \d+ threads?', n)]
+    if unknown:
+        parser.error('unknown scene or configuration %s (scenes: %s; configurations: %s, or CPU N threads)'
+                     % (', '.join(map(repr, unknown)), ', '.join(SCENES), ', '.join(CONFIGS + REDUCED + OPENCL)))
     for scene in (THREADS_SCENES if options.threads_above_cores else options.scenes):
         configs = THREADS_CONFIGS if options.threads_above_cores else (options.configs or (CONFIGS + (REDUCED if scene == 'dense (1050 trimers)' else [])))
         for r in measureScene(scene, configs, options.quick):

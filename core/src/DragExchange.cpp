@@ -1,4 +1,5 @@
 #include "selm/DragExchange.h"
+#include "selm/ConjugateGradients.h"
 #include "selm/Error.h"
 #include <algorithm>
 #include <array>
@@ -82,85 +83,110 @@ std::array<double, 2> blockedSums(const Parallel& parallel, std::size_t n, std::
 }
 } // namespace
 
+// The exchange's vectors in the coupling's column order, on the host, with its fused passes (ConjugateGradients.h):
+// A = I + c W, M = the Jacobi diagonal.
+struct ImpulseSolver::ColumnOrderSpace {
+    ImpulseSolver& s;
+    const std::vector<double>& inverseMass;
+    double c;
+    const std::vector<Vec3>& b;
+    FaceField& fluidShare;
+    const Parallel& parallel;
+    const std::vector<int>& order;
+    const std::size_t n;
+
+    // b.b as the solve has always taken it (GridFields' dot, before the pass), so that no trajectory changes.
+    std::array<double, 2> start() {
+        const double bb = dot(b, b);
+        if (bb == 0.0)
+            return {0.0, 0.0};
+        s.inverseMass_.resize(n);
+        s.diagonal_.resize(n);
+        s.residual_.resize(n);
+        s.precond_.resize(n);
+        s.direction_.resize(n);
+        s.solution_.resize(n);
+        const double rz = blockedSums(parallel, n, s.partialSums_, [&](std::size_t begin, std::size_t end) {
+            double sum = 0.0;
+            for (std::size_t r = begin; r < end; r++) {
+                const int p = order[r];
+                s.inverseMass_[r] = inverseMass[p];
+                s.residual_[r] = b[p];
+                s.solution_[r] = Vec3();
+                for (int k = 0; k < 3; k++) {
+                    s.diagonal_[r][k] = jacobiDiagonal(c, inverseMass[p], s.coupling_.sumSquaredWeights(p, k), s.density_, s.cellVolume_);
+                    s.precond_[r][k] = s.residual_[r][k] / s.diagonal_[r][k];
+                }
+                s.direction_[r] = s.precond_[r];
+                sum += s.residual_[r].dot(s.precond_[r]);
+            }
+            return std::array<double, 2>{sum, 0.0};
+        })[0];
+        return {rz, bb};
+    }
+
+    double applyOperator() {
+        s.response_.applyInColumnOrder(s.inverseMass_, s.direction_, s.product_, s.directionShare_);
+        return blockedSums(parallel, n, s.partialSums_, [&](std::size_t begin, std::size_t end) {
+            double sum = 0.0;
+            for (std::size_t r = begin; r < end; r++) {
+                s.product_[r] = s.direction_[r] + s.product_[r] * c;
+                sum += s.direction_[r].dot(s.product_[r]);
+            }
+            return std::array<double, 2>{sum, 0.0};
+        })[0];
+    }
+
+    // The fluid share P Lambda dp follows the solution from the directions' shares, at no extra projection.
+    std::array<double, 2> advance(double alpha) {
+        const std::array<double, 2> norms = blockedSums(parallel, n, s.partialSums_, [&](std::size_t begin, std::size_t end) {
+            std::array<double, 2> sum{0.0, 0.0};
+            for (std::size_t r = begin; r < end; r++) {
+                s.solution_[r] += s.direction_[r] * alpha;
+                s.residual_[r] -= s.product_[r] * alpha;
+                for (int k = 0; k < 3; k++)
+                    s.precond_[r][k] = s.residual_[r][k] / s.diagonal_[r][k];
+                sum[0] += s.residual_[r].dot(s.residual_[r]);
+                sum[1] += s.residual_[r].dot(s.precond_[r]);
+            }
+            return sum;
+        });
+        addScaled(fluidShare, alpha, s.directionShare_, parallel);
+        return norms;
+    }
+
+    void newDirection(double beta) {
+        parallel.forRange(n, [&](std::size_t begin, std::size_t end, int) {
+            for (std::size_t r = begin; r < end; r++)
+                s.direction_[r] = s.precond_[r] + s.direction_[r] * beta;
+        });
+    }
+};
+
+std::string ImpulseSolver::failureMessage(const ConjugateGradientResult& result, double tolerance) {
+    if (result.status == ConjugateGradientResult::Status::NotFinite)
+        return "the drag exchange produced a non-finite residual; the state is not finite";
+    std::ostringstream m;
+    m << "the drag exchange did not converge in " << result.iterations << " iterations (relative residual " << result.residualNorm / result.rhsNorm
+      << ", tolerance " << tolerance << ")";
+    return m.str();
+}
+
 int ImpulseSolver::solve(const std::vector<double>& inverseMass, double c, const std::vector<Vec3>& b, std::vector<Vec3>& dp, FaceField& fluidShare) {
     const std::size_t n = b.size();
     dp.assign(n, Vec3());
     fluidShare.setZero();
-    const double rhsNorm = std::sqrt(dot(b, b));
-    if (rhsNorm == 0.0)
-        return 0;
     // The iteration runs in the coupling's column order (KernelCoupling::interpolateInColumnOrder), each thread
     // on its own share of the particles.
-    const Parallel& parallel = coupling_.parallel();
     const std::vector<int>& order = coupling_.columnOrder();
-    inverseMass_.resize(n);
-    diagonal_.resize(n);
-    residual_.resize(n);
-    precond_.resize(n);
-    direction_.resize(n);
-    solution_.resize(n);
-    double rz = blockedSums(parallel, n, partialSums_, [&](std::size_t begin, std::size_t end) {
-        double sum = 0.0;
-        for (std::size_t r = begin; r < end; r++) {
-            const int p = order[r];
-            inverseMass_[r] = inverseMass[p];
-            residual_[r] = b[p];
-            solution_[r] = Vec3();
-            for (int k = 0; k < 3; k++) {
-                diagonal_[r][k] = jacobiDiagonal(c, inverseMass[p], coupling_.sumSquaredWeights(p, k), density_, cellVolume_);
-                precond_[r][k] = residual_[r][k] / diagonal_[r][k];
-            }
-            direction_[r] = precond_[r];
-            sum += residual_[r].dot(precond_[r]);
-        }
-        return std::array<double, 2>{sum, 0.0};
-    })[0];
-    const int maxIterations = 10000;
-    for (int iteration = 1;; iteration++) {
-        response_.applyInColumnOrder(inverseMass_, direction_, product_, directionShare_);
-        const double curvature = blockedSums(parallel, n, partialSums_, [&](std::size_t begin, std::size_t end) {
-            double sum = 0.0;
-            for (std::size_t r = begin; r < end; r++) {
-                product_[r] = direction_[r] + product_[r] * c;
-                sum += direction_[r].dot(product_[r]);
-            }
-            return std::array<double, 2>{sum, 0.0};
-        })[0];
-        const double alpha = rz / curvature;
-        const std::array<double, 2> norms = blockedSums(parallel, n, partialSums_, [&](std::size_t begin, std::size_t end) {
-            std::array<double, 2> sum{0.0, 0.0};
-            for (std::size_t r = begin; r < end; r++) {
-                solution_[r] += direction_[r] * alpha;
-                residual_[r] -= product_[r] * alpha;
-                for (int k = 0; k < 3; k++)
-                    precond_[r][k] = residual_[r][k] / diagonal_[r][k];
-                sum[0] += residual_[r].dot(residual_[r]);
-                sum[1] += residual_[r].dot(precond_[r]);
-            }
-            return sum;
-        });
-        addScaled(fluidShare, alpha, directionShare_, parallel);
-        const double residualNorm = std::sqrt(norms[0]);
-        if (!std::isfinite(residualNorm))
-            throw Error("the drag exchange produced a non-finite residual; the state is not finite");
-        if (residualNorm <= tolerance_ * rhsNorm) {
-            for (std::size_t r = 0; r < n; r++)
-                dp[order[r]] = solution_[r];
-            return iteration;
-        }
-        if (iteration >= maxIterations) {
-            std::ostringstream m;
-            m << "the drag exchange did not converge in " << maxIterations << " iterations (relative residual "
-              << residualNorm / rhsNorm << ", tolerance " << tolerance_ << ")";
-            throw Error(m.str());
-        }
-        const double beta = norms[1] / rz;
-        rz = norms[1];
-        parallel.forRange(n, [&](std::size_t begin, std::size_t end, int) {
-            for (std::size_t r = begin; r < end; r++)
-                direction_[r] = precond_[r] + direction_[r] * beta;
-        });
-    }
+    ColumnOrderSpace space{*this, inverseMass, c, b, fluidShare, coupling_.parallel(), order, n};
+    const ConjugateGradientResult result = conjugateGradients(space, tolerance_, MaxIterations);
+    if (result.status != ConjugateGradientResult::Status::Converged)
+        throw Error(failureMessage(result, tolerance_));
+    if (result.iterations > 0)
+        for (std::size_t r = 0; r < n; r++)
+            dp[order[r]] = solution_[r];
+    return result.iterations;
 }
 
 MidpointExchange::MidpointExchange(const ChannelParameters& p, const KernelCoupling& coupling, PressureProjection& projection)

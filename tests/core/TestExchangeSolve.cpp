@@ -3,11 +3,15 @@
 // |dp - dp*| <= tol |b|, whatever the conditioning (heavy beads take more iterations, not a larger error). The
 // error is then a fraction tol of the step's own drag-and-noise impulse; this test holds the solver to that bound.
 #include "RandomFields.h"
+#include "selm/ConjugateGradients.h"
 #include "selm/DragExchange.h"
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <gtest/gtest.h>
 #include <random>
+#include <string>
+#include <vector>
 
 using namespace SELM;
 using OpenMM::Vec3;
@@ -64,4 +68,104 @@ TEST(ExchangeSolve, ImpulseErrorIsAtMostToleranceTimesTheRightHandSide) {
                         exactIterations, error);
         }
     }
+}
+
+namespace {
+// A dense SPD system with the Jacobi preconditioner as a Space of conjugateGradients (ConjugateGradients.h).
+struct DenseSpace {
+    std::vector<std::vector<double>> A;
+    std::vector<double> b, x, r, z, d, q;
+    double dotOf(const std::vector<double>& u, const std::vector<double>& v) const {
+        double s = 0.0;
+        for (std::size_t i = 0; i < u.size(); i++)
+            s += u[i] * v[i];
+        return s;
+    }
+    std::array<double, 2> start() {
+        const std::size_t n = b.size();
+        x.assign(n, 0.0);
+        r = b;
+        z.resize(n);
+        for (std::size_t i = 0; i < n; i++)
+            z[i] = r[i] / A[i][i];
+        d = z;
+        return {dotOf(r, z), dotOf(b, b)};
+    }
+    double applyOperator() {
+        q.assign(b.size(), 0.0);
+        for (std::size_t i = 0; i < b.size(); i++)
+            for (std::size_t j = 0; j < b.size(); j++)
+                q[i] += A[i][j] * d[j];
+        return dotOf(d, q);
+    }
+    std::array<double, 2> advance(double alpha) {
+        for (std::size_t i = 0; i < b.size(); i++) {
+            x[i] += alpha * d[i];
+            r[i] -= alpha * q[i];
+            z[i] = r[i] / A[i][i];
+        }
+        return {dotOf(r, r), dotOf(r, z)};
+    }
+    void newDirection(double beta) {
+        for (std::size_t i = 0; i < b.size(); i++)
+            d[i] = z[i] + beta * d[i];
+    }
+};
+
+DenseSpace randomDenseSpace(std::size_t n, std::mt19937& rng) {
+    std::normal_distribution<double> normal;
+    std::vector<std::vector<double>> g(n, std::vector<double>(n));
+    for (auto& row : g)
+        for (double& v : row)
+            v = normal(rng);
+    DenseSpace s;
+    s.A.assign(n, std::vector<double>(n, 0.0));
+    for (std::size_t i = 0; i < n; i++)
+        for (std::size_t j = 0; j < n; j++) {
+            for (std::size_t k = 0; k < n; k++)
+                s.A[i][j] += g[i][k] * g[j][k];
+            s.A[i][j] += (i == j ? 1.0 : 0.0);
+        }
+    s.b.resize(n);
+    for (double& v : s.b)
+        v = normal(rng);
+    return s;
+}
+} // namespace
+
+TEST(ExchangeSolve, ConjugateGradientsStopAtTheToleranceAndReportWhyTheyFail) {
+    using Status = ConjugateGradientResult::Status;
+    std::mt19937 rng(5);
+    DenseSpace s = randomDenseSpace(12, rng);
+    ConjugateGradientResult result = conjugateGradients(s, 1e-10, 100);
+    EXPECT_EQ(result.status, Status::Converged);
+    EXPECT_GT(result.iterations, 0);
+    EXPECT_LE(result.residualNorm, 1e-10 * result.rhsNorm);
+    EXPECT_DOUBLE_EQ(result.rhsNorm, std::sqrt(s.dotOf(s.b, s.b)));
+    std::vector<double> Ax(12, 0.0);
+    for (int i = 0; i < 12; i++)
+        for (int j = 0; j < 12; j++)
+            Ax[i] += s.A[i][j] * s.x[j];
+    for (int i = 0; i < 12; i++)
+        EXPECT_NEAR(Ax[i], s.b[i], 1e-8 * result.rhsNorm);
+
+    // b = 0: x = 0 at once, no iteration.
+    DenseSpace zero = randomDenseSpace(4, rng);
+    zero.b.assign(4, 0.0);
+    result = conjugateGradients(zero, 1e-10, 100);
+    EXPECT_EQ(result.status, Status::Converged);
+    EXPECT_EQ(result.iterations, 0);
+
+    // Too few iterations, and a non-finite system: the statuses, and the exchange's messages, the same on every platform.
+    s = randomDenseSpace(12, rng);
+    result = conjugateGradients(s, 1e-14, 2);
+    EXPECT_EQ(result.status, Status::NotConverged);
+    EXPECT_EQ(result.iterations, 2);
+    const std::string notConverged = ImpulseSolver::failureMessage(result, 1e-14);
+    EXPECT_EQ(notConverged.rfind("the drag exchange did not converge in 2 iterations (relative residual ", 0), 0u) << notConverged;
+    EXPECT_NE(notConverged.find(", tolerance 1e-14)"), std::string::npos) << notConverged;
+    s.b[3] = std::nan("");
+    result = conjugateGradients(s, 1e-10, 100);
+    EXPECT_EQ(result.status, Status::NotFinite);
+    EXPECT_EQ(ImpulseSolver::failureMessage(result, 1e-10), "the drag exchange produced a non-finite residual; the state is not finite");
 }

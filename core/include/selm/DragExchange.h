@@ -2,9 +2,11 @@
 #define SELM_DRAG_EXCHANGE_H_
 
 #include "selm/ChannelParameters.h"
+#include "selm/ConjugateGradients.h"
 #include "selm/SlipResponse.h"
 #include <array>
 #include <memory>
+#include <string>
 
 namespace SELM {
 
@@ -60,7 +62,9 @@ private:
  * Solves (I + c W) dp = b by conjugate gradients (W is SPD; a product is one spread, one projection and one
  * interpolation), with the Jacobi diagonal 1 + c (1/m + (2/3) sum w^2 / (rho h^3)) as preconditioner (2/3: the
  * share of an isotropic kernel's spread that survives the projection). The fluid share P Lambda dp is
- * accumulated from the search directions' shares, so it costs no extra projection.
+ * accumulated from the search directions' shares, so it costs no extra projection. The iteration is
+ * conjugateGradients (ConjugateGradients.h), which the OpenCL kernel runs on its device arrays too; this class
+ * gives it the host vectors in the coupling's column order.
  */
 class ImpulseSolver {
 public:
@@ -72,10 +76,19 @@ public:
     static double jacobiDiagonal(double c, double inverseMass, double squaredWeightSum, double density, double cellVolume) {
         return 1.0 + c * (inverseMass + (2.0 / 3.0) * squaredWeightSum / (density * cellVolume));
     }
+    /** The iterations a solve may take before it fails. */
+    static constexpr int MaxIterations = 10000;
+    /**
+     * What a failed solve says (a non-finite residual, or no convergence in MaxIterations), the same for every
+     * platform: the core throws it as Error, the OpenCL kernel, which runs the same iteration on the device, as
+     * OpenMM's exception (both with the integrator's name in front, as users see them).
+     */
+    static std::string failureMessage(const ConjugateGradientResult& result, double tolerance);
     /** Returns the number of iterations; dp and fluidShare = P Lambda dp are outputs. */
     int solve(const std::vector<double>& inverseMass, double c, const std::vector<OpenMM::Vec3>& b, std::vector<OpenMM::Vec3>& dp, FaceField& fluidShare);
 
 private:
+    struct ColumnOrderSpace;  // the conjugate-gradient iteration's vectors and passes (ConjugateGradients.h)
     const KernelCoupling& coupling_;
     SlipResponse response_;
     double density_, cellVolume_, tolerance_;

@@ -50,6 +50,7 @@ private:
         OpenMM::OpenCLArray comp[3];
     };
     struct Kernels;
+    struct ExchangeSpace;  // the exchange's conjugate-gradient vectors and passes on the device (ConjugateGradients.h)
     void configure(const ChannelParameters& p);
     void initializeField(DeviceField& f, const std::string& name);
     void uploadFluid(const FaceField& f);

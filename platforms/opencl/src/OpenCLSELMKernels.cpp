@@ -2,6 +2,8 @@
 #include "DeviceXYTransforms.h"
 #include "ReferenceSELMKernels.h"
 #include "internal/ChannelParametersFromIntegrator.h"
+#include "selm/ConjugateGradients.h"
+#include "selm/DragExchange.h"
 #include "selm/LaplacianSymbols.h"
 #include "selm/ModeStokesSolver.h"
 #include "selm/PressureProjection.h"
@@ -12,6 +14,7 @@
 #include "openmm/OpenMMException.h"
 #include "openmm/internal/ContextImpl.h"
 #include "openmm/internal/OSRngSeed.h"
+#include <array>
 #include <cmath>
 #include <iomanip>
 #include <sstream>
@@ -379,9 +382,65 @@ void OpenCLIntegrateSELMChannelStepKernel::sumTerms(double sums[2]) {
     sums_.download(sums, true);
 }
 
+// The exchange's vectors on the device, by slot, with their fused passes (the device kernels of exchange.cl, each
+// writing its two dot products' terms per slot; sumTerms adds them in a fixed order and reads them back): the
+// core's conjugate-gradient iteration (ConjugateGradients.h) with A = I + c W, M = the Jacobi diagonal, the same
+// as ImpulseSolver's. The fluid share P Lambda dp follows the solution from the directions' shares.
+struct OpenCLIntegrateSELMChannelStepKernel::ExchangeSpace {
+    OpenCLIntegrateSELMChannelStepKernel& s;
+    Kernels& k;
+    const double c;
+    const int numFacesPerComponent[3];
+
+    ExchangeSpace(OpenCLIntegrateSELMChannelStepKernel& kernel, double c)
+        : s(kernel), k(*kernel.kernels_), c(c),
+          numFacesPerComponent{(int) kernel.params_.grid.numComponent(0), (int) kernel.params_.grid.numComponent(1),
+                               (int) kernel.params_.grid.numComponent(2)} {}
+
+    std::array<double, 2> start() {
+        setArgs(k.startConjugateGradients, s.rhs_, s.cl_.getVelm(), c, s.params_.fluidDensity, s.squaredWeightSums_, s.diagonal_, s.residual_,
+                s.precond_, s.direction_, s.solution_, s.terms_);
+        s.cl_.executeKernel(k.startConjugateGradients, s.cl_.getPaddedNumAtoms());
+        std::array<double, 2> sums;
+        s.sumTerms(sums.data());
+        for (int c3 = 0; c3 < 3; c3++)
+            s.cl_.clearBuffer(s.share_.comp[c3]);
+        return sums;
+    }
+
+    double applyOperator() {
+        s.spread(s.direction_, s.directionShare_, true);
+        s.project(s.directionShare_);
+        s.interpolate(s.directionShare_, s.interpolated_);
+        setArgs(k.exchangeProduct, s.direction_, s.interpolated_, s.cl_.getVelm(), c, 1.0 / s.params_.fluidDensity, s.product_, s.terms_);
+        s.cl_.executeKernel(k.exchangeProduct, s.cl_.getPaddedNumAtoms());
+        double sums[2];
+        s.sumTerms(sums);
+        return sums[0];
+    }
+
+    std::array<double, 2> advance(double alpha) {
+        setArgs(k.conjugateGradientStep, alpha, s.direction_, s.product_, s.diagonal_, s.solution_, s.residual_, s.precond_, s.terms_);
+        s.cl_.executeKernel(k.conjugateGradientStep, s.cl_.getPaddedNumAtoms());
+        for (int c3 = 0; c3 < 3; c3++) {
+            setArgs(k.addScaledComponent, s.share_.comp[c3], alpha, s.directionShare_.comp[c3], numFacesPerComponent[c3]);
+            s.cl_.executeKernel(k.addScaledComponent, numFacesPerComponent[c3]);
+        }
+        std::array<double, 2> sums;
+        s.sumTerms(sums.data());
+        return sums;
+    }
+
+    void newDirection(double beta) {
+        setArgs(k.conjugateDirection, beta, s.precond_, s.direction_);
+        s.cl_.executeKernel(k.conjugateDirection, 3 * s.cl_.getPaddedNumAtoms());
+    }
+};
+
 void OpenCLIntegrateSELMChannelStepKernel::midpointExchange() {
     // (I + x W / 2) dp = -x (v - Gamma u) + sqrt(2 kT x) xi by preconditioned conjugate gradients (the core's
-    // MidpointExchange and ImpulseSolver), then v += dp / m and u -= P Lambda dp / rho.
+    // MidpointExchange and ImpulseSolver: the same iteration, over ExchangeSpace's device passes), then v += dp / m
+    // and u -= P Lambda dp / rho.
     Kernels& k = *kernels_;
     lastIterations_ = 0;
     if (numCoupled_ == 0)
@@ -394,57 +453,18 @@ void OpenCLIntegrateSELMChannelStepKernel::midpointExchange() {
     setArgs(k.exchangeRightHandSide, velocity_, interpolated_, x, kT > 0.0 ? noiseAmplitude : 0.0, particleNormals_, cl_.getAtomIndexArray(),
             coupledRank_, cl_.getVelm(), rhs_);
     cl_.executeKernel(k.exchangeRightHandSide, cl_.getPaddedNumAtoms());
-    setArgs(k.startConjugateGradients, rhs_, cl_.getVelm(), c, params_.fluidDensity, squaredWeightSums_, diagonal_, residual_, precond_, direction_,
-            solution_, terms_);
-    cl_.executeKernel(k.startConjugateGradients, cl_.getPaddedNumAtoms());
-    double sums[2];
-    sumTerms(sums);
-    double rz = sums[0];
-    const double rhsNorm = std::sqrt(sums[1]);
-    if (rhsNorm == 0.0)
+    ExchangeSpace space(*this, c);
+    const ConjugateGradientResult result = conjugateGradients(space, params_.exchangeTolerance, ImpulseSolver::MaxIterations);
+    if (result.status != ConjugateGradientResult::Status::Converged)
+        throw OpenMMException("SELMChannelIntegrator: " + ImpulseSolver::failureMessage(result, params_.exchangeTolerance));
+    if (result.iterations == 0)
         return;
-    for (int c3 = 0; c3 < 3; c3++)
-        cl_.clearBuffer(share_.comp[c3]);
-    const int maxIterations = 10000;
-    const int numFacesPerComponent[3] = {(int) params_.grid.numComponent(0), (int) params_.grid.numComponent(1), (int) params_.grid.numComponent(2)};
-    for (int iteration = 1;; iteration++) {
-        spread(direction_, directionShare_, true);
-        project(directionShare_);
-        interpolate(directionShare_, interpolated_);
-        setArgs(k.exchangeProduct, direction_, interpolated_, cl_.getVelm(), c, 1.0 / params_.fluidDensity, product_, terms_);
-        cl_.executeKernel(k.exchangeProduct, cl_.getPaddedNumAtoms());
-        sumTerms(sums);
-        const double alpha = rz / sums[0];
-        setArgs(k.conjugateGradientStep, alpha, direction_, product_, diagonal_, solution_, residual_, precond_, terms_);
-        cl_.executeKernel(k.conjugateGradientStep, cl_.getPaddedNumAtoms());
-        for (int c3 = 0; c3 < 3; c3++) {
-            setArgs(k.addScaledComponent, share_.comp[c3], alpha, directionShare_.comp[c3], numFacesPerComponent[c3]);
-            cl_.executeKernel(k.addScaledComponent, numFacesPerComponent[c3]);
-        }
-        sumTerms(sums);
-        const double residualNorm = std::sqrt(sums[0]);
-        if (!std::isfinite(residualNorm))
-            throw OpenMMException("SELMChannelIntegrator: the drag exchange produced a non-finite residual; the state is not finite");
-        if (residualNorm <= params_.exchangeTolerance * rhsNorm) {
-            lastIterations_ = iteration;
-            break;
-        }
-        if (iteration >= maxIterations) {
-            std::ostringstream m;
-            m << "SELMChannelIntegrator: the drag exchange did not converge in " << maxIterations << " iterations (relative residual "
-              << residualNorm / rhsNorm << ", tolerance " << params_.exchangeTolerance << ")";
-            throw OpenMMException(m.str());
-        }
-        const double beta = sums[1] / rz;
-        rz = sums[1];
-        setArgs(k.conjugateDirection, beta, precond_, direction_);
-        cl_.executeKernel(k.conjugateDirection, 3 * cl_.getPaddedNumAtoms());
-    }
+    lastIterations_ = result.iterations;
     setArgs(k.applyImpulse, solution_, cl_.getVelm(), velocity_);
     cl_.executeKernel(k.applyImpulse, numAtoms_);
     for (int c3 = 0; c3 < 3; c3++) {
-        setArgs(k.addScaledComponent, fluid_.comp[c3], -1.0 / params_.fluidDensity, share_.comp[c3], numFacesPerComponent[c3]);
-        cl_.executeKernel(k.addScaledComponent, numFacesPerComponent[c3]);
+        setArgs(k.addScaledComponent, fluid_.comp[c3], -1.0 / params_.fluidDensity, share_.comp[c3], (int) params_.grid.numComponent(c3));
+        cl_.executeKernel(k.addScaledComponent, (int) params_.grid.numComponent(c3));
     }
 }
 

@@ -181,6 +181,33 @@ def test_fig10_quick_generalised_stokes_einstein(tmp_path):
         assert row['D11_over_2kTM_%s' % axis] < 0.6
 
 
+
+def test_fig10_lag_quick_generalised_relation_at_every_lag_and_the_full_runs_D(tmp_path):
+    """--quick: one run of the weakly tethered pair (z0 = 10 nm, s = 4 nm, 16 x 16 x 20 box, default schemes,
+    12000 steps, seed fixed), lags 5, 10 and 25 ps. At every lag D11 and D12 (xx, zz) meet the generalised relation
+    D = 2 kT chi(dt)/dt within 4 standard errors (12 blocks; SE of D11 6-15%, combined with the spread of chi over
+    the 2 configurations); D11/(2 kT M11) (xx, yy, zz) agrees with the committed full run at the same lag within
+    4 combined SE (quick SE 0.015-0.12, full 0.004-0.02); the inertial factor chi(dt)/(dt M) of the step responses
+    (deterministic) rises with the lag from below 0.5 at 5 ps, where D11_xx is below 0.5 x 2 kT M by more than
+    4 SE (found 0.29 +- 0.02): the steady flow has not formed."""
+    out = run('fig10_lag_dependence.py', '--quick', '--output', str(tmp_path))
+    assert 'run time' in out
+    rows = sorted(readCsv(tmp_path / 'fig10_lag_dependence.csv'), key=lambda r: r['lag_ps'])
+    full = committed('fig10_lag_dependence')
+    assert [r['lag_ps'] for r in rows] == [5.0, 10.0, 25.0]
+    for row in rows:
+        for c in ('11_xx', '11_zz', '12_xx', '12_zz'):
+            assert abs(row['z_vs_chi_D' + c]) < 4, (row['lag_ps'], c, row['z_vs_chi_D' + c])
+        ref = rowWhere(full, scheme='crank-nicolson', z0=10.0, lag_ps=row['lag_ps'])
+        for c in ('11_xx', '11_yy', '11_zz'):
+            key = 'D%s_over_2kTM' % c
+            assert abs(row[key] - ref[key]) < 4 * np.hypot(row['SE_' + key], ref['SE_' + key]), (row['lag_ps'], c)
+    for c in ('11_xx', '11_zz'):
+        phi = [r['phi' + c] for r in rows]
+        assert phi[0] < 0.5 and phi[0] < phi[1] < phi[2], (c, phi)
+    assert rows[0]['D11_xx_over_2kTM'] + 4 * rows[0]['SE_D11_xx_over_2kTM'] < 0.5
+
+
 # --- grid convergence --------------------------------------------------------------------------------------
 
 def test_convergence_quick_effective_radius_shrinks_with_h(tmp_path):

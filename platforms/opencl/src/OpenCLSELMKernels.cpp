@@ -28,7 +28,7 @@ using OpenMM::OpenMMException;
 using OpenMM::Vec3;
 
 namespace SELM {
-/** The device programs (kernels/*.cl, embedded at build time). */
+/** The device programs (the .cl files of kernels/, embedded at build time). */
 extern const char* openclSELMSource;
 } // namespace SELM
 

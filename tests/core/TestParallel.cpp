@@ -56,14 +56,15 @@ TEST(Parallel, CoversEveryIndexOnceInContiguousRanges) {
 TEST(Parallel, ExceptionsReachTheCaller) {
     const Parallel team(2);
     for (int thrower : {0, 1}) {
-        // The calling thread (member 0) holds its first chunk until the worker has taken one, so both run chunks.
-        std::atomic<bool> workerRan(false);
+        // Each member holds its first chunk until the other has taken one, so both run chunks (a fast worker could
+        // otherwise take every chunk before the caller takes its first).
+        std::atomic<bool> callerRan(false), workerRan(false);
         EXPECT_THROW(team.forRange(10, [&](std::size_t, std::size_t, int thread) {
-            if (thread != 0)
-                workerRan = true;
-            else
-                while (!workerRan)
-                    std::this_thread::yield();
+            std::atomic<bool>& mine = (thread == 0 ? callerRan : workerRan);
+            std::atomic<bool>& other = (thread == 0 ? workerRan : callerRan);
+            mine = true;
+            while (!other)
+                std::this_thread::yield();
             if (thread == thrower)
                 throw std::runtime_error("in the loop");
         }),

@@ -7,7 +7,7 @@
 // always in the background, and a loop's hand-off on the core's team against OpenMM's ThreadPool.
 //   build/bench/BenchCore --benchmark_min_time=0.5
 #include "RandomTrimers.h"
-#include "selm/ChannelDynamics.h"
+#include "selm/HostChannelDynamics.h"
 #include "selm/SpectralThermalForcing.h"
 #include <benchmark/benchmark.h>
 #include <chrono>
@@ -68,13 +68,15 @@ void ThermalForcingInModeSpace(benchmark::State& state) {
 
 void CrankNicolsonFluidStep(benchmark::State& state) {
     const ChannelParameters p = denseChannel();
-    Parallel parallel((int) state.range(0));
-    ChannelTransforms transforms(p.grid, ChannelTransforms::Planning::Measured, parallel);
-    PressureProjection projection(transforms, parallel);
-    CrankNicolsonStokesFluid fluid(p, transforms, parallel);
-    FaceField u(p.grid);
+    Execution e;
+    e.threads = (int) state.range(0);
+    e.planning = ChannelTransforms::Planning::Measured;
+    const CoupledParticles none(std::vector<double>{});
+    HostStepBackend backend(p, none, e);
+    backend.configure(p);
+    CrankNicolsonStokesFluid fluid(p);
     for (auto _ : state)
-        fluid.advance(u, nullptr);
+        fluid.advance(backend, 0.0);
 }
 
 void Projection(benchmark::State& state) {
@@ -195,7 +197,7 @@ void InterpolateAndSpreadTrimers(benchmark::State& state) { InterpolateAndSpread
 void Step(benchmark::State& state, int beads, double temperature) {
     ChannelParameters p = denseChannel();
     p.temperature = temperature;
-    ChannelDynamics dynamics(p, std::vector<double>(beads, 19200.0), 1, execution(state));
+    HostChannelDynamics dynamics(p, std::vector<double>(beads, 19200.0), 1, execution(state));
     std::vector<Vec3> x = randomBeads(beads), v(beads), f(beads);
     int iterations = 0;
     for (auto _ : state) {
@@ -211,7 +213,7 @@ void FluidOnlyStep(benchmark::State& state) { Step(state, 0, 298.15); }
 void FluidOnlyStepOverlapped(benchmark::State& state) {
     Execution e = execution(state);
     e.fluidOverlap = FluidOverlap::Always;
-    ChannelDynamics dynamics(denseChannel(), {}, 1, e);
+    HostChannelDynamics dynamics(denseChannel(), {}, 1, e);
     std::vector<Vec3> x, v, f;
     for (auto _ : state)
         dynamics.step(x, v, f);

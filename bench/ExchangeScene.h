@@ -3,7 +3,10 @@
 
 #include "RandomTrimers.h"
 #include "selm/ChannelTransforms.h"
-#include "selm/DragExchange.h"
+#include "selm/ImpulseSolver.h"
+#include "selm/KernelCoupling.h"
+#include "selm/PressureProjection.h"
+#include "selm/SlipResponse.h"
 #include <Eigen/Dense>
 #include <cmath>
 #include <vector>

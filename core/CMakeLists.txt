@@ -10,11 +10,15 @@ add_library(SELMCore OBJECT
     src/ChannelParameters.cpp
     src/ChannelTransforms.cpp
     src/ColumnOrder.cpp
+    src/ConjugateGradients.cpp
     src/CouplingLoops.cpp
     src/CoupledParticles.cpp
     src/DragExchange.cpp
     src/FluidScheme.cpp
     src/GridFields.cpp
+    src/HostChannelDynamics.cpp
+    src/HostStepBackend.cpp
+    src/ImpulseSolver.cpp
     src/InertialSplitting.cpp
     src/KernelCoupling.cpp
     src/KernelStencil.cpp
@@ -32,6 +36,7 @@ add_library(SELMCore OBJECT
     src/StaggeredOperators.cpp
     src/StateChecks.cpp
     src/SteadyVelocityProbe.cpp
+    src/StepBackend.cpp
     src/StepNoise.cpp
     src/StochasticStressForcing.cpp
     src/ThermalForcing.cpp

@@ -13,6 +13,11 @@ namespace SELM {
 
 double ChannelParameters::kT() const { return BOLTZ * temperature; }
 
+double ChannelParameters::thermalForcingScale() const {
+    const double kTValue = kT();
+    return kTValue == 0.0 ? 0.0 : std::sqrt(2.0 * kTValue * fluidViscosity / (grid.cellVolume() * timeStep));
+}
+
 namespace ParameterChecks {
 
 void positive(const std::string& name, double value, const std::string& unit) {

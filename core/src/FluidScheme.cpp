@@ -1,55 +1,48 @@
 #include "selm/FluidScheme.h"
-#include "selm/StaggeredOperators.h"
 #include <limits>
 
 namespace SELM {
 
-std::unique_ptr<FluidScheme> FluidScheme::create(const ChannelParameters& p, const ChannelTransforms& transforms, PressureProjection& projection,
-                                                 const Parallel& parallel) {
+std::unique_ptr<FluidScheme> FluidScheme::create(const ChannelParameters& p) {
     if (p.fluidScheme == FluidSchemeType::EulerMaruyama)
-        return std::make_unique<EulerMaruyamaFluid>(p, projection, parallel);
+        return std::make_unique<EulerMaruyamaFluid>(p);
     if (p.fluidScheme == FluidSchemeType::CrankNicolsonStokes)
-        return std::make_unique<CrankNicolsonStokesFluid>(p, transforms, parallel);
-    return nullptr;  // the quasi-steady scheme has no fluid state to advance
+        return std::make_unique<CrankNicolsonStokesFluid>(p);
+    return nullptr;
 }
 
-EulerMaruyamaFluid::EulerMaruyamaFluid(const ChannelParameters& p, PressureProjection& projection, const Parallel& parallel)
-    : grid_(p.grid), dtOverRho_(p.timeStep / p.fluidDensity), viscosity_(p.fluidViscosity), projection_(projection), parallel_(parallel),
-      work_(p.grid) {}
+EulerMaruyamaFluid::EulerMaruyamaFluid(const ChannelParameters& p) : dtOverRho_(p.timeStep / p.fluidDensity), viscosity_(p.fluidViscosity) {}
 
-void EulerMaruyamaFluid::advance(FaceField& u, const ForcingRequest* forcing) {
-    StaggeredOperators::applyFaceLaplacian(grid_, u, viscosity_, work_, 0.0, parallel_);
-    if (forcing != nullptr) {
-        forcing->generator->generate(forcing->normals, forcing->scale, forcing_);
-        addScaled(work_, 1.0, forcing_);
+void EulerMaruyamaFluid::advance(StepBackend& b, double forcingScale) {
+    b.applyFaceLaplacian(FieldRole::Fluid, viscosity_, FieldRole::FluidIncrement, 0.0);
+    if (forcingScale != 0.0) {
+        b.generateThermalForcing(FieldRole::ThermalForcing, forcingScale);
+        b.addScaled(FieldRole::FluidIncrement, 1.0, FieldRole::ThermalForcing);
     }
-    projection_.project(work_);
-    addScaled(u, dtOverRho_, work_);
+    b.project(FieldRole::FluidIncrement);
+    b.addScaled(FieldRole::Fluid, dtOverRho_, FieldRole::FluidIncrement);
 }
 
-CrankNicolsonStokesFluid::CrankNicolsonStokesFluid(const ChannelParameters& p, const ChannelTransforms& transforms, const Parallel& parallel)
-    : grid_(p.grid), parallel_(parallel), rhoOverDt_(p.fluidDensity / p.timeStep), halfViscosity_(0.5 * p.fluidViscosity),
-      solver_(transforms, rhoOverDt_, halfViscosity_, parallel), scratch_(p.grid) {}
+CrankNicolsonStokesFluid::CrankNicolsonStokesFluid(const ChannelParameters& p)
+    : rhoOverDt_(p.fluidDensity / p.timeStep), halfViscosity_(0.5 * p.fluidViscosity) {}
 
 double CrankNicolsonStokesFluid::stabilityLimit() const { return std::numeric_limits<double>::infinity(); }
 
-void CrankNicolsonStokesFluid::advance(FaceField& u, const ForcingRequest* forcing) {
-    if (forcing != nullptr && !forcing->generator->generatesModes()) {
-        // A real-space generator: the right-hand side (rho/dt + mu/2 Lf) u + g in real space (O(N)), then one
-        // xy transform of it.
-        forcing->generator->generate(forcing->normals, forcing->scale, scratch_);
-        StaggeredOperators::applyFaceLaplacian(grid_, u, halfViscosity_, scratch_, 1.0, parallel_);
-        addScaled(scratch_, rhoOverDt_, u);
-        solver_.solve(scratch_, u);
+void CrankNicolsonStokesFluid::advance(StepBackend& b, double forcingScale) {
+    if (forcingScale != 0.0 && !b.forcingInModes()) {
+        b.generateThermalForcing(FieldRole::RightHandSide, forcingScale);
+        b.applyFaceLaplacian(FieldRole::Fluid, halfViscosity_, FieldRole::RightHandSide, 1.0);
+        b.addScaled(FieldRole::RightHandSide, rhoOverDt_, FieldRole::Fluid);
+        b.solveStokes(StokesSolve::CrankNicolson, FieldRole::RightHandSide, FieldRole::Fluid);
         return;
     }
-    // Otherwise mode by mode: one xy transform of u, and the forcing generated straight in mode space.
-    solver_.toModes(u);
-    SpectralArray* modes = solver_.modes();
-    solver_.modeSolver().applyHelmholtz(rhoOverDt_, halfViscosity_, modes[0], modes[1], modes[2]);
-    if (forcing != nullptr)
-        forcing->generator->addModes(forcing->normals, forcing->scale, modes);
-    solver_.solveModesInto(u);
+    b.toModes(StokesSolve::CrankNicolson, FieldRole::Fluid);
+    StepBackend::ModeRightHandSide rhs;
+    rhs.helmholtz = true;
+    rhs.a = rhoOverDt_;
+    rhs.b = halfViscosity_;
+    rhs.forcingScale = forcingScale;
+    b.solveInModes(StokesSolve::CrankNicolson, rhs, FieldRole::Fluid);
 }
 
 } // namespace SELM

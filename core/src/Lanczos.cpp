@@ -42,4 +42,13 @@ Eigen::VectorXd lanczosRitzValues(const ParticleOperator& apply, std::vector<Vec
     return Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(T.topLeftCorner(size, size)).eigenvalues();
 }
 
+double lanczosLargestEigenvalue(const ParticleOperator& apply, std::size_t n, int steps) {
+    if (n == 0)
+        return 0.0;
+    std::vector<OpenMM::Vec3> start(n);
+    for (std::size_t p = 0; p < n; p++)
+        start[p] = OpenMM::Vec3(1.0 + 0.37 * std::sin(1.0 + p), 1.0 + 0.29 * std::cos(2.0 + p), 1.0 + 0.31 * std::sin(3.0 * p + 0.5));
+    return lanczosRitzValues(apply, start, steps).maxCoeff();
+}
+
 } // namespace SELM

@@ -1,5 +1,4 @@
 #include "selm/SlipResponse.h"
-#include "selm/Lanczos.h"
 #include <cmath>
 
 namespace SELM {
@@ -30,17 +29,6 @@ void SlipResponse::product(const std::vector<double>& inverseMass, const std::ve
         for (std::size_t r = begin; r < end; r++)
             out[r] = q[r] * inverseMass[r] + interpolated_[r] * inverseDensity_;
     });
-}
-
-double SlipResponse::largestEigenvalue(const std::vector<double>& inverseMass, int iterations) {
-    const std::size_t n = inverseMass.size();
-    if (n == 0)
-        return 0.0;
-    std::vector<Vec3> start(n);
-    for (std::size_t p = 0; p < n; p++)
-        start[p] = Vec3(1.0 + 0.37 * std::sin(1.0 + p), 1.0 + 0.29 * std::cos(2.0 + p), 1.0 + 0.31 * std::sin(3.0 * p + 0.5));
-    return lanczosRitzValues([&](const std::vector<Vec3>& q, std::vector<Vec3>& out) { apply(inverseMass, q, out, scratch_); }, start, iterations)
-        .maxCoeff();
 }
 
 } // namespace SELM

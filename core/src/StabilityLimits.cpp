@@ -1,5 +1,7 @@
 #include "selm/StabilityLimits.h"
 #include "selm/Error.h"
+#include "selm/KernelCoupling.h"
+#include "selm/Lanczos.h"
 #include "selm/SlipResponse.h"
 #include <algorithm>
 #include <cmath>
@@ -9,7 +11,24 @@ namespace SELM {
 
 using OpenMM::Vec3;
 
-void StabilityLimits::checkSchemes(const ChannelParameters& p, const CoupledParticles& particles, const PressureProjection& projection) {
+double StabilityLimits::isolatedParticleSlipEigenvalue(const ChannelParameters& p, PressureProjection& projection, double inverseMass) {
+    const ChannelGrid& grid = p.grid;
+    double lambda = 1e300;
+    KernelCoupling single(grid, PeskinKernel(p.kernel));
+    SlipResponse response(single, projection, p.fluidDensity);
+    const std::vector<double> inverseMasses = {inverseMass};
+    FaceField scratch(grid);
+    for (double a : {0.0, 0.25, 0.5})
+        for (double b : {0.0, 0.25, 0.5})
+            for (double c : {0.0, 0.25, 0.5}) {
+                single.locate({Vec3((2 + a) * grid.h, (2 + b) * grid.h, (std::floor(0.5 * grid.nz) + c) * grid.h)});
+                lambda = std::min(lambda, lanczosLargestEigenvalue(
+                                              [&](const std::vector<Vec3>& q, std::vector<Vec3>& out) { response.apply(inverseMasses, q, out, scratch); }, 1));
+            }
+    return lambda;
+}
+
+void StabilityLimits::checkSchemes(const ChannelParameters& p, const CoupledParticles& particles, StepBackend& backend) {
     const ChannelGrid& grid = p.grid;
     if (p.fluidScheme == FluidSchemeType::EulerMaruyama) {
         const double limit = 1.0 / 6.0;
@@ -23,22 +42,12 @@ void StabilityLimits::checkSchemes(const ChannelParameters& p, const CoupledPart
         }
     }
     if (p.exchangeScheme == ExchangeSchemeType::Explicit && !particles.empty()) {
-        // Configuration-independent part. By interlacing, lambda_max(W) of any configuration is at least that of
-        // the 3 x 3 block of any one particle, which is at least the smallest single-particle value over the
-        // positions in a cell mid-channel (it only grows near the walls): if even that is past the limit, every
-        // configuration is, and the scheme is refused now.
+        // Configuration-independent part: if even one isolated particle of the smallest mass is past the limit,
+        // every configuration is, and the scheme is refused now.
         double maxInverseMass = 0.0;
         for (double im : particles.inverseMass)
             maxInverseMass = std::max(maxInverseMass, im);
-        double lambda = 1e300;
-        KernelCoupling single(grid, PeskinKernel(p.kernel));
-        SlipResponse response(single, const_cast<PressureProjection&>(projection), p.fluidDensity);
-        for (double a : {0.0, 0.25, 0.5})
-            for (double b : {0.0, 0.25, 0.5})
-                for (double c : {0.0, 0.25, 0.5}) {
-                    single.locate({Vec3((2 + a) * grid.h, (2 + b) * grid.h, (std::floor(0.5 * grid.nz) + c) * grid.h)});
-                    lambda = std::min(lambda, response.largestEigenvalue({maxInverseMass}));
-                }
+        const double lambda = backend.isolatedParticleSlipEigenvalue(p, maxInverseMass);
         const double number = p.drag * p.timeStep * lambda;
         if (number >= 2.0) {
             std::ostringstream m;
@@ -52,10 +61,8 @@ void StabilityLimits::checkSchemes(const ChannelParameters& p, const CoupledPart
     }
 }
 
-void StabilityLimits::checkExplicitExchange(const ChannelParameters& p, const KernelCoupling& coupling, PressureProjection& projection,
-                                            const std::vector<double>& inverseMass) {
-    SlipResponse response(coupling, projection, p.fluidDensity);
-    const double lambda = response.largestEigenvalue(inverseMass);
+void StabilityLimits::checkExplicitExchange(const ChannelParameters& p, StepBackend& backend, std::size_t numCoupled) {
+    const double lambda = lanczosLargestEigenvalue([&](const std::vector<Vec3>& q, std::vector<Vec3>& out) { backend.applySlipResponse(q, out); }, numCoupled);
     const double number = p.drag * p.timeStep * lambda;
     if (number >= 2.0) {
         std::ostringstream m;

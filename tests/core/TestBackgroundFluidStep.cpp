@@ -1,7 +1,7 @@
 // The fluid step left running in the background (Execution::fluidOverlap, the CPU kernel on two or more
 // threads) gives the same bits as the fluid step run in turn: over steps, through checkpoints, and when a step
 // fails while the previous fluid step still runs.
-#include "selm/ChannelDynamics.h"
+#include "selm/HostChannelDynamics.h"
 #include "selm/Error.h"
 #include <gtest/gtest.h>
 #include <random>
@@ -45,7 +45,7 @@ struct Dynamics {
         dynamics.writeCheckpoint(out);
         return out.str();
     }
-    ChannelDynamics dynamics;
+    HostChannelDynamics dynamics;
     std::vector<Vec3> x, v, f;
 };
 

@@ -4,6 +4,7 @@
 #include "LinearMaps.h"
 #include "selm/DragExchange.h"
 #include "selm/FluidScheme.h"
+#include "selm/HostStepBackend.h"
 #include "selm/SchemeNames.h"
 #include "selm/SpectralThermalForcing.h"
 #include "selm/StaggeredOperators.h"
@@ -33,17 +34,35 @@ struct FluidOnlyMaps {
     Eigen::MatrixXd T, B;
 };
 
-FluidOnlyMaps fluidMaps(const ChannelParameters& p, FluidScheme& scheme, ThermalForcing& forcing) {
-    // The forcing reaches the scheme as a request (generator, normals, scale), as in InertialSplitting.
+// The fluid scheme of p on the host backend, state u in, state u out; the forcing's normals are written where the
+// backend's passes read them (as its draw would), with scale forcingScale (0: no forcing).
+struct FluidAlone {
+    explicit FluidAlone(const ChannelParameters& p) : particles(std::vector<double>()), backend(p, particles), scheme(FluidScheme::create(p)) {
+        backend.configure(p);
+    }
+    void advance(FaceField& u, const double* normals, double forcingScale) {
+        std::vector<double>& xi = backend.normals(StepNoise::FluidForcing);
+        if (normals != nullptr)
+            std::copy(normals, normals + xi.size(), xi.begin());
+        backend.writeFluid(u);
+        scheme->advance(backend, forcingScale);
+        backend.readField(FieldRole::Fluid, u);
+    }
+    std::size_t numNormals() { return backend.normals(StepNoise::FluidForcing).size(); }
+    CoupledParticles particles;
+    HostStepBackend backend;
+    std::unique_ptr<FluidScheme> scheme;
+};
+
+FluidOnlyMaps fluidMaps(const ChannelParameters& p, FluidAlone& fluid) {
     const ChannelGrid& g = p.grid;
-    const int nf = (int) g.numFaces(), numNormals = (int) forcing.numNormals();
+    const int nf = (int) g.numFaces(), numNormals = (int) fluid.numNormals();
     const double scale = std::sqrt(2.0 * p.kT() * p.fluidViscosity / (g.cellVolume() * p.timeStep));
     FluidOnlyMaps m;
-    m.T = faceMatrix(g, [&](FaceField& u) { scheme.advance(u, nullptr); });
+    m.T = faceMatrix(g, [&](FaceField& u) { fluid.advance(u, nullptr, 0.0); });
     m.B = matrixOf(numNormals, nf, [&](const double* xi, double* out) {
         FaceField u(g);
-        const ForcingRequest request{&forcing, xi, scale};
-        scheme.advance(u, &request);
+        fluid.advance(u, xi, scale);
         pack(u, out);
     });
     return m;
@@ -59,14 +78,13 @@ TEST(EquilibriumExactness, CrankNicolsonStokesKeepsTheFluidCovarianceAtEveryStep
     // Both generators: the spectral one enters the mode-space solve directly, the stochastic stresses join the
     // right-hand side in real space; both paths must advance u by the same map T.
     for (ThermalForcingType type : {ThermalForcingType::Spectral, ThermalForcingType::StochasticStress}) {
-        auto forcing = ThermalForcing::create(type, transforms);
         for (double nuDtOverH2 : {1e-3, 0.15, 10.0, 1e4}) {
             ChannelParameters p = waterChannel(g, nuDtOverH2 * g.h * g.h / (602.2 / 602.2));
-            CrankNicolsonStokesFluid scheme(p, transforms);
-            const FluidOnlyMaps m = fluidMaps(p, scheme, *forcing);
-            const std::vector<double> zeros(forcing->numNormals(), 0.0);
-            const ForcingRequest silent{forcing.get(), zeros.data(), 1.0};
-            const Eigen::MatrixXd forcedT = faceMatrix(g, [&](FaceField& u) { scheme.advance(u, &silent); });
+            p.thermalForcing = type;
+            FluidAlone fluid(p);
+            const FluidOnlyMaps m = fluidMaps(p, fluid);
+            const std::vector<double> zeros(fluid.numNormals(), 0.0);
+            const Eigen::MatrixXd forcedT = faceMatrix(g, [&](FaceField& u) { fluid.advance(u, zeros.data(), 1.0); });
             EXPECT_LT(relativeError(forcedT, m.T), 1e-12) << thermalForcings().name(type);
             const Eigen::MatrixXd C = p.kT() / (p.fluidDensity * g.cellVolume()) * P;
             EXPECT_LT(relativeError(m.T * C * m.T.transpose() + m.B * m.B.transpose(), C), 1e-12)
@@ -84,7 +102,6 @@ TEST(EquilibriumExactness, EulerMaruyamaStationaryCovarianceIsThePredictedOne) {
     const ChannelGrid g(4, 4, 3, 1.0);
     ChannelTransforms transforms(g);
     PressureProjection projection(transforms);
-    SpectralThermalForcing forcing(transforms);
     const Eigen::MatrixXd P = projectionMatrix(g, projection);
     const Eigen::MatrixXd L = faceMatrix(g, [&](FaceField& f) {
         FaceField out(g);
@@ -93,8 +110,8 @@ TEST(EquilibriumExactness, EulerMaruyamaStationaryCovarianceIsThePredictedOne) {
     });
     ChannelParameters p = waterChannel(g, 0.15);
     p.fluidScheme = FluidSchemeType::EulerMaruyama;
-    EulerMaruyamaFluid scheme(p, projection);
-    const FluidOnlyMaps m = fluidMaps(p, scheme, forcing);
+    FluidAlone fluid(p);
+    const FluidOnlyMaps m = fluidMaps(p, fluid);
     const double c = p.kT() / (p.fluidDensity * g.cellVolume());
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(-p.kinematicViscosity() * P * L * P);
     Eigen::MatrixXd predicted = Eigen::MatrixXd::Zero(P.rows(), P.cols());
@@ -128,31 +145,41 @@ LinearStep exchangeAndFluidMaps(const ExchangeCase& ec) {
     const ChannelGrid& g = p.grid;
     ChannelTransforms transforms(g);
     PressureProjection projection(transforms);
-    SpectralThermalForcing forcing(transforms);
-    KernelCoupling coupling(g, PeskinKernel());
-    coupling.locate(ec.positions);
-    auto exchange = DragExchange::create(p, coupling, projection);
-    auto fluid = FluidScheme::create(p, transforms, projection);
+    // The host backend with its kernels held at the beads; the normals the exchange and the fluid read are written
+    // where the draw passes would put them (zeros for the deterministic map).
+    const CoupledParticles particles(ec.masses);
+    HostStepBackend backend(p, particles);
+    backend.configure(p);
+    std::vector<Vec3> x = ec.positions, unused(ec.positions.size()), forces(ec.positions.size());
+    backend.bind(x, unused, forces);
+    backend.locateAtPositions(StepPoint::Start, 0);
+    auto exchange = DragExchange::create(p);
+    auto fluid = FluidScheme::create(p);
     const int nf = (int) g.numFaces(), n3 = 3 * (int) ec.positions.size();
-    std::vector<double> inverseMass;
-    for (double m : ec.masses)
-        inverseMass.push_back(1.0 / m);
     const double scale = std::sqrt(2.0 * p.kT() * p.fluidViscosity / (g.cellVolume() * p.timeStep));
+    auto setNormals = [&](StepNoise::Stream stream, const double* values) {
+        std::vector<double>& xi = backend.normals(stream);
+        for (std::size_t i = 0; i < xi.size(); i++)
+            xi[i] = (values != nullptr ? values[i] : 0.0);
+    };
     auto step = [&](const double* state, const double* noise, double* out) {
         FaceField u(g);
         unpack(state, u);
-        std::vector<Vec3> v(ec.positions.size());
+        backend.writeFluid(u);
+        std::vector<Vec3>& v = backend.exchangeVelocities();
+        v.resize(ec.positions.size());
         for (int i = 0; i < n3; i++)
             v[i / 3][i % 3] = state[nf + i];
-        ExchangeNoise xi;
-        if (noise != nullptr) {
-            xi.particle = noise;
-            xi.slipParticle = noise + n3;
-            xi.slipFluid = noise + 2 * n3;
+        setNormals(StepNoise::ParticleImpulse, noise);
+        if (exchange->drawsSlipSample()) {
+            setNormals(StepNoise::SlipParticle, noise != nullptr ? noise + n3 : nullptr);
+            setNormals(StepNoise::SlipFluid, noise != nullptr ? noise + 2 * n3 : nullptr);
         }
-        const ForcingRequest request{&forcing, noise != nullptr ? noise + 2 * n3 + nf : nullptr, scale};
-        exchange->apply(inverseMass, v, u, xi);
-        fluid->advance(u, noise != nullptr ? &request : nullptr);
+        setNormals(StepNoise::FluidForcing, noise != nullptr ? noise + 2 * n3 + nf : nullptr);
+        exchange->begin(backend);
+        exchange->finish(backend);
+        fluid->advance(backend, scale);
+        backend.readField(FieldRole::Fluid, u);
         pack(u, out);
         for (int i = 0; i < n3; i++)
             out[nf + i] = v[i / 3][i % 3];

@@ -4,7 +4,7 @@
 // error is then a fraction tol of the step's own drag-and-noise impulse; this test holds the solver to that bound.
 #include "RandomFields.h"
 #include "selm/ConjugateGradients.h"
-#include "selm/DragExchange.h"
+#include "selm/ImpulseSolver.h"
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -54,12 +54,10 @@ TEST(ExchangeSolve, ImpulseErrorIsAtMostToleranceTimesTheRightHandSide) {
         const std::vector<double> inverseMass(beads.size(), 1.0 / mass);
         std::vector<Vec3> exact, dp;
         FaceField share(p.grid);
-        p.exchangeTolerance = 1e-14;
-        const int exactIterations = ImpulseSolver(p, coupling, projection).solve(inverseMass, c, b, exact, share);
+        const int exactIterations = ImpulseSolver(p, coupling, projection).solve(inverseMass, c, b, exact, share, 1e-14).iterations;
         int previous = exactIterations;
         for (double tol : {1e-8, 1e-6, 1e-4}) {
-            p.exchangeTolerance = tol;
-            const int iterations = ImpulseSolver(p, coupling, projection).solve(inverseMass, c, b, dp, share);
+            const int iterations = ImpulseSolver(p, coupling, projection).solve(inverseMass, c, b, dp, share, tol).iterations;
             EXPECT_LT(iterations, previous) << "mass " << mass << ", tolerance " << tol;
             previous = iterations;
             const double error = distance(dp, exact) / norm(b);
@@ -161,11 +159,11 @@ TEST(ExchangeSolve, ConjugateGradientsStopAtTheToleranceAndReportWhyTheyFail) {
     result = conjugateGradients(s, 1e-14, 2);
     EXPECT_EQ(result.status, Status::NotConverged);
     EXPECT_EQ(result.iterations, 2);
-    const std::string notConverged = ImpulseSolver::failureMessage(result, 1e-14);
+    const std::string notConverged = conjugateGradientFailure(result, 1e-14);
     EXPECT_EQ(notConverged.rfind("the drag exchange did not converge in 2 iterations (relative residual ", 0), 0u) << notConverged;
     EXPECT_NE(notConverged.find(", tolerance 1e-14)"), std::string::npos) << notConverged;
     s.b[3] = std::nan("");
     result = conjugateGradients(s, 1e-10, 100);
     EXPECT_EQ(result.status, Status::NotFinite);
-    EXPECT_EQ(ImpulseSolver::failureMessage(result, 1e-10), "the drag exchange produced a non-finite residual; the state is not finite");
+    EXPECT_EQ(conjugateGradientFailure(result, 1e-10), "the drag exchange produced a non-finite residual; the state is not finite");
 }

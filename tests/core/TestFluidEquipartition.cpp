@@ -1,7 +1,7 @@
 // Sampled fluid equipartition: the kinetic energy per divergence-free mode against kT/2 (Crank-Nicolson,
 // any dt) and against the exact stationary value of the paper's Euler-Maruyama step.
 #include "LinearMaps.h"
-#include "selm/ChannelDynamics.h"
+#include "selm/HostChannelDynamics.h"
 #include "selm/StaggeredOperators.h"
 #include <gtest/gtest.h>
 
@@ -25,7 +25,7 @@ struct Estimate {
 
 // Mean fluid kinetic energy per mode in units of kT/2, with a batch-means standard error.
 Estimate sampleEquipartition(const ChannelParameters& p, int steps, int seed) {
-    ChannelDynamics dynamics(p, {}, seed);
+    HostChannelDynamics dynamics(p, {}, seed);
     std::vector<OpenMM::Vec3> none;
     const double perMode = 0.5 * p.kT() * p.grid.numDivergenceFreeModes();
     for (int s = 0; s < 200; s++)

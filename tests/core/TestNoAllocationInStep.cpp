@@ -4,7 +4,7 @@
 // called: FFTW's DST and some of its multi-dimensional algorithms allocate a scratch buffer inside every execution of a plan (FFTW's own
 // design, reported but not counted against the plugin); anything else is the plugin's (or the C++ library's on
 // its behalf) and must be zero.
-#include "selm/ChannelDynamics.h"
+#include "selm/HostChannelDynamics.h"
 #include <atomic>
 #include <cstddef>
 #include <cstdio>
@@ -93,7 +93,7 @@ long allocationsPerSteps(const Case& c, int steps) {
     e.threads = c.threads;
     e.planning = ChannelTransforms::Planning::Patient;  // the CPU kernel's
     e.fluidOverlap = (c.overlapFluid ? FluidOverlap::Always : FluidOverlap::Never);
-    ChannelDynamics dynamics(p, std::vector<double>(c.beads, 19200.0), 7, e);
+    HostChannelDynamics dynamics(p, std::vector<double>(c.beads, 19200.0), 7, e);
     std::mt19937 rng(3);
     std::uniform_real_distribution<double> uniform(0, 1);
     std::vector<Vec3> x(c.beads), v(c.beads), f(c.beads);

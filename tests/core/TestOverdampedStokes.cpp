@@ -1,7 +1,7 @@
 // The quasi-steady (overdamped) Stokes scheme: exact Brownian covariance, and the thermal drift kT div M
 // that keeps a free particle's height distribution uniform across the channel.
 #include "LinearMaps.h"
-#include "selm/ChannelDynamics.h"
+#include "selm/HostChannelDynamics.h"
 #include "selm/KernelCoupling.h"
 #include "selm/SpectralThermalForcing.h"
 #include "selm/TimeStepScheme.h"
@@ -71,31 +71,23 @@ struct NearWallFraction {
 
 // The fraction of time particles spend within 2.5 h of either wall, against the Boltzmann distribution
 // of the soft walls (uniform in between).
-// The overdamped scheme on parts of its own, as ChannelDynamics builds them: the seam through which this test
-// switches the thermal drift off.
+// The overdamped scheme over a host backend of its own, as ChannelDynamics runs it: the seam through which this
+// test switches the thermal drift off.
 struct OverdampedScheme {
     OverdampedScheme(const ChannelParameters& p, int n, std::uint64_t seed, OverdampedStokesStep::ThermalDrift drift)
-        : params(p), particles(std::vector<double>(n, 1.0)), transforms(p.grid), projection(transforms), coupling(p.grid, PeskinKernel(p.kernel)),
-          steady(transforms, Parallel::serial(), p.fluidViscosity), random(seed), noise(random, Parallel::serial()), fluid(p.grid), quasiSteadyFlow(p.grid),
-          background(Execution(), Parallel::serial(), fluid),
-          scheme(SchemeParts{params, particles, Parallel::serial(), transforms, projection, coupling, steady, noise, fluid, quasiSteadyFlow, background}, drift) {}
-    void step(std::vector<Vec3>& X, std::vector<Vec3>& V, const std::vector<Vec3>& F) {
-        averaged.resize(X.size());
-        scheme.step(steps++, X, V, F, averaged, profile);
+        : particles(std::vector<double>(n, 1.0)), backend(p, particles), scheme(p, particles, drift) {
+        backend.configure(p);
+        backend.setSeed(seed);
     }
-    ChannelParameters params;
+    void step(std::vector<Vec3>& X, std::vector<Vec3>& V, const std::vector<Vec3>& F) {
+        backend.bind(X, V, F);
+        backend.beginStep(steps);
+        scheme.step(backend, steps++, profile);
+    }
     CoupledParticles particles;
-    ChannelTransforms transforms;
-    PressureProjection projection;
-    KernelCoupling coupling;
-    SteadyStokes steady;
-    RandomStream random;
-    StepNoise noise;
-    FaceField fluid, quasiSteadyFlow;
-    BackgroundFluidStep background;
+    HostStepBackend backend;
     OverdampedStokesStep scheme;
     std::uint64_t steps = 0;
-    std::vector<Vec3> averaged;
     StepProfile profile;
 };
 

@@ -6,7 +6,8 @@
 // that the energy decays. The explicit schemes run at 0.9 times their limits and are refused at 1.1 times.
 // (Particles that a step carries out of the channel stop with a clear error: not an instability, so the noisy
 // cases hold their beads in traps, of width below 0.2 h, that keep them in.)
-#include "selm/ChannelDynamics.h"
+#include "selm/HostChannelDynamics.h"
+#include "selm/Lanczos.h"
 #include "selm/SchemeNames.h"
 #include "selm/StaggeredOperators.h"
 #include <SimTKOpenMMRealType.h>
@@ -65,11 +66,11 @@ void dissipativeCase(ExchangeSchemeType exchange, double drag, double stepInLimi
     p.temperature = 0.0;
     p.timeStep = stepInLimits * fluidLimit(p);
     const int n = 6;
-    ChannelDynamics dynamics(p, std::vector<double>(n, mass), 7);
+    HostChannelDynamics dynamics(p, std::vector<double>(n, mass), 7);
     // The weak flow: a thermal sample at 1e-12 K (its speed times dt stays far below h).
     ChannelParameters warm = p;
     warm.temperature = 1e-12;
-    ChannelDynamics sampler(warm, {}, 8);
+    HostChannelDynamics sampler(warm, {}, 8);
     dynamics.setFluidVelocity(sampler.fluidVelocity());
     const double K = 0.25 * mass / (p.timeStep * p.timeStep);  // omega0 dt = 1/2
     const std::vector<Vec3> anchors = trickyBeads(p.grid, n, 0.5, 0.1 * p.grid.h);
@@ -96,7 +97,7 @@ void dissipativeCase(ExchangeSchemeType exchange, double drag, double stepInLimi
 // T > 0 with beads in traps: finite, divergence-free, and the fluid at kT/2 per mode (it starts from its
 // equilibrium sample, so within 6 standard deviations of one sample, sqrt(2/modes), or 15% on small grids).
 void noisyCase(ChannelParameters p, int n, double mass, double margin, int steps = 200) {
-    ChannelDynamics dynamics(p, std::vector<double>(n, mass), 9);
+    HostChannelDynamics dynamics(p, std::vector<double>(n, mass), 9);
     const double kT = p.kT();
     // Traps as stiff as omega0 dt = 1.4 allows, up to a width of 0.05 h; the beads near the walls sit 6 widths
     // away from them.
@@ -183,14 +184,14 @@ TEST(StabilityMatrix, ExplicitSchemesRunAtNineTenthsOfTheirLimitsAndAreRefusedAb
     p.fluidScheme = FluidSchemeType::EulerMaruyama;
     p.drag = 1.0;
     p.timeStep = 0.9 * fluidLimit(p);
-    ChannelDynamics fluid(p, {}, 1);
+    HostChannelDynamics fluid(p, {}, 1);
     std::vector<Vec3> none;
     for (int s = 0; s < 200; s++)
         fluid.step(none, none, none);
     expectDivergenceFree(p.grid, fluid.fluidVelocity(), "Euler-Maruyama at 0.9 of its limit");
     EXPECT_LT(fluid.fluidKineticEnergy(), 20 * 0.5 * p.kT() * p.grid.numDivergenceFreeModes());
     p.timeStep = 1.1 * fluidLimit(p);
-    EXPECT_THROW(ChannelDynamics(p, {}, 1), SELM::Error);
+    EXPECT_THROW(HostChannelDynamics(p, {}, 1), SELM::Error);
 
     // The explicit exchange: its limit for these beads is dt < 2 / (drag lambda_max(W)).
     p = ChannelParameters();
@@ -206,10 +207,12 @@ TEST(StabilityMatrix, ExplicitSchemesRunAtNineTenthsOfTheirLimitsAndAreRefusedAb
         KernelCoupling coupling(p.grid, PeskinKernel());
         coupling.locate(beads);
         SlipResponse response(coupling, projection, p.fluidDensity);
-        limit = 2.0 / (p.drag * response.largestEigenvalue(std::vector<double>(6, 1.0 / 300.0)));
+        const std::vector<double> inverseMass(6, 1.0 / 300.0);
+        FaceField share(p.grid);
+        limit = 2.0 / (p.drag * lanczosLargestEigenvalue([&](const std::vector<Vec3>& q, std::vector<Vec3>& out) { response.apply(inverseMass, q, out, share); }, 6));
     }
     p.timeStep = 0.9 * limit;
-    ChannelDynamics stable(p, masses, 3);
+    HostChannelDynamics stable(p, masses, 3);
     std::vector<Vec3> x = beads, v(6), f(6);
     for (int s = 0; s < 200; s++)
         stable.step(x, v, f);
@@ -218,7 +221,7 @@ TEST(StabilityMatrix, ExplicitSchemesRunAtNineTenthsOfTheirLimitsAndAreRefusedAb
     p.timeStep = 1.1 * limit;
     EXPECT_THROW(
         {
-            ChannelDynamics refused(p, masses, 3);
+            HostChannelDynamics refused(p, masses, 3);
             x = beads;
             refused.step(x, v, f);
         },
@@ -232,7 +235,7 @@ TEST(StabilityMatrix, QuasiSteadyStokesAtExtremeSteps) {
         p.fluidScheme = FluidSchemeType::SteadyStokes;
         p.drag = 1.0;
         p.timeStep = step * fluidLimit(p);
-        ChannelDynamics dynamics(p, std::vector<double>(6, 1.0), 2);
+        HostChannelDynamics dynamics(p, std::vector<double>(6, 1.0), 2);
         std::vector<Vec3> anchors = trickyBeads(p.grid, 6, 1.5, 1.0), x = anchors, v(6), f(6);
         for (int s = 0; s < 200; s++) {
             for (int i = 0; i < 6; i++)

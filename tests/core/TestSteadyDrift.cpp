@@ -1,6 +1,6 @@
 // Dynamics at steady state: under a constant force and no noise, the step-averaged particle velocity (which
 // the two half drifts integrate into the positions) against the direct steady Stokes probe M F + F/drag.
-#include "selm/ChannelDynamics.h"
+#include "selm/HostChannelDynamics.h"
 #include <gtest/gtest.h>
 
 using namespace SELM;
@@ -24,31 +24,33 @@ Drift steadyDrift(ExchangeSchemeType scheme) {
     const std::vector<Vec3> X = {Vec3(2.2, 3.1, 1.4), Vec3(3.0, 3.3, 1.9), Vec3(5.5, 6.0, 4.2)};
     const std::vector<Vec3> F = {Vec3(1.0, 0.5, -0.3), Vec3(-0.2, 0.7, 0.4), Vec3(0.0, 0.0, 1.0)};
     const std::vector<double> masses = {1000.0, 3000.0, 500.0};
-    ChannelTransforms transforms(p.grid);
-    PressureProjection projection(transforms);
-    KernelCoupling coupling(p.grid, PeskinKernel());
-    coupling.locate(X);
-    auto exchange = DragExchange::create(p, coupling, projection);
-    auto fluid = FluidScheme::create(p, transforms, projection);
-    std::vector<double> inverseMass;
-    for (double m : masses)
-        inverseMass.push_back(1.0 / m);
-    FaceField u(p.grid);
-    std::vector<Vec3> v(3), v1(3);
+    const CoupledParticles particles(masses);
+    HostStepBackend backend(p, particles);
+    backend.configure(p);
+    std::vector<Vec3> x = X, unused(3), f = F;
+    backend.bind(x, unused, f);
+    backend.locateAtPositions(StepPoint::Start, 0);
+    auto exchange = DragExchange::create(p);
+    auto fluid = FluidScheme::create(p);
+    std::vector<Vec3>& v = backend.exchangeVelocities();
+    v.assign(3, Vec3());
+    std::vector<Vec3> v1(3);
     Drift d;
     d.averaged.resize(3);
     for (int step = 0; step < 3000; step++) {
         for (int i = 0; i < 3; i++)
-            v1[i] = v[i] + F[i] * (p.timeStep * inverseMass[i]);
+            v1[i] = v[i] + F[i] * (p.timeStep * particles.inverseMass[i]);
         v = v1;
-        exchange->apply(inverseMass, v, u, ExchangeNoise());
+        exchange->begin(backend);
+        exchange->finish(backend);
         for (int i = 0; i < 3; i++)
             d.averaged[i] = (v1[i] + v[i]) * 0.5;
-        fluid->advance(u, nullptr);
+        fluid->advance(backend, 0.0);
     }
     d.kept = v;
-    ChannelDynamics dynamics(p, masses, 1);
-    dynamics.steadyVelocities(X, F, d.probe);
+    HostChannelDynamics dynamics(p, masses, 1);
+    std::vector<Vec3> positions = X;
+    dynamics.steadyVelocities(positions, F, d.probe);
     return d;
 }
 

@@ -4,6 +4,7 @@
 #include "selm/Execution.h"
 #include "selm/GridFields.h"
 #include "selm/Parallel.h"
+#include "selm/StepBackend.h"
 #include "selm/StepProfile.h"
 #include <chrono>
 #include <cstdint>
@@ -19,10 +20,7 @@ namespace SELM {
 class BackgroundFluidStep {
 public:
     /** The fluid step itself: the fluid over dt with the thermal forcing of the given step, its times into profile. */
-    struct FluidStep {
-        virtual ~FluidStep() = default;
-        virtual void advanceFluid(std::uint64_t step, StepProfile& profile) = 0;
-    };
+    using FluidStep = StepBackend::FluidStep;
 
     /** fluid: the field the fluid step advances, checked finite when a background step is waited for. */
     BackgroundFluidStep(const Execution& execution, const Parallel& parallel, const FaceField& fluid);

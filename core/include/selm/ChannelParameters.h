@@ -47,6 +47,11 @@ struct ChannelParameters {
     }
     /** kT in kJ/mol (= Da nm^2/ps^2). */
     double kT() const;
+    /**
+     * sqrt(2 kT mu / (h^3 dt)): the fluid's thermal forcing of one step has covariance its square times -Lf (Eq. 46);
+     * 0 at zero temperature, where there is no forcing.
+     */
+    double thermalForcingScale() const;
     /** Kinematic viscosity nu = mu / rho (nm^2/ps). */
     double kinematicViscosity() const { return fluidViscosity / fluidDensity; }
     /** Throws Error naming the first parameter out of range, its value and the allowed range. */

@@ -2,35 +2,26 @@
 #define SELM_FLUID_SCHEME_H_
 
 #include "selm/ChannelParameters.h"
-#include "selm/ModeStokesSolver.h"
-#include "selm/PressureProjection.h"
-#include "selm/ThermalForcing.h"
+#include "selm/StepBackend.h"
 #include <memory>
 
 namespace SELM {
 
-/** The thermal forcing of one fluid step: scale * H normals from the generator (absent at zero temperature). */
-struct ForcingRequest {
-    ThermalForcing* generator;
-    const double* normals;
-    double scale;
-};
-
 /**
  * One step of the fluid on its own, rho du/dt = P (mu Lf u + g), Eq. (25) without the particles (the drag
  * exchange has already moved momentum between particles and fluid). g is the thermal forcing of the step,
- * with covariance 2 kT mu (-Lf) / (h^3 dt), or absent at zero temperature; each scheme asks the generator for
- * it in the space it works in.
+ * with covariance 2 kT mu (-Lf) / (h^3 dt) (forcingScale its amplitude, 0 at zero temperature); each scheme asks
+ * the backend for it in the space it works in. Written once over the platform's StepBackend.
  */
 class FluidScheme {
 public:
     virtual ~FluidScheme() = default;
-    virtual void advance(FaceField& u, const ForcingRequest* forcing) = 0;
+    virtual void advance(StepBackend& backend, double forcingScale) = 0;
     /** Largest stable nu dt / h^2, or infinity for an unconditionally stable scheme. */
     virtual double stabilityLimit() const = 0;
 
-    static std::unique_ptr<FluidScheme> create(const ChannelParameters& p, const ChannelTransforms& transforms, PressureProjection& projection,
-                                               const Parallel& parallel = Parallel::serial());
+    /** The scheme of the parameters' fluid scheme; none for the quasi-steady scheme, which has no fluid state to advance. */
+    static std::unique_ptr<FluidScheme> create(const ChannelParameters& p);
 };
 
 /**
@@ -40,36 +31,29 @@ public:
  */
 class EulerMaruyamaFluid : public FluidScheme {
 public:
-    EulerMaruyamaFluid(const ChannelParameters& p, PressureProjection& projection, const Parallel& parallel = Parallel::serial());
-    void advance(FaceField& u, const ForcingRequest* forcing) override;
+    explicit EulerMaruyamaFluid(const ChannelParameters& p);
+    void advance(StepBackend& backend, double forcingScale) override;
     double stabilityLimit() const override { return 1.0 / 6.0; }
 
 private:
-    ChannelGrid grid_;
     double dtOverRho_, viscosity_;
-    PressureProjection& projection_;
-    const Parallel& parallel_;
-    FaceField work_, forcing_;
 };
 
 /**
  * Crank-Nicolson with an exact Stokes solve: (rho/dt - mu/2 Lf) u' + G p = (rho/dt + mu/2 Lf) u + g, D u' = 0,
  * solved mode by mode (ModeStokesSolver). On the divergence-free subspace this is the Cayley transform of
  * nu P Lf P, so the equilibrium covariance kT/(rho h^3) P is preserved exactly at every dt and every mode is
- * damped (|amplification| < 1): stable for any step.
+ * damped (|amplification| < 1): stable for any step. A forcing with a mode-space form joins the right-hand side
+ * there (no extra transforms); another is added in real space, (rho/dt + mu/2 Lf) u + g, before one xy transform.
  */
 class CrankNicolsonStokesFluid : public FluidScheme {
 public:
-    CrankNicolsonStokesFluid(const ChannelParameters& p, const ChannelTransforms& transforms, const Parallel& parallel = Parallel::serial());
-    void advance(FaceField& u, const ForcingRequest* forcing) override;
+    explicit CrankNicolsonStokesFluid(const ChannelParameters& p);
+    void advance(StepBackend& backend, double forcingScale) override;
     double stabilityLimit() const override;
 
 private:
-    ChannelGrid grid_;
-    const Parallel& parallel_;
     double rhoOverDt_, halfViscosity_;
-    ChannelStokesSolver solver_;
-    FaceField scratch_;
 };
 
 } // namespace SELM

@@ -18,6 +18,9 @@ using ParticleOperator = std::function<void(const std::vector<OpenMM::Vec3>& q, 
  */
 Eigen::VectorXd lanczosRitzValues(const ParticleOperator& apply, std::vector<OpenMM::Vec3> start, int steps);
 
+/** The largest Ritz value of A on n particles from a fixed start vector (the same on every platform); 0 for n = 0. */
+double lanczosLargestEigenvalue(const ParticleOperator& apply, std::size_t n, int steps = 40);
+
 } // namespace SELM
 
 #endif

@@ -24,8 +24,6 @@ public:
     /** The same with inverseMass, q and out indexed by rank in the coupling's column order. */
     void applyInColumnOrder(const std::vector<double>& inverseMass, const std::vector<OpenMM::Vec3>& q, std::vector<OpenMM::Vec3>& out,
                             FaceField& fluidShare);
-    /** Largest eigenvalue of W by Lanczos (for the explicit exchange's stability limit). */
-    double largestEigenvalue(const std::vector<double>& inverseMass, int iterations = 40);
 
 private:
     void product(const std::vector<double>& inverseMass, const std::vector<OpenMM::Vec3>& q, std::vector<OpenMM::Vec3>& out, FaceField& fluidShare,

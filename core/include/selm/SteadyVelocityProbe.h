@@ -3,8 +3,7 @@
 
 #include "selm/ChannelParameters.h"
 #include "selm/CoupledParticles.h"
-#include "selm/KernelCoupling.h"
-#include "selm/SteadyStokes.h"
+#include "selm/StepBackend.h"
 #include <cstdint>
 #include <openmm/Vec3.h>
 #include <vector>
@@ -13,27 +12,16 @@ namespace SELM {
 
 /**
  * The deterministic steady response: for forces on every particle of the System (kJ/mol/nm), the velocities
- * (nm/ps) the coupled particles reach at steady state at given positions, from one steady Stokes solve:
+ * (nm/ps) the coupled particles reach at steady state at their current positions, from one steady Stokes solve:
  * Gamma u + F/drag with -mu Lf u + G p = Lambda F, D u = 0 (the grand mobility times F; the slip F/drag is
  * absent in the quasi-steady scheme, whose drag is infinite). Fixed particles get 0. The fluid state is not
- * touched; its buffers are sized at the first probe.
+ * touched. Written once over the platform's StepBackend.
  */
-class SteadyVelocityProbe {
-public:
-    SteadyVelocityProbe(const ChannelParameters& parameters, const CoupledParticles& particles, KernelCoupling& coupling, SteadyStokes& steady)
-        : parameters_(parameters), particles_(particles), coupling_(coupling), steady_(steady) {}
-    /** step: the step count, for the message when a particle is outside the channel. */
-    void velocities(std::uint64_t step, const std::vector<OpenMM::Vec3>& positions, const std::vector<OpenMM::Vec3>& forces,
-                    std::vector<OpenMM::Vec3>& velocities);
-
-private:
-    const ChannelParameters& parameters_;
-    const CoupledParticles& particles_;
-    KernelCoupling& coupling_;
-    SteadyStokes& steady_;
-    FaceField flow_;
-    std::vector<OpenMM::Vec3> positions_, forces_, interpolated_;
-};
+namespace SteadyVelocityProbe {
+/** step: the step count, for the message when a particle is outside the channel. */
+void velocities(const ChannelParameters& parameters, const CoupledParticles& particles, StepBackend& backend, std::uint64_t step,
+                const std::vector<OpenMM::Vec3>& forces, std::vector<OpenMM::Vec3>& velocities);
+}
 
 } // namespace SELM
 

@@ -1,54 +1,34 @@
 #ifndef SELM_TIME_STEP_SCHEME_H_
 #define SELM_TIME_STEP_SCHEME_H_
 
-#include "selm/BackgroundFluidStep.h"
 #include "selm/ChannelParameters.h"
 #include "selm/CoupledParticles.h"
 #include "selm/DragExchange.h"
 #include "selm/FluidScheme.h"
-#include "selm/KernelCoupling.h"
-#include "selm/SteadyStokes.h"
-#include "selm/StepNoise.h"
+#include "selm/StepBackend.h"
 #include "selm/StepProfile.h"
 #include <cstdint>
 #include <memory>
-#include <openmm/Vec3.h>
-#include <vector>
 
 namespace SELM {
 
-/** What a time-step scheme works with; ChannelDynamics owns all of it and keeps it alive while the scheme lives. */
-struct SchemeParts {
-    const ChannelParameters& parameters;
-    const CoupledParticles& particles;
-    const Parallel& parallel;
-    const ChannelTransforms& transforms;
-    PressureProjection& projection;
-    KernelCoupling& coupling;  ///< located by the scheme at the positions where the step couples
-    SteadyStokes& steady;
-    const StepNoise& noise;
-    FaceField& fluid;           ///< the inertial fluid's state
-    FaceField& quasiSteadyFlow; ///< the overdamped step's flow of its last step (never the fluid's state: see ChannelDynamics)
-    BackgroundFluidStep& background;
-};
-
-/** One time step of the coupled particles and the fluid; the two families are the inertial splitting and the overdamped step. */
+/**
+ * One time step of the coupled particles and the fluid, written once over the platform's StepBackend; the two
+ * families are the inertial splitting and the overdamped step. A step ends with StepBackend::endStep, which checks
+ * it and commits it (or restores the step's start and throws).
+ */
 class TimeStepScheme {
 public:
     virtual ~TimeStepScheme() = default;
-    /**
-     * Advances one step, number `step` (the random streams' counter). positions and velocities hold every particle of
-     * the System, forces F(X^n); averagedVelocities receives (X^{n+1} - X^n)/dt of the coupled particles.
-     */
-    virtual void step(std::uint64_t step, std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>& velocities,
-                      const std::vector<OpenMM::Vec3>& forces, std::vector<OpenMM::Vec3>& averagedVelocities, StepProfile& profile) = 0;
+    /** Advances one step, number `step` (the random streams' counter). */
+    virtual void step(StepBackend& backend, std::uint64_t step, StepProfile& profile) = 0;
     /** Conjugate-gradient iterations of the last exchange (0 for a direct update or none). */
-    virtual int lastExchangeIterations() const { return 0; }
-    /** Seconds in the couplings the scheme owns itself (SchemeParts::coupling is counted by its owner). */
-    virtual double couplingSeconds() const { return 0.0; }
+    virtual int lastExchangeIterations(const StepBackend& backend) const { return 0; }
+    /** The field that shows the fluid after a step of this scheme. */
+    virtual FieldRole shownFluid() const = 0;
 
     /** The scheme of the parameters' fluid scheme: OverdampedStokesStep for "steady-stokes", InertialSplitting otherwise. */
-    static std::unique_ptr<TimeStepScheme> create(const SchemeParts& parts);
+    static std::unique_ptr<TimeStepScheme> create(const ChannelParameters& parameters, const CoupledParticles& particles);
 };
 
 /**
@@ -63,29 +43,31 @@ public:
  * Crank-Nicolson fluid, a harmonic trap has <X^2> = kT/K exactly at every stable dt (omega0 dt < 2), the
  * fluid kinetic energy is exact, and the kept velocity has <v^2> = kT/m exactly as well (the full-step
  * velocity of BAOAB would have kT/m (1 - omega0^2 dt^2 / 4)).
- * The second A does not need the fluid step, so it may run in the background (BackgroundFluidStep) until
- * the next step's exchange, beside OpenMM's forces and that step's B, A and kernel weights.
+ * The second A does not need the fluid step, so a host backend may leave the fluid step running until the next
+ * step's exchange, beside OpenMM's forces and that step's B, A and kernel weights (BackgroundFluidStep). A device
+ * backend may stop the exchange's solve at a budget of iterations and learn only at endStep that it needs more:
+ * then the solve continues and the rest of the step is done again.
  */
-class InertialSplitting : public TimeStepScheme, private BackgroundFluidStep::FluidStep {
+class InertialSplitting : public TimeStepScheme, private StepBackend::FluidStep {
 public:
-    explicit InertialSplitting(const SchemeParts& parts);
-    void step(std::uint64_t step, std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>& velocities, const std::vector<OpenMM::Vec3>& forces,
-              std::vector<OpenMM::Vec3>& averagedVelocities, StepProfile& profile) override;
-    int lastExchangeIterations() const override { return exchange_->lastIterations(); }
+    InertialSplitting(const ChannelParameters& parameters, const CoupledParticles& particles);
+    void step(StepBackend& backend, std::uint64_t step, StepProfile& profile) override;
+    int lastExchangeIterations(const StepBackend& backend) const override { return exchange_->lastIterations(backend); }
+    FieldRole shownFluid() const override { return FieldRole::Fluid; }
 
 private:
     /** The fluid over dt with the thermal forcing of the given step (FluidScheme), after the exchange. */
     void advanceFluid(std::uint64_t step, StepProfile& profile) override;
     /** The explicit exchange's limit for the configuration at the start of the first step; throws when exceeded. */
-    void checkExplicitExchangeLimit(std::uint64_t step, const std::vector<OpenMM::Vec3>& positions);
+    void checkExplicitExchangeLimit(StepBackend& backend, std::uint64_t step);
 
-    SchemeParts parts_;
+    const ChannelParameters parameters_;
+    const std::size_t numCoupled_;
     std::unique_ptr<FluidScheme> fluidScheme_;
     std::unique_ptr<DragExchange> exchange_;
-    ThermalForcingDraw fluidForcing_;
+    double forcingScale_;
+    StepBackend* backend_ = nullptr;  // during a step, for advanceFluid
     bool explicitLimitChecked_ = false;
-    std::vector<double> impulseNormals_, slipParticleNormals_, slipFluidNormals_;
-    std::vector<OpenMM::Vec3> midpoints_, velocities_;
 };
 
 /**
@@ -106,22 +88,18 @@ class OverdampedStokesStep : public TimeStepScheme {
 public:
     /** Omitted: a plain Euler step without kT div M, only for the test that shows what it misses. */
     enum class ThermalDrift { RandomFiniteDifference, Omitted };
-    explicit OverdampedStokesStep(const SchemeParts& parts, ThermalDrift drift = ThermalDrift::RandomFiniteDifference);
-    void step(std::uint64_t step, std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>& velocities, const std::vector<OpenMM::Vec3>& forces,
-              std::vector<OpenMM::Vec3>& averagedVelocities, StepProfile& profile) override;
-    double couplingSeconds() const override { return couplingPlus_.seconds() + couplingMinus_.seconds(); }
+    OverdampedStokesStep(const ChannelParameters& parameters, const CoupledParticles& particles, ThermalDrift drift = ThermalDrift::RandomFiniteDifference);
+    void step(StepBackend& backend, std::uint64_t step, StepProfile& profile) override;
+    FieldRole shownFluid() const override { return FieldRole::QuasiSteadyFlow; }
 
 private:
-    /** quasiSteadyFlow <- the steady Stokes flow of the force density forceDensity_ plus the thermal forcing g (if any). */
-    void solveSteadyWithForcing(const ForcingRequest* g);
+    /** QuasiSteadyFlow <- the steady Stokes flow of ForceDensity plus the thermal forcing (forcingScale 0: none). */
+    void solveSteadyWithForcing(StepBackend& backend);
 
-    SchemeParts parts_;
+    const ChannelParameters parameters_;
+    const std::size_t numCoupled_;
     ThermalDrift drift_;
-    ThermalForcingDraw fluidForcing_;
-    KernelCoupling couplingPlus_, couplingMinus_;  // at X + delta W/2 and X - delta W/2
-    FaceField forceDensity_, thermalForcing_, driftFlow_;
-    std::vector<double> driftNormals_;
-    std::vector<OpenMM::Vec3> startPositions_, forces_, driftDirection_, shiftedPositions_, driftForces_, interpolated_, velocities_;
+    double forcingScale_;
 };
 
 } // namespace SELM

@@ -2,14 +2,15 @@
 #define REFERENCE_SELM_KERNELS_H_
 
 #include "SELMKernels.h"
-#include "selm/ChannelDynamics.h"
+#include "selm/Execution.h"
+#include "selm/HostChannelDynamics.h"
 #include <memory>
 
 namespace SELM {
 
 /**
- * The Reference platform's step: pulls positions, velocities and forces from the platform data and hands
- * them to the numerics core (ChannelDynamics). Registered on every platform derived from Reference (CPU
+ * The Reference platform's step: the core's step on the host backend (HostChannelDynamics), bound to the platform
+ * data's positions, velocities and forces. Registered on every platform derived from Reference (CPU
  * included) until a platform has a kernel of its own.
  */
 class ReferenceIntegrateSELMChannelStepKernel : public IntegrateSELMChannelStepKernel {
@@ -34,7 +35,9 @@ protected:
     virtual Execution execution(const SELMChannelIntegrator& integrator) const { return Execution(); }
 
 private:
-    std::unique_ptr<ChannelDynamics> dynamics;  // mutable state behind const queries (the probe reuses its scratch)
+    /** The backend bound to the context's particle arrays (they live as long as the context). */
+    void bind(OpenMM::ContextImpl& context) const;
+    std::unique_ptr<HostChannelDynamics> dynamics;  // mutable state behind const queries (the probe reuses its scratch)
     int numParticles = 0;
 };
 

@@ -53,8 +53,10 @@ void ReferenceIntegrateSELMChannelStepKernel::initialize(const OpenMM::System& s
     system.getDefaultPeriodicBoxVectors(box[0], box[1], box[2]);
     checkBoxMatchesGrid(box, params.grid);
     const int seed = (integrator.getRandomNumberSeed() == 0 ? osrngseed() : integrator.getRandomNumberSeed());
+    const Execution e = execution(integrator);
     try {
-        dynamics = std::make_unique<ChannelDynamics>(params, masses, (std::uint64_t) (std::uint32_t) seed, execution(integrator));
+        dynamics = std::make_unique<HostChannelDynamics>(params, masses, (std::uint64_t) (std::uint32_t) seed, e);
+        numParticles = system.getNumParticles();
     } catch (const std::bad_alloc&) {
         // The estimate ChannelDynamics checks first was within the limit, but the memory was not there (other processes).
         std::ostringstream m;
@@ -62,24 +64,30 @@ void ReferenceIntegrateSELMChannelStepKernel::initialize(const OpenMM::System& s
           << params.grid.nz << "), estimated " << ParameterChecks::estimatedBytes(params.grid) / 1e9 << " GB; use a smaller grid or free memory";
         throw OpenMMException(m.str());
     }
-    numParticles = system.getNumParticles();
+}
+
+void ReferenceIntegrateSELMChannelStepKernel::bind(ContextImpl& context) const {
+    OpenMM::ReferencePlatform::PlatformData& data = platformData(context);
+    dynamics->bind(*data.positions, *data.velocities, *data.forces);
 }
 
 void ReferenceIntegrateSELMChannelStepKernel::execute(ContextImpl& context, const SELMChannelIntegrator& integrator) {
     OpenMM::ReferencePlatform::PlatformData& data = platformData(context);
+    bind(context);
     dynamics->setParameters(channelParameters(integrator));
     checkBoxMatchesGrid(data.periodicBoxVectors, dynamics->parameters().grid);
-    dynamics->step(*data.positions, *data.velocities, *data.forces);
+    dynamics->step();
     data.time += integrator.getStepSize();
     data.stepCount++;
 }
 
 double ReferenceIntegrateSELMChannelStepKernel::computeKineticEnergy(ContextImpl& context, const SELMChannelIntegrator& integrator) {
-    return dynamics->particleKineticEnergy(*platformData(context).velocities);
+    bind(context);
+    return dynamics->particleKineticEnergy();
 }
 
 void ReferenceIntegrateSELMChannelStepKernel::getFluidVelocity(std::vector<double>& u, std::vector<double>& v, std::vector<double>& w) const {
-    const FaceField& f = dynamics->fluidVelocity();
+    const FaceField f = dynamics->fluidVelocity();
     u.assign(f[0].begin(), f[0].end());
     v.assign(f[1].begin(), f[1].end());
     w.assign(f[2].begin(), f[2].end());
@@ -100,24 +108,25 @@ int ReferenceIntegrateSELMChannelStepKernel::getLastExchangeIterations() const {
 std::map<std::string, double> ReferenceIntegrateSELMChannelStepKernel::getStepProfile() const {
     const StepProfile p = dynamics->profile();
     const double steps = (double) p.steps, perStep = (p.steps > 0 ? 1.0 / steps : 0.0);
-    const ChannelTransforms& transforms = dynamics->transforms();
+    const ChannelTransforms& transforms = dynamics->host().transforms();
     const auto seconds = transforms.timePerExecution();
     double lowerBound = 0.0;
     for (int k = 0; k < ChannelTransforms::NumKinds; k++)
         lowerBound += seconds[k] * transforms.executionCounts()[k];
     return {{"steps", steps}, {"step", p.total * perStep}, {"noise", p.noise * perStep}, {"exchange", p.exchange * perStep},
             {"fluid", p.fluid * perStep}, {"coupling", p.coupling * perStep}, {"overlapped", p.overlapped * perStep},
-            {"transforms", lowerBound * perStep}, {"threads", (double) dynamics->threads()}};
+            {"transforms", lowerBound * perStep}, {"threads", (double) dynamics->host().threads()}};
 }
 
 void ReferenceIntegrateSELMChannelStepKernel::getStepAveragedVelocities(std::vector<Vec3>& velocities) const {
-    velocities = dynamics->stepAveragedVelocities();
+    dynamics->stepAveragedVelocities(velocities);
     velocities.resize(numParticles);
 }
 
 void ReferenceIntegrateSELMChannelStepKernel::computeSteadyVelocities(ContextImpl& context, const std::vector<Vec3>& forces,
                                                                       std::vector<Vec3>& velocities) const {
-    dynamics->steadyVelocities(*platformData(context).positions, forces, velocities);
+    bind(context);
+    dynamics->steadyVelocities(forces, velocities);
 }
 
 void ReferenceIntegrateSELMChannelStepKernel::createCheckpoint(ContextImpl& context, std::ostream& stream) const { dynamics->writeCheckpoint(stream); }

@@ -10,49 +10,8 @@ namespace SELM {
 using OpenMM::Vec3;
 
 void StencilBuilder::locateAxis(double coordinate, int n, bool periodic, int length, StencilAxis& axis) const {
-    constexpr int W = StencilAxis::W;
-    int first;
-    double w[W];
-    kernel_.weights(coordinate, first, w);
-    const int width = kernel_.width();
-    if (periodic) {
-        // Most stencils lie inside the box; the others wrap (the integer modulo is slow, so only for them).
-        const bool inside = (first >= 0 && first + width <= n);
-        for (int m = 0; m < width; m++) {
-            const int k = first + m;
-            axis.index[m] = (inside ? k : ((k % n) + n) % n);
-            axis.weight[m] = w[m];
-        }
-        axis.count = width;
-        return;
-    }
-    double sum = 0.0;
-    axis.count = 0;
-    for (int m = 0; m < width; m++) {
-        const int k = first + m;
-        if (k < 0 || k >= length || w[m] == 0.0)
-            continue;
-        axis.index[axis.count] = k;
-        axis.weight[axis.count] = w[m];
-        sum += w[m];
-        axis.count++;
-    }
-    for (int m = 0; m < axis.count; m++)
-        axis.weight[m] /= sum;
-    // Where the column holds a whole kernel, widen a stencil cut by a wall back to the full width with zero
-    // weights on points inside the column, so that every particle takes the unrolled path (0 * value adds
-    // nothing, and the points written belong to the particle's own column).
-    if (axis.count < width && length >= width) {
-        const int first = axis.index[0], start = std::min(first, length - width);
-        double kept[W];
-        std::copy(axis.weight, axis.weight + axis.count, kept);
-        for (int m = 0; m < width; m++) {
-            const int k = start + m;
-            axis.index[m] = k;
-            axis.weight[m] = (k >= first && k < first + axis.count) ? kept[k - first] : 0.0;
-        }
-        axis.count = width;
-    }
+    kernel_.checkCoordinate(coordinate);
+    axis.count = selmLocateAxis((int) kernel_.type(), coordinate, n, periodic ? 1 : 0, length, axis.index, axis.weight);
 }
 
 __attribute__((noinline, cold)) void StencilBuilder::refuseLocation(std::size_t p, const Vec3& r) const {

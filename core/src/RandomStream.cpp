@@ -1,5 +1,6 @@
 #include "selm/RandomStream.h"
 #include "selm/Vectorised.h"
+#include "selm/portable/PhiloxNormal.h"
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -8,41 +9,14 @@ namespace SELM {
 
 namespace {
 
-struct Block {
-    std::uint32_t x[4];
-};
-
-inline void mulhilo(std::uint32_t a, std::uint32_t b, std::uint32_t& hi, std::uint32_t& lo) {
-    const std::uint64_t p = (std::uint64_t) a * b;
-    hi = (std::uint32_t) (p >> 32);
-    lo = (std::uint32_t) p;
-}
-
-inline Block philox4x32_10(Block ctr, std::uint32_t k0, std::uint32_t k1) {
-    for (int round = 0; round < 10; round++) {
-        if (round > 0) {
-            k0 += 0x9E3779B9u;
-            k1 += 0xBB67AE85u;
-        }
-        std::uint32_t hi0, lo0, hi1, lo1;
-        mulhilo(0xD2511F53u, ctr.x[0], hi0, lo0);
-        mulhilo(0xCD9E8D57u, ctr.x[2], hi1, lo1);
-        ctr = Block{{hi1 ^ ctr.x[1] ^ k0, lo1, hi0 ^ ctr.x[3] ^ k1, lo0}};
-    }
-    return ctr;
-}
-
-// A uniform in (0, 1] from 53 random bits, so that log() never sees 0.
-inline double uniformOpen(std::uint64_t bits) { return ((bits >> 11) + 1) * (1.0 / 9007199254740992.0); }
-
 /**
  * Marsaglia & Tsang's (2000) ziggurat for the standard normal, 128 layers, in Doornik's (2005) formulation: x[i]
  * are the layer edges with x[0] = v/f(r) for the base layer and x[128] = 0, ratio[i] = x[i+1]/x[i].
  * 98.8% of the samples take the first test and cost one multiplication.
  */
 struct Ziggurat {
-    static constexpr int Layers = 128;
-    static constexpr double R = 3.442619855899;
+    static constexpr int Layers = SELM_ZIGGURAT_LAYERS;
+    static constexpr double R = SELM_ZIGGURAT_R;
     static constexpr double V = 9.91256303526217e-3;
     std::array<double, Layers + 1> x;
     std::array<double, Layers> ratio;
@@ -61,53 +35,6 @@ struct Ziggurat {
 };
 
 const Ziggurat zigguratTables;
-
-// Extra uniforms for the rare rejections come from a side counter of their own, so normal i still depends on
-// (seed, step, stream, i) only.
-struct SideUniforms {
-    std::uint32_t k0, k1;
-    Block ctr;
-    int used = 4;
-    std::uint32_t words[4];
-    std::uint64_t nextBits() {
-        if (used >= 3) {
-            ctr.x[3]++;
-            const Block b = philox4x32_10(ctr, k0, k1);
-            for (int i = 0; i < 4; i++)
-                words[i] = b.x[i];
-            used = 0;
-        }
-        const std::uint64_t bits = ((std::uint64_t) words[used] << 32) | words[used + 1];
-        used += 2;
-        return bits;
-    }
-    double next() { return uniformOpen(nextBits()); }
-};
-
-// The full ziggurat, for the samples that miss the first (rectangular) test.
-double slowNormal(std::uint64_t bits, SideUniforms& side) {
-    const Ziggurat& z = zigguratTables;
-    for (;;) {
-        const int layer = (int) (bits & (Ziggurat::Layers - 1));
-        const double u = 2.0 * uniformOpen(bits) - 1.0;  // uses the high 53 bits, disjoint from the layer's 7
-        if (std::abs(u) < z.ratio[layer])
-            return u * z.x[layer];
-        if (layer == 0) {
-            double tail, y;
-            do {
-                tail = std::log(side.next()) / Ziggurat::R;
-                y = std::log(side.next());
-            } while (-2.0 * y < tail * tail);
-            return u < 0 ? tail - Ziggurat::R : Ziggurat::R - tail;
-        }
-        const double x = u * z.x[layer];
-        const double f0 = std::exp(-0.5 * (z.x[layer] * z.x[layer] - x * x));
-        const double f1 = std::exp(-0.5 * (z.x[layer + 1] * z.x[layer + 1] - x * x));
-        if (f1 + side.next() * (f0 - f1) < 1.0)
-            return x;
-        bits = side.nextBits();
-    }
-}
 
 // Philox over many consecutive blocks at once, in structure-of-arrays form so that the compiler runs the rounds
 // of several blocks side by side in vector registers (built for AVX-512 and AVX2 as well as the baseline, picked at
@@ -152,9 +79,9 @@ void RandomStream::zigguratLayers(double* edges, double* ratios) {
 }
 
 void RandomStream::philoxBlock(const std::uint32_t counter[4], const std::uint32_t key[2], std::uint32_t out[4]) {
-    const Block r = philox4x32_10(Block{{counter[0], counter[1], counter[2], counter[3]}}, key[0], key[1]);
     for (int i = 0; i < 4; i++)
-        out[i] = r.x[i];
+        out[i] = counter[i];
+    selmPhilox4x32(out, key[0], key[1]);
 }
 
 void RandomStream::fillNormals(std::uint64_t step, std::uint32_t stream, std::size_t first, std::size_t count, double* out) const {
@@ -171,17 +98,8 @@ void RandomStream::fillNormals(std::uint64_t step, std::uint32_t stream, std::si
         const std::size_t lastNormal = std::min(first + count, firstNormal + 2 * Chunk - 1);
         const std::size_t numBlocks = (lastNormal - 1) / 2 - firstBlock + 1;
         philoxBlocks((std::uint32_t) firstBlock, numBlocks, stream, s0, s1, k0, k1, bits);
-        for (std::size_t normal = firstNormal; normal < lastNormal; normal++) {
-            const std::uint64_t w = bits[normal - 2 * firstBlock];
-            const int layer = (int) (w & (Ziggurat::Layers - 1));
-            const double u = 2.0 * uniformOpen(w) - 1.0;  // the high 53 bits, disjoint from the layer's 7
-            if (std::abs(u) < z.ratio[layer]) {
-                out[done++] = u * z.x[layer];
-            } else {
-                SideUniforms side{k0, k1, Block{{(std::uint32_t) normal, stream | 0x80000000u, s0, s1 << 8}}, 4, {0, 0, 0, 0}};
-                out[done++] = slowNormal(w, side);
-            }
-        }
+        for (std::size_t normal = firstNormal; normal < lastNormal; normal++)
+            out[done++] = selmNormalFromBits(bits[normal - 2 * firstBlock], (std::uint32_t) normal, stream, s0, s1, k0, k1, z.x.data(), z.ratio.data());
     }
 }
 

@@ -1,6 +1,7 @@
 #ifndef SELM_PESKIN_KERNEL_H_
 #define SELM_PESKIN_KERNEL_H_
 
+#include "selm/portable/StencilRule.h"
 #include <string>
 #include <vector>
 
@@ -17,8 +18,9 @@ namespace SELM {
  */
 class PeskinKernel {
 public:
-    enum class Type { ThreePoint, FourPoint, SixPoint };
-    static constexpr int MaxWidth = 6;
+    /** The values are the portable code's kernel numbers (PeskinWeights.h). */
+    enum class Type { ThreePoint = SELM_PESKIN3, FourPoint = SELM_PESKIN4, SixPoint = SELM_PESKIN6 };
+    static constexpr int MaxWidth = SELM_MAX_KERNEL_WIDTH;
     /** The largest |x| (grid units) weights() accepts: first and first + MaxWidth stay far inside int. */
     static constexpr double MaxCoordinate = 1 << 30;
 
@@ -36,8 +38,14 @@ public:
      * |x| <= MaxCoordinate (so that first is a well-defined int; NaN and infinities are refused).
      */
     void weights(double x, int& first, double* w) const;
+    /** Throws Error unless |x| <= MaxCoordinate (the check of weights()). */
+    void checkCoordinate(double x) const {
+        if (!(x <= MaxCoordinate && x >= -MaxCoordinate))
+            refuseCoordinate(x);
+    }
 
 private:
+    [[noreturn]] void refuseCoordinate(double x) const;
     Type type_;
     int width_;
 };

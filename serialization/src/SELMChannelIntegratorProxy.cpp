@@ -4,9 +4,12 @@
 #include "openmm/serialization/SerializationNode.h"
 #include <cctype>
 #include <cerrno>
-#include <cmath>
 #include <climits>
+#include <cmath>
 #include <cstdlib>
+#include <iomanip>
+#include <limits>
+#include <sstream>
 #include <string>
 
 using namespace SELM;
@@ -23,16 +26,50 @@ const int ProxyVersion = 2;
     throw OpenMM::OpenMMException("SELMChannelIntegrator: the XML attribute " + name + "=\"" + text + "\" is not " + what);
 }
 
+// The decimal form setDoubleProperty writes and a person types: an optional sign, digits with an optional point (at
+// least one digit), an optional exponent. strtod alone also takes hexadecimal ("0x10" is 16), "inf" and "nan".
+bool isDecimal(const std::string& text) {
+    std::size_t i = 0, digits = 0;
+    const auto digitsFrom = [&](std::size_t& count) {
+        for (; i < text.size() && std::isdigit((unsigned char) text[i]); i++)
+            count++;
+    };
+    if (i < text.size() && (text[i] == '+' || text[i] == '-'))
+        i++;
+    digitsFrom(digits);
+    if (i < text.size() && text[i] == '.') {
+        i++;
+        digitsFrom(digits);
+    }
+    if (digits == 0)
+        return false;
+    if (i < text.size() && (text[i] == 'e' || text[i] == 'E')) {
+        i++;
+        if (i < text.size() && (text[i] == '+' || text[i] == '-'))
+            i++;
+        std::size_t exponentDigits = 0;
+        digitsFrom(exponentDigits);
+        if (exponentDigits == 0)
+            return false;
+    }
+    return i == text.size();
+}
+
 double readDouble(const SerializationNode& node, const std::string& name) {
     const std::string& text = node.getStringProperty(name);
-    const char* begin = text.c_str();
-    char* end = nullptr;
-    errno = 0;
-    const double value = std::strtod(begin, &end);
-    if (text.empty() || std::isspace((unsigned char) text[0]) || end != begin + text.size())
-        refuse(name, text, "a number");
-    if (errno == ERANGE && (value == HUGE_VAL || value == -HUGE_VAL))
-        refuse(name, text, "a number in the range of a double");
+    if (!isDecimal(text))
+        refuse(name, text, "a decimal number (an optional sign, digits with an optional point, an optional exponent: 300, -0.5, 3e2)");
+    const double value = std::strtod(text.c_str(), nullptr);
+    // strtod reads 1e-400 as 0 and 1e-310 as a subnormal, which then passes for a small parameter (a temperature of
+    // 0 K); both are refused with the overflows. A zero is zero only if its digits are.
+    const std::size_t mantissaEnd = text.find_first_of("eE");
+    const bool zeroDigits = text.substr(0, mantissaEnd).find_first_of("123456789") == std::string::npos;
+    if (std::isinf(value) || (value == 0.0 ? !zeroDigits : !std::isnormal(value))) {
+        std::ostringstream range;
+        range << std::setprecision(17) << "a number in the range of a double (0, or a magnitude from " << std::numeric_limits<double>::min() << " to "
+              << std::numeric_limits<double>::max() << ")";
+        refuse(name, text, range.str());
+    }
     return value;
 }
 

@@ -37,7 +37,7 @@ struct Mutation {
 const std::vector<std::string> Garbage = {"abc", "", "1.5x", "nan", "NaN", "inf", "-inf", "1e999", "-1e999", "-1", "0", "-0", "1e-320",
                                           "4.9e-324", "1e308", "-1e308", "99999999999", "2147483647", "2147483648", "-2147483649", "0x10",
                                           " 1", "1 ", "1e", "+", "--1", "1,5", "\xff\xfe", "&amp;", "1e-9", "3", "4", "64", "100000",
-                                          "crank-nicolson", "peskin6", "steady-stokes"};
+                                          "crank-nicolson", "peskin6", "steady-stokes", "1e-400", "-2.2250738585072009e-308", "Infinity", "0x1p4", "1e+"};
 
 // The name="value" attributes of the XML's first element named tag: (offset of the value, its length).
 std::vector<std::pair<std::size_t, std::size_t>> attributeValues(const std::string& xml, const std::string& tag) {

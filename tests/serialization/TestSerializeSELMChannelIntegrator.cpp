@@ -1,6 +1,7 @@
 // XmlSerializer round trip of the integrator: every parameter survives, and the object is a SELMChannelIntegrator.
 #include "SELMChannelIntegrator.h"
 #include "openmm/serialization/XmlSerializer.h"
+#include <cstdlib>
 #include <gtest/gtest.h>
 #include <sstream>
 
@@ -121,4 +122,36 @@ TEST(SerializeSELMChannelIntegrator, NumbersInEveryWrittenFormAreRead) {
     OpenMM::Integrator* copy = OpenMM::XmlSerializer::deserialize<OpenMM::Integrator>(in);
     EXPECT_EQ(dynamic_cast<SELMChannelIntegrator&>(*copy).getTemperature(), 250.0);
     delete copy;
+}
+
+TEST(SerializeSELMChannelIntegrator, HexadecimalInfinityAndNanAreNotDecimalNumbers) {
+    // strtod reads each of these (0x10 as 16 K); setDoubleProperty never writes them.
+    for (const char* text : {"0x10", "0X1p4", "-0x1", "inf", "-inf", "Infinity", "nan", "NaN", "nan(1)", ".", "+", "1e+", ".e1", "1.2.3"}) {
+        const std::string message = deserializeError(xmlWith("temperature", text));
+        EXPECT_NE(message.find("attribute temperature=\"" + std::string(text) + "\" is not a decimal number (an optional sign, digits with an optional point, an optional exponent"),
+                  std::string::npos)
+            << text << ": " << message;
+    }
+}
+
+TEST(SerializeSELMChannelIntegrator, NumbersThatUnderflowOrAreSubnormalAreOutOfRange) {
+    // strtod reads 1e-400 as 0 (a temperature of 0 K) and 1e-310 as a subnormal double.
+    const std::string range = "is not a number in the range of a double (0, or a magnitude from 2.2250738585072014e-308 to 1.7976931348623157e+308)";
+    for (const auto& [name, text] :
+         std::vector<std::pair<std::string, std::string>>{{"temperature", "1e-400"}, {"temperature", "4.9e-324"}, {"temperature", "-1e-310"},
+                                                          {"drag", "2.2250738585072009e-308"}, {"stepSize", "0.0000001e-320"}, {"fluidDensity", "1e309"},
+                                                          {"exchangeTolerance", "-1e999"}}) {
+        const std::string message = deserializeError(xmlWith(name, text.c_str()));
+        EXPECT_NE(message.find("attribute " + name + "=\"" + text + "\" " + range), std::string::npos) << name << "=\"" << text << "\": " << message;
+    }
+    // Zero in any form, the smallest normal double and numbers of either form of point are read.
+    for (const char* text : {"0", "-0", "0.0", "0e-400", "000.000E+999", "2.2250738585072014e-308", ".5", "5.", "1.7976931348623157e308"}) {
+        std::stringstream in(xmlWith("temperature", text));
+        OpenMM::Integrator* copy = nullptr;
+        EXPECT_NO_THROW(copy = OpenMM::XmlSerializer::deserialize<OpenMM::Integrator>(in)) << text;
+        if (copy != nullptr) {
+            EXPECT_EQ(dynamic_cast<SELMChannelIntegrator&>(*copy).getTemperature(), std::strtod(text, nullptr)) << text;
+        }
+        delete copy;
+    }
 }

@@ -3,7 +3,9 @@
 #include "selm/Error.h"
 #include "selm/StabilityLimits.h"
 #include "selm/StateChecks.h"
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 namespace SELM {
@@ -100,13 +102,24 @@ void ChannelDynamics::setFluidVelocity(const FaceField& u) {
         if (u[c].size() != grid_.numComponent(c))
             throw Error("setFluidVelocity: component " + std::to_string(c) + " has " + std::to_string(u[c].size()) + " values, the grid needs " +
                         std::to_string(grid_.numComponent(c)));
+    // A finite face can still overflow what is made of it: the kinetic energy (1/2) rho h^3 sum u^2 and the sums of the
+    // projection. |u| <= bound keeps sum u^2 and rho h^3 sum u^2 below the largest double, and the projection's
+    // intermediates (differences over h >= 1e-6, transforms over the grid, the mode solves) a hundred orders of
+    // magnitude below it.
+    const double bound = std::sqrt(std::numeric_limits<double>::max() /
+                                   ((double) grid_.numFaces() * std::max(1.0, params_.fluidDensity * grid_.cellVolume())));
     for (int c = 0; c < 3; c++)
         for (std::size_t f = 0; f < u[c].size(); f++)
-            if (!std::isfinite(u[c][f])) {
+            if (!(std::abs(u[c][f]) <= bound)) {
                 const std::size_t length = grid_.columnLength(c), column = f / length;
                 std::ostringstream m;
-                m << "setFluidVelocity: " << "uvw"[c] << " is not finite at face " << f << " = [" << column / grid_.ny << ", " << column % grid_.ny << ", "
-                  << f % length << "] (i, j, k): " << u[c][f] << " nm/ps; every fluid velocity must be finite";
+                m << "setFluidVelocity: " << "uvw"[c] << " is " << (std::isfinite(u[c][f]) ? "too large" : "not finite") << " at face " << f << " = ["
+                  << column / grid_.ny << ", " << column % grid_.ny << ", " << f % length << "] (i, j, k): " << u[c][f] << " nm/ps; ";
+                if (std::isfinite(u[c][f]))
+                    m << "on this grid every fluid velocity must lie in [-" << bound << ", " << bound
+                      << "] nm/ps, beyond which the fluid's kinetic energy or its projection overflows a double";
+                else
+                    m << "every fluid velocity must be finite";
                 throw Error(m.str());
             }
     fluid_ = u;

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <gtest/gtest.h>
 #include <limits>
+#include <random>
+#include <sstream>
 
 using namespace SELM;
 using namespace SELM::Test;
@@ -116,6 +118,42 @@ TEST_P(BadInput, ConstraintsAreRefused) {
     system->addConstraint(0, 1, 1.0);
     auto integrator = waterIntegrator(channel, 0.5, 1e4);
     expectError([&] { OpenMM::Context context(*system, *integrator, platform()); }, {"constraints", "HarmonicBondForce"});
+}
+
+TEST_P(BadInput, AFluidVelocityWhoseEnergyOrProjectionWouldOverflowIsRefusedNamingTheFaceAndTheBound) {
+    auto system = trappedParticles(channel, {Vec3(4, 4, 3)}, 1000.0, 10.0);
+    auto integrator = waterIntegrator(channel, 0.5, 1e4);
+    OpenMM::Context context(*system, *integrator, platform());
+    context.setPositions({Vec3(4, 4, 3)});
+    std::vector<double> u, v, w;
+    integrator->getFluidVelocity(u, v, w);
+    const std::vector<double> u0 = u, v0 = v, w0 = w;
+    // 8 8 6 faces of u and of v, 8 8 5 of w; cells of 602.2 Da.
+    const double bound = std::sqrt(std::numeric_limits<double>::max() / ((8 * 8 * 6 * 2 + 8 * 8 * 5) * 602.2));
+    std::ostringstream range;
+    range << "on this grid every fluid velocity must lie in [-" << bound << ", " << bound << "] nm/ps";
+    // 1e308 is finite; alone at one face its projection and kinetic energy were NaN.
+    u[(1 * 8 + 2) * 6 + 3] = 1e308;
+    expectError([&] { integrator->setFluidVelocity(u, v, w); },
+                {"setFluidVelocity: u is too large at face 63 = [1, 2, 3] (i, j, k): 1e+308 nm/ps", range.str(), "kinetic energy"});
+    u = u0;
+    w[(7 * 8 + 0) * 5 + 4] = -1.01 * bound;
+    expectError([&] { integrator->setFluidVelocity(u, v, w); }, {"setFluidVelocity: w is too large at face 284 = [7, 0, 4] (i, j, k)", range.str()});
+    std::vector<double> u1, v1, w1;
+    integrator->getFluidVelocity(u1, v1, w1);
+    EXPECT_TRUE(u1 == u0 && v1 == v0 && w1 == w0) << "a refusal changed the fluid";
+    // Every face just inside the bound, of random sign: the projected field and its kinetic energy are finite.
+    std::mt19937_64 rng(5);
+    for (std::vector<double>* field : {&u, &v, &w})
+        for (double& x : *field)
+            x = (rng() % 2 ? 0.99 : -0.99) * bound;
+    integrator->setFluidVelocity(u, v, w);
+    integrator->getFluidVelocity(u1, v1, w1);
+    for (const std::vector<double>* field : {&u1, &v1, &w1})
+        for (double x : *field)
+            ASSERT_TRUE(std::isfinite(x));
+    const double energy = integrator->getFluidKineticEnergy();
+    EXPECT_TRUE(std::isfinite(energy) && energy > 0) << energy;
 }
 
 INSTANTIATE_TEST_SUITE_P(Platforms, BadInput, ::testing::ValuesIn(platformNames()));

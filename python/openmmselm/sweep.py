@@ -452,7 +452,7 @@ def _sceneFiles(run, folder):
         settled = os.path.join(scene, 'integrator_settings.xml')
         if not os.path.exists(settled):
             from .tools.run import readXml
-            integrator = readXml(files[1])
+            integrator = readXml(files[1], 'Integrator')
             for name, value in run.integratorSettings.items():
                 setter = getattr(integrator, 'set' + name[:1].upper() + name[1:], None)
                 if setter is None:
@@ -479,7 +479,7 @@ def _simulate(run, folder, session):
     argv = run.runnerArguments(prefix, system, integrator, state) + ['--log', os.path.join(folder, 'log.csv')]
     if run.finalState:
         argv += ['--final-state', os.path.join(folder, 'final_state.xml')]
-    startStep = runner.readXml(state).getStepCount()
+    startStep = runner.readXml(state, 'State').getStepCount()
     total = run.equilibrate + run.steps
     progress = ProgressFile(folder, session, startStep, total, min(100, max(1, total // 100)))
     progress.write('starting')

@@ -32,6 +32,7 @@ Arrays of a chunk:
 """
 import glob
 import json
+import numbers
 import os
 import time
 
@@ -56,8 +57,12 @@ class TrajectoryRecorder:
 
     def __init__(self, prefix, interval=100, lag=0, fluidInterval=0, chunk=1000, precision='double', metadata=None,
                  resumable=False):
-        if interval < 0 or fluidInterval < 0 or lag < 0:
-            raise ValueError('TrajectoryRecorder: intervals and lag must be >= 0')
+        for name, value, least in (('interval', interval, 0), ('lag', lag, 0), ('fluidInterval', fluidInterval, 0), ('chunk', chunk, 1)):
+            if not isinstance(value, numbers.Integral) or isinstance(value, bool) or value < least:
+                raise ValueError('TrajectoryRecorder: %s = %r is not allowed: it must be a whole number of %s >= %d'
+                                 % (name, value, 'frames' if name == 'chunk' else 'steps', least))
+        if not interval and not fluidInterval:
+            raise ValueError('TrajectoryRecorder: interval = 0 and fluidInterval = 0 record nothing: one of them must be >= 1')
         if lag and not (interval and lag < interval):
             raise ValueError('TrajectoryRecorder: need 0 < lag < interval for lagged frames (lag %d, interval %d); '
                              'for lag = interval use the frames themselves' % (lag, interval))

@@ -26,6 +26,12 @@ so a crash loses at most a chunk's worth of steps. The same command with --resum
 resume point (without equilibrating again; the log and DCD are appended to) until --steps recorded steps are
 done, which also extends a finished run whose --steps is raised; with no resume point it starts afresh. After a
 crash (no clean stop) the log and DCD repeat the steps between the last resume point and the crash.
+
+Input is read strictly: every number of the three files as the integrator's own XML proxy reads its numbers
+(openmmselm.tools.xmlinput: the whole text a finite decimal number in the range of a double, a mass >= 0, ...),
+each file must hold the kind its place expects, the State one position per particle, and the step counts and
+intervals must be positive. Refused input ends the command with one line naming the file (its element and
+attribute) or the option and what is allowed, and exit status 2.
 """
 import argparse
 import os
@@ -36,6 +42,7 @@ import openmm as mm
 import openmm.app as app
 
 import openmmselm
+from .xmlinput import InputError, decimal, readXml  # noqa: F401 (readXml: what the examples and the sweep read files with)
 
 
 def anonymousTopology(numParticles):
@@ -47,41 +54,41 @@ def anonymousTopology(numParticles):
     return topology
 
 
-def readXml(path):
-    """The object an OpenMM XML file holds. The text must be well-formed XML (checked here first: OpenMM 7.7's XML
-    reader reads past the end of a document cut inside a tag), else ValueError naming the file and the place."""
-    import xml.etree.ElementTree as ElementTree
-    openmmselm.loadPlugins()   # XmlSerializer then knows SELMChannelIntegrator
-    with open(path) as f:
-        text = f.read()
-    try:
-        ElementTree.fromstring(text)
-    except ElementTree.ParseError as error:
-        raise ValueError('%s is not well-formed XML (%s); it may be truncated' % (path, error)) from None
-    return mm.XmlSerializer.deserialize(text)
-
-
 PRECISIONS = ('single', 'mixed', 'double')
 
 
 def simulationFromXml(systemXml, integratorXml, stateXml, platform='CPU', seed=None, threads=None, precision=None):
-    """A Simulation whose System, Integrator and starting State come from XML files; seed, if given, replaces
-    the integrator's random number seed (before the Context exists: a Context reads it when it is made);
-    threads, if given, is the CPU platform's Threads property; precision, if given, the OpenCL (or CUDA)
-    platform's Precision (single, mixed or double; OpenMM's default is single)."""
+    """A Simulation whose System, Integrator and starting State come from XML files, each read strictly
+    (openmmselm.tools.xmlinput.readXml); seed, if given, replaces the integrator's random number seed (before the
+    Context exists: a Context reads it when it is made); threads, if given, is the CPU platform's Threads property;
+    precision, if given, the OpenCL (or CUDA) platform's Precision (single, mixed or double; OpenMM's default is
+    single). InputError, naming the file or the option, for what is refused."""
     if precision is not None and precision not in PRECISIONS:
-        raise ValueError('precision must be one of %s, not %r' % (', '.join(PRECISIONS), precision))
+        raise InputError('precision must be one of %s, not %r' % (', '.join(PRECISIONS), precision))
     if precision is not None and platform not in ('OpenCL', 'CUDA'):
-        raise ValueError('precision %r is a property of the OpenCL and CUDA platforms, not of platform %r' % (precision, platform))
-    system, integrator = readXml(systemXml), readXml(integratorXml)
+        raise InputError('precision %r is a property of the OpenCL and CUDA platforms, not of platform %r' % (precision, platform))
+    system, integrator, state = readXml(systemXml, 'System'), readXml(integratorXml, 'Integrator'), readXml(stateXml, 'State')
+    particles = system.getNumParticles()
+    for what, values in (('positions', state.getPositions), ('velocities', state.getVelocities)):
+        try:
+            count = len(values(asNumpy=True))
+        except mm.OpenMMException:
+            continue  # a State without velocities
+        if count != particles:
+            raise InputError('%s holds %d %s; the System of %s has %d particles' % (stateXml, count, what, systemXml, particles))
     if seed is not None:
         integrator.setRandomNumberSeed(int(seed))
     properties = {'Threads': str(int(threads))} if threads is not None and platform == 'CPU' else None
     if precision is not None:
         properties = {'Precision': precision}
-    simulation = app.Simulation(anonymousTopology(system.getNumParticles()), system, integrator, mm.Platform.getPlatformByName(platform),
-                                properties)
-    simulation.context.setState(readXml(stateXml))
+    names = [mm.Platform.getPlatform(i).getName() for i in range(mm.Platform.getNumPlatforms())]
+    if platform not in names:
+        raise InputError('--platform %s is not an OpenMM platform here (there are %s)' % (platform, ', '.join(names)))
+    try:
+        simulation = app.Simulation(anonymousTopology(particles), system, integrator, mm.Platform.getPlatformByName(platform), properties)
+        simulation.context.setState(state)
+    except mm.OpenMMException as error:
+        raise InputError('%s, %s and %s are refused on platform %s: %s' % (systemXml, integratorXml, stateXml, platform, str(error).strip())) from None
     return simulation
 
 
@@ -99,13 +106,16 @@ def addReporters(simulation, totalSteps, reportInterval, log=None, dcd=None, dcd
 
 
 def parseParameterSettings(settings):
-    """['name=value', ...] -> {name: float(value)}."""
+    """['name=value', ...] -> {name: value}, each value read as strictly as the XML files' numbers."""
     values = {}
     for setting in settings or ():
         name, sep, value = setting.partition('=')
         if not sep or not name:
-            raise ValueError('--set needs NAME=VALUE, not %r' % setting)
-        values[name.strip()] = float(value)
+            raise InputError('--set needs NAME=VALUE, not %r' % setting)
+        try:
+            values[name.strip()] = decimal(value)
+        except ValueError as error:
+            raise InputError('--set %s: %r %s' % (setting, value, error)) from None
     return values
 
 
@@ -115,7 +125,7 @@ def applyParameters(simulation, parameters):
     known = set(context.getParameters().keys())
     for name, value in (parameters or {}).items():
         if name not in known:
-            raise ValueError('the System has no global parameter %r (it has %s)' % (name, sorted(known)))
+            raise InputError('--set: the System has no global parameter %r (it has %s)' % (name, sorted(known)))
         context.setParameter(name, value)
 
 
@@ -151,6 +161,25 @@ def stepUntil(simulation, endStep, stop=None, block=100):
     return True
 
 
+# The options of whole numbers of steps (or threads) and the least each may be; a seed is an int.
+LEAST = (('steps', 1), ('equilibrate', 0), ('report_interval', 1), ('dcd_interval', 1), ('checkpoint_interval', 1), ('record_interval', 1),
+         ('record_lag', 0), ('fluid_interval', 0), ('record_chunk', 1), ('stop_check', 1), ('threads', 1))
+INT_RANGE = (-2**31, 2**31 - 1)
+
+
+def checkOptions(args):
+    """InputError naming the option, its value and the range, for an option out of its range (a non-positive interval
+    or step count), or options that do not go together."""
+    for name, least in LEAST:
+        value = getattr(args, name)
+        if value is not None and value < least:
+            raise InputError('--%s %d is not allowed: it must be a whole number >= %d' % (name.replace('_', '-'), value, least))
+    if args.seed is not None and not INT_RANGE[0] <= args.seed <= INT_RANGE[1]:
+        raise InputError('--seed %d is not allowed: it must be a whole number from %d to %d' % ((args.seed,) + INT_RANGE))
+    if args.resume and not args.record:
+        raise InputError('--resume continues a recording: it needs --record PREFIX')
+
+
 def main(argv=None, stop=None, reporters=()):
     """Run the command line argv; returns the Simulation. stop: a StopRequest (the command installs one for
     SIGINT and SIGTERM); when it ends the run early the recording is suspended with a resume point. reporters:
@@ -183,11 +212,8 @@ def main(argv=None, stop=None, reporters=()):
                         help="continue the recording --record from its resume point (PREFIX_resume.npz), if it has one")
     parser.add_argument('--stop-check', type=int, default=100, help='steps between checks for a stop request (Ctrl-C, SIGTERM)')
     args = parser.parse_args(argv)
+    checkOptions(args)
     parameters = parseParameterSettings(args.set)
-    if args.resume and not args.record:
-        raise ValueError('--resume continues a recording: it needs --record PREFIX')
-    if args.stop_check < 1:
-        raise ValueError('--stop-check must be >= 1 step, not %d' % args.stop_check)
     simulation = simulationFromXml(args.system, args.integrator, args.state, args.platform, args.seed, args.threads, args.precision)
     context = simulation.context
     used = context.getPlatform()
@@ -197,18 +223,21 @@ def main(argv=None, stop=None, reporters=()):
     recorder, resumed = None, False
     if args.record:
         from .recorder import TrajectoryRecorder
-        recorder = TrajectoryRecorder(args.record, args.record_interval, args.record_lag, args.fluid_interval, args.record_chunk,
-                                      args.record_precision, resumable=True,
-                                      metadata={'system': os.path.abspath(args.system), 'integratorXml': os.path.abspath(args.integrator),
-                                                'state': os.path.abspath(args.state), 'seed': args.seed,
-                                                'equilibrate': args.equilibrate})
-        resumed = args.resume and recorder.resume(simulation)
+        try:
+            recorder = TrajectoryRecorder(args.record, args.record_interval, args.record_lag, args.fluid_interval, args.record_chunk,
+                                          args.record_precision, resumable=True,
+                                          metadata={'system': os.path.abspath(args.system), 'integratorXml': os.path.abspath(args.integrator),
+                                                    'state': os.path.abspath(args.state), 'seed': args.seed,
+                                                    'equilibrate': args.equilibrate})
+            resumed = args.resume and recorder.resume(simulation)
+        except ValueError as error:  # the recorder's settings, or a recording made with others
+            raise InputError(str(error)) from None
     if resumed:
         # The checkpoint carries the global parameters; a --set that disagrees would change the run halfway.
         recorded = recorder.metadata['parameters']
         changed = {name: (recorded.get(name), value) for name, value in parameters.items() if recorded.get(name) != value}
         if changed:
-            raise ValueError('--resume: --set differs from the recording %s (recorded, requested): %s' % (args.record, changed))
+            raise InputError('--resume: --set differs from the recording %s (recorded, requested): %s' % (args.record, changed))
         firstStep = recorder.metadata['firstStep']
         print('resuming %s at step %d of %d' % (args.record, simulation.currentStep - firstStep, args.steps), file=sys.stderr)
     else:
@@ -226,7 +255,7 @@ def main(argv=None, stop=None, reporters=()):
     endStep = firstStep + args.steps
     if resumed and endStep <= simulation.currentStep:
         if endStep < simulation.currentStep:
-            raise ValueError('--resume: --steps %d is fewer than the %d steps %s already holds'
+            raise InputError('--resume: --steps %d is fewer than the %d steps %s already holds'
                              % (args.steps, simulation.currentStep - firstStep, args.record))
         print('%s already holds its %d steps: nothing to do' % (args.record, args.steps), file=sys.stderr)
         simulation.stopped = False
@@ -254,7 +283,18 @@ def main(argv=None, stop=None, reporters=()):
     return simulation
 
 
-if __name__ == '__main__':
+def command(argv=None):
+    """The command: main with SIGINT and SIGTERM as stop requests; the exit status: 0 when the run finished, 2 with
+    one line on stderr for refused input (a file or an option), 128 + the signal's number for a stop."""
     request = StopRequest()
     request.install()
-    sys.exit(request.exitStatus if main(stop=request).stopped else 0)
+    try:
+        simulation = main(argv, stop=request)
+    except InputError as error:
+        print('openmmselm.tools.run: error: %s' % error, file=sys.stderr)
+        return 2
+    return request.exitStatus if simulation.stopped else 0
+
+
+if __name__ == '__main__':
+    sys.exit(command())

@@ -6,25 +6,30 @@
 
 namespace SELM {
 
-PressureProjection::PressureProjection(const ChannelTransforms& transforms, const Parallel& parallel)
-    : transforms_(transforms), parallel_(parallel), modes_(transforms.grid().numModes()) {
-    const ChannelGrid& g = transforms.grid();
+std::vector<BandedLDLT> PressureProjection::modeFactors(const ChannelGrid& g) {
+    std::vector<BandedLDLT> modes(g.numModes());
     const int nz = g.nz;
     // The factors carry the xy transforms' normalisation Nx Ny, so a solve returns the normalised pressure.
     const double ih2 = 1.0 / (g.h * g.h), normalisation = (double) g.nx * g.ny;
-    for (std::size_t mode = 0; mode < modes_.size(); mode++) {
+    for (std::size_t mode = 0; mode < modes.size(); mode++) {
         const int kx = (int) (mode / g.nyHalf()), ky = (int) (mode % g.nyHalf());
         const double kappa2 = LaplacianSymbols::horizontal(g, kx, ky);
         // -Lc = kappa^2 + T, T the Neumann second difference (w = 0 on the walls): diagonal 2/h^2, 1/h^2 in the wall
         // rows. The mean mode's T is singular (constant null vector); T + e0 e0^T/h^2 is not, and since its
         // right-hand side sums to zero its solution is T^+ rhs plus a constant, which the solve removes.
-        modes_[mode].factor(nz, 1, [&](int i, int j) {
+        modes[mode].factor(nz, 1, [&](int i, int j) {
             if (i != j)
                 return -ih2 * normalisation;
             const double pin = (mode == 0 && i == 0 ? ih2 : 0.0);
             return (kappa2 + ih2 * ((i > 0) + (i < nz - 1)) + pin) * normalisation;
         });
     }
+    return modes;
+}
+
+PressureProjection::PressureProjection(const ChannelTransforms& transforms, const Parallel& parallel)
+    : transforms_(transforms), parallel_(parallel), modes_(modeFactors(transforms.grid())) {
+    const ChannelGrid& g = transforms.grid();
     pressure_.resize(g.numCells());
     spectrum_ = transforms.makeSpectrum(g.nz);
 }

@@ -23,8 +23,11 @@ public:
     void project(FaceField& u);
     /** The pressure with Lc p = rhs, mean zero, in place of rhs (which must have zero mean). */
     void solvePoisson(CellField& rhsInPressureOut);
-    /** Each horizontal mode's factor of Nx Ny (kappa^2 + T), the mean mode pinned, for solves run elsewhere (a device). */
-    const std::vector<BandedLDLT>& modeFactors() const { return modes_; }
+    /**
+     * Each horizontal mode's factor of Nx Ny (kappa^2 + T) (the transforms' normalisation folded in, so a solve returns
+     * the normalised pressure), the mean mode pinned at its first level.
+     */
+    static std::vector<BandedLDLT> modeFactors(const ChannelGrid& grid);
 
 private:
     static constexpr int Lanes = 4;  // modes solved side by side

@@ -20,13 +20,26 @@ public:
     /** Straight into the mode space: the z synthesis of the Hermitian coefficients, no xy transform at all. */
     bool generatesModes() const override { return true; }
     void addModes(const double* normals, double scale, SpectralArray* spectra) override;
-    /** sqrt(symbol) times the transforms' normalisations for component c, by (mode, level), for generators run elsewhere (a device). */
-    const GridArray& amplitudes(int c) const { return amplitude_[c]; }
+    /**
+     * Where a mode's coefficients come from: the normals from `first` on (one per level for a real mode, a pair per
+     * level otherwise), scaled by the amplitudes of mode `source` (itself, or for the conjugate half of a
+     * self-conjugate plane, the mode whose conjugate it is).
+     */
+    enum class ModeKind { Real = 0, Pair = 1, Conjugate = 2 };
+    struct ModeNormals {
+        int source, first;
+        ModeKind kind;
+    };
+    /** For component c, by mode (kx (Ny/2+1) + ky): the normals of its coefficients (normals of u, then v, then w). */
+    static std::vector<ModeNormals> normalLayout(const ChannelGrid& grid, int c);
+    /** sqrt(symbol) times the transforms' normalisations for component c, by (mode, level). */
+    static GridArray amplitudes(const ChannelGrid& grid, int c);
 
 private:
     /** spectrum_ for component c <- the c2r input of g's xy synthesis, level by level (sine coefficients along z). */
-    void fillCoefficients(int c, const double*& normals, double scale);
+    void fillCoefficients(int c, const double* normals, double scale);
     const ChannelTransforms& transforms_;
+    std::array<std::vector<ModeNormals>, 3> layout_;
     std::array<GridArray, 3> amplitude_;  // sqrt(symbol) and transform normalisations, per (mode, level)
     SpectralArray spectrum_[2];           // column lengths Nz and Nz-1
     GridArray splitModes_[2];             // the same, split into real and imaginary columns for the z synthesis

@@ -1,4 +1,5 @@
 #include "selm/ChannelTransforms.h"
+#include <cmath>
 #include "selm/Error.h"
 #include <fftw3.h>
 #include <algorithm>
@@ -198,6 +199,19 @@ std::array<double, ChannelTransforms::NumKinds> ChannelTransforms::timePerExecut
     for (int kind = 0; kind < NumKinds; kind++)
         seconds[kind] = bestTime(kind, plans_[kind], scratch, repeats);
     return seconds;
+}
+
+std::vector<double> ChannelTransforms::sineSynthesisMatrix(const ChannelGrid& grid, int component) {
+    const int len = grid.columnLength(component);
+    std::vector<double> s((std::size_t) len * len);
+    for (int k = 0; k < len; k++)
+        for (int j = 0; j < len; j++) {
+            if (component == 2)
+                s[(std::size_t) k * len + j] = 2.0 * std::sin(M_PI * (j + 1) * (k + 1) / (len + 1));
+            else
+                s[(std::size_t) k * len + j] = (j == len - 1 ? ((k % 2) ? -1.0 : 1.0) : 2.0 * std::sin(M_PI * (j + 1) * (2 * k + 1) / (2.0 * len)));
+        }
+    return s;
 }
 
 } // namespace SELM

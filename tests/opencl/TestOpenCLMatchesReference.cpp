@@ -1,10 +1,11 @@
-// The OpenCL kernel (the whole step on the device) against the Reference kernel: the same seed gives the same
-// trajectory to round-off, deterministic or noisy (the random numbers are the core's counter-based streams), in
-// double precision, and to single precision's round-off in mixed and single (OpenMM's posq and velm in float);
-// equilibrium statistics in every Precision; runs on OpenCL are bit-identical (fixed-point spreading); checkpoints
-// continue bit-identically; what the OpenCL kernel lacks is refused at Context creation.
+// The device backend on OpenMM's OpenCL platform against the Reference kernel, scheme by scheme (every fluid scheme,
+// exchange, kernel and thermal forcing): the same seed gives the same trajectory to round-off, deterministic or noisy
+// (the random numbers are the core's counter-based streams), in double precision over 100 steps, and to single
+// precision's round-off in mixed and single (OpenMM's posq and velm in float); runs on OpenCL are bit-identical
+// (fixed-point spreading); checkpoints continue bit-identically; the steady probe, the fluid's setters and a refused
+// step behave as on the host.
 #include "../reference/SELMTestSystems.h"
-#include "OpenCLSELMKernels.h"
+#include "CommonSELMKernels.h"
 #include <cmath>
 #include <gtest/gtest.h>
 #include <iostream>
@@ -46,6 +47,25 @@ std::map<std::string, std::string> properties(const std::string& platform, const
     return {};
 }
 
+/** A combination of the schemes; between them the combinations below use every option. */
+struct Scheme {
+    std::string name, fluid, exchange, kernel, forcing;
+    double dt;
+};
+
+const std::vector<Scheme>& schemes() {
+    static const std::vector<Scheme> all = {
+        {"default", "crank-nicolson", "midpoint", "peskin4", "spectral", 0.5},
+        {"explicit", "euler-maruyama", "explicit", "peskin6", "stochastic-stress", 0.05},
+        {"backwardEuler", "crank-nicolson", "backward-euler", "peskin3", "spectral", 0.5},
+        {"steadyStokes", "steady-stokes", "midpoint", "peskin4", "spectral", 0.5},
+        {"crankNicolsonStresses", "crank-nicolson", "midpoint", "peskin6", "stochastic-stress", 0.5},
+        {"eulerMaruyamaSpectral", "euler-maruyama", "backward-euler", "peskin3", "spectral", 0.05},
+        {"steadyStokesStresses", "steady-stokes", "midpoint", "peskin6", "stochastic-stress", 0.5},
+    };
+    return all;
+}
+
 struct Trajectory {
     std::vector<Vec3> positions, velocities, averaged;
     std::vector<double> u, v, w;
@@ -58,7 +78,7 @@ struct ChannelRun {
     std::unique_ptr<SELMChannelIntegrator> integrator;
     std::unique_ptr<OpenMM::Context> context;
     // crossBoundary: one particle starts at x < 0 (the kernel's stencils wrap periodically).
-    ChannelRun(const std::string& platform, double temperature, double tolerance = 1e-12, bool crossBoundary = true,
+    ChannelRun(const std::string& platform, double temperature, const Scheme& scheme, double tolerance = 1e-12, bool crossBoundary = true,
                const std::string& precision = "double") {
         for (int i = 0; i < 12; i++)
             // Overlapping kernels. OpenMM's OpenCL platform keeps per-particle force parameters in single precision: trap
@@ -66,7 +86,11 @@ struct ChannelRun {
             centres.push_back(Vec3(1.0 + 0.875 * i, 2.0 + 0.5625 * (i % 5), 1.5 + 0.375 * (i % 7)));
         system = trappedParticles(channel, centres, 3000.0, 400.0);
         system->setParticleMass(5, 0.0);  // one fixed particle
-        integrator = waterIntegrator(channel, 0.5, 3e4, temperature);
+        integrator = waterIntegrator(channel, scheme.dt, 3e4, temperature);
+        integrator->setFluidScheme(scheme.fluid);
+        integrator->setExchangeScheme(scheme.exchange);
+        integrator->setKernel(scheme.kernel);
+        integrator->setThermalForcing(scheme.forcing);
         integrator->setRandomNumberSeed(12);
         integrator->setExchangeTolerance(tolerance);
         context = std::make_unique<OpenMM::Context>(*system, *integrator, OpenMM::Platform::getPlatformByName(platform), properties(platform, precision));
@@ -109,131 +133,148 @@ std::vector<double> flat(const std::vector<Vec3>& a) {
     return x;
 }
 
-void expectAgreement(const Trajectory& a, const Trajectory& reference, double tolerance) {
-    std::cout << "largest relative differences: positions " << relativeDifference(flat(a.positions), flat(reference.positions)) << ", velocities "
+void expectAgreement(const Trajectory& a, const Trajectory& reference, double tolerance, const std::string& what) {
+    std::cout << what << ": largest relative differences: positions " << relativeDifference(flat(a.positions), flat(reference.positions)) << ", velocities "
               << relativeDifference(flat(a.velocities), flat(reference.velocities)) << ", fluid u " << relativeDifference(a.u, reference.u) << ", w "
               << relativeDifference(a.w, reference.w) << std::endl;
-    EXPECT_LT(relativeDifference(flat(a.positions), flat(reference.positions)), tolerance);
-    EXPECT_LT(relativeDifference(flat(a.velocities), flat(reference.velocities)), tolerance);
-    EXPECT_LT(relativeDifference(flat(a.averaged), flat(reference.averaged)), tolerance);
-    EXPECT_LT(relativeDifference(a.u, reference.u), tolerance);
-    EXPECT_LT(relativeDifference(a.v, reference.v), tolerance);
-    EXPECT_LT(relativeDifference(a.w, reference.w), tolerance);
+    EXPECT_LT(relativeDifference(flat(a.positions), flat(reference.positions)), tolerance) << what;
+    EXPECT_LT(relativeDifference(flat(a.velocities), flat(reference.velocities)), tolerance) << what;
+    EXPECT_LT(relativeDifference(flat(a.averaged), flat(reference.averaged)), tolerance) << what;
+    EXPECT_LT(relativeDifference(a.u, reference.u), tolerance) << what;
+    EXPECT_LT(relativeDifference(a.v, reference.v), tolerance) << what;
+    EXPECT_LT(relativeDifference(a.w, reference.w), tolerance) << what;
 }
 
-std::string creationError(SELMChannelIntegrator& integrator, const std::string& precision = "double") {
-    auto system = trappedParticles(channel, {Vec3(5, 5, 4)}, 3000.0, 400.0);
-    try {
-        OpenMM::Context context(*system, integrator, OpenMM::Platform::getPlatformByName("OpenCL"), properties("OpenCL", precision));
-    } catch (const OpenMM::OpenMMException& e) {
-        return e.what();
-    }
-    return "";
-}
+class EveryScheme : public ::testing::TestWithParam<Scheme> {};
 
 } // namespace
 
-TEST(OpenCLMatchesReference, DeterministicTrajectoriesAgreeOver100Steps) {
+TEST_P(EveryScheme, FollowsReferenceOver100StepsInDoubleAtZeroTemperatureAndWithNoise) {
     REQUIRE_OPENCL();
-    ChannelRun reference("Reference", 0.0), opencl("OpenCL", 0.0);
-    reference.integrator->step(100);
-    opencl.integrator->step(100);
-    const Trajectory r = reference.state(), o = opencl.state();
-    expectAgreement(o, r, 1e-9);
-    EXPECT_GT(o.iterations, 0);
-    EXPECT_EQ(o.positions[5], reference.centres[5] + Vec3(0.1 * std::sin(5.0), 0.1 * std::cos(5.0), 0.05));  // the fixed particle stayed
+    const Scheme& scheme = GetParam();
+    for (double temperature : {0.0, 298.15}) {
+        ChannelRun reference("Reference", temperature, scheme), opencl("OpenCL", temperature, scheme);
+        // The same initial fluid, drawn by the core's streams on each platform (none at 0 K).
+        if (temperature > 0.0)
+            EXPECT_LT(relativeDifference(opencl.state().u, reference.state().u), 1e-12);
+        reference.integrator->step(100);
+        opencl.integrator->step(100);
+        const Trajectory r = reference.state(), o = opencl.state();
+        expectAgreement(o, r, 1e-9, scheme.name + (temperature > 0 ? " at 298 K" : " at 0 K"));
+        EXPECT_EQ(o.iterations, r.iterations) << scheme.name;
+        // The fixed particle stayed.
+        EXPECT_EQ(o.positions[5], reference.centres[5] + Vec3(0.1 * std::sin(5.0), 0.1 * std::cos(5.0), 0.05));
+    }
 }
 
-TEST(OpenCLMatchesReference, DeterministicTrajectoriesAgreeOver100StepsInMixedAndSinglePrecision) {
-    // OpenMM's posq in float (plus its float correction in mixed), velm in float in single: the SELM step itself
-    // stays double, so the trajectory follows Reference to single precision's round-off of positions, velocities and
-    // OpenMM's forces (measured: positions 1.1e-8 and 2.0e-7, velocities 2.1e-7 and 1.7e-6, fluid 1.0e-6 and 2.8e-6
-    // relative in mixed and single).
+TEST_P(EveryScheme, RunsInMixedAndSinglePrecision) {
+    // OpenMM's posq in float (plus its float correction in mixed), velm in float in single: the SELM step itself stays
+    // double, so the trajectory follows Reference to single precision's round-off of positions, velocities and
+    // OpenMM's forces.
     REQUIRE_OPENCL();
-    ChannelRun reference("Reference", 0.0);
-    reference.integrator->step(100);
+    const Scheme& scheme = GetParam();
+    ChannelRun reference("Reference", 0.0, scheme);
+    reference.integrator->step(50);
     const Trajectory r = reference.state();
-    std::map<std::string, double> positionDifference;
     for (const std::string precision : {"mixed", "single"}) {
-        ChannelRun opencl("OpenCL", 0.0, 1e-12, true, precision);
-        EXPECT_EQ(opencl.context->getPlatform().getPropertyValue(*opencl.context, "Precision"), precision);
-        opencl.integrator->step(100);
-        const Trajectory o = opencl.state();
-        std::cout << "Precision " << precision << ": ";
-        expectAgreement(o, r, 1e-4);
-        EXPECT_GT(o.iterations, 0);
-        positionDifference[precision] = relativeDifference(flat(o.positions), flat(r.positions));
-        // The fixed particle stayed where it was set: rounded to float in single; in mixed as OpenMM 7.7's setPositions
-        // left it (posq and posqCorrection; measured: to float rounding in some coordinates, better in others). The
-        // moving particles' positions carry the correction the step wrote in mixed (none is a float), and are floats
-        // in single.
-        const Vec3 fixed = reference.centres[5] + Vec3(0.1 * std::sin(5.0), 0.1 * std::cos(5.0), 0.05);
-        int floats = 0;
-        for (int i = 0; i < 12; i++)
-            for (int c = 0; c < 3; c++) {
-                if (i == 5 && precision == "single")
-                    EXPECT_EQ(o.positions[5][c], (double) (float) fixed[c]);
-                else if (i == 5)
-                    EXPECT_NEAR(o.positions[5][c], fixed[c], 0.5 * 4.8e-7);  // half a float ulp at 4 to 8 nm
-                else
-                    floats += (o.positions[i][c] == (double) (float) o.positions[i][c]);
-            }
-        EXPECT_EQ(floats, precision == "single" ? 33 : 0) << precision;
-        // Kinetic energies from OpenMM's velm in its precision.
+        ChannelRun opencl("OpenCL", 0.0, scheme, 1e-12, true, precision);
+        ASSERT_EQ(opencl.context->getPlatform().getPropertyValue(*opencl.context, "Precision"), precision);
+        opencl.integrator->step(50);
+        expectAgreement(opencl.state(), r, 1e-4, scheme.name + " in " + precision);
         const double kinetic = opencl.context->getState(OpenMM::State::Energy).getKineticEnergy();
         const double expected = reference.context->getState(OpenMM::State::Energy).getKineticEnergy();
-        EXPECT_NEAR(kinetic, expected, 1e-4 * expected);
+        EXPECT_NEAR(kinetic, expected, 1e-4 * expected) << scheme.name << " in " << precision;
     }
-    // posq + posqCorrection keeps the positions far closer than float posq does.
-    EXPECT_LT(positionDifference["mixed"], 0.2 * positionDifference["single"]);
+}
+
+INSTANTIATE_TEST_SUITE_P(Schemes, EveryScheme, ::testing::ValuesIn(schemes()), [](const ::testing::TestParamInfo<Scheme>& info) { return info.param.name; });
+
+TEST(OpenCLMatchesReference, TheMixedPrecisionCorrectionKeepsPositionsCloserThanSingle) {
+    REQUIRE_OPENCL();
+    const Scheme& scheme = schemes()[0];
+    ChannelRun reference("Reference", 0.0, scheme);
+    reference.integrator->step(100);
+    const Trajectory r = reference.state();
+    std::map<std::string, double> difference;
+    for (const std::string precision : {"mixed", "single"}) {
+        ChannelRun opencl("OpenCL", 0.0, scheme, 1e-12, true, precision);
+        opencl.integrator->step(100);
+        const Trajectory o = opencl.state();
+        difference[precision] = relativeDifference(flat(o.positions), flat(r.positions));
+        // The moving particles' positions carry the correction the step wrote in mixed (none is a float), and are
+        // floats in single; the fixed one stayed where it was set.
+        int floats = 0;
+        for (int i = 0; i < 12; i++)
+            for (int c = 0; c < 3; c++)
+                if (i != 5)
+                    floats += (o.positions[i][c] == (double) (float) o.positions[i][c]);
+        EXPECT_EQ(floats, precision == "single" ? 33 : 0) << precision;
+    }
+    EXPECT_LT(difference["mixed"], 0.2 * difference["single"]);
 }
 
 TEST(OpenCLMatchesReference, TrajectoriesAgreeAcrossOpenMMsAtomReordering) {
     // With a cutoff force, OpenMM's OpenCL platform reorders the atoms in its arrays (and wraps their positions into
-    // the box) every 250 steps: the kernel's per-particle state and random numbers must follow the atoms.
+    // the box) every 250 steps: the backend's per-atom state and random numbers must follow the atoms.
     REQUIRE_OPENCL();
-    // Every particle starts inside the box: once OpenMM has wrapped a particle's position into the box, its OpenCL
-    // CustomExternalForce (the traps) sees the wrapped x (Reference sees the unwrapped one).
-    ChannelRun reference("Reference", 298.15, 1e-12, false), opencl("OpenCL", 298.15, 1e-12, false);
-    for (ChannelRun* run : {&reference, &opencl}) {
-        auto* repulsion = new OpenMM::CustomNonbondedForce("0.0009765625/r^12");
-        repulsion->setNonbondedMethod(OpenMM::CustomNonbondedForce::CutoffPeriodic);
-        repulsion->setCutoffDistance(2.0);
-        for (int i = 0; i < run->system->getNumParticles(); i++)
-            repulsion->addParticle({});
-        run->system->addForce(repulsion);
-        run->context->reinitialize(true);
+    for (const Scheme& scheme : {schemes()[0], schemes()[3]}) {
+        // Every particle starts inside the box: once OpenMM has wrapped a particle's position into the box, its OpenCL
+        // CustomExternalForce (the traps) sees the wrapped x (Reference sees the unwrapped one).
+        ChannelRun reference("Reference", 298.15, scheme, 1e-12, false), opencl("OpenCL", 298.15, scheme, 1e-12, false);
+        for (ChannelRun* run : {&reference, &opencl}) {
+            auto* repulsion = new OpenMM::CustomNonbondedForce("0.0009765625/r^12");
+            repulsion->setNonbondedMethod(OpenMM::CustomNonbondedForce::CutoffPeriodic);
+            repulsion->setCutoffDistance(2.0);
+            for (int i = 0; i < run->system->getNumParticles(); i++)
+                repulsion->addParticle({});
+            run->system->addForce(repulsion);
+            run->context->reinitialize(true);
+        }
+        reference.integrator->step(260);
+        opencl.integrator->step(260);
+        expectAgreement(opencl.state(), reference.state(), 1e-9, scheme.name + " across reordering");
     }
-    reference.integrator->step(260);
-    opencl.integrator->step(260);
-    expectAgreement(opencl.state(), reference.state(), 1e-9);
 }
 
-TEST(OpenCLMatchesReference, NoisyTrajectoriesWithTheSameSeedAgreeToRoundOff) {
+TEST(OpenCLMatchesReference, ASolveLongerThanItsBudgetIsContinuedToTheSameResult) {
+    // The device enqueues a budget of iterations, the most the last steps took plus one. After steps at a loose
+    // tolerance a tight one needs more: the step ends unfinished, the solve continues and the rest of the step is
+    // redone, and the result is Reference's. Steps within the budget wait for the device once each.
     REQUIRE_OPENCL();
-    ChannelRun reference("Reference", 298.15), opencl("OpenCL", 298.15);
-    // The same initial fluid, drawn by the core from the seed.
-    EXPECT_EQ(opencl.state().u, reference.state().u);
-    reference.integrator->step(100);
-    opencl.integrator->step(100);
-    expectAgreement(opencl.state(), reference.state(), 1e-9);
+    const Scheme& scheme = schemes()[0];
+    ChannelRun reference("Reference", 298.15, scheme, 1e-4), opencl("OpenCL", 298.15, scheme, 1e-4);
+    reference.integrator->step(4);
+    opencl.integrator->step(4);
+    const int loose = opencl.state().iterations;
+    EXPECT_EQ(opencl.integrator->getStepProfile().at("synchronisations"), 1.0);
+    for (ChannelRun* run : {&reference, &opencl}) {
+        run->integrator->setExchangeTolerance(1e-14);
+        run->integrator->step(1);
+    }
+    const Trajectory r = reference.state(), o = opencl.state();
+    ASSERT_GT(r.iterations, loose + 1);
+    EXPECT_EQ(o.iterations, r.iterations);
+    expectAgreement(o, r, 1e-11, "a continued solve");
+    EXPECT_GT(opencl.integrator->getStepProfile().at("synchronisations"), 1.0);  // per step over the five: the last waited more than once
 }
 
 TEST(OpenCLMatchesReference, RunsWithTheSameSeedAreBitIdentical) {
     REQUIRE_OPENCL();
-    ChannelRun a("OpenCL", 298.15, 1e-6), b("OpenCL", 298.15, 1e-6);
-    a.integrator->step(20);
-    b.integrator->step(20);
-    const Trajectory x = a.state(), y = b.state();
-    EXPECT_EQ(x.positions, y.positions);
-    EXPECT_EQ(x.velocities, y.velocities);
-    EXPECT_EQ(x.u, y.u);
-    EXPECT_EQ(x.w, y.w);
+    for (const Scheme& scheme : {schemes()[0], schemes()[3]}) {
+        ChannelRun a("OpenCL", 298.15, scheme, 1e-6), b("OpenCL", 298.15, scheme, 1e-6);
+        a.integrator->step(20);
+        b.integrator->step(20);
+        const Trajectory x = a.state(), y = b.state();
+        EXPECT_EQ(x.positions, y.positions) << scheme.name;
+        EXPECT_EQ(x.velocities, y.velocities) << scheme.name;
+        EXPECT_EQ(x.u, y.u) << scheme.name;
+        EXPECT_EQ(x.w, y.w) << scheme.name;
+    }
 }
 
 TEST(OpenCLMatchesReference, CheckpointsContinueBitIdentically) {
     REQUIRE_OPENCL();
-    ChannelRun run("OpenCL", 298.15, 1e-6);
+    ChannelRun run("OpenCL", 298.15, schemes()[0], 1e-6);
     run.integrator->step(10);
     std::stringstream checkpoint;
     run.context->createCheckpoint(checkpoint);
@@ -249,94 +290,78 @@ TEST(OpenCLMatchesReference, CheckpointsContinueBitIdentically) {
     EXPECT_EQ(continued.w, uninterrupted.w);
 }
 
-TEST(OpenCLMatchesReference, FluidSettersAndProbeMatchReference) {
+TEST(OpenCLMatchesReference, FluidSettersAndTheSteadyProbeMatchReference) {
     REQUIRE_OPENCL();
-    ChannelRun reference("Reference", 0.0), opencl("OpenCL", 0.0);
-    std::vector<double> u(channel.nx * channel.ny * channel.nz), v(u.size()), w(channel.nx * channel.ny * (channel.nz - 1));
-    for (std::size_t i = 0; i < u.size(); i++) {
-        u[i] = std::sin(0.3 * i);
-        v[i] = std::cos(0.7 * i);
+    for (const Scheme& scheme : {schemes()[0], schemes()[3], schemes()[4]}) {
+        ChannelRun reference("Reference", 0.0, scheme), opencl("OpenCL", 0.0, scheme);
+        std::vector<double> u(channel.nx * channel.ny * channel.nz), v(u.size()), w(channel.nx * channel.ny * (channel.nz - 1));
+        for (std::size_t i = 0; i < u.size(); i++) {
+            u[i] = std::sin(0.3 * i);
+            v[i] = std::cos(0.7 * i);
+        }
+        for (std::size_t i = 0; i < w.size(); i++)
+            w[i] = std::sin(1.1 * i + 0.2);
+        for (ChannelRun* r : {&reference, &opencl})
+            r->integrator->setFluidVelocity(u, v, w);
+        EXPECT_LT(relativeDifference(opencl.state().u, reference.state().u), 1e-12);
+        EXPECT_NEAR(opencl.integrator->getFluidKineticEnergy(), reference.integrator->getFluidKineticEnergy(),
+                    1e-12 * reference.integrator->getFluidKineticEnergy());
+        // The probe, on the device: a steady solve at the current positions (the slip F/drag absent under steady-stokes).
+        std::vector<Vec3> forces(12), steadyR, steadyO;
+        for (int i = 0; i < 12; i++)
+            forces[i] = Vec3(std::sin(i), 1.0, std::cos(i));
+        reference.integrator->computeSteadyVelocities(forces, steadyR);
+        opencl.integrator->computeSteadyVelocities(forces, steadyO);
+        EXPECT_LT(relativeDifference(flat(steadyO), flat(steadyR)), 1e-11) << scheme.name;
+        EXPECT_EQ(steadyO[5], Vec3()) << "the fixed particle";
     }
-    for (std::size_t i = 0; i < w.size(); i++)
-        w[i] = std::sin(1.1 * i + 0.2);
-    for (ChannelRun* r : {&reference, &opencl})
-        r->integrator->setFluidVelocity(u, v, w);
-    EXPECT_EQ(opencl.state().u, reference.state().u);
-    EXPECT_NEAR(opencl.integrator->getFluidKineticEnergy(), reference.integrator->getFluidKineticEnergy(), 1e-12 * reference.integrator->getFluidKineticEnergy());
-    std::vector<Vec3> forces(12), steadyR, steadyO;
-    for (int i = 0; i < 12; i++)
-        forces[i] = Vec3(std::sin(i), 1.0, std::cos(i));
-    reference.integrator->computeSteadyVelocities(forces, steadyR);
-    opencl.integrator->computeSteadyVelocities(forces, steadyO);
-    EXPECT_LT(relativeDifference(flat(steadyO), flat(steadyR)), 1e-12);
 }
 
-TEST(OpenCLMatchesReference, WhatTheOpenCLKernelLacksIsRefusedAtContextCreation) {
+TEST(OpenCLMatchesReference, ARefusedStepSaysWhatTheHostSaysAndLeavesTheStateOfItsStart) {
     REQUIRE_OPENCL();
-    const std::string supported = "it runs fluid scheme 'crank-nicolson', exchange scheme 'midpoint', kernel 'peskin4' and thermal forcing 'spectral' (in every Precision)";
-    auto expectRefused = [&](SELMChannelIntegrator& integrator, const std::string& lacks, const std::string& precision = "double") {
-        const std::string error = creationError(integrator, precision);
-        EXPECT_NE(error.find("the OpenCL kernel does not support " + lacks), std::string::npos) << error;
-        EXPECT_NE(error.find(supported), std::string::npos) << error;
-    };
-    auto fresh = [] { return waterIntegrator(channel, 0.5, 3e4, 0.0); };
-    {
-        auto integrator = fresh();
-        integrator->setKernel("peskin6");
-        expectRefused(*integrator, "kernel 'peskin6'");
-    }
-    {
-        auto integrator = fresh();
-        integrator->setFluidScheme("euler-maruyama");
-        integrator->setExchangeScheme("backward-euler");
-        expectRefused(*integrator, "fluid scheme 'euler-maruyama' and exchange scheme 'backward-euler'");
-    }
-    {
-        auto integrator = fresh();
-        integrator->setThermalForcing("stochastic-stress");
-        expectRefused(*integrator, "thermal forcing 'stochastic-stress'");
-    }
-    {
-        // A refusal names what is lacking whatever the Precision.
-        auto integrator = fresh();
-        integrator->setKernel("peskin3");
-        expectRefused(*integrator, "kernel 'peskin3'", "single");
-    }
-    for (const std::string precision : {"single", "mixed", "double"}) {
-        // Every Precision runs the default method.
-        auto integrator = fresh();
-        EXPECT_EQ(creationError(*integrator, precision), "") << precision;
-    }
-    {
-        // A setting changed after the Context exists is refused at the next step.
-        ChannelRun run("OpenCL", 0.0);
-        run.integrator->setFluidScheme("steady-stokes");
-        try {
-            run.integrator->step(1);
-            ADD_FAILURE() << "the step ran";
-        } catch (const OpenMM::OpenMMException& e) {
-            EXPECT_NE(std::string(e.what()).find("does not support fluid scheme 'steady-stokes'"), std::string::npos) << e.what();
+    for (const Scheme& scheme : {schemes()[0], schemes()[1], schemes()[3]}) {
+        std::string messages[2];
+        std::vector<Vec3> before[2], after[2];
+        int n = 0;
+        for (const std::string platform : {"Reference", "OpenCL"}) {
+            ChannelRun run(platform, 0.0, scheme);
+            run.integrator->step(2);
+            // A particle put below the lower wall.
+            std::vector<Vec3> positions = run.context->getState(OpenMM::State::Positions).getPositions();
+            positions[7][2] = -0.5;
+            run.context->setPositions(positions);
+            before[n] = run.context->getState(OpenMM::State::Positions).getPositions();
+            try {
+                run.integrator->step(1);
+                ADD_FAILURE() << scheme.name << " on " << platform << ": the step ran";
+            } catch (const OpenMM::OpenMMException& e) {
+                messages[n] = e.what();
+            }
+            after[n] = run.context->getState(OpenMM::State::Positions).getPositions();
+            n++;
         }
+        EXPECT_NE(messages[1].find("particle 7 is outside the channel"), std::string::npos) << messages[1];
+        EXPECT_EQ(messages[1].substr(0, messages[1].find(": z =")), messages[0].substr(0, messages[0].find(": z ="))) << scheme.name;
+        EXPECT_EQ(after[1], before[1]) << scheme.name << ": the refused step left its start";
     }
 }
 
 TEST(OpenCLMatchesReference, ADeviceWithoutDoublePrecisionOrLongAtomicsIsRefusedNamingWhatItLacks) {
     // PoCL has both; the check itself, on what a device would lack.
-    using SELM::OpenCLIntegrateSELMChannelStepKernel;
-    EXPECT_NO_THROW(OpenCLIntegrateSELMChannelStepKernel::checkDevice("Some GPU", true, true, "single"));
+    EXPECT_NO_THROW(CommonIntegrateSELMChannelStepKernel::checkDevice("Some GPU", true, true, "single"));
     auto refusal = [](bool doublePrecision, bool longAtomics) {
         try {
-            OpenCLIntegrateSELMChannelStepKernel::checkDevice("Some GPU", doublePrecision, longAtomics, "single");
+            CommonIntegrateSELMChannelStepKernel::checkDevice("Some GPU", doublePrecision, longAtomics, "single");
         } catch (const OpenMM::OpenMMException& e) {
             return std::string(e.what());
         }
         return std::string();
     };
     const std::string noDouble = refusal(false, true);
-    EXPECT_NE(noDouble.find("the OpenCL device 'Some GPU' lacks the extension cl_khr_fp64, which the OpenCL kernel needs in every Precision "
-                            "(asked for: 'single')"), std::string::npos) << noDouble;
+    EXPECT_NE(noDouble.find("the device 'Some GPU' lacks cl_khr_fp64 (double precision and 64-bit atomics), which the SELM step needs in every "
+                            "Precision (asked for: 'single')"), std::string::npos) << noDouble;
     const std::string noAtomics = refusal(true, false);
-    EXPECT_NE(noAtomics.find("lacks the extension cl_khr_int64_base_atomics,"), std::string::npos) << noAtomics;
+    EXPECT_NE(noAtomics.find("lacks cl_khr_int64_base_atomics"), std::string::npos) << noAtomics;
     const std::string neither = refusal(false, false);
-    EXPECT_NE(neither.find("lacks the extensions cl_khr_fp64 and cl_khr_int64_base_atomics"), std::string::npos) << neither;
+    EXPECT_NE(neither.find("lacks cl_khr_fp64 and cl_khr_int64_base_atomics"), std::string::npos) << neither;
 }

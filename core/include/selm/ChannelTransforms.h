@@ -57,6 +57,11 @@ public:
      * component's length, from SimdAllocator). In place.
      */
     void sineSynthesisZModes(int component, double* splitModes) const;
+    /**
+     * The same synthesis as a matrix, Y_k = sum_j S[k len + j] X_j (len the component's column length): FFTW's
+     * RODFT01 (DST-III) for u, v and RODFT00 (DST-I) for w, for syntheses run elsewhere (a device).
+     */
+    static std::vector<double> sineSynthesisMatrix(const ChannelGrid& grid, int component);
 
     /** The transforms, for counting and timing them (the lower bound of a step is their summed time). */
     enum Kind { ForwardXY, ForwardXYw, InverseXY, InverseXYw, SineIII, SineI, SineIIIModes, SineIModes, NumKinds };

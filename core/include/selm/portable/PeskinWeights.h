@@ -11,7 +11,7 @@
 #define SELM_PESKIN4 1
 #define SELM_PESKIN6 2
 
-SELM_PORTABLE int selmKernelWidth(int kernel) { return kernel == SELM_PESKIN3 ? 3 : kernel == SELM_PESKIN4 ? 4 : 6; }
+SELM_PORTABLE int selmKernelWidth(int kernelType) { return kernelType == SELM_PESKIN3 ? 3 : kernelType == SELM_PESKIN4 ? 4 : 6; }
 
 /*
  * Bao, Kaye & Peskin (2016): for the fractional offset r in [0, 1) the six weights of the points at distances r+2,
@@ -34,11 +34,11 @@ SELM_PORTABLE void selmSixPointWeights(double r, double* w) {
 }
 
 /*
- * The weights of `kernel` at x; *first receives the index of the first point. x must be finite and well inside
+ * The weights of kernel `kernelType` at x; *first receives the index of the first point. x must be finite and well inside
  * int (the host checks it before).
  */
-SELM_PORTABLE void selmKernelWeights(int kernel, double x, int* first, double* w) {
-    if (kernel == SELM_PESKIN6) {
+SELM_PORTABLE void selmKernelWeights(int kernelType, double x, int* first, double* w) {
+    if (kernelType == SELM_PESKIN6) {
         const double base = floor(x);
         *first = (int) base - 2;
         selmSixPointWeights(x - base, w);
@@ -46,7 +46,7 @@ SELM_PORTABLE void selmKernelWeights(int kernel, double x, int* first, double* w
     }
     /* The square roots of the inner and outer branches are the same at every point of a stencil, so one evaluation
        gives all the weights. */
-    if (kernel == SELM_PESKIN4) {
+    if (kernelType == SELM_PESKIN4) {
         const double base = floor(x), r = x - base; /* distances r+1, r, 1-r, 2-r */
         const double q = sqrt(1.0 + 4.0 * r - 4.0 * r * r);
         *first = (int) base - 1;

@@ -16,11 +16,11 @@
  * `length` points. Returns the number of points written to index[] and weight[] (the kernel's width, or fewer where
  * a short column cuts the kernel).
  */
-SELM_PORTABLE int selmLocateAxis(int kernel, double coordinate, int n, int periodic, int length, int* index, double* weight) {
-    const int width = selmKernelWidth(kernel);
+SELM_PORTABLE int selmLocateAxis(int kernelType, double coordinate, int n, int periodic, int length, int* index, double* weight) {
+    const int width = selmKernelWidth(kernelType);
     int first;
     double w[SELM_MAX_KERNEL_WIDTH];
-    selmKernelWeights(kernel, coordinate, &first, w);
+    selmKernelWeights(kernelType, coordinate, &first, w);
     if (periodic) {
         /* Most stencils lie inside the box; the others wrap (the integer modulo is slow, so only for them). */
         const int inside = (first >= 0 && first + width <= n);

@@ -1,13 +1,13 @@
 // The one translation unit that includes vkFFT.h (it takes some 13 s to compile).
 #define VKFFT_BACKEND 3
-#include "DeviceXYTransforms.h"
+#include "VkFFTTransforms.h"
 #include "openmm/OpenMMException.h"
 #include <vkFFT.h>
 #include <string>
 
 namespace SELM {
 
-struct DeviceXYTransforms::Plan {
+struct VkFFTTransforms::Plan {
     VkFFTApplication app = {};
     cl_mem real = nullptr, spectrum = nullptr;  // the buffers the plan was made on (VkFFT needs some)
     uint64_t realBytes = 0, spectrumBytes = 0;
@@ -27,13 +27,12 @@ void check(VkFFTResult result, const char* what) {
 }
 } // namespace
 
-DeviceXYTransforms::DeviceXYTransforms(OpenMM::OpenCLContext& cl, const ChannelGrid& grid) : cl_(cl), grid_(grid) {
-    for (int s = 0; s < 2; s++) {
-        const int len = (s == 0 ? grid.nz : grid.nz - 1);
+VkFFTTransforms::VkFFTTransforms(OpenMM::OpenCLContext& cl, const ChannelGrid& grid) : cl_(cl), grid_(grid) {
+    for (int planes : {grid.nz, 3 * grid.nz - 1}) {
         auto p = std::make_unique<Plan>();
         const uint64_t nx = grid.nx, ny = grid.ny, nyh = grid.nyHalf();
-        p->realBytes = sizeof(double) * nx * ny * len;
-        p->spectrumBytes = 2 * sizeof(double) * nx * nyh * len;
+        p->realBytes = sizeof(double) * nx * ny * planes;
+        p->spectrumBytes = 2 * sizeof(double) * nx * nyh * planes;
         cl_int error;
         p->real = clCreateBuffer(cl.getContext()(), CL_MEM_READ_WRITE, p->realBytes, nullptr, &error);
         p->spectrum = clCreateBuffer(cl.getContext()(), CL_MEM_READ_WRITE, p->spectrumBytes, nullptr, &error);
@@ -41,7 +40,7 @@ DeviceXYTransforms::DeviceXYTransforms(OpenMM::OpenCLContext& cl, const ChannelG
         config.FFTdim = 2;
         config.size[0] = ny;  // VkFFT's first axis is the contiguous one, and the real one of R2C
         config.size[1] = nx;
-        config.numberBatches = len;
+        config.numberBatches = planes;
         config.performR2C = 1;
         config.doublePrecision = 1;
         config.isInputFormatted = 1;
@@ -63,18 +62,23 @@ DeviceXYTransforms::DeviceXYTransforms(OpenMM::OpenCLContext& cl, const ChannelG
         config.buffer = &p->spectrum;
         config.bufferSize = &p->spectrumBytes;
         check(initializeVkFFT(&p->app, config), "plan the xy transforms");
-        plans_[s] = std::move(p);
+        plans_[planes] = std::move(p);
     }
 }
 
-DeviceXYTransforms::~DeviceXYTransforms() = default;
+VkFFTTransforms::~VkFFTTransforms() = default;
 
-DeviceXYTransforms::Plan& DeviceXYTransforms::plan(int columnLength) { return *plans_[columnLength == grid_.nz ? 0 : 1]; }
+VkFFTTransforms::Plan& VkFFTTransforms::plan(int planes) {
+    auto it = plans_.find(planes);
+    if (it == plans_.end())
+        throw OpenMM::OpenMMException("SELMChannelIntegrator (OpenCL): no xy transform planned for " + std::to_string(planes) + " planes");
+    return *it->second;
+}
 
-void DeviceXYTransforms::forward(int columnLength, cl::Buffer& real, cl::Buffer& spectrum) {
-    Plan& p = plan(columnLength);
+void VkFFTTransforms::forward(int planes, OpenMM::ArrayInterface& real, OpenMM::ArrayInterface& spectrum) {
+    Plan& p = plan(planes);
     cl_command_queue queue = cl_.getQueue()();
-    cl_mem in = real(), out = spectrum();
+    cl_mem in = cl_.unwrap(real).getDeviceBuffer()(), out = cl_.unwrap(spectrum).getDeviceBuffer()();
     VkFFTLaunchParams launch = {};
     launch.commandQueue = &queue;
     launch.inputBuffer = &in;
@@ -82,10 +86,10 @@ void DeviceXYTransforms::forward(int columnLength, cl::Buffer& real, cl::Buffer&
     check(VkFFTAppend(&p.app, -1, &launch), "run a forward xy transform");
 }
 
-void DeviceXYTransforms::inverse(int columnLength, cl::Buffer& spectrum, cl::Buffer& real) {
-    Plan& p = plan(columnLength);
+void VkFFTTransforms::inverse(int planes, OpenMM::ArrayInterface& spectrum, OpenMM::ArrayInterface& real) {
+    Plan& p = plan(planes);
     cl_command_queue queue = cl_.getQueue()();
-    cl_mem in = spectrum(), out = real();
+    cl_mem in = cl_.unwrap(spectrum).getDeviceBuffer()(), out = cl_.unwrap(real).getDeviceBuffer()();
     VkFFTLaunchParams launch = {};
     launch.commandQueue = &queue;
     launch.inputBuffer = &out;

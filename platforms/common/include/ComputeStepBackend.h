@@ -1,0 +1,189 @@
+#ifndef SELM_COMPUTE_STEP_BACKEND_H_
+#define SELM_COMPUTE_STEP_BACKEND_H_
+
+#include "DeviceXYTransforms.h"
+#include "openmm/common/ComputeArray.h"
+#include "openmm/common/ComputeContext.h"
+#include "openmm/common/ComputeKernel.h"
+#include "selm/ChannelTransforms.h"
+#include "selm/PressureProjection.h"
+#include "selm/StepBackend.h"
+#include <array>
+#include <deque>
+#include <map>
+#include <memory>
+#include <string>
+
+namespace SELM {
+
+/**
+ * The step's primitives on a GPU, written against OpenMM's common compute layer (ComputeContext, ComputeArray,
+ * ComputeKernel and the common kernel dialect), so that one source serves every GPU platform: a platform adds its
+ * kernel factory and its DeviceXYTransforms. The particles are OpenMM's device arrays (posq, velm and the
+ * fixed-point forces, in OpenMM's Precision); the fluid, the spectra, the stencils and the exchange's vectors are
+ * double precision on the device (cl_khr_fp64 and 64-bit atomics are needed in every Precision).
+ *
+ * A step is shaped for a GPU: each pass is one kernel (or two, with an xy transform between), nothing is copied
+ * between host and device, the random numbers are drawn where they are used (the core's counter-based streams,
+ * portable/PhiloxNormal.h), and the host waits for the device once, at endStep, when it reads the step's report
+ * (the checks' counts and how the exchange's solve ended). The implicit exchange's conjugate gradients run a budget
+ * of iterations (the most the recent steps took, plus one) with the iteration's decisions taken on the device
+ * (kernels/exchange.cc); should it not have converged within the budget, endStep asks for more (ExchangeUnfinished).
+ * The state of a step's start is kept (the fluid is written to a second buffer, the particles' arrays are saved by
+ * the first pass), so that a refused step leaves that state.
+ */
+class ComputeStepBackend : public StepBackend {
+public:
+    /**
+     * masses: every particle of the System (0: fixed); the device's arrays are the context's. The programs are
+     * compiled for the grid and the parameters' kernel.
+     */
+    ComputeStepBackend(OpenMM::ComputeContext& context, const DeviceXYTransformsFactory& makeTransforms, const ChannelParameters& parameters,
+                       const CoupledParticles& particles, const std::vector<double>& masses);
+    ~ComputeStepBackend() override;
+
+    /** Host-device traffic and the device's launches are not the backend's to count; this counts its own waits. */
+    std::uint64_t synchronisations() const { return synchronisations_; }
+
+    void configure(const ChannelParameters& parameters) override;
+    void setSeed(std::uint64_t seed) override { seed_ = seed; }
+    void readField(FieldRole field, FaceField& out) override;
+    void writeFluid(const FaceField& u) override;
+    double squaredNorm(FieldRole field) override;
+    void drawEquilibriumFluid(std::uint64_t step, double amplitude) override;
+    void completeProfile(StepProfile& p) override {}
+
+    double particleKineticEnergy() override;
+    void stepAveragedVelocities(std::vector<OpenMM::Vec3>& out) override;
+    void drawEquilibriumVelocities(std::uint64_t step, double kT) override;
+
+    void beginStep(std::uint64_t step) override;
+    StepEnd endStep(std::uint64_t step, FieldRole fluid) override;
+    void finishFluidStep() override {}
+    void pauseSteps() override {}
+    void runFluidStep(FluidStep& fluidStep, std::uint64_t step, StepProfile& profile) override { fluidStep.advanceFluid(step, profile); }
+
+    void locateAtPositions(StepPoint point, std::uint64_t step) override;
+    void applySlipResponse(const std::vector<OpenMM::Vec3>& q, std::vector<OpenMM::Vec3>& out) override;
+    double isolatedParticleSlipEigenvalue(const ChannelParameters& parameters, double inverseMass) override;
+
+    void kickToMidpoint(double dt, std::uint64_t step) override;
+    void driftToEnd(double dt) override;
+    void drawExchangeNoise(std::uint64_t step, bool slipSample, StepProfile& profile) override {}
+    void exchangeRightHandSide(double x, double amplitude) override;
+    void addEquilibriumSlipSample(double x, double kT, double fluidAmplitude) override;
+    void takeRightHandSideAsImpulse() override;
+    ConjugateGradientResult solveImpulse(double c, double tolerance, int maxIterations) override;
+    int lastSolveIterations() const override { return lastIterations_; }
+    void applyImpulse(double inverseDensity) override;
+
+    void drawFluidForcing(std::uint64_t step, StepProfile& profile) override {}
+    void generateThermalForcing(FieldRole out, double scale) override;
+    void applyFaceLaplacian(FieldRole in, double b, FieldRole out, double a) override;
+    void addScaled(FieldRole self, double a, FieldRole x) override;
+    void project(FieldRole f) override;
+    void solveStokes(StokesSolve solve, FieldRole in, FieldRole out) override;
+    void toModes(StokesSolve solve, FieldRole f) override;
+    void solveInModes(StokesSolve solve, const ModeRightHandSide& rhs, FieldRole out) override;
+    bool forcingInModes() const override { return params_.thermalForcing == ThermalForcingType::Spectral; }
+
+    void locateAtStart(std::uint64_t step) override;
+    void spreadForces() override;
+    void locateDriftPairAndSpread(std::uint64_t step, double delta, double scale, StepProfile& profile) override;
+    void interpolateQuasiSteadyFlow() override;
+    void spreadDriftDirection() override;
+    void addDriftDifference(double scale) override;
+    void moveWithVelocities(double dt) override;
+
+    void spreadForces(const std::vector<OpenMM::Vec3>& forces) override;
+    void interpolateProbe(const std::vector<OpenMM::Vec3>& forces, double slip, std::vector<OpenMM::Vec3>& out) override;
+
+    /** The checks' entries of the step's report (device counts; FLAG_ defines of the programs). */
+    enum Flag { OutsideAtStart, OutsideAtMidpoint, OutsideAtEnd, NotFiniteAtStart, NotFiniteAtEnd, FluidNotFinite, ForceSaturated, OutsideWhenLocated, NumFlags };
+
+private:
+    struct Kernel;
+    struct Stencils {
+        OpenMM::ComputeArray index, weight, count, squares;
+    };
+    void compilePrograms();
+    Kernel& kernel(const std::string& name);
+    void uploadFactors();
+    OpenMM::ComputeArray& field(FieldRole role);
+    /** The fluid the step reads: this step's copy once a pass has written it, the committed one before. */
+    OpenMM::ComputeArray& fluidRead();
+    /**
+     * Where a pass that writes the fluid writes: within a step its copy (the first such pass of a step reads
+     * fluidRead() first), between steps the committed fluid.
+     */
+    OpenMM::ComputeArray& fluidWrite();
+    OpenMM::ComputeArray& fieldWrite(FieldRole role) { return role == FieldRole::Fluid ? fluidWrite() : field(role); }
+    OpenMM::ComputeArray& fieldRead(FieldRole role) { return role == FieldRole::Fluid ? fluidRead() : field(role); }
+    void setPlanesFromHost(const FaceField& f, OpenMM::ComputeArray& out);
+    void hostFromPlanes(OpenMM::ComputeArray& in, FaceField& f);
+    /** P f in place (with the pressure phi_ left for a gather of P f). */
+    void projectInto(OpenMM::ComputeArray& in, OpenMM::ComputeArray& out);
+    /** pressure_ <- (-Lc)^+ pressure_ (xy transforms around the mode solves); the conjugate gradients' variant skips a stopped solve and clears the accumulator. */
+    void solvePressure(bool forTheSolve);
+    /** out += Lambda values at stencils (a cold path: a scale, the spread, the accumulator into out). */
+    void spreadSlots(OpenMM::ComputeArray& values, double factor, Stencils& stencils, OpenMM::ComputeArray& out, bool add);
+    void uploadByRank(const std::vector<OpenMM::Vec3>& byRank, OpenMM::ComputeArray& bySlot);
+    void downloadByRank(OpenMM::ComputeArray& bySlot, std::vector<OpenMM::Vec3>& byRank);
+    /** Reads the report (the one wait of a step); throws the core's message for a failed check, restoring the step's start. */
+    void readReport();
+    void checkReport(std::uint64_t step, StepPoint located);
+    [[noreturn]] void refuse(std::uint64_t step);
+    void restoreStart();
+    void randomArgs(Kernel& k, std::uint64_t step);
+    int particleGroups() const { return numPartials_; }
+
+    OpenMM::ComputeContext& cc_;
+    ChannelParameters params_;
+    const ChannelGrid grid_;
+    const CoupledParticles& particles_;
+    const int numAtoms_, paddedAtoms_;
+    std::uint64_t seed_ = 0;
+    std::unique_ptr<DeviceXYTransforms> transforms_;
+    int numPartials_ = 1, block_ = 128;
+    PeskinKernel::Type compiledKernel_;
+    std::map<std::string, std::unique_ptr<Kernel>> kernels_;
+
+    // The state and the fields by role; fluid_[committed_] is the committed fluid.
+    OpenMM::ComputeArray fluid_[2];
+    int committed_ = 0;
+    bool inStep_ = false, fluidWritten_ = false;
+    std::map<FieldRole, OpenMM::ComputeArray> fields_;
+    OpenMM::ComputeArray faceSpectrum_, pressure_, pressureSpectrum_;
+    // The solves' factors (ModeStokesSolver, PressureProjection) and the spectral forcing's tables.
+    struct ModeFactors {
+        OpenMM::ComputeArray kappa2, symbolA, symbolB, horizontal, vertical;
+        double alpha = -1.0, beta = -1.0;
+    } crankNicolson_, steady_;
+    OpenMM::ComputeArray pressureFactors_, forcingLayout_, forcingAmplitude_, synthesis_, zigguratEdges_, zigguratRatios_;
+
+    // The particles: by atom (OpenMM's original order), by slot (OpenMM's current order), and the step's start.
+    OpenMM::ComputeArray inverseMass_, coupledRank_, averaged_, probeVelocities_, savedPosq_, savedCorrection_, savedVelm_;
+    OpenMM::ComputeArray kicked_, located_, startForces_, driftDirection_, steadyVelocities_, slotValues_, slotResults_, atomValues_;
+    Stencils stencils_, plus_, minus_;
+    // The exchange: right-hand side, the conjugate gradients' vectors and shares, their partials and scalars.
+    OpenMM::ComputeArray rhs_, diagonal_, residual_, precond_, direction_, solution_, product_;
+    OpenMM::ComputeArray accumulator_, directionShare_[2], shareFaces_, sharePressure_, spreadScales_;
+    OpenMM::ComputeArray rhsPartials_, advancePartials_, productPartials_, maxPartials_, normPartials_, solveState_, solveNorms_, scalars_, report_;
+    OpenMM::ComputeArray slipWhite_;
+    bool solving_ = false, solved_ = false;
+    int nextIteration_ = 1, lastIterations_ = 0, current_ = 0;
+    double solveC_ = 0.0, solveTolerance_ = 0.0;
+    int solveMax_ = 0, solveLast_ = 0;
+    std::deque<int> recentIterations_;
+    std::uint64_t step_ = 0, synchronisations_ = 0;
+    std::vector<int> reportHost_, reportZeros_;
+    // The host's projection, for the one refusal that needs it before any configuration (isolatedParticleSlipEigenvalue).
+    std::unique_ptr<ChannelTransforms> hostTransforms_;
+    std::unique_ptr<PressureProjection> hostProjection_;
+    std::array<int, 2> solveStateHost_{};
+    std::array<double, 2> solveNormsHost_{};
+};
+
+} // namespace SELM
+
+#endif

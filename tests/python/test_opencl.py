@@ -1,6 +1,6 @@
 """The OpenCL kernel from Python: a script only selects the platform, in any Precision, or none (OpenMM then picks
-OpenCL, in its default Precision, single); the harmonic-trap demo and the Sec. 5.5 quick run on OpenCL. Skipped
-where OpenMM has no OpenCL platform."""
+OpenCL, in its default Precision, single); every scheme runs there; the harmonic-trap demo and the Sec. 5.5 quick run
+on OpenCL. Skipped where OpenMM has no OpenCL platform."""
 import csv
 import io
 import os
@@ -30,9 +30,11 @@ CENTRES = ((3.125, 4.25, 2.5), (5.0, 2.0, 4.0), (4.0, 3.5, 3.25))
 EXAMPLES = os.path.join(os.path.dirname(__file__), '..', '..', 'examples')
 
 
-def simulate(platformName, temperature, steps=50, precision='double'):
+def simulate(platformName, temperature, steps=50, precision='double', schemes=None):
     system, positions = trappedSystem(centres=CENTRES)
     integrator = waterIntegrator(temperature=temperature)
+    for setter, name in (schemes or {}).items():
+        getattr(integrator, setter)(name)
     integrator.setRandomNumberSeed(7)
     integrator.setExchangeTolerance(1e-12)
     properties = {'Precision': precision} if platformName == 'OpenCL' else {}
@@ -52,12 +54,15 @@ def test_a_simulation_on_opencl_follows_the_reference_trajectory(temperature):
         assert np.max(np.abs(a - b)) <= 1e-9 * np.max(np.abs(b))
 
 
-def test_what_opencl_lacks_is_refused_when_the_context_is_made():
-    system, positions = trappedSystem(centres=CENTRES)
-    integrator = waterIntegrator()
-    integrator.setKernel('peskin3')
-    with pytest.raises(Exception, match="the OpenCL kernel does not support kernel 'peskin3'"):
-        mm.Context(system, integrator, mm.Platform.getPlatformByName('OpenCL'), {'Precision': 'double'})
+@pytest.mark.parametrize('schemes', [
+    {'setFluidScheme': 'steady-stokes', 'setKernel': 'peskin6'},
+    {'setExchangeScheme': 'backward-euler', 'setKernel': 'peskin3', 'setThermalForcing': 'stochastic-stress'},
+], ids=['steady-stokes', 'backward-euler'])
+def test_every_scheme_runs_on_opencl_and_follows_reference(schemes):
+    """Nothing is refused on OpenCL: the schemes beyond the defaults run there too (tests/opencl has every one)."""
+    reference, opencl = simulate('Reference', 298.15, schemes=schemes), simulate('OpenCL', 298.15, schemes=schemes)
+    for a, b in zip(opencl, reference):
+        assert np.max(np.abs(a - b)) <= 1e-9 * np.max(np.abs(b))
 
 
 @pytest.mark.parametrize('precision', ['mixed', 'single'])

@@ -12,9 +12,12 @@ if(INTO_OPENMM_PLUGINS)
 endif()
 file(REMOVE_RECURSE "${PREFIX}")
 run(${CMAKE_COMMAND} --install "${BUILD_DIR}" --prefix "${PREFIX}")
-foreach(installed include/SELMChannelIntegrator.h lib/libOpenMMSELM.so lib/plugins/libOpenMMSELMReference.so
-                  lib/plugins/libOpenMMSELMCPU.so ${PYTHON_INSTALL_DIR}/openmmselm/__init__.py
-                  ${PYTHON_INSTALL_DIR}/openmmselm/tools/run.py ${PYTHON_INSTALL_DIR}/openmmselm/_paths.py)
+set(expected include/SELMChannelIntegrator.h lib/libOpenMMSELM.so lib/plugins/libOpenMMSELMReference.so lib/plugins/libOpenMMSELMCPU.so
+    ${PYTHON_INSTALL_DIR}/openmmselm/__init__.py ${PYTHON_INSTALL_DIR}/openmmselm/tools/run.py ${PYTHON_INSTALL_DIR}/openmmselm/_paths.py)
+if(OPENCL_PLUGIN)
+    list(APPEND expected lib/plugins/libOpenMMSELMOpenCL.so)
+endif()
+foreach(installed ${expected})
     if(NOT EXISTS "${PREFIX}/${installed}")
         message(FATAL_ERROR "cmake --install did not install ${installed}")
     endif()
@@ -41,7 +44,10 @@ from openmmselm import _paths
 prefix = os.path.realpath(sys.argv[1])
 for path in (openmmselm.__file__, _paths.PLUGIN_DIRECTORY):
     assert os.path.realpath(path).startswith(prefix + os.sep), (path, prefix)
-for platform in ('Reference', 'CPU'):
+platforms = ['Reference', 'CPU']
+if sys.argv[2] == 'ON' and 'OpenCL' in [mm.Platform.getPlatform(i).getName() for i in range(mm.Platform.getNumPlatforms())]:
+    platforms.append('OpenCL')
+for platform in platforms:
     system = mm.System()
     system.setDefaultPeriodicBoxVectors(mm.Vec3(8, 0, 0), mm.Vec3(0, 8, 0), mm.Vec3(0, 0, 6))
     system.addParticle(2000.0)
@@ -50,7 +56,7 @@ for platform in ('Reference', 'CPU'):
     context.setPositions([mm.Vec3(4, 4, 3)])
     integrator.step(10)
     assert context.getPlatform().getName() == platform
-print('installed openmmselm runs on Reference and CPU with the plugins in', _paths.PLUGIN_DIRECTORY)
+print('installed openmmselm runs on', ', '.join(platforms), 'with the plugins in', _paths.PLUGIN_DIRECTORY)
 ]=])
 set(ENV{PYTHONPATH} "${PREFIX}/${PYTHON_INSTALL_DIR}")
-run(${PYTHON} -c "${check}" "${PREFIX}")
+run(${PYTHON} -c "${check}" "${PREFIX}" "${OPENCL_PLUGIN}")

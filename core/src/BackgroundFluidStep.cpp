@@ -14,8 +14,8 @@ FluidOverlap fluidOverlapFor(const Execution& e) {
 void addToRunningAverage(double& average, double sample) { average = (average == 0.0 ? sample : 0.9 * average + 0.1 * sample); }
 } // namespace
 
-BackgroundFluidStep::BackgroundFluidStep(const Execution& execution, const Parallel& parallel, const FaceField& fluid)
-    : parallel_(parallel), overlap_(fluidOverlapFor(execution)), fluid_(fluid) {
+BackgroundFluidStep::BackgroundFluidStep(const Execution& execution, const Parallel& parallel)
+    : parallel_(parallel), overlap_(fluidOverlapFor(execution)) {
     task_.profile = &background_;
 }
 
@@ -54,17 +54,18 @@ void BackgroundFluidStep::finish() const {
         return;
     running_ = false;
     parallel_.finishBackground();
-    StateChecks::fluidFinite(fluid_, task_.step);
+    StateChecks::fluidFinite(*task_.fluid, task_.step);
 }
 
 bool BackgroundFluidStep::overlaps() const {
     return overlap_ == FluidOverlap::Always || (overlap_ == FluidOverlap::WhenItPays && timing_.pays());
 }
 
-void BackgroundFluidStep::run(FluidStep& fluidStep, std::uint64_t step, StepProfile& profile) {
+void BackgroundFluidStep::run(FluidStep& fluidStep, std::uint64_t step, StepProfile& profile, const FaceField& fluid) {
     if (overlaps()) {
         task_.fluidStep = &fluidStep;
         task_.step = step;
+        task_.fluid = &fluid;
         parallel_.startBackground(task_);
         running_ = true;
     } else {

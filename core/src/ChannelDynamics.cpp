@@ -60,8 +60,13 @@ StepProfile ChannelDynamics::profile() const {
 void ChannelDynamics::step() {
     const Stopwatch watch(profile_.total);
     profile_.steps++;
-    backend_->beginStep(stepCount_);
-    scheme_->step(*backend_, stepCount_, profile_);
+    try {
+        backend_->beginStep(stepCount_);
+        scheme_->step(*backend_, stepCount_, profile_);
+    } catch (...) {
+        backend_->abandonStep();
+        throw;
+    }
     showsQuasiSteadyFlow_ = (scheme_->shownFluid() == FieldRole::QuasiSteadyFlow);
     stepCount_++;
 }

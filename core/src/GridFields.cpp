@@ -9,7 +9,16 @@ SELM_VECTORISED void addScaledRange(double* __restrict s, double a, const double
     for (std::size_t i = begin; i < end; i++)
         s[i] += a * xs[i];
 }
+SELM_VECTORISED void addScaledIntoRange(const double* __restrict y, double a, const double* __restrict xs, double* __restrict out, std::size_t n) {
+    for (std::size_t i = 0; i < n; i++)
+        out[i] = y[i] + a * xs[i];
+}
 } // namespace
+
+void addScaledInto(const FaceField& y, double a, const FaceField& x, FaceField& out) {
+    for (int c = 0; c < 3; c++)
+        addScaledIntoRange(y[c].data(), a, x[c].data(), out[c].data(), y[c].size());
+}
 
 void addScaled(FaceField& self, double a, const FaceField& x, const Parallel& parallel) {
     const std::size_t threads = parallel.numThreads();

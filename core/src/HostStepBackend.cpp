@@ -16,7 +16,7 @@ Vec3 normal3(const std::vector<double>& xi, std::size_t p) { return Vec3(xi[3 * 
 HostStepBackend::HostStepBackend(const ChannelParameters& parameters, const CoupledParticles& particles, const Execution& execution)
     : parallel_(execution.threads), params_(parameters), grid_((parameters.validate(), ParameterChecks::gridMemory(parameters.grid), parameters.grid)),
       particles_(particles), transforms_(grid_, execution.planning, parallel_), projection_(transforms_, parallel_), noise_(random_, parallel_),
-      fluid_(grid_), steady_(transforms_, parallel_, parameters.fluidViscosity), background_(execution, parallel_, fluid_) {}
+      fluid_{FaceField(grid_), FaceField(grid_)}, steady_(transforms_, parallel_, parameters.fluidViscosity), background_(execution, parallel_) {}
 
 HostStepBackend::~HostStepBackend() = default;
 
@@ -51,7 +51,7 @@ void HostStepBackend::configure(const ChannelParameters& p) {
     if (p.fluidScheme == FluidSchemeType::SteadyStokes) {
         renewCoupling(couplingPlus_);
         renewCoupling(couplingMinus_);
-        for (FaceField* f : {&quasiSteadyFlow_, &forceDensity_, &thermalForcing_, &driftFlow_})
+        for (FaceField* f : {&quasiSteadyFlow_[0], &quasiSteadyFlow_[1], &forceDensity_, &thermalForcing_, &driftFlow_})
             sized(*f);
         driftNormals_.resize(3 * n);
         return;
@@ -79,9 +79,12 @@ void HostStepBackend::configure(const ChannelParameters& p) {
 FaceField& HostStepBackend::field(FieldRole role) {
     switch (role) {
     case FieldRole::Fluid:
-        return fluid_;
+        return fluid_[current_];
     case FieldRole::QuasiSteadyFlow:
-        return quasiSteadyFlow_;
+        if (!inStep_)
+            return quasiSteadyFlow_[quasiCommitted_];
+        quasiWritten_ = true;  // a step writes the whole flow before it reads it
+        return quasiSteadyFlow_[1 - quasiCommitted_];
     case FieldRole::FluidIncrement:
         return fluidIncrement_;
     case FieldRole::RightHandSide:
@@ -121,7 +124,7 @@ ChannelStokesSolver& HostStepBackend::solver(StokesSolve solve) { return solve =
 
 void HostStepBackend::readField(FieldRole role, FaceField& out) { out = field(role); }
 
-void HostStepBackend::writeFluid(const FaceField& u) { fluid_ = u; }  // into the same arrays: the fluid keeps its storage
+void HostStepBackend::writeFluid(const FaceField& u) { fluid_[current_] = u; }  // into the same arrays: the fluid keeps its storage
 
 double HostStepBackend::squaredNorm(FieldRole role) {
     const FaceField& f = field(role);
@@ -129,16 +132,17 @@ double HostStepBackend::squaredNorm(FieldRole role) {
 }
 
 void HostStepBackend::drawEquilibriumFluid(std::uint64_t step, double amplitude) {
+    FaceField& fluid = fluid_[current_];
     if (amplitude == 0.0) {
-        fluid_.setZero();
+        fluid.setZero();
         return;
     }
     std::vector<double> normals(grid_.numFaces());
     random_.fillNormals(step, StepNoise::InitialFluid, normals.size(), normals.data());
-    unpack(normals.data(), fluid_);
-    projection_.project(fluid_);
+    unpack(normals.data(), fluid);
+    projection_.project(fluid);
     for (int c = 0; c < 3; c++)
-        for (double& x : fluid_[c])
+        for (double& x : fluid[c])
             x *= amplitude;
 }
 
@@ -171,6 +175,9 @@ void HostStepBackend::drawEquilibriumVelocities(std::uint64_t step, double kT) {
 
 void HostStepBackend::beginStep(std::uint64_t step) {
     background_.stepStarts();
+    step_ = step;
+    inStep_ = true;
+    quasiWritten_ = false;
     const std::vector<Vec3>&positions = *positions_, &velocities = *velocities_, &forces = *forces_;
     for (int i : particles_.index)
         for (int c = 0; c < 3; c++) {
@@ -180,6 +187,7 @@ void HostStepBackend::beginStep(std::uint64_t step) {
                 StateChecks::forcesFinite(particles_, forces, "at step " + std::to_string(step) + " ");
         }
     averaged_.resize(positions.size());
+    stepAveraged_.resize(positions.size());
 }
 
 StepEnd HostStepBackend::endStep(std::uint64_t step, FieldRole fluid) {
@@ -188,8 +196,51 @@ StepEnd HostStepBackend::endStep(std::uint64_t step, FieldRole fluid) {
         StateChecks::fluidFinite(field(fluid), step);
     for (int i : particles_.index)
         StateChecks::insideChannel(grid_, i, (*positions_)[i], describe(StepPoint::End), step);
+    // Committed: the step's fluid (a fluid step still running in the background writes it) and averages are the state.
+    committed_ = current_;
+    if (quasiWritten_)
+        quasiCommitted_ = 1 - quasiCommitted_;
+    averaged_.swap(stepAveraged_);
+    startSaved_ = false;
+    inStep_ = false;
     background_.stepEnds();
     return StepEnd::Done;
+}
+
+void HostStepBackend::saveStart() {
+    const std::size_t n = particles_.size();
+    startPositions_.resize(n);
+    startVelocities_.resize(n);
+    for (std::size_t p = 0; p < n; p++) {
+        startPositions_[p] = (*positions_)[particles_.index[p]];
+        startVelocities_[p] = (*velocities_)[particles_.index[p]];
+    }
+    startSaved_ = true;
+}
+
+void HostStepBackend::abandonStep() {
+    try {
+        background_.finish();  // this step's own fluid step, should a later check have refused the step: its fluid is dropped
+    } catch (const Error&) {
+    }
+    if (startSaved_)
+        for (std::size_t p = 0; p < particles_.size(); p++) {
+            const int i = particles_.index[p];
+            (*positions_)[i] = startPositions_[p];
+            (*velocities_)[i] = startVelocities_[p];
+        }
+    startSaved_ = false;
+    current_ = committed_;
+    inStep_ = false;
+}
+
+void HostStepBackend::runFluidStep(FluidStep& fluidStep, std::uint64_t step, StepProfile& profile) {
+    if (current_ == committed_) {
+        // No exchange wrote the step's fluid (no coupled particles): the fluid step starts from a copy.
+        stepFluid() = fluid_[committed_];
+        current_ = 1 - committed_;
+    }
+    background_.run(fluidStep, step, profile, fluid_[current_]);
 }
 
 // ---- coupling -------------------------------------------------------------------------------------------------
@@ -222,11 +273,12 @@ void HostStepBackend::kickToMidpoint(double dt, std::uint64_t step) {
     const std::vector<Vec3>&positions = *positions_, &velocities = *velocities_, &forces = *forces_;
     located_.resize(n);
     kicked_.resize(n);
+    saveStart();
     for (std::size_t p = 0; p < n; p++) {
         const int i = particles_.index[p];
         StateChecks::insideChannel(grid_, i, positions[i], describe(StepPoint::Start), step);
         kicked_[p] = velocities[i] + forces[i] * (dt * particles_.inverseMass[p]);
-        averaged_[i] = kicked_[p] * 0.5;
+        stepAveraged_[i] = kicked_[p] * 0.5;
         located_[p] = positions[i] + kicked_[p] * (0.5 * dt);
         StateChecks::insideChannel(grid_, i, located_[p], describe(StepPoint::Midpoint), step);
     }
@@ -238,7 +290,7 @@ void HostStepBackend::driftToEnd(double dt) {
     for (std::size_t p = 0; p < particles_.size(); p++) {
         const int i = particles_.index[p];
         velocities[i] = kicked_[p];
-        averaged_[i] += kicked_[p] * 0.5;
+        stepAveraged_[i] += kicked_[p] * 0.5;
         positions[i] = located_[p] + kicked_[p] * (0.5 * dt);
     }
 }
@@ -253,13 +305,18 @@ void HostStepBackend::drawExchangeNoise(std::uint64_t step, bool slipSample, Ste
 
 void HostStepBackend::exchangeRightHandSide(double x, double amplitude) {
     const std::size_t n = particles_.size();
-    coupling_->interpolate(fluid_, interpolated_);
+    coupling_->interpolate(fluid_[current_], interpolated_);
     rhs_.resize(n);
+    const double limit = StateChecks::spreadLimit(n);
+    bool inRange = true;
     for (std::size_t p = 0; p < n; p++) {
         rhs_[p] = (kicked_[p] - interpolated_[p]) * (-x);
         if (amplitude != 0.0)
             rhs_[p] += normal3(impulseNormals_, p) * amplitude;
+        inRange &= std::abs(rhs_[p][0]) <= limit && std::abs(rhs_[p][1]) <= limit && std::abs(rhs_[p][2]) <= limit;
     }
+    if (!inRange)
+        StateChecks::impulsesInRange(particles_, rhs_, *forces_, kicked_, step_);
 }
 
 void HostStepBackend::addEquilibriumSlipSample(double x, double kT, double fluidAmplitude) {
@@ -289,7 +346,13 @@ ConjugateGradientResult HostStepBackend::solveImpulse(double c, double tolerance
 void HostStepBackend::applyImpulse(double inverseDensity) {
     for (std::size_t p = 0; p < particles_.size(); p++)
         kicked_[p] += impulse_[p] * particles_.inverseMass[p];
-    SELM::addScaled(fluid_, -inverseDensity, fluidShare_);
+    if (current_ == committed_) {
+        // The step's first change of the fluid: written to the step's buffer, the committed fluid kept.
+        addScaledInto(fluid_[committed_], -inverseDensity, fluidShare_, stepFluid());
+        current_ = 1 - committed_;
+    } else {
+        SELM::addScaled(fluid_[current_], -inverseDensity, fluidShare_);
+    }
 }
 
 // ---- fields and solves ----------------------------------------------------------------------------------------
@@ -326,6 +389,7 @@ void HostStepBackend::locateAtStart(std::uint64_t step) {
     const std::size_t n = particles_.size();
     located_.resize(n);
     startForces_.resize(n);
+    saveStart();
     for (std::size_t p = 0; p < n; p++) {
         const int i = particles_.index[p];
         StateChecks::insideChannel(grid_, i, (*positions_)[i], describe(StepPoint::Start), step);
@@ -363,7 +427,7 @@ void HostStepBackend::locateDriftPairAndSpread(std::uint64_t step, double delta,
 }
 
 void HostStepBackend::interpolateQuasiSteadyFlow() {
-    coupling_->interpolate(quasiSteadyFlow_, interpolated_);
+    coupling_->interpolate(field(FieldRole::QuasiSteadyFlow), interpolated_);
     steadyVelocities_ = interpolated_;
 }
 
@@ -385,7 +449,7 @@ void HostStepBackend::addDriftDifference(double scale) {
 void HostStepBackend::moveWithVelocities(double dt) {
     for (std::size_t p = 0; p < particles_.size(); p++) {
         const int i = particles_.index[p];
-        (*velocities_)[i] = averaged_[i] = steadyVelocities_[p];
+        (*velocities_)[i] = stepAveraged_[i] = steadyVelocities_[p];
         (*positions_)[i] = located_[p] + steadyVelocities_[p] * dt;
     }
 }

@@ -1,6 +1,8 @@
 #include "selm/StateChecks.h"
 #include "selm/Error.h"
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 namespace SELM {
@@ -50,6 +52,26 @@ void fluidFinite(const FaceField& fluid, std::uint64_t step) {
         m << "the simulation became unstable at step " << step << ": the fluid velocity is not finite";
         throw Error(m.str());
     }
+}
+
+double spreadLimit(std::size_t coupled) { return std::sqrt(std::numeric_limits<double>::max() / (3.0 * (double) std::max<std::size_t>(1, coupled))); }
+
+void impulsesInRange(const CoupledParticles& particles, const std::vector<OpenMM::Vec3>& values, const std::vector<OpenMM::Vec3>& forces,
+                     const std::vector<OpenMM::Vec3>& kicked, std::uint64_t step) {
+    const double limit = spreadLimit(particles.size());
+    for (std::size_t p = 0; p < particles.size(); p++)
+        for (int c = 0; c < 3; c++)
+            if (!(std::abs(values[p][c]) <= limit)) {
+                const int i = particles.index[p];
+                const OpenMM::Vec3 &f = forces[i], &v = kicked[p];
+                std::ostringstream m;
+                m << "at step " << step << " the force on particle " << i << " is too large for the step to stay finite: the drag exchange's impulse on it has the "
+                  << "xyz"[c] << " component " << values[p][c] << " Da nm/ps, beyond " << limit
+                  << " (past it the exchange's sums over the particles overflow a double); its force is (" << f[0] << ", " << f[1] << ", " << f[2]
+                  << ") kJ/mol/nm, its mass " << particles.mass[p] << " Da and its velocity after the kick (" << v[0] << ", " << v[1] << ", " << v[2]
+                  << ") nm/ps. Check the System's forces and masses, or use a smaller step.";
+                throw Error(m.str());
+            }
 }
 
 } // namespace StateChecks

@@ -317,33 +317,168 @@ TEST(OpenCLMatchesReference, FluidSettersAndTheSteadyProbeMatchReference) {
     }
 }
 
-TEST(OpenCLMatchesReference, ARefusedStepSaysWhatTheHostSaysAndLeavesTheStateOfItsStart) {
-    REQUIRE_OPENCL();
-    for (const Scheme& scheme : {schemes()[0], schemes()[1], schemes()[3]}) {
-        std::string messages[2];
-        std::vector<Vec3> before[2], after[2];
-        int n = 0;
-        for (const std::string platform : {"Reference", "OpenCL"}) {
-            ChannelRun run(platform, 0.0, scheme);
-            run.integrator->step(2);
-            // A particle put below the lower wall.
-            std::vector<Vec3> positions = run.context->getState(OpenMM::State::Positions).getPositions();
-            positions[7][2] = -0.5;
-            run.context->setPositions(positions);
-            before[n] = run.context->getState(OpenMM::State::Positions).getPositions();
-            try {
-                run.integrator->step(1);
-                ADD_FAILURE() << scheme.name << " on " << platform << ": the step ran";
-            } catch (const OpenMM::OpenMMException& e) {
-                messages[n] = e.what();
-            }
-            after[n] = run.context->getState(OpenMM::State::Positions).getPositions();
-            n++;
-        }
-        EXPECT_NE(messages[1].find("particle 7 is outside the channel"), std::string::npos) << messages[1];
-        EXPECT_EQ(messages[1].substr(0, messages[1].find(": z =")), messages[0].substr(0, messages[0].find(": z ="))) << scheme.name;
-        EXPECT_EQ(after[1], before[1]) << scheme.name << ": the refused step left its start";
+namespace {
+
+// A fixed particle, then a coupled bead (1000 Da) driven by a uniform force (fx, fy, fz), global parameters.
+struct DrivenBead {
+    DrivenBead(const std::string& platform, const Scheme& scheme, const std::string& precision = "double") : system(new OpenMM::System()) {
+        system->setDefaultPeriodicBoxVectors(Vec3(channel.lx(), 0, 0), Vec3(0, channel.ly(), 0), Vec3(0, 0, channel.lz()));
+        system->addParticle(0.0);
+        system->addParticle(1000.0);
+        auto* drive = new OpenMM::CustomExternalForce("-fx*x-fy*y-fz*z");
+        for (const char* p : {"fx", "fy", "fz"})
+            drive->addGlobalParameter(p, 0.0);
+        drive->addParticle(1, {});
+        system->addForce(drive);
+        integrator = waterIntegrator(channel, 0.1, 1e3, 298.15);
+        integrator->setFluidScheme(scheme.fluid);
+        integrator->setExchangeScheme(scheme.exchange);
+        integrator->setKernel(scheme.kernel);
+        integrator->setThermalForcing(scheme.forcing);
+        integrator->setRandomNumberSeed(31);
+        integrator->setExchangeTolerance(1e-12);
+        context = std::make_unique<OpenMM::Context>(*system, *integrator, OpenMM::Platform::getPlatformByName(platform), properties(platform, precision));
+        context->setPositions({Vec3(1, 1, 3), Vec3(4.25, 4.5, 3.125)});
+        context->setVelocities({Vec3(), Vec3(0.25, -0.125, 0.0625)});
+        force(1.0, -2.0, 0.5);
     }
+    void force(double fx, double fy, double fz) {
+        context->setParameter("fx", fx);
+        context->setParameter("fy", fy);
+        context->setParameter("fz", fz);
+    }
+    std::string refusal() {
+        try {
+            integrator->step(1);
+        } catch (const OpenMM::OpenMMException& e) {
+            return e.what();
+        }
+        return "";
+    }
+    Trajectory state() {
+        Trajectory t;
+        const OpenMM::State s = context->getState(OpenMM::State::Positions | OpenMM::State::Velocities);
+        t.positions = s.getPositions();
+        t.velocities = s.getVelocities();
+        integrator->getFluidVelocity(t.u, t.v, t.w);
+        integrator->getStepAveragedVelocities(t.averaged);
+        t.iterations = (int) s.getStepCount();
+        return t;
+    }
+    std::unique_ptr<OpenMM::System> system;
+    std::unique_ptr<SELMChannelIntegrator> integrator;
+    std::unique_ptr<OpenMM::Context> context;
+};
+
+bool identical(const Trajectory& a, const Trajectory& b) {
+    return a.positions == b.positions && a.velocities == b.velocities && a.averaged == b.averaged && a.u == b.u && a.v == b.v && a.w == b.w &&
+           a.iterations == b.iterations;
+}
+
+// The message up to the numbers that differ between OpenMM's platforms in their last digits.
+std::string wordsOf(const std::string& m) { return m.substr(0, m.find_first_of("0123456789", m.find("step ") + 8)); }
+
+} // namespace
+
+TEST(OpenCLMatchesReference, ARefusedStepSaysWhatTheHostSaysLeavesTheStateOfItsStartAndTheRunGoesOnAsIfNotTried) {
+    REQUIRE_OPENCL();
+    for (const Scheme& scheme : schemes()) {
+        const bool inertial = scheme.fluid != "steady-stokes";
+        std::map<std::string, std::vector<std::string>> messages;
+        std::map<std::string, Trajectory> continued;
+        for (const std::string platform : {"Reference", "OpenCL"}) {
+            DrivenBead run(platform, scheme), uninterrupted(platform, scheme);
+            for (DrivenBead* r : {&run, &uninterrupted})
+                r->integrator->step(3);
+            const Trajectory start = run.state();
+            // Refused at the start: the bead below the lower wall.
+            std::vector<Vec3> moved = start.positions;
+            moved[1][2] = -0.5;
+            run.context->setPositions(moved);
+            const Trajectory below = run.state();
+            messages[platform].push_back(run.refusal());
+            EXPECT_TRUE(identical(below, run.state())) << scheme.name << " on " << platform << ": refused at the start";
+            run.context->setPositions(start.positions);
+            // Refused at the end, after the exchange and the fluid step changed the fluid: the bead leaves through the upper
+            // wall in the second half of the step (quasi-steady, whose drag is infinite: pushed by a force).
+            std::vector<Vec3> fast = start.velocities;
+            fast[1][2] = 80.0;
+            if (inertial)
+                run.context->setVelocities(fast);
+            else
+                run.force(1.0, -2.0, 3e6);
+            const Trajectory beforeEnd = run.state();
+            messages[platform].push_back(run.refusal());
+            EXPECT_TRUE(identical(beforeEnd, run.state())) << scheme.name << " on " << platform << ": refused at its end";
+            run.context->setVelocities(start.velocities);
+            run.force(1.0, -2.0, 0.5);
+            if (inertial) {
+                // An impulse too large for the step's sums: a velocity of 1e160 nm/ps along the periodic x.
+                fast = start.velocities;
+                fast[1][0] = 1e160;
+                run.context->setVelocities(fast);
+                const Trajectory tooFast = run.state();
+                messages[platform].push_back(run.refusal());
+                EXPECT_TRUE(identical(tooFast, run.state())) << scheme.name << " on " << platform << ": refused for its impulse";
+                run.context->setVelocities(start.velocities);
+            }
+            EXPECT_TRUE(identical(start, run.state())) << scheme.name << " on " << platform;
+            for (DrivenBead* r : {&run, &uninterrupted})
+                r->integrator->step(5);
+            EXPECT_TRUE(identical(run.state(), uninterrupted.state())) << scheme.name << " on " << platform << ": the run after the refusals";
+            continued[platform] = run.state();
+        }
+        const std::vector<std::string>& host = messages["Reference"];
+        const std::vector<std::string>& device = messages["OpenCL"];
+        ASSERT_EQ(host.size(), device.size());
+        EXPECT_NE(device[0].find("particle 1 is outside the channel at the start of the step"), std::string::npos) << device[0];
+        EXPECT_NE(device[1].find("particle 1 is outside the channel at the end of the step"), std::string::npos) << device[1];
+        if (inertial)
+            EXPECT_NE(device[2].find("at step 3 the force on particle 1 is too large for the step to stay finite"), std::string::npos) << device[2];
+        for (std::size_t k = 0; k < host.size(); k++)
+            EXPECT_EQ(wordsOf(device[k]), wordsOf(host[k])) << scheme.name << "\n" << device[k] << "\n" << host[k];
+        expectAgreement(continued["OpenCL"], continued["Reference"], 1e-9, scheme.name + " after refused steps");
+    }
+}
+
+TEST(OpenCLMatchesReference, ANaNForceIsRefusedNamingItsParticleWithTheStateOfTheStepsStart) {
+    REQUIRE_OPENCL();
+    // OpenMM's OpenCL platform sums forces in 64-bit fixed point, where a NaN or a force past 2^31 kJ/mol/nm lands at
+    // the end of the range; the step sees the saturated value and refuses, naming the particle, in every Precision.
+    for (const std::string precision : {"single", "mixed", "double"})
+        for (const Scheme& scheme : {schemes()[0], schemes()[1], schemes()[3]}) {
+            const std::string what = scheme.name + " in " + precision;
+            DrivenBead run("OpenCL", scheme, precision), uninterrupted("OpenCL", scheme, precision);
+            for (DrivenBead* r : {&run, &uninterrupted})
+                r->integrator->step(2);
+            const Trajectory start = run.state();
+            for (const double f : {std::nan(""), 1e300, -1e12}) {
+                run.force(1.0, f, 0.5);
+                const std::string message = run.refusal();
+                EXPECT_NE(message.find("at step 2 the force on particle 1 is not finite or beyond the range of OpenMM's fixed-point forces: its y component"),
+                          std::string::npos)
+                    << what << " (" << f << "): " << message;
+                EXPECT_TRUE(identical(start, run.state())) << what << " (" << f << ")";
+            }
+            run.force(1.0, -2.0, 0.5);
+            for (DrivenBead* r : {&run, &uninterrupted})
+                r->integrator->step(3);
+            EXPECT_TRUE(identical(run.state(), uninterrupted.state())) << what << ": the Context goes on as if the steps had not been tried";
+        }
+}
+
+TEST(OpenCLMatchesReference, LeavingTheQuasiSteadySchemeDrawsTheSameFluidAndVelocitiesAsReference) {
+    REQUIRE_OPENCL();
+    Trajectory after[2];
+    int n = 0;
+    for (const std::string platform : {"Reference", "OpenCL"}) {
+        ChannelRun run(platform, 298.15, schemes()[3]);
+        run.integrator->step(4);
+        run.integrator->setFluidScheme("crank-nicolson");
+        run.integrator->step(1);
+        after[n++] = run.state();
+    }
+    expectAgreement(after[1], after[0], 1e-9, "steady-stokes, then a crank-nicolson step");
 }
 
 TEST(OpenCLMatchesReference, ADeviceWithoutDoublePrecisionOrLongAtomicsIsRefusedNamingWhatItLacks) {

@@ -1,7 +1,8 @@
 // Leaving the quasi-steady scheme ("steady-stokes") for an inertial one mid-run, or loading a quasi-steady checkpoint
 // into an inertial Context, starts the fluid from its equilibrium distribution: kT/2 per divergence-free mode. The
 // quasi-steady flow, whose energy per mode is far from kT/2 (several times it over this grid's modes), is not a state
-// of the inertial fluid and never becomes one.
+// of the inertial fluid and never becomes one. At the switch the particles' velocities are drawn from Maxwell-Boltzmann
+// too: the quasi-steady (X^{n+1} - X^n)/dt they carried is far hotter than kT/m.
 #include "SELMTestSystems.h"
 #include <SimTKOpenMMRealType.h>
 #include <cmath>
@@ -104,6 +105,42 @@ TEST_P(LeavingQuasiSteady, AQuasiSteadyCheckpointGivesAnInertialContextAnEquilib
         modes = inertial->getFluidDegreesOfFreedom();
     }
     expectEquipartition(ratios, modes, GetParam() + " steady-stokes checkpoint -> crank-nicolson");
+}
+
+TEST_P(LeavingQuasiSteady, SwitchingToAnInertialSchemeDrawsTheParticlesVelocitiesFromMaxwellBoltzmann) {
+    // 216 free beads of 1e5 Da on a lattice; in the quasi-steady scheme their velocities (X^{n+1} - X^n)/dt have
+    // m <v^2>/kT = 2 m M/dt, hundreds here. The switch takes effect at the next step, whose exchange (midpoint, exact
+    // for the Gibbs-Boltzmann distribution) keeps Maxwell-Boltzmann velocities in it: after that step m v^2/kT over
+    // the 3 x 216 components has mean 1 and standard error sqrt(2/648) = 0.056 (the components are independent
+    // normals up to the exchange's weak correlation of overlapping beads).
+    const double mass = 1e5;
+    std::vector<Vec3> lattice;
+    for (int i = 0; i < 6; i++)
+        for (int j = 0; j < 6; j++)
+            for (int k = 0; k < 6; k++)
+                lattice.push_back(Vec3(0.6 + 1.3 * i, 0.6 + 1.3 * j, 0.7 + 0.9 * k));
+    for (const std::string inertial : {"crank-nicolson", "euler-maruyama"}) {
+        auto s = trappedParticles(channel, lattice, mass, 0.0);
+        auto i = integrator("steady-stokes", 0.01, 23);
+        OpenMM::Context context(*s, *i, platform());
+        context.setPositions(lattice);
+        i->step(4);
+        auto energy = [&](const std::vector<Vec3>& v) {
+            double e = 0.0;
+            for (const Vec3& x : v)
+                e += mass * x.dot(x) / kT;
+            return e / (3.0 * v.size());
+        };
+        const double hot = energy(context.getState(OpenMM::State::Velocities).getVelocities());
+        i->setFluidScheme(inertial);
+        i->step(1);
+        const std::vector<Vec3> v = context.getState(OpenMM::State::Velocities).getVelocities();
+        const double se = std::sqrt(2.0 / (3.0 * v.size()));
+        std::cout << GetParam() << " steady-stokes -> " << inertial << ": m<v^2>/kT " << hot << " before the switch, " << energy(v) << " +- " << se
+                  << " after its first step" << std::endl;
+        EXPECT_GT(hot, 5.0) << "the quasi-steady velocities are what the inertial step must not start from";
+        EXPECT_NEAR(energy(v), 1.0, 4.0 * se) << GetParam() << " " << inertial;
+    }
 }
 
 INSTANTIATE_TEST_SUITE_P(Platforms, LeavingQuasiSteady, ::testing::ValuesIn(platformNames()));

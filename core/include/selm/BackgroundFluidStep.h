@@ -22,8 +22,7 @@ public:
     /** The fluid step itself: the fluid over dt with the thermal forcing of the given step, its times into profile. */
     using FluidStep = StepBackend::FluidStep;
 
-    /** fluid: the field the fluid step advances, checked finite when a background step is waited for. */
-    BackgroundFluidStep(const Execution& execution, const Parallel& parallel, const FaceField& fluid);
+    BackgroundFluidStep(const Execution& execution, const Parallel& parallel);
     /** Waits for a fluid step still running (what it threw no longer matters). */
     ~BackgroundFluidStep();
     BackgroundFluidStep(const BackgroundFluidStep&) = delete;
@@ -36,10 +35,11 @@ public:
     void pause();
 
     /**
-     * The fluid step of the given step: left running in the background when the overlap pays (its times then go to
-     * background()), otherwise run now with its times in profile.
+     * The fluid step of the given step, which advances `fluid`: left running in the background when the overlap pays
+     * (its times then go to background(), and `fluid` is checked finite when it is waited for), otherwise run now
+     * with its times in profile.
      */
-    void run(FluidStep& fluidStep, std::uint64_t step, StepProfile& profile);
+    void run(FluidStep& fluidStep, std::uint64_t step, StepProfile& profile, const FaceField& fluid);
     /** Waits for a fluid step left running and checks that its result is finite. */
     void finish() const;
     bool running() const { return running_; }
@@ -51,7 +51,6 @@ private:
 
     const Parallel& parallel_;
     FluidOverlap overlap_;
-    const FaceField& fluid_;
     // What FluidOverlap::WhenItPays decides by: running averages (seconds) of the time between steps (OpenMM's
     // forces; not across pauses) and of the fluid step run in turn.
     struct OverlapTiming {
@@ -69,6 +68,7 @@ private:
         void execute(int) override { fluidStep->advanceFluid(step, *profile); }
         FluidStep* fluidStep = nullptr;
         StepProfile* profile = nullptr;
+        const FaceField* fluid = nullptr;
         std::uint64_t step = 0;
     } task_;
     mutable bool running_ = false;

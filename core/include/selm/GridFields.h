@@ -54,6 +54,8 @@ struct FaceField {
 
 /** this += a * x, component by component (self and x are different fields), over the team in contiguous shares. */
 void addScaled(FaceField& self, double a, const FaceField& x, const Parallel& parallel = Parallel::serial());
+/** out = y + a * x, component by component (out a third field, of y's size), with the bits of addScaled(y, a, x). */
+void addScaledInto(const FaceField& y, double a, const FaceField& x, FaceField& out);
 /** Sum over every face of a_f b_f (no volume factor). */
 double dot(const FaceField& a, const FaceField& b);
 /** Sum over particles of a_p . b_p (particle vectors: impulses, slips, Krylov vectors). */

@@ -61,9 +61,10 @@ public:
 
     void beginStep(std::uint64_t step) override;
     StepEnd endStep(std::uint64_t step, FieldRole fluid) override;
+    void abandonStep() override;
     void finishFluidStep() override { background_.finish(); }
     void pauseSteps() override { background_.pause(); }
-    void runFluidStep(FluidStep& fluidStep, std::uint64_t step, StepProfile& profile) override { background_.run(fluidStep, step, profile); }
+    void runFluidStep(FluidStep& fluidStep, std::uint64_t step, StepProfile& profile) override;
 
     void locateAtPositions(StepPoint point, std::uint64_t step) override;
     void applySlipResponse(const std::vector<OpenMM::Vec3>& q, std::vector<OpenMM::Vec3>& out) override;
@@ -102,7 +103,11 @@ public:
 
 private:
     FaceField& field(FieldRole role);
+    /** The fluid a step writes: the second buffer, so that the committed fluid is the state of the step's start until endStep. */
+    FaceField& stepFluid() { return fluid_[1 - committed_]; }
     ChannelStokesSolver& solver(StokesSolve solve);
+    /** Keeps the coupled particles' positions and velocities of the step's start, which abandonStep restores. */
+    void saveStart();
     /** A coupling of the kernel, made anew when the kernel changes (its time so far kept for the profile). */
     void renewCoupling(std::unique_ptr<KernelCoupling>& coupling);
 
@@ -114,8 +119,15 @@ private:
     PressureProjection projection_;
     RandomStream random_;
     StepNoise noise_;
-    // The fields, by role (FieldRole); those a scheme does not use stay empty.
-    FaceField fluid_, quasiSteadyFlow_, fluidIncrement_, rightHandSide_, thermalForcing_, forceDensity_, driftFlow_, probeFlow_;
+    // The fluid, committed (fluid_[committed_]) and, once a step has written it, the step's (stepFluid()); FieldRole::Fluid
+    // is fluid_[current_]. The other fields by role (FieldRole); those a scheme does not use stay empty.
+    FaceField fluid_[2];
+    int committed_ = 0, current_ = 0;
+    // The quasi-steady flow shown after a step (quasiSteadyFlow_[quasiCommitted_]) and the one a step writes.
+    FaceField quasiSteadyFlow_[2];
+    int quasiCommitted_ = 0;
+    bool inStep_ = false, quasiWritten_ = false;
+    FaceField fluidIncrement_, rightHandSide_, thermalForcing_, forceDensity_, driftFlow_, probeFlow_;
     SteadyStokes steady_;
     std::unique_ptr<ChannelStokesSolver> crankNicolson_;
     std::unique_ptr<ThermalForcing> forcing_;
@@ -130,7 +142,12 @@ private:
     std::vector<OpenMM::Vec3>* positions_ = nullptr;
     std::vector<OpenMM::Vec3>* velocities_ = nullptr;
     const std::vector<OpenMM::Vec3>* forces_ = nullptr;
-    std::vector<OpenMM::Vec3> averaged_;  // by particle of the System
+    // By particle of the System: the last step's step-averaged velocities and those of the step being taken.
+    std::vector<OpenMM::Vec3> averaged_, stepAveraged_;
+    // The coupled particles' positions and velocities at the step's start (saved: a refused step restores them).
+    std::vector<OpenMM::Vec3> startPositions_, startVelocities_;
+    bool startSaved_ = false;
+    std::uint64_t step_ = 0;
     std::vector<OpenMM::Vec3> located_, kicked_, interpolated_, rhs_, impulse_, startForces_, probeForces_, driftDirection_, shifted_, driftForces_,
         steadyVelocities_;
     std::vector<double> impulseNormals_, slipParticleNormals_, slipFluidNormals_, driftNormals_;

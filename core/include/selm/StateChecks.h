@@ -38,6 +38,21 @@ void forcesFinite(const CoupledParticles& particles, const std::vector<OpenMM::V
 /** The fluid velocity finite. */
 void fluidFinite(const FaceField& fluid, std::uint64_t step);
 
+/**
+ * The largest component an impulse (or, in the quasi-steady step, a force) may have for the step's sums over the
+ * coupled particles to stay finite: sqrt(DBL_MAX / (3 N)), so that the squared norm of all 3N components is a double.
+ */
+double spreadLimit(std::size_t coupled);
+
+/**
+ * Every coupled particle's share of what the step spreads (values[p], the exchange's right-hand side) has
+ * components of at most spreadLimit: otherwise the Error names the first such particle (in coupled order), the
+ * component, its force (forces: every particle of the System) and its velocity after the kick (kicked[p]), so
+ * that a force too large for the step to stay finite is named as a non-finite one is.
+ */
+void impulsesInRange(const CoupledParticles& particles, const std::vector<OpenMM::Vec3>& values, const std::vector<OpenMM::Vec3>& forces,
+                     const std::vector<OpenMM::Vec3>& kicked, std::uint64_t step);
+
 } // namespace StateChecks
 
 } // namespace SELM

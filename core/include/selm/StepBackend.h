@@ -98,6 +98,11 @@ public:
      * step to be redone.
      */
     virtual StepEnd endStep(std::uint64_t step, FieldRole fluid) = 0;
+    /**
+     * A check of the step threw (a refused step): the state of its start is back, the particles' positions, velocities
+     * and step-averaged velocities, and the fluid, as if the step had not been taken.
+     */
+    virtual void abandonStep() = 0;
     /** The fluid step that runFluidStep may have left running is done (what reads or changes the fluid calls it first). */
     virtual void finishFluidStep() = 0;
     /** The caller stops stepping for now (the end of Integrator::step): nothing is left running. */

@@ -59,6 +59,7 @@ public:
 
     void beginStep(std::uint64_t step) override;
     StepEnd endStep(std::uint64_t step, FieldRole fluid) override;
+    void abandonStep() override;
     void finishFluidStep() override {}
     void pauseSteps() override {}
     void runFluidStep(FluidStep& fluidStep, std::uint64_t step, StepProfile& profile) override { fluidStep.advanceFluid(step, profile); }
@@ -99,7 +100,18 @@ public:
     void interpolateProbe(const std::vector<OpenMM::Vec3>& forces, double slip, std::vector<OpenMM::Vec3>& out) override;
 
     /** The checks' entries of the step's report (device counts; FLAG_ defines of the programs). */
-    enum Flag { OutsideAtStart, OutsideAtMidpoint, OutsideAtEnd, NotFiniteAtStart, NotFiniteAtEnd, FluidNotFinite, ForceSaturated, OutsideWhenLocated, NumFlags };
+    enum Flag {
+        OutsideAtStart,
+        OutsideAtMidpoint,
+        OutsideAtEnd,
+        NotFiniteAtStart,
+        NotFiniteAtEnd,
+        FluidNotFinite,
+        ForceSaturated,
+        ImpulseBeyondRange,
+        OutsideWhenLocated,
+        NumFlags
+    };
 
 private:
     struct Kernel;
@@ -153,6 +165,10 @@ private:
     int committed_ = 0;
     bool inStep_ = false, fluidWritten_ = false;
     std::map<FieldRole, OpenMM::ComputeArray> fields_;
+    // The quasi-steady flow shown after a step (quasiSteady_[quasiCommitted_]) and the one a step writes.
+    OpenMM::ComputeArray quasiSteady_[2];
+    int quasiCommitted_ = 0;
+    bool quasiWritten_ = false;
     OpenMM::ComputeArray faceSpectrum_, pressure_, pressureSpectrum_;
     // The solves' factors (ModeStokesSolver, PressureProjection) and the spectral forcing's tables.
     struct ModeFactors {
@@ -162,9 +178,15 @@ private:
     OpenMM::ComputeArray pressureFactors_, forcingLayout_, forcingAmplitude_, synthesis_, zigguratEdges_, zigguratRatios_;
 
     // The particles: by atom (OpenMM's original order), by slot (OpenMM's current order), and the step's start.
-    OpenMM::ComputeArray inverseMass_, coupledRank_, averaged_, probeVelocities_, savedPosq_, savedCorrection_, savedVelm_;
+    OpenMM::ComputeArray inverseMass_, coupledRank_, probeVelocities_, savedPosq_, savedCorrection_, savedVelm_;
     OpenMM::ComputeArray kicked_, located_, startForces_, driftDirection_, steadyVelocities_, slotValues_, slotResults_, atomValues_;
     Stencils stencils_, plus_, minus_;
+    // The step-averaged velocities by atom: the last step's (averaged_[averagedCommitted_]) and the step's being taken.
+    OpenMM::ComputeArray averaged_[2];
+    int averagedCommitted_ = 0;
+    OpenMM::ComputeArray& stepAveraged() { return averaged_[1 - averagedCommitted_]; }
+    // The particles' arrays of the step's start are saved (by kickToMidpoint or moveWithVelocities) and not yet restored.
+    bool startSaved_ = false;
     // The exchange: right-hand side, the conjugate gradients' vectors and shares, their partials and scalars.
     OpenMM::ComputeArray rhs_, diagonal_, residual_, precond_, direction_, solution_, product_;
     OpenMM::ComputeArray accumulator_, directionShare_[2], shareFaces_, sharePressure_, spreadScales_;

@@ -21,12 +21,14 @@
 #define SCALAR_ALPHA 4
 #define SCALARS 5
 
-// b = -x (v' - Gamma u) + amplitude xi (stream ParticleImpulse by coupled rank); partials: b.b, max |b|.
+// b = -x (v' - Gamma u) + amplitude xi (stream ParticleImpulse by coupled rank); partials: b.b, max |b|; a component
+// beyond IMPULSE_LIMIT (StateChecks::spreadLimit) raises FLAG_IMPULSE_BEYOND_RANGE.
 KERNEL void exchangeRightHandSide(GLOBAL const int* RESTRICT atomIndex, GLOBAL const double* RESTRICT inverseMass, GLOBAL const int* RESTRICT coupledRank,
                                   GLOBAL const double* RESTRICT kicked, GLOBAL const double* RESTRICT fluid, GLOBAL const int* RESTRICT stencilIndex,
                                   GLOBAL const double* RESTRICT stencilWeight, GLOBAL const int* RESTRICT stencilCount, double x, double amplitude,
                                   unsigned int s0, unsigned int s1, unsigned int k0, unsigned int k1, GLOBAL const double* RESTRICT zx,
-                                  GLOBAL const double* RESTRICT ratio, GLOBAL double* RESTRICT rhs, GLOBAL double* RESTRICT partials) {
+                                  GLOBAL const double* RESTRICT ratio, GLOBAL double* RESTRICT rhs, GLOBAL double* RESTRICT partials,
+                                  GLOBAL int* RESTRICT report) {
     LOCAL double scratch[BLOCK];
     double bb = 0.0, maxB = 0.0;
     for (int slot = GLOBAL_ID; slot < PADDED_ATOMS; slot += GLOBAL_SIZE) {
@@ -40,6 +42,8 @@ KERNEL void exchangeRightHandSide(GLOBAL const int* RESTRICT atomIndex, GLOBAL c
                     b += selmNormal((unsigned int) (3 * rank + c), STREAM_PARTICLE_IMPULSE, s0, s1, k0, k1, zx, ratio) * amplitude;
             }
             rhs[3 * slot + c] = b;
+            if (!(fabs(b) <= IMPULSE_LIMIT))
+                raise(report, FLAG_IMPULSE_BEYOND_RANGE);
             bb += b * b;
             maxB = fmax(maxB, isfinite(b) ? fabs(b) : INFINITY);
         }

@@ -146,10 +146,12 @@ ComputeStepBackend::ComputeStepBackend(OpenMM::ComputeContext& context, const De
         inverseMass_.upload(inverseMass);
         coupledRank_.upload(rank);
     }
-    averaged_.initialize<double>(cc_, std::max(3, 3 * numAtoms_), "selmStepAveragedVelocities");
+    for (ComputeArray& a : averaged_) {
+        a.initialize<double>(cc_, std::max(3, 3 * numAtoms_), "selmStepAveragedVelocities");
+        cc_.clearBuffer(a);
+    }
     atomValues_.initialize<double>(cc_, std::max(3, 3 * numAtoms_), "selmAtomValues");
     probeVelocities_.initialize<double>(cc_, std::max(3, 3 * numAtoms_), "selmProbeVelocities");
-    cc_.clearBuffer(averaged_);
     savedPosq_.initialize(cc_, paddedAtoms_, cc_.getPosq().getElementSize(), "selmSavedPosq");
     savedCorrection_.initialize(cc_, paddedAtoms_, cc_.getPosq().getElementSize(), "selmSavedPosqCorrection");
     savedVelm_.initialize(cc_, paddedAtoms_, cc_.getVelm().getElementSize(), "selmSavedVelm");
@@ -254,6 +256,8 @@ void ComputeStepBackend::compilePrograms() {
         {"FLAG_NOT_FINITE_AT_END", std::to_string(NotFiniteAtEnd)},
         {"FLAG_FLUID_NOT_FINITE", std::to_string(FluidNotFinite)},
         {"FLAG_FORCE_SATURATED", std::to_string(ForceSaturated)},
+        {"FLAG_IMPULSE_BEYOND_RANGE", std::to_string(ImpulseBeyondRange)},
+        {"IMPULSE_LIMIT", exact(StateChecks::spreadLimit(particles_.size()))},
     };
     kernels_.clear();
     for (const Program& p : programs()) {
@@ -332,12 +336,18 @@ void ComputeStepBackend::uploadFactors() {
 ComputeArray& ComputeStepBackend::field(FieldRole role) {
     if (role == FieldRole::Fluid)
         return fluid_[committed_];
-    ComputeArray& f = fields_[role];
-    if (!f.isInitialized()) {
-        f.initialize<double>(cc_, (int) grid_.numFaces(), "selmField");
-        cc_.clearBuffer(f);
+    ComputeArray* f = &fields_[role];
+    if (role == FieldRole::QuasiSteadyFlow) {
+        // A step writes the whole flow before it reads it, into the buffer that endStep makes the one shown.
+        if (inStep_)
+            quasiWritten_ = true;
+        f = &quasiSteady_[inStep_ ? 1 - quasiCommitted_ : quasiCommitted_];
     }
-    return f;
+    if (!f->isInitialized()) {
+        f->initialize<double>(cc_, (int) grid_.numFaces(), "selmField");
+        cc_.clearBuffer(*f);
+    }
+    return *f;
 }
 
 ComputeArray& ComputeStepBackend::fluidRead() { return fluid_[fluidWritten_ ? 1 - committed_ : committed_]; }
@@ -445,7 +455,7 @@ double ComputeStepBackend::particleKineticEnergy() {
 void ComputeStepBackend::stepAveragedVelocities(std::vector<Vec3>& out) {
     OpenMM::ContextSelector selector(cc_);
     std::vector<double> a;
-    averaged_.download(a);
+    averaged_[averagedCommitted_].download(a);
     out.resize(numAtoms_);
     for (int i = 0; i < numAtoms_; i++)
         out[i] = Vec3(a[3 * i], a[3 * i + 1], a[3 * i + 2]);
@@ -464,6 +474,7 @@ void ComputeStepBackend::beginStep(std::uint64_t step) {
     step_ = step;
     inStep_ = true;
     fluidWritten_ = false;
+    quasiWritten_ = false;
     solving_ = false;
     solved_ = false;
 }
@@ -502,10 +513,26 @@ StepEnd ComputeStepBackend::endStep(std::uint64_t step, FieldRole fluid) {
         refuse(step);
     if (fluidWritten_)
         committed_ = 1 - committed_;
+    if (quasiWritten_)
+        quasiCommitted_ = 1 - quasiCommitted_;
+    averagedCommitted_ = 1 - averagedCommitted_;
     fluidWritten_ = false;
     solving_ = false;
     inStep_ = false;
+    startSaved_ = false;
     return StepEnd::Done;
+}
+
+void ComputeStepBackend::abandonStep() {
+    // refuse() has restored the start already; a check of the core's that threw between passes has not.
+    if (startSaved_)
+        restoreStart();
+    if (inStep_)
+        report_.upload(reportZeros_.data(), true);
+    fluidWritten_ = false;
+    quasiWritten_ = false;
+    solving_ = false;
+    inStep_ = false;
 }
 
 void ComputeStepBackend::restoreStart() {
@@ -513,6 +540,7 @@ void ComputeStepBackend::restoreStart() {
     if (cc_.getUseMixedPrecision())
         savedCorrection_.copyTo(cc_.getPosqCorrection());
     savedVelm_.copyTo(cc_.getVelm());
+    startSaved_ = false;
 }
 
 void ComputeStepBackend::refuse(std::uint64_t step) {
@@ -598,6 +626,18 @@ void ComputeStepBackend::refuse(std::uint64_t step) {
         const int i = particles_.index[p];
         StateChecks::insideChannel(grid_, i, start[i], describe(StepPoint::Start), step);
         StateChecks::insideChannel(grid_, i, located[i], describe(StepPoint::Midpoint), step);
+    }
+    if (flags[ImpulseBeyondRange]) {
+        const std::vector<Vec3> rhs = bySlot(rhs_), kicked = bySlot(kicked_);
+        std::vector<Vec3> forces(numAtoms_), rhsCoupled(particles_.size()), kickedCoupled(particles_.size());
+        for (int s = 0; s < numAtoms_; s++)
+            for (int c = 0; c < 3; c++)
+                forces[order[s]][c] = (double) force[s + c * paddedAtoms_] / 4294967296.0;
+        for (std::size_t p = 0; p < particles_.size(); p++) {
+            rhsCoupled[p] = rhs[particles_.index[p]];
+            kickedCoupled[p] = kicked[particles_.index[p]];
+        }
+        StateChecks::impulsesInRange(particles_, rhsCoupled, forces, kickedCoupled, step);
     }
     if (wasSolving && result.status != ConjugateGradientResult::Status::Converged)
         throw Error(conjugateGradientFailure(result, solveTolerance_));
@@ -749,6 +789,7 @@ double ComputeStepBackend::isolatedParticleSlipEigenvalue(const ChannelParameter
 void ComputeStepBackend::kickToMidpoint(double dt, std::uint64_t step) {
     OpenMM::ContextSelector selector(cc_);
     ArrayInterface& correction = cc_.getUseMixedPrecision() ? cc_.getPosqCorrection() : cc_.getPosq();
+    startSaved_ = true;
     kernel("kickToMidpoint")
         .begin()
         .arg(cc_.getPosq())
@@ -760,7 +801,7 @@ void ComputeStepBackend::kickToMidpoint(double dt, std::uint64_t step) {
         .value(dt)
         .arg(kicked_)
         .arg(located_)
-        .arg(averaged_)
+        .arg(stepAveraged())
         .arg(savedPosq_)
         .arg(savedCorrection_)
         .arg(savedVelm_)
@@ -784,7 +825,7 @@ void ComputeStepBackend::driftToEnd(double dt) {
         .value(dt)
         .arg(kicked_)
         .arg(located_)
-        .arg(averaged_)
+        .arg(stepAveraged())
         .arg(solveState_)
         .value(solving_ ? 1 : 0)
         .arg(fluidRead())
@@ -806,7 +847,7 @@ void ComputeStepBackend::exchangeRightHandSide(double x, double amplitude) {
                     .value(x)
                     .value(amplitude);
     randomArgs(k, step_);
-    k.arg(rhs_).arg(rhsPartials_).run(numPartials_ * block_, block_);
+    k.arg(rhs_).arg(rhsPartials_).arg(report_).run(numPartials_ * block_, block_);
 }
 
 void ComputeStepBackend::addEquilibriumSlipSample(double x, double kT, double fluidAmplitude) {
@@ -1162,6 +1203,7 @@ void ComputeStepBackend::addDriftDifference(double scale) {
 
 void ComputeStepBackend::moveWithVelocities(double dt) {
     ArrayInterface& correction = cc_.getUseMixedPrecision() ? cc_.getPosqCorrection() : cc_.getPosq();
+    startSaved_ = true;
     kernel("moveWithVelocities")
         .begin()
         .arg(cc_.getPosq())
@@ -1172,7 +1214,7 @@ void ComputeStepBackend::moveWithVelocities(double dt) {
         .value(dt)
         .arg(located_)
         .arg(steadyVelocities_)
-        .arg(averaged_)
+        .arg(stepAveraged())
         .arg(savedPosq_)
         .arg(savedCorrection_)
         .arg(savedVelm_)

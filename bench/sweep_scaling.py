@@ -1,5 +1,6 @@
-"""Wall time of a sweep of four independent SELM runs: one after the other in this process, and on a LocalCluster
-of 1 and 2 workers (openmmselm.sweep), with the cluster's start timed apart. On this 2-core machine the ideal
+"""Wall time of a sweep of four independent SELM runs: one after the other without dask (inProcess: each run a
+process of its own, as always), and on a LocalCluster of 1 and 2 workers (openmmselm.sweep), with the cluster's
+start timed apart. On this 2-core machine the ideal
 ratio of 2 workers to sequential is 1/2; what is left over is dask's overhead and the host's other load. The
 three are measured in turns, --turns times, each ratio against the sequential time of its own turn.
 
@@ -42,11 +43,12 @@ def main():
         msPerStep = sum(row['secondsPerStep'] for row in table) / len(table) * 1e3
         print('turn %d: 4 runs of %d steps (the quick dilute SELM scene, %s, 1 thread, %.2f ms/step)'
               % (turn + 1, args.steps, args.platform, msPerStep))
-        print('  one after the other, in process: %6.1f s' % sequential)
+        print('  one after the other, no dask:    %6.1f s' % sequential)
         for workers in (1, 2):
             start = time.time()
-            with distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                                          silence_logs=logging.ERROR) as cluster, distributed.Client(cluster) as client:
+            with distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host='127.0.0.1',
+                                          dashboard_address='127.0.0.1:0', silence_logs=logging.ERROR) as cluster, \
+                    distributed.Client(cluster) as client:
                 started = time.time() - start
                 seconds, table = sweepInto('workers%d' % workers, client=client, poll=0.2)
             print('  LocalCluster, %d worker%s:      %6.1f s (+ %.1f s to start the cluster): %.2f of sequential'

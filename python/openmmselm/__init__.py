@@ -17,6 +17,8 @@ SELMChannelIntegrator objects. Until then nothing imports OpenMM, so the analysi
 openmmselm.physics.hydrodynamics) works on a machine without it.
 """
 
+from ._paths import VERSION as __version__
+
 #: The names that need OpenMM and the compiled plugin; the scheme tables come from the core's one table
 #: (SchemeNames.cpp) through SELMChannelIntegrator.getSchemeNames.
 _PLUGIN_NAMES = ('SELMChannelIntegrator', 'SELMError', 'FLUID_SCHEMES', 'EXCHANGE_SCHEMES', 'KERNELS', 'THERMAL_FORCINGS',

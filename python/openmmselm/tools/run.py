@@ -1,11 +1,11 @@
 """Run a scene from its XML files alone:
 
     python3 -m openmmselm.tools.run system.xml integrator.xml state.xml --steps 100000 [--platform CPU]
-        [--report-interval 1000] [--log log.csv] [--dcd trajectory.dcd --dcd-interval 100]
+        [--threads N] [--precision single|mixed|double] [--device-index N] [--report-interval 1000] [--log log.csv] [--dcd trajectory.dcd --dcd-interval 100]
         [--checkpoint run.chk --checkpoint-interval 10000] [--final-state final.xml]
         [--set NAME=VALUE ...] [--seed N] [--equilibrate STEPS]
         [--record PREFIX --record-interval 100 --record-lag 5 --fluid-interval 5 --record-chunk 1000
-         --record-precision double] [--resume]
+         --record-precision double --resume-every 300] [--resume]
 
 The integrator XML may hold a SELMChannelIntegrator or any OpenMM integrator (LangevinIntegrator for the
 comparison without hydrodynamics). Progress (step, time, speed, remaining time) goes to stdout and to the log.
@@ -21,8 +21,9 @@ frame (for displacement correlations), slab-averaged fluid velocity every --flui
 A recorded run can be stopped and continued. Ctrl-C (SIGINT) or SIGTERM stops it within --stop-check steps:
 the held frames are written, with a resume point (PREFIX_resume.npz: a checkpoint carrying, for SELM, the fluid
 and the random state), and the runner exits with status 128 + the signal's number (130, 143); a second signal
-stops it at once. A resume point is also written with every chunk,
-so a crash loses at most a chunk's worth of steps. The same command with --resume continues from the last
+stops it at once. A resume point is also written with every chunk and, whatever the recording's interval and
+chunk, every --resume-every seconds of wall time (default 300), so a crash loses at most that much of the run
+(between blocks of --stop-check steps). The same command with --resume continues from the last
 resume point (without equilibrating again; the log and DCD are appended to) until --steps recorded steps are
 done, which also extends a finished run whose --steps is raised; with no resume point it starts afresh. After a
 crash (no clean stop) the log and DCD repeat the steps between the last resume point and the crash.
@@ -31,6 +32,7 @@ import argparse
 import os
 import signal
 import sys
+import time
 
 import openmm as mm
 import openmm.app as app
@@ -64,21 +66,31 @@ def readXml(path):
 PRECISIONS = ('single', 'mixed', 'double')
 
 
-def simulationFromXml(systemXml, integratorXml, stateXml, platform='CPU', seed=None, threads=None, precision=None):
+def simulationFromXml(systemXml, integratorXml, stateXml, platform='CPU', seed=None, threads=None, precision=None,
+                      deviceIndex=None):
     """A Simulation whose System, Integrator and starting State come from XML files; seed, if given, replaces
     the integrator's random number seed (before the Context exists: a Context reads it when it is made);
     threads, if given, is the CPU platform's Threads property; precision, if given, the OpenCL (or CUDA)
-    platform's Precision (single, mixed or double; OpenMM's default is single)."""
+    platform's Precision (single, mixed or double; OpenMM's default is single); deviceIndex, if given, the
+    OpenCL (or CUDA) platform's DeviceIndex (which GPU of the machine runs it)."""
     if precision is not None and precision not in PRECISIONS:
         raise ValueError('precision must be one of %s, not %r' % (', '.join(PRECISIONS), precision))
-    if precision is not None and platform not in ('OpenCL', 'CUDA'):
-        raise ValueError('precision %r is a property of the OpenCL and CUDA platforms, not of platform %r' % (precision, platform))
+    for name, value in (('precision', precision), ('deviceIndex', deviceIndex)):
+        if value is not None and platform not in ('OpenCL', 'CUDA'):
+            raise ValueError('%s %r is a property of the OpenCL and CUDA platforms, not of platform %r' % (name, value, platform))
+    if deviceIndex is not None and (not isinstance(deviceIndex, int) or deviceIndex < 0):
+        raise ValueError('deviceIndex must be an integer >= 0, not %r' % (deviceIndex,))
     system, integrator = readXml(systemXml), readXml(integratorXml)
     if seed is not None:
         integrator.setRandomNumberSeed(int(seed))
-    properties = {'Threads': str(int(threads))} if threads is not None and platform == 'CPU' else None
+    properties = {}
+    if threads is not None and platform == 'CPU':
+        properties['Threads'] = str(int(threads))
     if precision is not None:
-        properties = {'Precision': precision}
+        properties['Precision'] = precision
+    if deviceIndex is not None:
+        properties['DeviceIndex'] = str(deviceIndex)
+    properties = properties or None
     simulation = app.Simulation(anonymousTopology(system.getNumParticles()), system, integrator, mm.Platform.getPlatformByName(platform),
                                 properties)
     simulation.context.setState(readXml(stateXml))
@@ -134,6 +146,10 @@ class StopRequest:
     def _request(self, signum, frame):
         if self.requested:
             raise KeyboardInterrupt
+        self.request(signum)
+
+    def request(self, signum=signal.SIGTERM):
+        """Ask for a stop as the signal signum would (openmmselm.sweep asks when its run's worker is gone)."""
         self.requested, self.signal = True, signum
 
     @property
@@ -142,13 +158,29 @@ class StopRequest:
         return 128 + int(self.signal if self.signal is not None else signal.SIGINT)
 
 
-def stepUntil(simulation, endStep, stop=None, block=100):
-    """Step to endStep in blocks of at most `block` steps; returns False if stop.requested ended it early."""
+def stepUntil(simulation, endStep, stop=None, block=100, afterBlock=None):
+    """Step to endStep in blocks of at most `block` steps, calling afterBlock() after each; returns False if
+    stop.requested ended it early."""
     while simulation.currentStep < endStep:
         if stop is not None and stop.requested:
             return False
         simulation.step(min(block, endStep - simulation.currentStep))
+        if afterBlock is not None:
+            afterBlock()
     return True
+
+
+class PeriodicResumePoints:
+    """After a block of steps, a resume point when `seconds` of wall time passed since the last one (the recorder's
+    suspend(): the held frames, then the checkpoint), so that a long run's resume points do not wait for a chunk."""
+
+    def __init__(self, recorder, seconds):
+        self.recorder, self.seconds, self.last = recorder, float(seconds), time.time()
+
+    def __call__(self):
+        if time.time() - self.last >= self.seconds:
+            self.recorder.suspend()
+            self.last = time.time()
 
 
 def main(argv=None, stop=None, reporters=()):
@@ -163,6 +195,7 @@ def main(argv=None, stop=None, reporters=()):
     parser.add_argument('--platform', default='CPU')
     parser.add_argument('--threads', type=int, help="the CPU platform's Threads (default: every core)")
     parser.add_argument('--precision', choices=PRECISIONS, help="the OpenCL platform's Precision (default: OpenMM's, single)")
+    parser.add_argument('--device-index', type=int, help="the OpenCL (or CUDA) platform's DeviceIndex: which GPU (default: OpenMM's choice)")
     parser.add_argument('--report-interval', type=int, default=1000)
     parser.add_argument('--log')
     parser.add_argument('--dcd')
@@ -179,6 +212,8 @@ def main(argv=None, stop=None, reporters=()):
     parser.add_argument('--fluid-interval', type=int, default=0)
     parser.add_argument('--record-chunk', type=int, default=1000)
     parser.add_argument('--record-precision', choices=('double', 'single'), default='double')
+    parser.add_argument('--resume-every', type=float, default=300.0, metavar='SECONDS',
+                        help='wall seconds between resume points of a recording, whatever its chunk (default 300)')
     parser.add_argument('--resume', action='store_true',
                         help="continue the recording --record from its resume point (PREFIX_resume.npz), if it has one")
     parser.add_argument('--stop-check', type=int, default=100, help='steps between checks for a stop request (Ctrl-C, SIGTERM)')
@@ -188,11 +223,16 @@ def main(argv=None, stop=None, reporters=()):
         raise ValueError('--resume continues a recording: it needs --record PREFIX')
     if args.stop_check < 1:
         raise ValueError('--stop-check must be >= 1 step, not %d' % args.stop_check)
-    simulation = simulationFromXml(args.system, args.integrator, args.state, args.platform, args.seed, args.threads, args.precision)
+    if not args.resume_every > 0:
+        raise ValueError('--resume-every must be > 0 seconds, not %r' % args.resume_every)
+    simulation = simulationFromXml(args.system, args.integrator, args.state, args.platform, args.seed, args.threads, args.precision,
+                                   args.device_index)
     context = simulation.context
     used = context.getPlatform()
-    print('platform %s%s' % (used.getName(), ' (Precision %s)' % used.getPropertyValue(context, 'Precision')
-                             if 'Precision' in used.getPropertyNames() else ''), file=sys.stderr)
+    shown = [name for name in ('Precision', 'DeviceIndex') if name in used.getPropertyNames()
+             and (name != 'DeviceIndex' or args.device_index is not None)]
+    print('platform %s%s' % (used.getName(), ' (%s)' % ', '.join('%s %s' % (name, used.getPropertyValue(context, name)) for name in shown)
+                             if shown else ''), file=sys.stderr)
     applyParameters(simulation, parameters)
     recorder, resumed = None, False
     if args.record:
@@ -238,7 +278,8 @@ def main(argv=None, stop=None, reporters=()):
     if recorder is not None:
         simulation.reporters.append(recorder)
     simulation.reporters += list(reporters)
-    finished = stepUntil(simulation, endStep, stop, args.stop_check)
+    finished = stepUntil(simulation, endStep, stop, args.stop_check,
+                         PeriodicResumePoints(recorder, args.resume_every) if recorder is not None and recorder.resumable else None)
     if recorder is not None:
         if finished:
             recorder.close()

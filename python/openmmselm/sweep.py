@@ -694,7 +694,7 @@ class Sweep:
         only when a worker has a free thread (and the resources it names) and no task of ours waits there, so that
         no run that has not started sits in a worker's queue: when a worker dies, what it ran is the only work
         waiting, and it runs next (a lost worker's queued tasks would otherwise be rescheduled in any order)."""
-        queue, futures, records = list(pending), {}, {}
+        queue, futures, records, again = list(pending), {}, {}, itertools.count(1)
         info = client.scheduler_info().get('workers', {})
         for r, payload in queue:
             if r.resources and not any(_fits(r.resources, w.get('resources', {})) for w in info.values()):
@@ -712,6 +712,12 @@ class Sweep:
                         returned, failure = future.result(), None
                     except Exception as error:    # KilledWorker: its workers died too often; the folder says more
                         returned, failure = None, '%s: %s' % (type(error).__name__, error)
+                    if returned and returned.get('status') == 'cancelled':
+                        # Not by this client: its worker closed (retired, shut down), and the run stopped with a resume
+                        # point; it goes back to the head of the queue, as a new task.
+                        queue.insert(0, (r, dict(payload, taskKey='%s-again%d' % (payload['taskKey'], next(again)))))
+                        say('again  %s: its worker closed (%s)' % (r.name, returned.get('worker')))
+                        continue
                     records[r.name] = self._collect(r, payload, returned, failure, session)
                     say(_doneLine(records[r.name]))
                 now = time.time()

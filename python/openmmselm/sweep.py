@@ -33,15 +33,16 @@ key and runs again one whose key changed, saying what changed; a simulation whos
 extends its recording, any other change starts it afresh. A builder's scene (FOLDER/scene/) is made again when
 what it is made from changed.
 
-Processes and faults: every run executes in a process of its own (openmmselm._sweeprun), on a worker or, with
---in-process, under the client, and holds its folder's lock (host, pid, heartbeat: openmmselm._sweeplock) while
-it writes there; a run whose folder a live process holds is reported `held`. Its status comes from its folder
+Processes and faults: every run executes in a process of its own (openmmselm._sweeprun), started by its task
+(openmmselm._sweeptask) on a worker or, with --in-process, under the client, and holds its folder's lock (host,
+pid, heartbeat: openmmselm._sweeplock) while it writes there; a run whose folder a live process holds is reported `held`. Its status comes from its folder
 (result.json, error.txt): a run that kills its process (a signal, os._exit) is failed with the signal or the
 exit status, and restarted `retries` times first, from its last resume point; a raised exception is a result
 (failed), not retried. Simulations write resume points with every chunk and every resumeEvery seconds (default
 300). When a worker dies, the scheduler gives its task to another worker and the run continues from its last
 resume point (for SELMChannelIntegrator on Reference bit for bit the uninterrupted recording; docs/sweeps.md);
-the progress shows it as lost until then. When the client stops (Ctrl-C, SIGTERM, an error) it cancels its
+the progress shows it as lost until then. The client hands runs to the scheduler only as workers have room for
+them, so a lost worker's run is the next to run. When the client stops (Ctrl-C, SIGTERM, an error) it cancels its
 tasks, and their runs stop with a resume point.
 
 Progress: the client prints a line whenever something changed: runs done, running (the scheduler's task states),
@@ -888,7 +889,11 @@ def _client(scheduler, client, workers, security, dashboard, resources, say):
         yield client
         return
     if scheduler:
-        with Client(scheduler, security=security, timeout=30) as c:
+        try:
+            connected = Client(scheduler, security=security, timeout=30)
+        except (OSError, TimeoutError, ValueError) as error:
+            raise SpecError('--scheduler %s: cannot connect (%s: %s)' % (scheduler, type(error).__name__, error)) from None
+        with connected as c:
             yield c
         return
     workers = int(workers or os.cpu_count() or 1)

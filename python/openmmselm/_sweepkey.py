@@ -52,11 +52,15 @@ def pluginIdentity():
     from . import _paths
     package = os.path.dirname(os.path.abspath(openmmselm.__file__))
     libraries = glob.glob(os.path.join(package, '*.so'))
-    try:
-        import openmm.version
-        openmmVersion = openmm.version.version
+    try:                       # the package's metadata: no need to load OpenMM's libraries here
+        import importlib.metadata
+        openmmVersion = importlib.metadata.version('OpenMM')
     except ImportError:
-        openmmVersion = None
+        try:
+            import openmm.version
+            openmmVersion = openmm.version.version
+        except ImportError:
+            openmmVersion = None
     plugins = _paths.PLUGIN_DIRECTORY
     if plugins is None:
         try:

@@ -39,10 +39,12 @@ def _describeExit(code):
 
 
 def _currentWorker():
+    if 'distributed' not in sys.modules:       # --in-process: no dask here (and no need to import it)
+        return None
+    from distributed import get_worker
     try:
-        from distributed import get_worker
         return get_worker()
-    except (ImportError, ValueError):
+    except ValueError:
         return None
 
 

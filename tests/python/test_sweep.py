@@ -85,15 +85,10 @@ def daskCluster(log, workers, tls=False):
             names = {w['name']: a for a, w in c.scheduler_info()['workers'].items()}
         yield types.SimpleNamespace(address=address, workers=processes[1:], names=names, security=security)
     finally:
-        for process in reversed(processes):
+        for process in processes:             # no graceful close: nothing of theirs is needed afterwards
             if process.poll() is None:
-                process.terminate()
-        for process in processes:
-            try:
-                process.wait(timeout=10)
-            except subprocess.TimeoutExpired:
                 process.kill()
-                process.wait(timeout=10)
+            process.wait(timeout=10)
         logs.close()
 
 
@@ -421,7 +416,7 @@ def test_a_live_lock_is_respected_and_stale_ones_are_taken_over(scene, tmp_path)
 
 def test_a_killed_client_leaves_no_run_writing_and_the_rerun_continues_it(scene, external, tmp_path):
     spec, out = tmp_path / 'spec.toml', tmp_path / 'out'
-    spec.write_text(simulationSpec(scene, out, steps=4000, runs='seeds = [11]', record='{interval = 10, chunk = 30}'))
+    spec.write_text(simulationSpec(scene, out, steps=4000, runs='seeds = [11]', record='{interval = 10, chunk = 100}'))
     folder = out / 'runs' / 'seed=11'
     client = startSweep(spec, '--scheduler', external.address, '--poll', '0.2')
     try:
@@ -450,7 +445,7 @@ def test_a_killed_client_leaves_no_run_writing_and_the_rerun_continues_it(scene,
 @pytest.mark.parametrize('how', ['ctrl-c-local', 'sigterm-in-process'])
 def test_ctrl_c_or_sigterm_ends_the_sweep_with_one_line_and_stops_its_runs(scene, tmp_path, how):
     spec, out = tmp_path / 'spec.toml', tmp_path / 'out'
-    spec.write_text(simulationSpec(scene, out, steps=4000, runs='seeds = [11]', record='{interval = 10, chunk = 30}'))
+    spec.write_text(simulationSpec(scene, out, steps=4000, runs='seeds = [11]', record='{interval = 10, chunk = 100}'))
     folder = out / 'runs' / 'seed=11'
     options = ['--workers', '1'] if how == 'ctrl-c-local' else ['--in-process']
     sweep = startSweep(spec, '--poll', '0.2', *options)
@@ -558,7 +553,7 @@ def test_resume_points_come_with_wall_time_and_seconds_add_up_over_sittings(scen
 def test_a_lost_workers_run_is_shown_lost_and_resumes_first_to_the_uninterrupted_recording(scene, tmp_path):
     spec, out = tmp_path / 'spec.toml', tmp_path / 'out'
     spec.write_text(simulationSpec(scene, out, steps=2000, runs='seeds = [11, 12, 13]',
-                                   record='{interval = 10, chunk = 30}'))
+                                   record='{interval = 10, chunk = 100}'))
     with daskCluster(tmp_path / 'dask.log', [([], {}), ([], {})]) as cluster:
         sweep = startSweep(spec, '--scheduler', cluster.address, '--poll', '0.2')
         try:

@@ -43,7 +43,7 @@ import time
 import openmm as mm
 import openmm.app as app
 
-import openmmselm
+import openmmselm  # noqa: F401 (the plugins load with the package: XmlSerializer knows SELMChannelIntegrator)
 from .xmlinput import InputError, decimal, readXml  # noqa: F401 (readXml: what the examples and the sweep read files with)
 
 

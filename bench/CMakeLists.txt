@@ -12,3 +12,14 @@ set_target_properties(ExchangePreconditioners PROPERTIES BUILD_RPATH "${SELM_PAC
 add_executable(ExchangeCoarseCorrection ExchangeCoarseCorrection.cpp)
 target_link_libraries(ExchangeCoarseCorrection PRIVATE OpenMMSELM)
 set_target_properties(ExchangeCoarseCorrection PROPERTIES BUILD_RPATH "${SELM_PACKAGE_DIR}")
+# The GPU bundle's driver and its OpenCL call counter (bench/gpu_bundle.sh packs them; they run from the bundle, whose
+# run.sh puts the bundle's own libraries on the library path). Built where the OpenCL plugin is.
+if(TARGET OpenMMSELMOpenCL)
+    find_package(ZLIB REQUIRED)
+    add_library(selmclcount SHARED CLCount.cpp)
+    target_include_directories(selmclcount PRIVATE ${OpenCL_INCLUDE_DIRS})
+    target_link_libraries(selmclcount PRIVATE ${CMAKE_DL_LIBS})
+    add_executable(selm-gpu-bench GpuBench.cpp)
+    # The counter first, so that it precedes the ICD loader in the global symbol scope.
+    target_link_libraries(selm-gpu-bench PRIVATE selmclcount OpenMMSELM OpenMM::OpenMM ZLIB::ZLIB ${CMAKE_DL_LIBS})
+endif()

@@ -12,7 +12,8 @@ needs less (temperature 0, all particles fixed, the quasi-steady scheme), with t
 default 1e-6, and on 2 threads with the fluid step run after the forces instead of beside them. Writes scenes.csv and
 scenes.md. With --configs, the OpenCL configurations: the SELM kernel on OpenMM's OpenCL platform ('OpenCL' in double,
 'OpenCL mixed', 'OpenCL single') and OpenMM's LangevinIntegrator there ('Langevin OpenCL', '... mixed', '... single'),
-and 'CPU N threads' for any N; with --scenes, also 'channel 256x256x64 (1e5 beads)' (bench/gpu_check.sh runs these).
+and 'CPU N threads' for any N; with --scenes, also 'channel 256x256x64 (1e5 beads)' (the GPU bundle, bench/gpu_bundle.sh,
+times these scenes with its C++ driver).
 The host is shared and its speed drifts by tens of percent within minutes, so a scene's configurations are started
 together, each in its process, and time one block each per round, in turns: the table gives each one's best block and
 median, and the summary also the range of the dense scene's block-by-block ratios to LangevinIntegrator, and the host's
@@ -43,7 +44,7 @@ SCENES = {
     'dense x4 (120x60x20)': dict(gridSize=(120, 60, 20), numTrimers=4200),
     'small 16x16x8 (20 trimers)': dict(gridSize=(16, 16, 8), numTrimers=20),
     'fluid 16x16x8': dict(gridSize=(16, 16, 8), numTrimers=0),
-    # A GPU-sized channel (bench/gpu_check.sh; only with --scenes): 256 x 256 x 64 cells, 33 334 trimers (100 002 beads)
+    # A GPU-sized channel (the GPU bundle's; only with --scenes): 256 x 256 x 64 cells, 33 334 trimers (100 002 beads)
     # on a lattice (random sequential insertion of that many is too slow to set up).
     BIG_SCENE: dict(gridSize=(256, 256, 64), numTrimers=33334, placement='lattice'),
 }

@@ -8,6 +8,7 @@ add_subdirectory(serialization)
 add_subdirectory(fuzz)
 if(SELM_BUILD_PYTHON)
     add_subdirectory(install)
+    add_subdirectory(bundle)  # its scenes are written by the Python package
 endif()
 # The Python tests run under CTest as well, with the package from this build tree.
 if(SELM_BUILD_PYTHON)

@@ -427,7 +427,7 @@ int timeConfig(const std::string& scene, const std::string& configText, double s
     const double estimate = std::max(secondsSince(t), 1e-6);
     // What is left of the share, up to the timed seconds asked for, goes to the blocks: five when there is time for
     // them, at least one step.
-    const int maxSteps = 2000;
+    const int maxSteps = 10000;
     const double left = std::min(seconds - secondsSince(start), timed);
     int blocks = 5, perBlock = (int) std::floor(0.9 * left / (blocks * estimate));
     if (perBlock < 1) {

@@ -45,7 +45,7 @@ for plugin in libOpenMMOpenCL.so libOpenMMCPU.so; do
 done
 
 if [ -e "$dir" ]; then
-    if [ -n "$(ls -A "$dir")" ] && ! [ -f "$dir/run.sh" -a -f "$dir/bin/selm-gpu-bench" ]; then
+    if [ -n "$(ls -A "$dir")" ] && ! { [ -f "$dir/run.sh" ] && [ -f "$dir/bin/selm-gpu-bench" ]; }; then
         echo "gpu_bundle.sh: $dir exists and is neither empty nor a bundle: not replacing it" >&2
         exit 1
     fi
@@ -84,7 +84,9 @@ while :; do
 done
 
 echo "gpu_bundle.sh: writing the scenes"
-PYTHONPATH="$build/python" /usr/bin/python3 "$here/bench/gpu_bundle_scenes.py" "$dir/scenes" > /dev/null
+# The Python the build was configured with (the one that imports Debian's openmm).
+python="$(sed -n 's/^Python3_EXECUTABLE:[A-Z]*=//p' "$build/CMakeCache.txt")"
+PYTHONPATH="$build/python" "${python:-/usr/bin/python3}" "$here/bench/gpu_bundle_scenes.py" "$dir/scenes" > /dev/null
 cp "$here/bench/gpu_bundle_run.sh" "$dir/run.sh"
 chmod +x "$dir/run.sh"
 
@@ -98,9 +100,12 @@ done
 while IFS= read -r line; do
     package["${line#*: }"]="${line%%:*}"
 done < <(dpkg -S "${paths[@]}" 2>/dev/null)
-while read -r name ver; do
-    version[$name]="$ver"
-done < <(dpkg-query -W -f='${Package} ${Version}\n' $(printf '%s\n' "${package[@]}" | sort -u) 2>/dev/null)
+mapfile -t owners < <(printf '%s\n' "${package[@]}" | sort -u)
+if [ ${#package[@]} -gt 0 ]; then
+    while read -r name ver; do
+        version[$name]="$ver"
+    done < <(dpkg-query -W -f='${Package} ${Version}\n' "${owners[@]}" 2>/dev/null)
+fi
 {
     echo "openmm-selm GPU bundle, built $(date -u +%Y-%m-%dT%H:%MZ) from $(git -C "$here" rev-parse --short HEAD 2>/dev/null || echo 'a source tree')"
     (cd "$dir" && find . -type f ! -name MANIFEST.txt | sort) | while IFS= read -r file; do

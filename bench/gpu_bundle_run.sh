@@ -115,7 +115,8 @@ else
     fi
 fi
 # The driver's own folder joins the library path (NVIDIA's OpenCL library opens libcuda.so.1 by name).
-export LD_LIBRARY_PATH="$ownLibraries:$(dirname "$driver")${inherited:+:$inherited}"
+driverFolder="$(dirname "$driver")"
+export LD_LIBRARY_PATH="$ownLibraries:$driverFolder${inherited:+:$inherited}"
 icdFolder="$root/icd"
 if ! mkdir -p "$icdFolder" 2>/dev/null || ! [ -w "$icdFolder" ]; then
     icdFolder="$(mktemp -d "${TMPDIR:-/tmp}/selm-icd.XXXXXX")"

@@ -256,7 +256,9 @@ public:
 
     def setFluidVelocity(self, u, v, w):
         """Sets the fluid velocity (nm/ps) from arrays shaped as getFluidVelocity() returns them; the field is
-        projected onto the discretely divergence-free fields. Non-finite values and complex arrays are refused (SELMError)."""
+        projected onto the discretely divergence-free fields. Non-finite values, values beyond
+        sqrt(DBL_MAX / (faces max(1, rho h^3))) nm/ps (past which the kinetic energy or the projection overflows) and
+        complex arrays are refused (SELMError), naming the component, the face and the bound."""
         import numpy
         nx, ny, nz = self.getGridSize()
         shapes = ((nx, ny, nz), (nx, ny, nz), (nx, ny, nz - 1))

@@ -15,6 +15,20 @@ SELM_VECTORISED void addScaledIntoRange(const double* __restrict y, double a, co
 }
 } // namespace
 
+FaceField fromComponents(const std::vector<double>& u, const std::vector<double>& v, const std::vector<double>& w) {
+    FaceField f;
+    f[0].assign(u.begin(), u.end());
+    f[1].assign(v.begin(), v.end());
+    f[2].assign(w.begin(), w.end());
+    return f;
+}
+
+void toComponents(const FaceField& f, std::vector<double>& u, std::vector<double>& v, std::vector<double>& w) {
+    u.assign(f[0].begin(), f[0].end());
+    v.assign(f[1].begin(), f[1].end());
+    w.assign(f[2].begin(), f[2].end());
+}
+
 void addScaledInto(const FaceField& y, double a, const FaceField& x, FaceField& out) {
     for (int c = 0; c < 3; c++)
         addScaledIntoRange(y[c].data(), a, x[c].data(), out[c].data(), y[c].size());

@@ -105,7 +105,11 @@ public:
     int getRandomNumberSeed() const { return randomNumberSeed; }
     void setRandomNumberSeed(int seed) { randomNumberSeed = seed; }
 
-    /** Advances the simulation by steps steps. */
+    /**
+     * Advances the simulation by steps steps. A step that a check refuses (a particle outside the channel, a non-finite
+     * or too large force, an unstable state) throws, naming the step and the particle, and leaves the state of its
+     * start: positions, velocities, step-averaged velocities and the fluid, so that the run can go on.
+     */
     void step(int steps) override;
 
     /**
@@ -115,8 +119,9 @@ public:
      */
     void getFluidVelocity(std::vector<double>& u, std::vector<double>& v, std::vector<double>& w) const;
     /**
-     * Sets the fluid velocity (same layout); the field is projected onto the discretely divergence-free fields. A NaN or
-     * an infinity is refused, naming the component and the first such face.
+     * Sets the fluid velocity (same layout); the field is projected onto the discretely divergence-free fields. A NaN,
+     * an infinity or a value beyond sqrt(DBL_MAX / (faces max(1, rho h^3))) nm/ps (past it the kinetic energy or the
+     * projection overflows) is refused, naming the component, the first such face and the bound.
      */
     void setFluidVelocity(const std::vector<double>& u, const std::vector<double>& v, const std::vector<double>& w);
     /** Kinetic energy of the fluid, sum over faces of rho h^3 u^2 / 2 (kJ/mol). */

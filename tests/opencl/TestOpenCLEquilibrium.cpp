@@ -15,7 +15,7 @@
 //   - steady-stokes: free particles between soft walls keep the Boltzmann distribution of their heights only with the
 //     thermal drift kT div M (the random finite difference).
 #include "../core/LinearMaps.h"
-#include "../reference/SELMTestSystems.h"
+#include "OpenCLTestSupport.h"
 #include "selm/ChannelGrid.h"
 #include "selm/ChannelTransforms.h"
 #include "selm/PressureProjection.h"
@@ -26,7 +26,6 @@
 #include <gtest/gtest.h>
 #include <random>
 
-extern "C" void registerSELMOpenCLKernelFactories();
 
 using namespace SELM;
 using namespace SELM::Test;
@@ -34,23 +33,6 @@ using OpenMM::Vec3;
 
 namespace {
 
-bool openclAvailable() {
-    loadPlugins();
-    static const bool available = [] {
-        registerSELMOpenCLKernelFactories();
-        try {
-            OpenMM::Platform::getPlatformByName("OpenCL");
-            return true;
-        } catch (const OpenMM::OpenMMException&) {
-            return false;
-        }
-    }();
-    return available;
-}
-
-#define REQUIRE_OPENCL()                                                                                                \
-    if (!openclAvailable())                                                                                            \
-    GTEST_SKIP() << "OpenMM has no OpenCL platform on this machine (no OpenCL driver: apt-get install pocl-opencl-icd)"
 
 struct BatchMean {
     std::vector<double> samples;
@@ -140,8 +122,9 @@ TrappedBeadStatistics sampleTrappedBeads(const std::string& platform, const std:
             for (double x : *f)
                 energy += x * x;
         energy *= 0.5 * rho * grid.cellVolume();
-        if (step == 0)
+        if (step == 0) {
             EXPECT_NEAR(integrator->getFluidKineticEnergy(), energy, 1e-12 * energy);
+        }
         s.fluid.add(energy / perMode);
         // Plane means of u and v, level by level (faces by column: index (i Ny + j) Nz + k).
         double slabSum = 0;

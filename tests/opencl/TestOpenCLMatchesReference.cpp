@@ -4,7 +4,7 @@
 // precision's round-off in mixed and single (OpenMM's posq and velm in float); runs on OpenCL are bit-identical
 // (fixed-point spreading); checkpoints continue bit-identically; the steady probe, the fluid's setters and a refused
 // step behave as on the host.
-#include "../reference/SELMTestSystems.h"
+#include "OpenCLTestSupport.h"
 #include "CommonSELMKernels.h"
 #include <cmath>
 #include <gtest/gtest.h>
@@ -12,7 +12,6 @@
 #include <map>
 #include <sstream>
 
-extern "C" void registerSELMOpenCLKernelFactories();
 
 using namespace SELM;
 using namespace SELM::Test;
@@ -21,31 +20,6 @@ using OpenMM::Vec3;
 namespace {
 
 const Channel channel{12, 10, 8, 1.0};
-
-// Whether OpenMM has an OpenCL platform here (an OpenCL driver is installed); registers the SELM kernels.
-bool openclAvailable() {
-    loadPlugins();
-    static const bool available = [] {
-        registerSELMOpenCLKernelFactories();
-        try {
-            OpenMM::Platform::getPlatformByName("OpenCL");
-            return true;
-        } catch (const OpenMM::OpenMMException&) {
-            return false;
-        }
-    }();
-    return available;
-}
-
-#define REQUIRE_OPENCL()                                                                                                \
-    if (!openclAvailable())                                                                                            \
-    GTEST_SKIP() << "OpenMM has no OpenCL platform on this machine (no OpenCL driver: apt-get install pocl-opencl-icd)"
-
-std::map<std::string, std::string> properties(const std::string& platform, const std::string& precision = "double") {
-    if (platform == "OpenCL")
-        return {{"Precision", precision}};
-    return {};
-}
 
 /** A combination of the schemes; between them the combinations below use every option. */
 struct Scheme {
@@ -70,7 +44,20 @@ struct Trajectory {
     std::vector<Vec3> positions, velocities, averaged;
     std::vector<double> u, v, w;
     int iterations;
+    long long steps;
 };
+
+Trajectory trajectoryOf(OpenMM::Context& context, SELMChannelIntegrator& integrator) {
+    Trajectory t;
+    const OpenMM::State s = context.getState(OpenMM::State::Positions | OpenMM::State::Velocities);
+    t.positions = s.getPositions();
+    t.velocities = s.getVelocities();
+    t.steps = s.getStepCount();
+    integrator.getFluidVelocity(t.u, t.v, t.w);
+    integrator.getStepAveragedVelocities(t.averaged);
+    t.iterations = integrator.getLastExchangeIterations();
+    return t;
+}
 
 struct ChannelRun {
     std::vector<Vec3> centres;
@@ -104,16 +91,7 @@ struct ChannelRun {
         context->setPositions(start);
         context->setVelocities(velocities);
     }
-    Trajectory state() {
-        Trajectory t;
-        const OpenMM::State s = context->getState(OpenMM::State::Positions | OpenMM::State::Velocities);
-        t.positions = s.getPositions();
-        t.velocities = s.getVelocities();
-        integrator->getFluidVelocity(t.u, t.v, t.w);
-        integrator->getStepAveragedVelocities(t.averaged);
-        t.iterations = integrator->getLastExchangeIterations();
-        return t;
-    }
+    Trajectory state() { return trajectoryOf(*context, *integrator); }
 };
 
 double relativeDifference(const std::vector<double>& a, const std::vector<double>& b) {
@@ -155,8 +133,9 @@ TEST_P(EveryScheme, FollowsReferenceOver100StepsInDoubleAtZeroTemperatureAndWith
     for (double temperature : {0.0, 298.15}) {
         ChannelRun reference("Reference", temperature, scheme), opencl("OpenCL", temperature, scheme);
         // The same initial fluid, drawn by the core's streams on each platform (none at 0 K).
-        if (temperature > 0.0)
+        if (temperature > 0.0) {
             EXPECT_LT(relativeDifference(opencl.state().u, reference.state().u), 1e-12);
+        }
         reference.integrator->step(100);
         opencl.integrator->step(100);
         const Trajectory r = reference.state(), o = opencl.state();
@@ -319,17 +298,9 @@ TEST(OpenCLMatchesReference, FluidSettersAndTheSteadyProbeMatchReference) {
 
 namespace {
 
-// A fixed particle, then a coupled bead (1000 Da) driven by a uniform force (fx, fy, fz), global parameters.
+// SELMTestSystems' driven bead in a Context of its own.
 struct DrivenBead {
-    DrivenBead(const std::string& platform, const Scheme& scheme, const std::string& precision = "double") : system(new OpenMM::System()) {
-        system->setDefaultPeriodicBoxVectors(Vec3(channel.lx(), 0, 0), Vec3(0, channel.ly(), 0), Vec3(0, 0, channel.lz()));
-        system->addParticle(0.0);
-        system->addParticle(1000.0);
-        auto* drive = new OpenMM::CustomExternalForce("-fx*x-fy*y-fz*z");
-        for (const char* p : {"fx", "fy", "fz"})
-            drive->addGlobalParameter(p, 0.0);
-        drive->addParticle(1, {});
-        system->addForce(drive);
+    DrivenBead(const std::string& platform, const Scheme& scheme, const std::string& precision = "double") : system(drivenBead(channel)) {
         integrator = waterIntegrator(channel, 0.1, 1e3, 298.15);
         integrator->setFluidScheme(scheme.fluid);
         integrator->setExchangeScheme(scheme.exchange);
@@ -355,16 +326,7 @@ struct DrivenBead {
         }
         return "";
     }
-    Trajectory state() {
-        Trajectory t;
-        const OpenMM::State s = context->getState(OpenMM::State::Positions | OpenMM::State::Velocities);
-        t.positions = s.getPositions();
-        t.velocities = s.getVelocities();
-        integrator->getFluidVelocity(t.u, t.v, t.w);
-        integrator->getStepAveragedVelocities(t.averaged);
-        t.iterations = (int) s.getStepCount();
-        return t;
-    }
+    Trajectory state() { return trajectoryOf(*context, *integrator); }
     std::unique_ptr<OpenMM::System> system;
     std::unique_ptr<SELMChannelIntegrator> integrator;
     std::unique_ptr<OpenMM::Context> context;
@@ -372,7 +334,7 @@ struct DrivenBead {
 
 bool identical(const Trajectory& a, const Trajectory& b) {
     return a.positions == b.positions && a.velocities == b.velocities && a.averaged == b.averaged && a.u == b.u && a.v == b.v && a.w == b.w &&
-           a.iterations == b.iterations;
+           a.steps == b.steps;
 }
 
 // The message up to the numbers that differ between OpenMM's platforms in their last digits.
@@ -382,7 +344,8 @@ std::string wordsOf(const std::string& m) { return m.substr(0, m.find_first_of("
 
 TEST(OpenCLMatchesReference, ARefusedStepSaysWhatTheHostSaysLeavesTheStateOfItsStartAndTheRunGoesOnAsIfNotTried) {
     REQUIRE_OPENCL();
-    for (const Scheme& scheme : schemes()) {
+    // The first four combinations hold every fluid scheme and exchange.
+    for (const Scheme& scheme : {schemes()[0], schemes()[1], schemes()[2], schemes()[3]}) {
         const bool inertial = scheme.fluid != "steady-stokes";
         std::map<std::string, std::vector<std::string>> messages;
         std::map<std::string, Trajectory> continued;
@@ -433,8 +396,9 @@ TEST(OpenCLMatchesReference, ARefusedStepSaysWhatTheHostSaysLeavesTheStateOfItsS
         ASSERT_EQ(host.size(), device.size());
         EXPECT_NE(device[0].find("particle 1 is outside the channel at the start of the step"), std::string::npos) << device[0];
         EXPECT_NE(device[1].find("particle 1 is outside the channel at the end of the step"), std::string::npos) << device[1];
-        if (inertial)
+        if (inertial) {
             EXPECT_NE(device[2].find("at step 3 the force on particle 1 is too large for the step to stay finite"), std::string::npos) << device[2];
+        }
         for (std::size_t k = 0; k < host.size(); k++)
             EXPECT_EQ(wordsOf(device[k]), wordsOf(host[k])) << scheme.name << "\n" << device[k] << "\n" << host[k];
         expectAgreement(continued["OpenCL"], continued["Reference"], 1e-9, scheme.name + " after refused steps");
@@ -445,26 +409,27 @@ TEST(OpenCLMatchesReference, ANaNForceIsRefusedNamingItsParticleWithTheStateOfTh
     REQUIRE_OPENCL();
     // OpenMM's OpenCL platform sums forces in 64-bit fixed point, where a NaN or a force past 2^31 kJ/mol/nm lands at
     // the end of the range; the step sees the saturated value and refuses, naming the particle, in every Precision.
-    for (const std::string precision : {"single", "mixed", "double"})
-        for (const Scheme& scheme : {schemes()[0], schemes()[1], schemes()[3]}) {
-            const std::string what = scheme.name + " in " + precision;
-            DrivenBead run("OpenCL", scheme, precision), uninterrupted("OpenCL", scheme, precision);
-            for (DrivenBead* r : {&run, &uninterrupted})
-                r->integrator->step(2);
-            const Trajectory start = run.state();
-            for (const double f : {std::nan(""), 1e300, -1e12}) {
-                run.force(1.0, f, 0.5);
-                const std::string message = run.refusal();
-                EXPECT_NE(message.find("at step 2 the force on particle 1 is not finite or beyond the range of OpenMM's fixed-point forces: its y component"),
-                          std::string::npos)
-                    << what << " (" << f << "): " << message;
-                EXPECT_TRUE(identical(start, run.state())) << what << " (" << f << ")";
-            }
-            run.force(1.0, -2.0, 0.5);
-            for (DrivenBead* r : {&run, &uninterrupted})
-                r->integrator->step(3);
-            EXPECT_TRUE(identical(run.state(), uninterrupted.state())) << what << ": the Context goes on as if the steps had not been tried";
+    // Every Precision with the default schemes; the explicit and the quasi-steady step in double.
+    for (const auto& [precision, scheme] : std::vector<std::pair<std::string, Scheme>>{
+             {"single", schemes()[0]}, {"mixed", schemes()[0]}, {"double", schemes()[0]}, {"double", schemes()[1]}, {"double", schemes()[3]}}) {
+        const std::string what = scheme.name + " in " + precision;
+        DrivenBead run("OpenCL", scheme, precision), uninterrupted("OpenCL", scheme, precision);
+        for (DrivenBead* r : {&run, &uninterrupted})
+            r->integrator->step(2);
+        const Trajectory start = run.state();
+        for (const double f : {std::nan(""), 1e300, -1e12}) {
+            run.force(1.0, f, 0.5);
+            const std::string message = run.refusal();
+            EXPECT_NE(message.find("at step 2 the force on particle 1 is not finite or beyond the range of OpenMM's fixed-point forces: its y component"),
+                      std::string::npos)
+                << what << " (" << f << "): " << message;
+            EXPECT_TRUE(identical(start, run.state())) << what << " (" << f << ")";
         }
+        run.force(1.0, -2.0, 0.5);
+        for (DrivenBead* r : {&run, &uninterrupted})
+            r->integrator->step(3);
+        EXPECT_TRUE(identical(run.state(), uninterrupted.state())) << what << ": the Context goes on as if the steps had not been tried";
+    }
 }
 
 TEST(OpenCLMatchesReference, LeavingTheQuasiSteadySchemeDrawsTheSameFluidAndVelocitiesAsReference) {

@@ -52,6 +52,23 @@ inline std::unique_ptr<OpenMM::System> trappedParticles(const Channel& c, const 
     return system;
 }
 
+/**
+ * A fixed particle, then one coupled bead (mass 1000 Da) driven by a uniform force (fx, fy, fz) set through global
+ * parameters: the particle a message names is the System's index, not the coupled one's.
+ */
+inline std::unique_ptr<OpenMM::System> drivenBead(const Channel& c) {
+    auto system = std::make_unique<OpenMM::System>();
+    system->setDefaultPeriodicBoxVectors(OpenMM::Vec3(c.lx(), 0, 0), OpenMM::Vec3(0, c.ly(), 0), OpenMM::Vec3(0, 0, c.lz()));
+    system->addParticle(0.0);
+    system->addParticle(1000.0);
+    auto* drive = new OpenMM::CustomExternalForce("-fx*x-fy*y-fz*z");
+    for (const char* p : {"fx", "fy", "fz"})
+        drive->addGlobalParameter(p, 0.0);
+    drive->addParticle(1, {});
+    system->addForce(drive);
+    return system;
+}
+
 inline std::unique_ptr<SELMChannelIntegrator> waterIntegrator(const Channel& c, double dt, double drag, double temperature = 298.15) {
     return std::make_unique<SELMChannelIntegrator>(dt, temperature, std::vector<int>{c.nx, c.ny, c.nz}, c.h, 602.2, 602.2, drag);
 }

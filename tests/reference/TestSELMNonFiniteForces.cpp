@@ -26,20 +26,6 @@ void expectError(F f, const std::vector<std::string>& fragments, const std::stri
     }
 }
 
-// One coupled bead with a uniform force (fx, fy, fz) set through global parameters, and a fixed particle before it,
-// so that the particle named is the System's index, not the coupled one's.
-std::unique_ptr<OpenMM::System> drivenBead() {
-    auto system = std::make_unique<OpenMM::System>();
-    system->setDefaultPeriodicBoxVectors(Vec3(channel.lx(), 0, 0), Vec3(0, channel.ly(), 0), Vec3(0, 0, channel.lz()));
-    system->addParticle(0.0);
-    system->addParticle(1000.0);
-    auto* drive = new OpenMM::CustomExternalForce("-fx*x-fy*y-fz*z");
-    for (const char* p : {"fx", "fy", "fz"})
-        drive->addGlobalParameter(p, 0.0);
-    drive->addParticle(1, {});
-    system->addForce(drive);
-    return system;
-}
 
 const std::vector<Vec3> positions = {Vec3(1, 1, 3), Vec3(4.3, 4.6, 3.1)};
 
@@ -56,7 +42,7 @@ TEST_P(NonFiniteForces, AreRefusedNamingTheStepTheParticleAndTheComponent) {
     const std::vector<std::pair<double, std::string>> values = {{std::nan(""), "nan"}, {inf, "inf"}, {-inf, "-inf"}};
     for (const std::string fluid : {"crank-nicolson", "euler-maruyama", "steady-stokes"})
         for (const std::string exchange : {"midpoint", "backward-euler", "explicit"}) {
-            auto system = drivenBead();
+            auto system = drivenBead(channel);
             // nu dt/h^2 = 0.1 (euler-maruyama's limit is 1/6); drag dt/m = 0.1 (explicit's is about 1).
             auto integrator = waterIntegrator(channel, 0.1, 1e3);
             integrator->setKernel(kernel);
@@ -85,7 +71,7 @@ TEST_P(NonFiniteForces, AreRefusedNamingTheStepTheParticleAndTheComponent) {
 TEST_P(NonFiniteForces, SteadyVelocityProbeRefusesThem) {
     const std::string platform = std::get<0>(GetParam()), kernel = std::get<1>(GetParam());
     for (const std::string fluid : {"crank-nicolson", "steady-stokes"}) {
-        auto system = drivenBead();
+        auto system = drivenBead(channel);
         auto integrator = waterIntegrator(channel, 0.1, 1e3);
         integrator->setKernel(kernel);
         integrator->setFluidScheme(fluid);

@@ -15,19 +15,6 @@ namespace {
 
 const Channel channel{8, 8, 6, 1.0};
 
-// A fixed particle, then a coupled bead (mass 1000 Da) driven by a uniform force (fx, fy, fz), global parameters.
-std::unique_ptr<OpenMM::System> drivenBead() {
-    auto system = std::make_unique<OpenMM::System>();
-    system->setDefaultPeriodicBoxVectors(Vec3(channel.lx(), 0, 0), Vec3(0, channel.ly(), 0), Vec3(0, 0, channel.lz()));
-    system->addParticle(0.0);
-    system->addParticle(1000.0);
-    auto* drive = new OpenMM::CustomExternalForce("-fx*x-fy*y-fz*z");
-    for (const char* p : {"fx", "fy", "fz"})
-        drive->addGlobalParameter(p, 0.0);
-    drive->addParticle(1, {});
-    system->addForce(drive);
-    return system;
-}
 
 struct Setting {
     std::string platform, overlap, fluid, exchange;
@@ -47,7 +34,7 @@ std::vector<Setting> settings() {
 }
 
 struct BeadRun {
-    explicit BeadRun(const Setting& s) : system(drivenBead()), integrator(waterIntegrator(channel, 0.1, 1e3)) {
+    explicit BeadRun(const Setting& s) : system(drivenBead(channel)), integrator(waterIntegrator(channel, 0.1, 1e3)) {
         integrator->setFluidScheme(s.fluid);
         integrator->setExchangeScheme(s.exchange);
         integrator->setRandomNumberSeed(17);

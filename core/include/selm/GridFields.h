@@ -62,6 +62,9 @@ double dot(const FaceField& a, const FaceField& b);
 double dot(const std::vector<OpenMM::Vec3>& a, const std::vector<OpenMM::Vec3>& b);
 /** Largest |value| over all faces; NaN if any value is NaN. */
 double maxAbs(const FaceField& a);
+/** A face field from its three components (the API's u, v, w) and back. */
+FaceField fromComponents(const std::vector<double>& u, const std::vector<double>& v, const std::vector<double>& w);
+void toComponents(const FaceField& f, std::vector<double>& u, std::vector<double>& v, std::vector<double>& w);
 /** Copies a flat vector (u, then v, then w) into a face field and back; used by tests and checkpoints. */
 void unpack(const double* flat, FaceField& f);
 void pack(const FaceField& f, double* flat);

@@ -131,6 +131,8 @@ private:
     OpenMM::ComputeArray& fluidWrite();
     OpenMM::ComputeArray& fieldWrite(FieldRole role) { return role == FieldRole::Fluid ? fluidWrite() : field(role); }
     OpenMM::ComputeArray& fieldRead(FieldRole role) { return role == FieldRole::Fluid ? fluidRead() : field(role); }
+    /** The kernels located at OpenMM's positions (with the forces kept, for the overdamped step), `flag` raised for one outside. */
+    void locate(bool keepForces, Flag flag);
     void setPlanesFromHost(const FaceField& f, OpenMM::ComputeArray& out);
     void hostFromPlanes(OpenMM::ComputeArray& in, FaceField& f);
     /** P f in place (with the pressure phi_ left for a gather of P f). */

@@ -21,6 +21,21 @@
 #define SCALAR_ALPHA 4
 #define SCALARS 5
 
+// A work-group's share of b.b and max |b| (infinite where b is not finite), which the next kernel reduces.
+DEVICE void addToNorms(double b, double* bb, double* maxB) {
+    *bb += b * b;
+    *maxB = fmax(*maxB, isfinite(b) ? fabs(b) : INFINITY);
+}
+
+DEVICE void writeNormPartials(double bb, double maxB, LOCAL double* scratch, GLOBAL double* RESTRICT partials) {
+    bb = groupSum(bb, scratch);
+    maxB = groupMax(maxB, scratch);
+    if (LOCAL_ID == 0) {
+        partials[GROUP_ID] = bb;
+        partials[NUM_PARTIALS + GROUP_ID] = maxB;
+    }
+}
+
 // b = -x (v' - Gamma u) + amplitude xi (stream ParticleImpulse by coupled rank); partials: b.b, max |b|; a component
 // beyond IMPULSE_LIMIT (StateChecks::spreadLimit) raises FLAG_IMPULSE_BEYOND_RANGE.
 KERNEL void exchangeRightHandSide(GLOBAL const int* RESTRICT atomIndex, GLOBAL const double* RESTRICT inverseMass, GLOBAL const int* RESTRICT coupledRank,
@@ -44,16 +59,10 @@ KERNEL void exchangeRightHandSide(GLOBAL const int* RESTRICT atomIndex, GLOBAL c
             rhs[3 * slot + c] = b;
             if (!(fabs(b) <= IMPULSE_LIMIT))
                 raise(report, FLAG_IMPULSE_BEYOND_RANGE);
-            bb += b * b;
-            maxB = fmax(maxB, isfinite(b) ? fabs(b) : INFINITY);
+            addToNorms(b, &bb, &maxB);
         }
     }
-    bb = groupSum(bb, scratch);
-    maxB = groupMax(maxB, scratch);
-    if (LOCAL_ID == 0) {
-        partials[GROUP_ID] = bb;
-        partials[NUM_PARTIALS + GROUP_ID] = maxB;
-    }
+    writeNormPartials(bb, maxB, scratch, partials);
 }
 
 // b += x s, s = sqrt(kT/m) xi_p + fluidAmplitude Gamma P xi_f (xi_p: stream SlipParticle by coupled rank; P xi_f = white
@@ -75,16 +84,10 @@ KERNEL void addEquilibriumSlipSample(GLOBAL const int* RESTRICT atomIndex, GLOBA
                 rhs[3 * slot + c] += s * x;
             }
             const double b = rhs[3 * slot + c];
-            bb += b * b;
-            maxB = fmax(maxB, isfinite(b) ? fabs(b) : INFINITY);
+            addToNorms(b, &bb, &maxB);
         }
     }
-    bb = groupSum(bb, scratch);
-    maxB = groupMax(maxB, scratch);
-    if (LOCAL_ID == 0) {
-        partials[GROUP_ID] = bb;
-        partials[NUM_PARTIALS + GROUP_ID] = maxB;
-    }
+    writeNormPartials(bb, maxB, scratch, partials);
 }
 
 // The explicit exchange: dp = b spread into the accumulator, its scale (from b's partials) in scalars[SCALAR_SCALE] of

@@ -1,6 +1,35 @@
 // The particles' passes of the step (slots.cc): the inertial splitting's kick and drift, the overdamped step's
 // passes, the probe, the velocities drawn at a switch of scheme.
 
+// The end of a step for a coupled slot: X = from + h v, the velocity v, both in OpenMM's precision, checked finite and
+// inside the channel.
+DEVICE void moveSlot(GLOBAL real4* RESTRICT posq, GLOBAL real4* RESTRICT posqCorrection, GLOBAL mixed4* RESTRICT velm, int slot,
+                     GLOBAL const double* RESTRICT from, const double* v, double h, GLOBAL int* RESTRICT report) {
+    double r[3];
+    for (int c = 0; c < 3; c++) {
+        r[c] = from[3 * slot + c] + v[c] * h;
+        if (!isfinite(r[c]) || !isfinite(v[c]))
+            raise(report, FLAG_NOT_FINITE_AT_END);
+    }
+    if (!insideChannel(r[0], r[1], r[2]))
+        raise(report, FLAG_OUTSIDE_AT_END);
+    storePosition(posq, posqCorrection, slot, r);
+    mixed4 vm = velm[slot];
+    vm.x = (mixed) v[0];
+    vm.y = (mixed) v[1];
+    vm.z = (mixed) v[2];
+    velm[slot] = vm;
+}
+
+// The field the step leaves (the fluid or the quasi-steady flow) checked finite.
+DEVICE void checkFieldFinite(GLOBAL const double* RESTRICT field, GLOBAL int* RESTRICT report) {
+    for (int f = GLOBAL_ID; f < FACES; f += GLOBAL_SIZE)
+        if (!isfinite(field[f])) {
+            raise(report, FLAG_FLUID_NOT_FINITE);
+            break;
+        }
+}
+
 // B, then A to the midpoint: v' = v + dt F/m, X_mid = X + dt/2 v', v'/2 into the step-averaged velocity; the kernels
 // located at X_mid; checks at the start and the midpoint.
 KERNEL void kickToMidpoint(GLOBAL const real4* RESTRICT posq, GLOBAL const real4* RESTRICT posqCorrection, GLOBAL const mixed4* RESTRICT velm,
@@ -56,28 +85,14 @@ KERNEL void driftToEnd(GLOBAL real4* RESTRICT posq, GLOBAL real4* RESTRICT posqC
         if (!coupledSlot(slot, atomIndex, inverseMass))
             continue;
         const int atom = atomIndex[slot];
-        double r[3];
+        double v[3];
         for (int c = 0; c < 3; c++) {
-            const double v = kicked[3 * slot + c];
-            averaged[3 * atom + c] += v * 0.5;
-            r[c] = located[3 * slot + c] + v * (0.5 * dt);
-            if (!isfinite(r[c]) || !isfinite(v))
-                raise(report, FLAG_NOT_FINITE_AT_END);
+            v[c] = kicked[3 * slot + c];
+            averaged[3 * atom + c] += v[c] * 0.5;
         }
-        if (!insideChannel(r[0], r[1], r[2]))
-            raise(report, FLAG_OUTSIDE_AT_END);
-        storePosition(posq, posqCorrection, slot, r);
-        mixed4 vm = velm[slot];
-        vm.x = (mixed) kicked[3 * slot];
-        vm.y = (mixed) kicked[3 * slot + 1];
-        vm.z = (mixed) kicked[3 * slot + 2];
-        velm[slot] = vm;
+        moveSlot(posq, posqCorrection, velm, slot, located, v, 0.5 * dt, report);
     }
-    for (int f = GLOBAL_ID; f < FACES; f += GLOBAL_SIZE)
-        if (!isfinite(fluid[f])) {
-            raise(report, FLAG_FLUID_NOT_FINITE);
-            break;
-        }
+    checkFieldFinite(fluid, report);
 }
 
 // The kernels located at the positions (checked inside the channel, raising `flag`), kept in located; with forces, the
@@ -164,28 +179,14 @@ KERNEL void moveWithVelocities(GLOBAL real4* RESTRICT posq, GLOBAL real4* RESTRI
         if (!coupledSlot(slot, atomIndex, inverseMass))
             continue;
         const int atom = atomIndex[slot];
-        double r[3];
+        double v[3];
         for (int c = 0; c < 3; c++) {
-            const double v = velocities[3 * slot + c];
-            averaged[3 * atom + c] = v;
-            r[c] = located[3 * slot + c] + v * dt;
-            if (!isfinite(r[c]) || !isfinite(v))
-                raise(report, FLAG_NOT_FINITE_AT_END);
+            v[c] = velocities[3 * slot + c];
+            averaged[3 * atom + c] = v[c];
         }
-        if (!insideChannel(r[0], r[1], r[2]))
-            raise(report, FLAG_OUTSIDE_AT_END);
-        storePosition(posq, posqCorrection, slot, r);
-        mixed4 vm = velm[slot];
-        vm.x = (mixed) velocities[3 * slot];
-        vm.y = (mixed) velocities[3 * slot + 1];
-        vm.z = (mixed) velocities[3 * slot + 2];
-        velm[slot] = vm;
+        moveSlot(posq, posqCorrection, velm, slot, located, v, dt, report);
     }
-    for (int f = GLOBAL_ID; f < FACES; f += GLOBAL_SIZE)
-        if (!isfinite(flow[f])) {
-            raise(report, FLAG_FLUID_NOT_FINITE);
-            break;
-        }
+    checkFieldFinite(flow, report);
 }
 
 // The coupled slots' velocities from Maxwell-Boltzmann, sqrt(kT/m) xi (stream InitialVelocities, by coupled rank).

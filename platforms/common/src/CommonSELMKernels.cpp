@@ -83,18 +83,11 @@ double CommonIntegrateSELMChannelStepKernel::computeKineticEnergy(OpenMM::Contex
 }
 
 void CommonIntegrateSELMChannelStepKernel::getFluidVelocity(std::vector<double>& u, std::vector<double>& v, std::vector<double>& w) const {
-    const FaceField f = dynamics_->fluidVelocity();
-    u.assign(f[0].begin(), f[0].end());
-    v.assign(f[1].begin(), f[1].end());
-    w.assign(f[2].begin(), f[2].end());
+    toComponents(dynamics_->fluidVelocity(), u, v, w);
 }
 
 void CommonIntegrateSELMChannelStepKernel::setFluidVelocity(const std::vector<double>& u, const std::vector<double>& v, const std::vector<double>& w) {
-    FaceField f;
-    f[0].assign(u.begin(), u.end());
-    f[1].assign(v.begin(), v.end());
-    f[2].assign(w.begin(), w.end());
-    dynamics_->setFluidVelocity(f);
+    dynamics_->setFluidVelocity(fromComponents(u, v, w));
 }
 
 double CommonIntegrateSELMChannelStepKernel::computeFluidKineticEnergy() const { return dynamics_->fluidKineticEnergy(); }

@@ -668,15 +668,14 @@ void ComputeStepBackend::checkReport(std::uint64_t step, StepPoint point) {
 
 // ---- coupling -------------------------------------------------------------------------------------------------
 
-void ComputeStepBackend::locateAtPositions(StepPoint point, std::uint64_t step) {
-    OpenMM::ContextSelector selector(cc_);
+void ComputeStepBackend::locate(bool keepForces, Flag flag) {
     ArrayInterface& correction = cc_.getUseMixedPrecision() ? cc_.getPosqCorrection() : cc_.getPosq();
     kernel("locateAtPositions")
         .begin()
         .arg(cc_.getPosq())
         .arg(correction)
         .arg(cc_.getLongForceBuffer())
-        .value(0)
+        .value(keepForces ? 1 : 0)
         .arg(cc_.getAtomIndexArray())
         .arg(inverseMass_)
         .arg(located_)
@@ -686,8 +685,13 @@ void ComputeStepBackend::locateAtPositions(StepPoint point, std::uint64_t step) 
         .arg(stencils_.count)
         .arg(stencils_.squares)
         .arg(report_)
-        .value((int) OutsideWhenLocated)
+        .value((int) flag)
         .run(paddedAtoms_, block_);
+}
+
+void ComputeStepBackend::locateAtPositions(StepPoint point, std::uint64_t step) {
+    OpenMM::ContextSelector selector(cc_);
+    locate(false, OutsideWhenLocated);
     checkReport(step, point);
 }
 
@@ -1127,24 +1131,7 @@ void ComputeStepBackend::solveStokes(StokesSolve solve, FieldRole in, FieldRole 
 
 void ComputeStepBackend::locateAtStart(std::uint64_t step) {
     OpenMM::ContextSelector selector(cc_);
-    ArrayInterface& correction = cc_.getUseMixedPrecision() ? cc_.getPosqCorrection() : cc_.getPosq();
-    kernel("locateAtPositions")
-        .begin()
-        .arg(cc_.getPosq())
-        .arg(correction)
-        .arg(cc_.getLongForceBuffer())
-        .value(1)
-        .arg(cc_.getAtomIndexArray())
-        .arg(inverseMass_)
-        .arg(located_)
-        .arg(startForces_)
-        .arg(stencils_.index)
-        .arg(stencils_.weight)
-        .arg(stencils_.count)
-        .arg(stencils_.squares)
-        .arg(report_)
-        .value((int) OutsideAtStart)
-        .run(paddedAtoms_, block_);
+    locate(true, OutsideAtStart);
 }
 
 void ComputeStepBackend::spreadForces() { spreadSlots(startForces_, 1.0, stencils_, field(FieldRole::ForceDensity), false); }

@@ -78,13 +78,9 @@ SELM_PORTABLE double selmZigguratSlow(selm_uint64 bits, SelmSideUniforms* side, 
     }
 }
 
-/* The normal of the 64 random bits w drawn for normal n (of its stream s and step words s0, s1). */
-SELM_PORTABLE double selmNormalFromBits(selm_uint64 w, selm_uint32 n, selm_uint32 stream, selm_uint32 s0, selm_uint32 s1, selm_uint32 k0, selm_uint32 k1,
-                                        SELM_GLOBAL const double* x, SELM_GLOBAL const double* ratio) {
-    const int layer = (int) (w & (SELM_ZIGGURAT_LAYERS - 1));
-    const double u = 2.0 * selmUniformOpen(w) - 1.0;
-    if (fabs(u) < ratio[layer])
-        return u * x[layer];
+/* The ziggurat past its first test (1.2% of the normals), with the side counter of normal n. */
+SELM_PORTABLE_RARE double selmNormalPastFirstTest(selm_uint64 w, selm_uint32 n, selm_uint32 stream, selm_uint32 s0, selm_uint32 s1, selm_uint32 k0,
+                                                 selm_uint32 k1, SELM_GLOBAL const double* x, SELM_GLOBAL const double* ratio) {
     SelmSideUniforms side;
     side.counter[0] = n;
     side.counter[1] = stream | 0x80000000u;
@@ -94,6 +90,16 @@ SELM_PORTABLE double selmNormalFromBits(selm_uint64 w, selm_uint32 n, selm_uint3
     side.k1 = k1;
     side.used = 4;
     return selmZigguratSlow(w, &side, x, ratio);
+}
+
+/* The normal of the 64 random bits w drawn for normal n (of its stream s and step words s0, s1). */
+SELM_PORTABLE double selmNormalFromBits(selm_uint64 w, selm_uint32 n, selm_uint32 stream, selm_uint32 s0, selm_uint32 s1, selm_uint32 k0, selm_uint32 k1,
+                                        SELM_GLOBAL const double* x, SELM_GLOBAL const double* ratio) {
+    const int layer = (int) (w & (SELM_ZIGGURAT_LAYERS - 1));
+    const double u = 2.0 * selmUniformOpen(w) - 1.0;
+    if (fabs(u) < ratio[layer])
+        return u * x[layer];
+    return selmNormalPastFirstTest(w, n, stream, s0, s1, k0, k1, x, ratio);
 }
 
 /* Normal n of stream `stream` at step (s0, s1) under the key (k0, k1). */

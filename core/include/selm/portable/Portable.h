@@ -10,6 +10,7 @@
 
 #ifdef SELM_DEVICE_CODE
 #define SELM_PORTABLE DEVICE
+#define SELM_PORTABLE_RARE DEVICE
 #define SELM_GLOBAL GLOBAL
 typedef unsigned int selm_uint32;
 typedef mm_ulong selm_uint64;
@@ -17,6 +18,8 @@ typedef mm_ulong selm_uint64;
 #include <math.h>
 #include <stdint.h>
 #define SELM_PORTABLE inline
+/* A rare path kept out of line on the host, so that the common path around it stays small enough to inline. */
+#define SELM_PORTABLE_RARE __attribute__((noinline, cold)) inline
 #define SELM_GLOBAL
 typedef uint32_t selm_uint32;
 typedef uint64_t selm_uint64;

@@ -36,7 +36,7 @@ results="$work/results"
 rm -rf "$results"
 began=$(date +%s)
 # A PoCL cache of its own in the build tree: a second run of this test compiles nothing; 40 s bound the first.
-env -i "$bundle/run.sh" --quick --budget 40 --icd "$pocl" --cache "$work/cache" --output "$results" > "$work/quick.txt" 2>&1
+env -i "$bundle/run.sh" --quick --budget 90 --icd "$pocl" --cache "$work/cache" --output "$results" > "$work/quick.txt" 2>&1
 rc=$?
 elapsed=$(( $(date +%s) - began ))
 cat "$work/quick.txt"

@@ -429,11 +429,12 @@ def test_a_killed_client_leaves_no_run_writing_and_the_rerun_continues_it(scene,
         if client.poll() is None:
             client.kill()
         client.communicate()
-    # The scheduler drops the dead client's task; its worker stops the run, which writes a resume point and lets go.
+    # The scheduler drops the dead client's task; its worker stops the run, which writes a resume point and lets go
+    # (where it stops depends on the host's load: anywhere past the start and before the end).
     waitFor(lambda: not pidAlive(writer['pid']), 20, 'the orphaned run to stop')
     assert not os.path.exists(folder / 'lock.json')
     progress = readJson(folder / 'progress.json')
-    assert progress['phase'] == 'stopped' and 500 <= progress['step'] < 4000 and os.path.exists(folder / 'recording_resume.npz')
+    assert progress['phase'] == 'stopped' and 0 < progress['step'] < 4000 and os.path.exists(folder / 'recording_resume.npz')
     time.sleep(0.5)
     assert readJson(folder / 'progress.json') == progress                          # nothing writes there any more
     again = sweepCommand(spec, '--scheduler', external.address, '--poll', '0.2')

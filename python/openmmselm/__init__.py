@@ -23,6 +23,8 @@ from ._paths import VERSION as __version__
 #: (SchemeNames.cpp) through SELMChannelIntegrator.getSchemeNames.
 _PLUGIN_NAMES = ('SELMChannelIntegrator', 'SELMError', 'FLUID_SCHEMES', 'EXCHANGE_SCHEMES', 'KERNELS', 'THERMAL_FORCINGS',
                  'FLUID_STEP_OVERLAPS')
+#: The settings advisor (openmmselm.advise), which needs OpenMM too.
+_ADVISE_NAMES = ('adviseSettings', 'Advice', 'AdviceRefused')
 
 
 def loadPlugins():
@@ -37,12 +39,17 @@ def __getattr__(name):
         value = getattr(loadPlugins(), name)
         globals()[name] = value
         return value
+    if name in _ADVISE_NAMES:
+        from . import advise
+        value = getattr(advise, name)
+        globals()[name] = value
+        return value
     raise AttributeError('module %r has no attribute %r' % (__name__, name))
 
 
 def __dir__():
-    return sorted(set(globals()) | set(_PLUGIN_NAMES))
+    return sorted(set(globals()) | set(_PLUGIN_NAMES) | set(_ADVISE_NAMES))
 
 
 __all__ = ['SELMChannelIntegrator', 'SELMError', 'FLUID_SCHEMES', 'EXCHANGE_SCHEMES', 'KERNELS', 'THERMAL_FORCINGS',
-           'FLUID_STEP_OVERLAPS', 'loadPlugins']
+           'FLUID_STEP_OVERLAPS', 'loadPlugins', 'adviseSettings', 'Advice', 'AdviceRefused']

@@ -78,15 +78,15 @@ def shellScene(radius, level, box, centre):
 
 SCENES = {
     'README trap': (readmeTrap, [('equilibrium', 0.1), ('equilibrium', 0.01), ('mobility', 0.1), ('mobility', 0.01)]),
-    'Sec. 5.5 dilute': (lambda: rodScene('dilute'), [('equilibrium', 0.1), ('equilibrium', 0.01), ('mobility', 0.1), ('mobility', 0.01),
-                                                    ('diffusion', 0.05)]),
+    'shell near a wall': (lambda: shellScene(2.0, 5, (9.6, 9.6, 9.6), (4.8, 4.8, 4.0)), [('mobility', 0.1), ('mobility', 0.01)]),
     'Sec. 5.5 dense': (lambda: rodScene('dense'), [('equilibrium', 0.1), ('equilibrium', 0.01), ('mobility', 0.1), ('mobility', 0.01),
                                                   ('diffusion', 0.05)]),
-    'shell near a wall': (lambda: shellScene(2.0, 5, (9.6, 9.6, 9.6), (4.8, 4.8, 4.0)), [('mobility', 0.1), ('mobility', 0.01)]),
+    'Sec. 5.5 dilute': (lambda: rodScene('dilute'), [('equilibrium', 0.1), ('equilibrium', 0.01), ('mobility', 0.1), ('mobility', 0.01),
+                                                    ('diffusion', 0.05)]),
 }
-#: The configurational temperature's samples are this many steps apart (4 ps at the advised 0.5 ps): closer ones are
-#: correlated, and their batch-means error is larger than a quarter of 1% in the samples given.
-STRIDE = {'Sec. 5.5 dilute': 8, 'Sec. 5.5 dense': 4}
+#: The configurational temperature's samples are this far apart (ps): closer ones are correlated, and their
+#: batch-means error is larger than a quarter of 1% in the samples given.
+SAMPLE_INTERVAL = 4.0
 #: The paper's blob, the reference a blob's mobility is measured against: the 4-point kernel at h = 1 nm.
 REFERENCE_SPACING = 1.0
 
@@ -202,6 +202,35 @@ def summary(advice):
         'x'.join(map(str, s['setGridSize'])), s['setStepSize'], s['setTemperature'], s['setExchangeTolerance'])
 
 
+def write(rows, reports, output, load):
+    """advise_scenes.csv and .md of the rows so far (written after each row: a stopped run keeps them)."""
+    os.makedirs(output, exist_ok=True)
+    keys = ['scene', 'quantity', 'accuracy', 'advice', 'expected', 'measured', 'measured_se', 'measured_what', 'cost', 'seconds', 'cpu_seconds']
+    with open(os.path.join(output, 'advise_scenes.csv'), 'w', newline='') as f:
+        writer = csv.DictWriter(f, fieldnames=keys)
+        writer.writeheader()
+        for r in rows:
+            writer.writerow({k: r.get(k, '') for k in keys})
+    with open(os.path.join(output, 'advise_scenes.md'), 'w') as f:
+        f.write('# The settings advisor on the paper\'s scenes\n\nWritten by `bench/advise_scenes.py` (one thread; the host\'s '
+                'load average %.1f, %.1f, %.1f at the start, %.1f, %.1f, %.1f at the last row: advising and timing shared the 2 '
+                'vCPUs, so that the wall times are longer and the costs higher than on a quiet host; \'advised in\' gives the '
+                'wall and the CPU seconds).\n\n' % (load + os.getloadavg()))
+        f.write('| scene | quantity | accuracy | advice | expected error | measured error | s per simulated ns | advised in (s: wall, CPU) |\n'
+                '|---|---|---|---|---|---|---|---|\n')
+        for r in rows:
+            if 'measured' in r and r['measured'] is not None:
+                measured = '%+.2g%%%s (%s)' % (100 * r['measured'], ' +- %.2g%%' % (100 * r['measured_se']) if r['measured_se'] else '',
+                                              r['measured_what'])
+            else:
+                measured = r.get('measured_what', '')
+            f.write('| %s | %s | %g%% | %s | %s | %s | %s | %.1f, %.1f |\n' % (
+                r['scene'], r['quantity'], 100 * r['accuracy'], r['advice'], '%.2g%%' % (100 * r['expected']) if 'expected' in r else '',
+                measured, '%.3g' % r['cost'] if 'cost' in r else '', r['seconds'], r['cpu_seconds']))
+        for row, report in reports:
+            f.write('\n## %s: %s at %g%%\n\n```\n%s\n```\n' % (row['scene'], row['quantity'], 100 * row['accuracy'], report))
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--output', default='bench/results')
@@ -216,23 +245,25 @@ def main(argv=None):
             continue
         scene = build()
         for quantity, accuracy in requests:
-            began = time.time()
+            began, cpu = time.time(), time.process_time()
             row = dict(scene=name, quantity=quantity, accuracy=accuracy)
             try:
                 advice = adviseSettings(scene['system'], scene['positions'], 298.15, accuracy, quantity, threads=1, **scene['kwargs'])
             except AdviceRefused as refusal:
-                row.update(advice='refused: %s' % refusal, seconds=time.time() - began)
+                row.update(advice='refused: %s' % refusal, seconds=time.time() - began, cpu_seconds=time.process_time() - cpu)
                 if 'shell' in scene:
                     row.update(zip(('measured', 'measured_se', 'measured_what'), measureRefusedShell(scene)))
                 reports.append((row, refusal.report))
                 rows.append(row)
+                write(rows, reports, args.output, load)
                 print('%s, %s at %g: refused (%.1f s)' % (name, quantity, accuracy, row['seconds']), flush=True)
                 continue
-            row.update(advice=summary(advice), seconds=advice.adviceSeconds, cost=advice.costPerNanosecond,
+            row.update(advice=summary(advice), seconds=advice.adviceSeconds, cpu_seconds=time.process_time() - cpu, cost=advice.costPerNanosecond,
                        expected=advice.expectedError[quantity])
             if quantity == 'equilibrium':
+                dt = advice.settings['setStepSize']
                 measured = measureEquilibrium(scene, advice, args.denseSamples if name == 'Sec. 5.5 dense' else args.samples,
-                                              STRIDE.get(name, 2))
+                                              max(1, int(round(SAMPLE_INTERVAL / dt))))
             elif quantity == 'mobility':
                 measured = measureMobility(scene, advice)
             else:
@@ -240,31 +271,9 @@ def main(argv=None):
             row.update(measured=measured[0], measured_se=measured[1], measured_what=measured[2])
             rows.append(row)
             reports.append((row, advice.report))
+            write(rows, reports, args.output, load)
             print('%s, %s at %g: %s; expected %.3g, measured %s; %.3g s/ns; advised in %.1f s' % (
                 name, quantity, accuracy, row['advice'], row['expected'], measured[:2], row['cost'], row['seconds']), flush=True)
-    os.makedirs(args.output, exist_ok=True)
-    keys = ['scene', 'quantity', 'accuracy', 'advice', 'expected', 'measured', 'measured_se', 'measured_what', 'cost', 'seconds']
-    with open(os.path.join(args.output, 'advise_scenes.csv'), 'w', newline='') as f:
-        writer = csv.DictWriter(f, fieldnames=keys)
-        writer.writeheader()
-        for r in rows:
-            writer.writerow({k: r.get(k, '') for k in keys})
-    with open(os.path.join(args.output, 'advise_scenes.md'), 'w') as f:
-        f.write('# The settings advisor on the paper\'s scenes\n\nWritten by `bench/advise_scenes.py` (one thread; the host\'s '
-                'load average %.1f, %.1f, %.1f at the start: advising and timing shared the 2 vCPUs).\n\n' % load)
-        f.write('| scene | quantity | accuracy | advice | expected error | measured error | s per simulated ns | advised in (s) |\n'
-                '|---|---|---|---|---|---|---|---|\n')
-        for r in rows:
-            if 'measured' in r and r['measured'] is not None:
-                measured = '%+.2g%%%s (%s)' % (100 * r['measured'], ' +- %.2g%%' % (100 * r['measured_se']) if r['measured_se'] else '',
-                                              r['measured_what'])
-            else:
-                measured = r.get('measured_what', '')
-            f.write('| %s | %s | %g%% | %s | %s | %s | %s | %.1f |\n' % (
-                r['scene'], r['quantity'], 100 * r['accuracy'], r['advice'], '%.2g%%' % (100 * r['expected']) if 'expected' in r else '',
-                measured, '%.3g' % r['cost'] if 'cost' in r else '', r['seconds']))
-        for row, report in reports:
-            f.write('\n## %s: %s at %g%%\n\n```\n%s\n```\n' % (row['scene'], row['quantity'], 100 * row['accuracy'], report))
     print('wrote', os.path.join(args.output, 'advise_scenes.{md,csv}'))
     return 0
 

@@ -54,6 +54,10 @@ FULL = dict(time=1e5, equilibrate=2000.0, frame=20.0, timeScale=None, langevin=0
 #: The quick runs start from 2 ns of Langevin and fit lags of 12.5 to 50 ps: the advice is asked for that time scale.
 QUICK = dict(time=200.0, equilibrate=20.0, frame=1.0, timeScale=12.5, langevin=2000.0, lag=12.5)
 QUICK_SCENE = dict(gridSize=(24, 24, 12), numTrimers=200)
+#: --medium: the quick scene (the dense scene's density in a quarter of its box), both runs made here over 4 ns,
+#: compared at 50 ps (the channel's viscous relaxation with the rods, 55 ps), whose errors over 10 blocks of 400 ps
+#: are those of independent blocks.
+MEDIUM = dict(time=4000.0, equilibrate=20.0, frame=1.0, timeScale=None, langevin=2000.0, lag=50.0)
 
 
 def sceneParameters(quick):
@@ -225,15 +229,18 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--output', default='advised_rods_diffusion')
     parser.add_argument('--quick', action='store_true')
+    parser.add_argument('--medium', action='store_true', help='the quick scene over 4 ns (about 15 minutes)')
     parser.add_argument('--analyse-only', dest='analyseOnly', action='store_true', help='compare the recorded run, run nothing')
+    parser.add_argument('--cost-only', dest='costOnly', action='store_true', help='advise and time, run nothing (steps 1 to 3)')
     args = parser.parse_args(argv)
-    protocol = QUICK if args.quick else FULL
+    protocol = QUICK if args.quick else MEDIUM if args.medium else FULL
+    small = args.quick or args.medium
     output = args.output
     sceneDirectory = os.path.join(output, 'scenes', 'dense')
     os.makedirs(sceneDirectory, exist_ok=True)
-    params = sceneParameters(args.quick)
+    params = sceneParameters(small)
     scene = writeScene(params, sceneDirectory, protocol['langevin'])
-    advice = advise(scene, output, 2.0 if args.quick else 10.0, protocol['timeScale'])
+    advice = advise(scene, output, 2.0 if small else 10.0, protocol['timeScale'])
     paper = scene.selm
     advised = advice.integrator
     dt = advised.getStepSize().value_in_unit(unit.picosecond)
@@ -248,13 +255,15 @@ def main(argv=None):
     print('cost, one thread, in turns: the paper\'s settings %.3g s/ns, the advice %.3g s/ns (median of %d blocks): %.2fx cheaper '
           '(block by block %.2fx to %.2fx)' % (np.median(costs[0]), np.median(costs[1]), blocks, np.median(ratios), ratios.min(),
                                                ratios.max()), flush=True)
+    if args.costOnly:
+        return None
     frame = protocol['frame']
     label = os.path.join('advised', LABEL)
     if not args.analyseOnly:
         runAdvised(output, label, int(round(protocol['time'] / dt)), int(round(protocol['equilibrate'] / dt)),
-                   int(round(frame / dt)), 'advised.xml', args.quick)
+                   int(round(frame / dt)), 'advised.xml', small)
     advisedRun = diffusion(output, label, sceneDirectory)
-    if args.quick:
+    if small:
         paperLabel = os.path.join('paper', LABEL)
         step = paper.getStepSize().value_in_unit(unit.picosecond)
         if not args.analyseOnly:

@@ -49,12 +49,13 @@ SHELL_BLUR = (0.2713, 1.4344)
 SHELL_GAP_FACTOR = 0.931
 #: A body's node spacing over h up to which its mobility does not depend on the nodes (the finest grid it allows).
 SHELL_NODE_SPACING = 0.42
-#: omega_max dt at most this: half the stability limit omega dt < 2 of the BAOAB-layout steps, where the
-#: configurational temperature's error stays within the measured bound (advisor_rules.csv, 'step').
-OMEGA_STEP = 1.0
-#: The configurational temperature's error at omega_max dt = OMEGA_STEP, the bound measured on the rod scenes
-#: (|error| + 2 standard errors, advisor_rules.csv 'step'); the error of these steps is O(dt^2) below it.
-STEP_BIAS = 0.01
+#: omega_max dt at most this: the largest measured (advisor_rules.csv 'steps', the quick dense rod scene at dt =
+#: 0.5 ps), half the stability limit omega dt < 2 of the BAOAB-layout steps.
+OMEGA_STEP = 0.97
+#: The configurational temperature's error at omega_max dt = OMEGA_STEP: the larger bound (|error| + 2 standard
+#: errors) of LangevinMiddleIntegrator's and SELM's (crank-nicolson + midpoint) measured there; these steps' error
+#: is O(dt^2) below it (and no larger bound was measured at twice the step, omega dt = 1.94).
+STEP_BIAS = 0.0101
 #: The longest step advised: the longest measured in bench/results/speed_accuracy.csv.
 LONGEST_STEP = 2.0
 #: Pilots sample the configurational temperature every PILOT_STRIDE / (omega_max dt) steps (two periods' worth of

@@ -243,7 +243,7 @@ class _Advisor:
 
     def stepFromFrequency(self, budget):
         """The step omega_max dt <= OMEGA_STEP sqrt(budget / STEP_BIAS) (the configurational error is O(dt^2),
-        measured at omega dt = 1), at most OMEGA_STEP / omega_max, and within the time asked."""
+        measured at omega dt = OMEGA_STEP), at most OMEGA_STEP / omega_max, and within the time asked."""
         limits = {}
         if self.omega > 0:
             # A steady response (budget 0) asks only for stability.
@@ -293,8 +293,8 @@ class _Advisor:
         return mm.XmlSerializer.clone(integrator), settings, cost
 
     def stepBasis(self):
-        return ('the configurational error of BAOAB-layout steps is O(dt^2); measured at most %s at omega_max dt = 1, '
-                'bench/results/advisor_rules.md, \'steps\'' % _percent(rules.STEP_BIAS))
+        return ('the configurational error of BAOAB-layout steps is O(dt^2); measured at most %s at omega_max dt = %g, '
+                'bench/results/advisor_rules.md, \'steps\'' % (_percent(rules.STEP_BIAS), rules.OMEGA_STEP))
 
     def ruleBias(self, dt):
         return rules.STEP_BIAS * min(1.0, (self.omega * dt / rules.OMEGA_STEP) ** 2) if self.omega > 0 else 0.0

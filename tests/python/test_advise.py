@@ -193,11 +193,12 @@ def test_dilute_rod_scene_equilibrium_at_10_and_1_percent_samples_the_configurat
     for advice in advices:
         assert isinstance(advice.integrator, mm.LangevinMiddleIntegrator)
         assert 'static equilibrium averages do not depend on the hydrodynamics' in advice.report
-    # The trimers' bonds set omega_max = sqrt(3 K_short/m) = 1.94/ps, and both accuracies ask for omega dt <= 1.
-    assert advices[0].settings == advices[1].settings
-    assert advices[1].settings['setStepSize'] == pytest.approx(0.5)
+    # The trimers' bonds set omega_max = sqrt(3 K_short/m) = 1.94/ps. At 10% the step is omega dt <= 0.97 (0.5 ps),
+    # whose measured bound, 1.01%, is more than 1% allows: at 1% the O(dt^2) rule asks for 0.497 ps, 0.25 ps.
+    assert advices[0].settings['setStepSize'] == pytest.approx(0.5)
+    assert advices[1].settings['setStepSize'] == pytest.approx(0.25)
     integrator = advices[1].integrator
-    estimate = equilibriumError(scene, integrator, equilibration=2000, samples=2500, stride=8)
+    estimate = equilibriumError(scene, integrator, equilibration=4000, samples=2500, stride=16)
     # 2500 samples of 300 beads, 4 ps apart after 1 ns: se about 0.19% (batch means of 20), under a quarter of 1%.
     assert estimate.standardError < 0.0025 and abs(estimate.error) < 0.01, (estimate.error, estimate.standardError)
 
@@ -314,3 +315,33 @@ def test_command_writes_the_advised_integrator_and_refuses_with_status_3(tmp_pat
     assert 'grid: %s kernel, h = %.4g nm' % (api.settings['setKernel'], api.settings['setGridSpacing']) in result.stdout
     refused = subprocess.run(command[:-2] + ['--particle-radius', '7'], capture_output=True, text=True, cwd=str(tmp_path), env=env)
     assert refused.returncode == 3 and 'refused:' in refused.stderr and 'as wide as the channel' in refused.stderr
+
+
+# --- the diffusion comparison's quick mode ------------------------------------------------------------------------
+
+def test_quick_diffusion_comparison_steps_the_advice_and_the_paper_settings_alike(tmp_path):
+    """examples/advised_rods_diffusion.py --quick: the quick dense scene (200 trimers, the dense scene's density)
+    advised for the rods' diffusion at 5%, both the advice and the paper's settings run over 200 ps. The advice is
+    the paper's model at 5x the step and a 2000x looser tolerance; D(12.5 ps) of the two runs agree within 4
+    standard errors of their ratio (about 3% each here: a check of the machinery and of the short-time dynamics,
+    not of the 5%, which needs the long run)."""
+    example = os.path.join(ROOT, 'examples', 'advised_rods_diffusion.py')
+    package = os.path.dirname(os.path.dirname(os.path.abspath(openmmselm.__file__)))
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([package] + os.environ.get('PYTHONPATH', '').split(os.pathsep)))
+    result = subprocess.run([sys.executable, example, '--quick', '--output', str(tmp_path)], capture_output=True, text=True, env=env)
+    assert result.returncode == 0, result.stdout + result.stderr
+    openmmselm.loadPlugins()
+    advised = mm.XmlSerializer.deserialize((tmp_path / 'scenes' / 'dense' / 'advised.xml').read_text())
+    paper = mm.XmlSerializer.deserialize((tmp_path / 'scenes' / 'dense' / 'selm.xml').read_text())
+    assert (advised.getFluidScheme(), advised.getExchangeScheme(), advised.getKernel()) == ('crank-nicolson', 'midpoint', 'peskin4')
+    assert advised.getGridSpacing().value_in_unit(unit.nanometer) == pytest.approx(1.0)
+    assert advised.getStepSize().value_in_unit(unit.picosecond) == pytest.approx(5 * paper.getStepSize().value_in_unit(unit.picosecond))
+    assert advised.getExchangeTolerance() == pytest.approx(0.05 / rules.TOLERANCE_FACTOR)
+    rows = list(csv.DictReader(open(tmp_path / 'comparison.csv')))
+    assert [r['coefficient'] for r in rows] == ['D_x', 'D_z', 'D_r']
+    for r in rows:
+        ratio, se = float(r['ratio']), float(r['ratio_se'])
+        assert float(r['lag_ps']) == pytest.approx(12.5, abs=1.0) and 0 < se < 0.05, r
+        assert abs(ratio - 1) <= 4 * se, r
+    costs = list(csv.DictReader(open(tmp_path / 'cost.csv')))
+    assert [c['settings'] for c in costs] == ['paper', 'advice'] and all(float(c['seconds_per_ns_median']) > 0 for c in costs)

@@ -36,7 +36,9 @@ from openmmselm.physics import models
 from openmmselm.physics.constants import BOLTZMANN
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-COMPARISON = os.path.join(HERE, '..', 'examples', 'results', 'advised_rods_diffusion', 'comparison.csv')
+#: The diffusion comparison the dense scene's 'diffusion' row reports: examples/advised_rods_diffusion.py --medium (the
+#: quick scene at the dense scene's density, both runs over 4 ns).
+COMPARISON = os.path.join(HERE, '..', 'examples', 'results', 'advised_rods_diffusion_medium', 'comparison.csv')
 KT = BOLTZMANN * 298.15
 MU = 602.2
 
@@ -185,11 +187,12 @@ def measureRefusedShell(scene):
 
 def committedDiffusion():
     if not os.path.exists(COMPARISON):
-        return None, None, 'examples/results/advised_rods_diffusion not committed'
+        return None, None, 'examples/results/advised_rods_diffusion_medium not committed'
     rows = list(csv.DictReader(open(COMPARISON)))
     worst = max(rows, key=lambda r: abs(float(r['ratio']) - 1))
     return (float(worst['ratio']) - 1, float(worst['ratio_se']),
-            'the largest of D_x, D_z, D_r at %g ps against the paper\'s settings (examples/results/advised_rods_diffusion)'
+            'the largest of D_x, D_z, D_r at %g ps against the paper\'s settings, the quick scene over 4 ns '
+            '(examples/results/advised_rods_diffusion_medium)'
             % float(worst['lag_ps']))
 
 
@@ -202,8 +205,42 @@ def summary(advice):
         'x'.join(map(str, s['setGridSize'])), s['setStepSize'], s['setTemperature'], s['setExchangeTolerance'])
 
 
+def previous(output, wanted):
+    """The rows and reports of an earlier run in output that are not to be rerun."""
+    import re
+    path = os.path.join(output, 'advise_scenes.csv')
+    if not os.path.exists(path):
+        return [], []
+    text = open(os.path.join(output, 'advise_scenes.md')).read()
+    sections = {(s, q, float(a) / 100): r for s, q, a, r in re.findall(r'\n## (.+?): (\w+) at ([0-9.]+)%\n\n```\n(.*?)\n```\n', text, flags=re.S)}
+    rows, reports = [], []
+    for r in csv.DictReader(open(path)):
+        if wanted(r['scene'], r['quantity']):
+            continue
+        row = {k: v for k, v in r.items() if v != ''}
+        for key in ('accuracy', 'expected', 'measured', 'measured_se', 'cost', 'seconds', 'cpu_seconds'):
+            if key in row:
+                row[key] = None if row[key] == 'None' else float(row[key])
+        rows.append(row)
+        reports.append((row, sections[(row['scene'], row['quantity'], row['accuracy'])]))
+    return rows, reports
+
+
+def order(rows, reports):
+    """Rows and reports in SCENES' order."""
+    names = list(SCENES)
+
+    def key(pair):
+        row = pair[0]
+        requests = SCENES[row['scene']][1]
+        return names.index(row['scene']), requests.index((row['quantity'], row['accuracy']))
+    pairs = sorted(zip(rows, reports), key=key)
+    return [p[0] for p in pairs], [p[1] for p in pairs]
+
+
 def write(rows, reports, output, load):
     """advise_scenes.csv and .md of the rows so far (written after each row: a stopped run keeps them)."""
+    rows, reports = order(rows, reports)
     os.makedirs(output, exist_ok=True)
     keys = ['scene', 'quantity', 'accuracy', 'advice', 'expected', 'measured', 'measured_se', 'measured_what', 'cost', 'seconds', 'cpu_seconds']
     with open(os.path.join(output, 'advise_scenes.csv'), 'w', newline='') as f:
@@ -220,7 +257,7 @@ def write(rows, reports, output, load):
                 '|---|---|---|---|---|---|---|---|\n')
         for r in rows:
             if 'measured' in r and r['measured'] is not None:
-                measured = '%+.2g%%%s (%s)' % (100 * r['measured'], ' +- %.2g%%' % (100 * r['measured_se']) if r['measured_se'] else '',
+                measured = '%+.2g%%%s (%s)' % (100 * r['measured'], ' +- %.2g%%' % (100 * r['measured_se']) if r.get('measured_se') else '',
                                               r['measured_what'])
             else:
                 measured = r.get('measured_what', '')
@@ -236,15 +273,21 @@ def main(argv=None):
     parser.add_argument('--output', default='bench/results')
     parser.add_argument('--samples', type=int, default=1500, help='equilibrium samples (the trap: 67 times as many)')
     parser.add_argument('--dense-samples', dest='denseSamples', type=int, default=800, help='equilibrium samples of the dense scene')
-    parser.add_argument('--only', nargs='*', help='scene names')
+    parser.add_argument('--only', nargs='*', help='scene names, or SCENE:QUANTITY: rerun these, keep the other rows of OUTPUT')
     args = parser.parse_args(argv)
-    rows, reports = [], []
     load = os.getloadavg()
+    chosen = [tuple(o.split(':')) if ':' in o else (o, None) for o in args.only or []]
+
+    def wanted(name, quantity):
+        return not chosen or (name, quantity) in chosen or (name, None) in chosen
+    rows, reports = previous(args.output, wanted) if chosen else ([], [])
     for name, (build, requests) in SCENES.items():
-        if args.only and name not in args.only:
+        if not any(wanted(name, q) for q, _ in requests):
             continue
         scene = build()
         for quantity, accuracy in requests:
+            if not wanted(name, quantity):
+                continue
             began, cpu = time.time(), time.process_time()
             row = dict(scene=name, quantity=quantity, accuracy=accuracy)
             try:

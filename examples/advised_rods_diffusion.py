@@ -3,6 +3,8 @@ settings.
 
     PYTHONPATH=build/python /usr/bin/python3 examples/advised_rods_diffusion.py --output examples/results/advised_rods_diffusion
     PYTHONPATH=build/python /usr/bin/python3 examples/advised_rods_diffusion.py --quick --output OUT     # what CI runs
+    ... --medium --output examples/results/advised_rods_diffusion_medium     # the quick scene over 4 ns, 15 minutes
+    ... --cost-only --output examples/results/advised_rods_diffusion          # steps 1 to 3 alone, 2 minutes
 
 1. The scene: 1050 trimers in the 60 x 30 x 20 nm channel (openmmselm.paper.rods.denseParameters), the field off
    (equilibrium), written to OUTPUT/scenes/dense/ (system.xml, selm.xml: the paper's settings, state.xml).
@@ -19,6 +21,9 @@ settings.
    with the rods (155 ps), where the curves' errors (10 blocks of 7.5 ns of time origins) are those of independent
    blocks; and the long-time fits of the report's Fig. 14 (slopes over lags of 6 to 25 ns, whose blocks are
    shorter than the lags, so that their errors understate the noise): comparison.csv, advised_rods_diffusion.png.
+
+--medium: the quick scene below, both runs made here over 4 ns each, compared at 50 ps (the channel's viscous
+relaxation with the rods, 55 ps; 10 blocks of 400 ps).
 
 --quick: the quick dense scene of rods_channel.py (24 x 24 x 12 nm, 200 trimers) after 2 ns of Langevin, both runs
 made here over 200 ps (the paper's settings too), lags up to 50 ps, the advice asked for 12.5 ps and longer (timeScale,

@@ -222,29 +222,45 @@ def test_committed_scene_table_keeps_the_accuracy_asked():
     """bench/results/advise_scenes.csv (bench/advise_scenes.py): on the README's trap, the Sec. 5.5 dilute and dense
     scenes and the shell near a wall, at 10% and 1%, every measured error is within the accuracy asked (equilibrium:
     with the accuracy at least 4 standard errors), every advice was advised in under a minute and stepped by the
-    integrator (its cost is a timing of the advice), and the 1% shell is refused with the reason."""
+    integrator (its cost is a timing of the advice), and the 1% shell is refused with the reason, rightly: the
+    finest grid its nodes allow misses the 1%."""
     rows = list(csv.DictReader(open(SCENES_CSV)))
     asked = {(r['scene'], r['quantity'], float(r['accuracy'])) for r in rows}
     for scene in ('README trap', 'Sec. 5.5 dilute', 'Sec. 5.5 dense'):
-        assert {(scene, 'equilibrium', 0.1), (scene, 'equilibrium', 0.01)} <= asked, scene
-    assert {('shell near a wall', 'mobility', 0.1), ('shell near a wall', 'mobility', 0.01)} <= asked
+        for quantity in ('equilibrium', 'mobility'):
+            assert {(scene, quantity, 0.1), (scene, quantity, 0.01)} <= asked, (scene, quantity)
+    assert {('shell near a wall', 'mobility', 0.1), ('shell near a wall', 'mobility', 0.01), ('Sec. 5.5 dense', 'diffusion', 0.05)} <= asked
     measured = 0
     for r in rows:
         accuracy = float(r['accuracy'])
         assert float(r['seconds']) < 60, r
         if r['advice'].startswith('refused'):
             assert (r['scene'], r['quantity'], accuracy) == ('shell near a wall', 'mobility', 0.01), r
-            assert 'refine its nodes' in r['advice']
-            # The refusal holds: the finest grid the nodes allow misses the 1%.
-            assert abs(float(r['measured'])) > accuracy, r
+            assert 'refine its nodes' in r['advice'] and abs(float(r['measured'])) > accuracy, r
             continue
         assert float(r['cost']) > 0 and float(r['expected']) <= accuracy, r
         if r['measured'] not in ('', 'None'):
             measured += 1
-            value = abs(float(r['measured']))
-            se = float(r['measured_se']) if r['measured_se'] not in ('', 'None') else 0.0
-            assert value <= accuracy and 4 * se <= accuracy, r
-    assert measured >= 8
+            assert abs(float(r['measured'])) <= accuracy, r
+            if r['quantity'] == 'equilibrium':
+                assert 4 * float(r['measured_se']) <= accuracy, r
+    assert measured == 14
+
+
+def test_committed_diffusion_comparison_agrees_within_the_5_percent_asked():
+    """examples/results/advised_rods_diffusion_medium (examples/advised_rods_diffusion.py --medium): the advice for
+    the rods' diffusion at 5% against the paper's settings, both run 4 ns on the quick scene (the dense scene's
+    density): D_x, D_z and D_r at 45 ps agree within 5% (standard errors of the ratio 2.2%, 1.4%, 1.1%: 10 blocks of
+    400 ps); the advice is the paper's model at 5x the step. Its cost against the paper's settings, timed in turns:
+    cost.csv there and, on the dense scene itself, examples/results/advised_rods_diffusion/cost.csv."""
+    directory = os.path.join(ROOT, 'examples', 'results', 'advised_rods_diffusion_medium')
+    rows = list(csv.DictReader(open(os.path.join(directory, 'comparison.csv'))))
+    assert [r['coefficient'] for r in rows] == ['D_x', 'D_z', 'D_r']
+    for r in rows:
+        assert 40 <= float(r['lag_ps']) <= 60 and float(r['ratio_se']) < 0.025, r
+        assert abs(float(r['ratio']) - 1) <= 0.05, r
+    advice = open(os.path.join(directory, 'advice.txt')).read()
+    assert 'step 0.5 ps' in advice and 'scheme crank-nicolson + midpoint' in advice and 'grid: peskin4 kernel, h = 1 nm' in advice
 
 
 # --- the advice's settings, the command, refusals -----------------------------------------------------------------

@@ -195,7 +195,7 @@ def compare(advised, reference, lag):
     return rows
 
 
-def plot(rows, costs, advised, reference, path):
+def plot(rows, costs, advised, reference, path, sceneName):
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -223,8 +223,8 @@ def plot(rows, costs, advised, reference, path):
     ax.boxplot([costs[0], costs[1]], labels=['paper\'s settings', 'advice'])
     ax.set_ylabel('wall seconds per simulated ns (one thread, in turns)')
     ax.set_yscale('log')
-    fig.suptitle('The advice for the rods\' diffusion to 5%% against the paper\'s settings (dense Sec. 5.5 scene): %.2gx cheaper'
-                 % (np.median(costs[0]) / np.median(costs[1])), fontsize=11)
+    fig.suptitle('The advice for the rods\' diffusion to 5%% against the paper\'s settings (%s): %.2gx cheaper (median of the '
+                 'block-by-block ratios)' % (sceneName, np.median(costs[0] / costs[1])), fontsize=11)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -286,7 +286,8 @@ def main(argv=None):
         print('%s at lag %g ps: advice %.4g +- %.2g, paper\'s settings %.4g +- %.2g: ratio %.4f +- %.4f; long-time fits: ratio %.3f +- %.3f'
               % (r['coefficient'], r['lag_ps'], r['advised'], r['advised_se'], r['paper_settings'], r['paper_settings_se'], r['ratio'],
                  r['ratio_se'], r['fit_ratio'], r['fit_ratio_se']))
-    plot(rows, costs, advisedRun, reference, os.path.join(output, 'advised_rods_diffusion.png'))
+    plot(rows, costs, advisedRun, reference, os.path.join(output, 'advised_rods_diffusion.png'),
+         'the quick dense scene, 200 trimers, %g ns each' % (protocol['time'] / 1000) if small else 'the dense Sec. 5.5 scene')
     print('wrote %s' % ', '.join(os.path.join(output, name) for name in ('advice.txt', 'cost.csv', 'comparison.csv',
                                                                           'advised_rods_diffusion.png')))
     return rows

@@ -553,7 +553,8 @@ class _Advisor:
         s = self.scene
         if not hasattr(self, '_drift'):
             integrator = self.selmIntegrator(candidate, 'crank-nicolson', 0.01, s.drag or 1e30, 0.0, 1e-8)
-            context = makeContext(self.system, integrator, s.positions, self.platform, self.properties)
+            # The solve needs the integrator bound to a Context.
+            context = makeContext(self.system, integrator, s.positions, self.platform, self.properties)  # noqa: F841
             forces = self.probe.forces(s.positions)
             forces[np.setdiff1d(np.arange(len(s.masses)), s.coupled)] = 0
             velocities = integrator.computeSteadyVelocities(forces)

@@ -353,7 +353,8 @@ def writeTables(rows, output):
             writer.writerow({k: r.get(k, '') for k in keys})
     with open(os.path.join(output, 'advisor_rules.md'), 'w') as f:
         f.write('# The settings advisor\'s measurements\n\nWritten by `bench/advisor_rules.py` (its docstring says what each part '
-                'measures); `openmmselm._adviserules` holds the constants taken from them.\n')
+                'measures); `openmmselm._adviserules` holds the constants taken from them. The host\'s load average when written: '
+                '%.1f, %.1f, %.1f (the forcing part times its two forcings in turns, block by block).\n' % os.getloadavg())
         for part in ('kernels', 'walls', 'pairs', 'forcing', 'tolerance', 'steps', 'shells'):
             chosen = [r for r in rows if r['part'] == part]
             if not chosen:

@@ -14,9 +14,12 @@ translational hydrodynamic radius and M0 = 1/(6 pi mu a) its unbounded mobility,
 (openmmselm.physics.mobility.unboundedRigidMobility, as in fig05) unless given. The paper instead normalises by the
 simulated mobility at mid-channel; that ratio is printed too.
 
-The exact reference (openmmselm.physics.hydrodynamics.twoWallMobility): the sphere between two walls to O(x^3),
+The two-wall references (openmmselm.physics.hydrodynamics.twoWallMobility): the sphere between two walls to O(x^3),
 M0 (1 - c1 x + c3 x^3), x = a/l, from the slit's point-force reflection (mid-channel parallel: Faxen's
-1.004 and 0.418; perpendicular 1.452 and 0.791, where the LSA's first order is 9/4); its truncation is O(x^4).
+1.004 and 0.418; perpendicular 1.452 and 0.791, where the LSA's first order is 9/4), and carried to O(x^5) with the
+stresslet (x^4) and double-Laplacian (x^5) terms (twoWallSeriesCoefficients). The O(x^5) series' own truncation is
+estimated by the one wall's: Brenner's exact perpendicular mobility over the one-wall series to O(x^5) at the same x
+(the column oneWall_remainder_O5; the near wall dominates the higher orders), +3% at l = 10 nm.
 
 Finite size: the 120 nm period adds an excess parallel mobility (a mean Poiseuille back-flow of the periodic
 images) that is subtracted exactly (hydrodynamics.lateralPeriodicCorrection, 3 <z(H - z)>^2 / (2 mu H^3 L^2),
@@ -25,6 +28,8 @@ heights with another period to show the corrected values do not depend on it.
 
     PYTHONPATH=build/python /usr/bin/python3 examples/fig07_sphere_in_slit.py --output out/fig07           # ~3 min
     PYTHONPATH=build/python /usr/bin/python3 examples/fig07_sphere_in_slit.py --quick --output out/fig07   # seconds
+    PYTHONPATH=build/python /usr/bin/python3 examples/fig07_sphere_in_slit.py --from-csv \
+        examples/results/fig07_sphere_in_slit/fig07_sphere_in_slit.csv --output OUT   # the tables again, no solves
 
 Writes fig07_sphere_in_slit.png and .csv; prints the table and the run time.
 """
@@ -50,6 +55,8 @@ def options():
     parser.add_argument('--effective-radius', type=float,
                         help='the shell\'s unbounded hydrodynamic radius (nm); default: extrapolated here')
     parser.add_argument('--check-period', type=int, help='a second period (cells) for a few heights (default 60)')
+    parser.add_argument('--from-csv', help='a CSV this example wrote: recompute the theory columns and the tables from '
+                        'its mobilities (no solves, no period check)')
     args = parser.parse_args()
     if args.quick:
         args.period = args.period or 60
@@ -103,6 +110,10 @@ def slitPoint(l, period, level, platform='Reference'):
 def main():
     args = options()
     output = ExampleOutput(args.output)
+    if args.from_csv:
+        slit, radius = mobilitiesFromCsv(args.from_csv)
+        report(output, {'radius': radius, 'how': 'read from %s' % args.from_csv}, slit, {}, args.period, None)
+        return
     if args.effective_radius:
         unbounded = {'radius': args.effective_radius, 'how': 'given'}
     else:
@@ -116,6 +127,23 @@ def main():
     checks = {l: slitPoint(l, args.check_period, args.level, args.platform) for l in checkHeights(args.heights)}
     report(output, unbounded, slit, checks, args.period, args.check_period)
     print('run time %.0f s' % output.seconds())
+
+
+def mobilitiesFromCsv(path):
+    """({l: slitMobilities-like dict}, a) from a CSV that report wrote."""
+    import csv
+    with open(path) as handle:
+        rows = [{k: float(v) for k, v in r.items()} for r in csv.DictReader(handle)]
+    slit = {r['l']: dict(parallel=r['M_parallel_raw'], parallelCorrected=r['M_parallel'], perpendicular=r['M_perpendicular'],
+                         rotationUnderParallelForce=r['Omega_y_per_Fx']) for r in rows}
+    return slit, rows[0]['a_eff']
+
+
+def oneWallRemainder(x):
+    """Brenner's exact one-wall perpendicular mobility over its series to O(x^5), minus 1: the size of the terms
+    beyond x^5 next to one wall (about 0.78 x^6 for small x)."""
+    series = 1 - 9 / 8 * x + x ** 3 / 2 - 135 / 256 * x ** 4 - x ** 5 / 8
+    return hd.brennerPerpendicular(x) / series - 1
 
 
 def sweepReport(table, output):
@@ -151,6 +179,11 @@ def report(output, unbounded, slit, checks, period, checkPeriod):
             row['twoWall_O3_%s' % direction] = exact
             row['rel_%s_twoWall_O3' % direction] = row[key] / exact - 1
         row['x4'] = (radius / l) ** 4
+        for direction, key in (('parallel', 'M_parallel'), ('perpendicular', 'M_perpendicular')):
+            exact = float(hd.twoWallMobility(M0, radius, l, WIDTH, direction, order=5))
+            row['twoWall_O5_%s' % direction] = exact
+            row['rel_%s_twoWall_O5' % direction] = row[key] / exact - 1
+        row['oneWall_remainder_O5'] = oneWallRemainder(radius / l)
         # The printed Eqs. (62)-(63), with the coefficients swapped, for comparison.
         row['LSA_parallel_as_printed'] = float(M0 / (1 / hd.perpendicularSeries(radius / l, 1)
                                                      + 1 / hd.perpendicularSeries(radius / (WIDTH - l), 1) - 1))
@@ -193,8 +226,23 @@ def report(output, unbounded, slit, checks, period, checkPeriod):
           '%+.4f (parallel) and %+.4f (perpendicular)' % (
               max((r['rel_parallel_paper_normalisation'] for r in rows), key=abs),
               max((r['rel_perpendicular_paper_normalisation'] for r in rows), key=abs)))
-    print('\nFinite size: the parallel mobility has the periodic images\' excess 3<z(H-z)>^2/(2 mu H^3 L^2) subtracted; '
-          'check with period %d nm:' % checkPeriod)
+    print('\nAgainst the two-wall mobility exact to O(x^5) (twoWallMobility(order=5)); its truncation estimated by one wall\'s '
+          '(Brenner exact / one-wall O(x^5) series - 1)')
+    print('%6s | %8s %8s | %8s %8s | %10s' % ('l', 'par_O5', 'rel', 'perp_O5', 'rel', 'remainder'))
+    for r in rows:
+        print('%6.2f | %8.4f %+8.4f | %8.4f %+8.4f | %+10.4f%s' % (
+            r['l'], r['twoWall_O5_parallel'] / M0, r['rel_parallel_twoWall_O5'], r['twoWall_O5_perpendicular'] / M0,
+            r['rel_perpendicular_twoWall_O5'], r['oneWall_remainder_O5'],
+            '   (x = %.2f: the series is not a reference here)' % (radius / r['l']) if radius / r['l'] > 0.6 else ''))
+    print('\nThe paper\'s reading (M(l)/M(centre) against the first-order LSA(l)/LSA(centre), coefficients assigned '
+          'correctly) beside the stricter one (M/M0 against the two-wall O(x^5) series): simulation / theory - 1')
+    print('%6s | %9s %9s | %9s %9s' % ('l', 'par paper', 'par O5', 'perp paper', 'perp O5'))
+    for r in rows:
+        print('%6.2f | %+9.4f %+9.4f | %+9.4f %+9.4f' % (r['l'], r['rel_parallel_paper_normalisation'],
+              r['rel_parallel_twoWall_O5'], r['rel_perpendicular_paper_normalisation'], r['rel_perpendicular_twoWall_O5']))
+    if checkRows:
+        print('\nFinite size: the parallel mobility has the periodic images\' excess 3<z(H-z)>^2/(2 mu H^3 L^2) subtracted; '
+              'check with period %d nm:' % checkPeriod)
     for l, raw1, raw2, corr1, corr2, perp1, perp2 in checkRows:
         print('  l = %5.2f: parallel raw %.5e vs %.5e (%+.2e), corrected %.5e vs %.5e (%+.2e); perpendicular %+.2e'
               % (l, raw1, raw2, raw2 / raw1 - 1, corr1, corr2, corr2 / corr1 - 1, perp2 / perp1 - 1))
@@ -214,10 +262,10 @@ def plot(rows, radius, M0, output):
                 label='LSA, first order (%s)' % ('9/16' if direction == 'parallel' else '9/8'))
         ax.plot(grid, hd.lsaMobility(M0, radius, grid, WIDTH, direction, 'higher-order') / M0, '--', color=colour,
                 label='LSA, %s' % ('Faxen 5th order' if direction == 'parallel' else 'Brenner exact'))
-        # Only where its truncation, about x^4 / 2, is below 5%: x = a/l < 0.56.
+        # Only where its truncation (one wall's, Brenner against the series) is below about 3%: x = a/l < 0.56.
         coarse = np.linspace(max(grid[0], radius / 0.56), grid[-1], 12)
-        exact = [hd.twoWallMobility(M0, radius, x, WIDTH, direction) / M0 for x in coarse]
-        ax.plot(coarse, exact, ':', color=colour, lw=2, label='two walls, exact to O(x^3)')
+        exact = [hd.twoWallMobility(M0, radius, x, WIDTH, direction, order=5) / M0 for x in coarse]
+        ax.plot(coarse, exact, ':', color=colour, lw=2, label='two walls, exact to O(x^5)')
     # (Eqs. 62-63 as printed are these two first-order curves with the labels swapped; the CSV keeps them.)
     ax.set_xlabel('distance of the centre to the wall l (nm)')
     ax.set_ylabel('M / M0')

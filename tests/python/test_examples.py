@@ -132,6 +132,57 @@ def test_fig07_perpendicular_gap_is_the_LSAs(fig07):
         assert r['rel_perpendicular_higher-order'] > 0.10
 
 
+def test_fig07_full_run_perpendicular_within_the_fifth_order_two_wall_series():
+    """The committed full run (period 120 nm) against the two-wall series exact to O(x^5) (recomputed here from its
+    mobilities and radius). The series' own truncation next to the near wall is estimated by one wall's: Brenner's
+    exact perpendicular mobility over the one-wall O(x^5) series, R = +3.2% at l = 10 nm, +1.0% at 12, +0.2% at 15;
+    the exact two-wall mobility should lie between the series and the series times 1 + R. The model may differ from
+    it by its own 2% (its parallel mobility is within 0.25% of the series here, and h = 1 to 0.5 nm moves its
+    perpendicular deviation by 0.8%, examples/results/convergence_h): at l = 10-15 nm (x <= 0.56) the perpendicular
+    M/M0 lies in [-2%, R + 2%] of the series (found +2.0%, +0.7%, +0.1%, -0.3%, -0.4%) and the parallel within 1%
+    (found -0.09% to -0.24%). A model without the walls (M/M0 = 1) fails by 100%, and so does the two-wall LSA put
+    in its place (-9.6% at l = 10 nm, -14.6% at 15), so the LSA's 13-17% gap is the LSA's."""
+    full = committed('fig07_sphere_in_slit')
+    radius = full[0]['a_eff']
+    M0 = hd.stokesMobility(radius, MU)
+    for l in (10.0, 11.0, 12.0, 13.5, 15.0):
+        r = rowWhere(full, l=l)
+        x = radius / l
+        oneWall = 1 - 9 / 8 * x + x ** 3 / 2 - 135 / 256 * x ** 4 - x ** 5 / 8
+        remainder = hd.brennerPerpendicular(x) / oneWall - 1
+        assert 0 < remainder < 0.035
+        perp = r['M_perpendicular'] / float(hd.twoWallMobility(M0, radius, l, 30.0, 'perpendicular', order=5)) - 1
+        assert -0.02 < perp < remainder + 0.02, (l, perp, remainder)
+        par = r['M_parallel'] / float(hd.twoWallMobility(M0, radius, l, 30.0, 'parallel', order=5)) - 1
+        assert abs(par) < 0.01, (l, par)
+        lsa = float(hd.lsaMobility(M0, radius, l, 30.0, 'perpendicular', 'higher-order'))
+        assert not -0.02 < lsa / float(hd.twoWallMobility(M0, radius, l, 30.0, 'perpendicular', order=5)) - 1 < remainder + 0.02
+        assert not -0.02 < 1 / float(hd.twoWallMobility(1.0, radius, l, 30.0, 'perpendicular', order=5)) - 1 < remainder + 0.02
+
+
+def test_fig07_full_run_in_the_papers_reading():
+    """The paper normalises by the simulated mid-channel mobility and compares with the LSA normalised the same way
+    (Sec. 5.2.1; first-order LSA, coefficients assigned correctly). Recomputed from the committed mobilities, that
+    reading agrees closely, as the paper says: within 1.3% parallel from l = 7.5 nm on and within 2.4%
+    perpendicular from l = 10 nm on (+2.4% at 10, +0.4% at 12), while M/M0 itself is 13-17% above the LSA
+    perpendicular: the normalisation hides the LSA's error, which is nearly the same factor at l and at the
+    centre."""
+    full = committed('fig07_sphere_in_slit')
+    radius = full[0]['a_eff']
+    M0 = hd.stokesMobility(radius, MU)
+    centre = rowWhere(full, l=15.0)
+    for direction, key in (('parallel', 'M_parallel'), ('perpendicular', 'M_perpendicular')):
+        lsaCentre = float(hd.lsaMobility(M0, radius, 15.0, 30.0, direction, 'first-order'))
+        for r in full:
+            paper = (r[key] / centre[key]) / (float(hd.lsaMobility(M0, radius, r['l'], 30.0, direction, 'first-order')) / lsaCentre) - 1
+            assert paper == pytest.approx(r['rel_%s_paper_normalisation' % direction], abs=1e-12)
+            if direction == 'parallel' and r['l'] >= 7.5:
+                assert abs(paper) < 0.013, (r['l'], paper)
+            if direction == 'perpendicular' and r['l'] >= 10.0:
+                assert abs(paper) < 0.025, (r['l'], paper)
+    assert rowWhere(full, l=10.0)['rel_perpendicular_higher-order'] > 0.12
+
+
 # --- Fig. 8 ----------------------------------------------------------------------------------------------
 
 def test_fig08_quick_rotation_follows_the_far_field_theory(tmp_path):

@@ -134,6 +134,37 @@ def test_two_wall_reflection_reproduces_faxen_and_the_single_wall_series():
         hd.twoWallReflectionCoefficients(3.0, 3.0)
 
 
+def test_two_wall_series_to_fifth_order_reproduces_the_single_wall_series_brenner_and_faxen():
+    """The stresslet (x^4) and double-Laplacian (x^5) terms of the slit's reflection. One wall far away: Faxen's
+    45/256 and 1/16 (parallel) and 135/256 and 1/8 (perpendicular) to 1e-6. Brenner's exact perpendicular series
+    minus the fifth-order series is then O(x^6) with the coefficient 0.78 (found 0.7825-0.7779 at x = 0.001-0.008 in
+    50-digit arithmetic): asserted in [0.75, 0.80] at x = 0.01, 0.02, 0.04 (an error of 0.005 in c5 would move the
+    ratio by 0.5 at x = 0.01). A quarter of the way across (l = L/4, x = a/l), Faxen's published series
+    1 - 0.6526 x + 0.1475 x^3 - 0.131 x^4 - 0.0644 x^5 (Happel & Brenner 7-4.40) to its last digit; mid-channel
+    the reflected flow is symmetric, so its strain and the x^4 term vanish, and the x^5 term is Faxen's 0.169
+    (his midplane series' x^4 term, +0.21, is not a stresslet term: it is not reproduced)."""
+    for direction, expected in (('parallel', (45 / 256, 1 / 16)), ('perpendicular', (135 / 256, 1 / 8))):
+        c1, c3, c4, c5 = hd.twoWallSeriesCoefficients(1.0, 1e4, direction)
+        assert (c4, c5) == (pytest.approx(expected[0], rel=1e-6), pytest.approx(expected[1], rel=1e-6))
+    for x in (0.01, 0.02, 0.04):
+        series = float(hd.twoWallMobility(1.0, x, 1.0, 1e4, 'perpendicular', order=5))
+        # The far wall at 1e4 l adds O(1e-4 x) to c1: compare with the one-wall series' own value instead.
+        oneWall = 1 - 9 / 8 * x + x ** 3 / 2 - 135 / 256 * x ** 4 - x ** 5 / 8
+        assert series == pytest.approx(oneWall, abs=1e-6 * x)
+        assert 0.75 < (hd.brennerPerpendicular(x) - oneWall) / x ** 6 < 0.80
+    quarter = hd.twoWallSeriesCoefficients(7.5, 30.0, 'parallel')
+    for got, published in zip(quarter, (0.6526, 0.1475, 0.131, 0.0644)):
+        assert got == pytest.approx(published, abs=0.6 * 10 ** -(len(repr(published)) - 2))
+    c1, c3, c4, c5 = hd.twoWallSeriesCoefficients(15.0, 30.0, 'parallel')
+    assert abs(c4) < 1e-12 and c5 == pytest.approx(0.169, abs=5e-4)
+    for direction in ('parallel', 'perpendicular'):
+        for order in (4, 5):
+            assert hd.twoWallMobility(1.0, 1.0, 4.0, 30.0, direction, order) == pytest.approx(
+                hd.twoWallMobility(1.0, 1.0, 26.0, 30.0, direction, order), rel=1e-9)
+    with pytest.raises(ValueError, match='order must be 3, 4 or 5, not 6'):
+        hd.twoWallMobility(1.0, 1.0, 4.0, 30.0, 'parallel', order=6)
+
+
 def test_hasimoto_and_extrapolation_helpers():
     assert hd.hasimotoCorrection(1.0, 10.0) == pytest.approx(1 - 0.2837297 + 0.00419, rel=1e-12)
     sizes = np.array([16.0, 24.0, 32.0, 48.0])

@@ -28,6 +28,10 @@ Walls (x = a/l, l the distance of the centre from the wall)
     twoWallReflectionCoefficients, twoWallMobility: the sphere between two walls exact to O(x^3),
         1 - c1 x + c3 x^3, from the slit's point-force reflection (mid-channel parallel: Faxen's 1.004 and
         0.418; perpendicular: 1.4516 and 0.7908, against the LSA's 9/4 at first order).
+    twoWallSeriesCoefficients: the same series carried to O(x^5), 1 - c1 x + c3 x^3 - c4 x^4 - c5 x^5: the x^4
+        term is the reflection of the stresslet that the reflected strain induces, the x^5 term the reflection's
+        double Laplacian (one wall: 45/256, 1/16 parallel, Faxen; 135/256, 1/8 perpendicular, Brenner's series;
+        a quarter of the way across: Faxen's 0.131 and 0.0644); twoWallMobility(order=5) uses it.
 
 Periodic boxes
     hasimotoCorrection: M/M0 in a cubic periodic box, 1 - 2.837297 a/L + 4.19 (a/L)^3.
@@ -291,6 +295,20 @@ def lsaMobility(M0, a, l, width, direction='parallel', singleWall='first-order')
 # the next term being the reflection of the stresslet that the reflected strain induces (not computed here).
 # Checks (tests/python/test_hydrodynamics.py): one wall, 9/16 x - 1/8 x^3 (Faxen) and 9/8 x - 1/2 x^3
 # (Lorentz; Brenner's series); mid-channel parallel, Faxen's 1.004 x - 0.418 x^3.
+#
+# Two more orders. A translating sphere's field is (1 + a^2/6 Laplacian) of its Stokeslet and Faxen's law
+# averages the reflected field over the sphere in the same way, so the reflection enters as
+# (1 + a^2/6 Lap_x)(1 + a^2/6 Lap_y) G_R(x, y) at x = y = the centre: its a^4/36 Lap_x Lap_y G_R term is O(x^5).
+# At O(x^4) the one other term is the stresslet S = -(20/3) pi mu a^3 E that the reflected strain E induces on
+# the rigid, torque-free sphere; its own reflection, evaluated at the centre, is by the symmetry of G_R the
+# contraction of S with the strain of the reflection of a force along the probed direction, so it lowers the
+# mobility by (20/3) pi mu a^3 |E|^2 per unit force squared. Everything further (the stresslet's reflection
+# strained again, the quadratic part of the reflected field, the Faxen terms of the stresslet's reflection) is
+# O(x^6). In the Fourier modes, Lap_x acts on the field profile as D^2 - k^2, Lap_y on the source height z0 of
+# the free field's wall values as d^2/dz0^2 - k^2 (which annihilates every e^{-k|s|} and leaves -2k times the
+# coefficient of |s| e^{-k|s|}), and the toroidal part is harmonic in both. By symmetry only E_xz survives at the
+# source for a force along x (E_xz = (d_z u_x + d_x w)/2, angle averages (DU_L + DU_T)/2 and i k w_L/2), and for a
+# force along z only E = diag(-Dw/2, -Dw/2, Dw) (|E|^2 = 3/2 (Dw)^2).
 
 def _slitPoloidal(k, H, values):
     """Coefficients of e^{-kz}, z e^{-kz}, e^{-k(H-z)}, (H-z) e^{-k(H-z)} with the given (w(0), Dw(0), w(H), Dw(H))."""
@@ -359,13 +377,83 @@ def twoWallReflectionCoefficients(l, width, direction='parallel'):
     return -6 * np.pi * out[0], 2 * np.pi * out[1]
 
 
-def twoWallMobility(M0, a, l, width, direction='parallel'):
-    """The sphere's slit mobility exact to third order, M0 (1 - c1 x + c3 x^3), x = a/l
-    (twoWallReflectionCoefficients); its error is O(x^4) (for comparison: the x^4 coefficient is -45/256 for
-    one wall parallel, +0.21 mid-channel parallel)."""
+def _slitFreeWallValues(k, z0, H, direction):
+    """The free-space point force's poloidal wall values (w(0), Dw(0), w(H), Dw(H)) for a unit force across the
+    walls ('perpendicular') or along k ('parallel', divided by i), and the coefficients of |s| e^{-k|s|} in each
+    (what d^2/dz0^2 - k^2 turns into -2k e^{-k|s|})."""
+    s0, s1 = z0, H - z0
+    e0, e1 = np.exp(-k * s0), np.exp(-k * s1)
+    if direction == 'perpendicular':
+        values = np.array([(1 + k * s0) * e0 / (4 * k), k * s0 * e0 / 4, (1 + k * s1) * e1 / (4 * k), -k * s1 * e1 / 4])
+        lapSource = np.array([-k * e0 / 2, -k * k * e0 / 2, -k * e1 / 2, k * k * e1 / 2])
+    else:
+        values = np.array([s0 * e0 / 4, -(1 - k * s0) * e0 / 4, -s1 * e1 / 4, -(1 - k * s1) * e1 / 4])
+        lapSource = np.array([-k * e0 / 2, -k * k * e0 / 2, k * e1 / 2, -k * k * e1 / 2])
+    return values, lapSource
+
+
+def _slitStrainIntegrand(k, z0, H, direction):
+    """k/(2 pi) times the angle-averaged reflected strain at the source (mu = 1, unit force): E_xz for a force along
+    x, Dw for a force along z."""
+    values, _ = _slitFreeWallValues(k, z0, H, direction)
+    c = _slitPoloidal(k, H, -values)
+    basis = _slitBasis(k, z0, H)
+    if direction == 'perpendicular':
+        return k * (c @ basis[1]) / (2 * np.pi)
+    # Along x, with w_L = i W: U_L = (i/k) Dw_L = -D^2 W / k, i k w_L = -k W; the toroidal U_T = e^{-k|s|}/(2k) + ...
+    e = np.exp(-k * H)
+    ab = np.linalg.solve(np.array([[1, e], [e, 1]]), [-np.exp(-k * z0) / (2 * k), -np.exp(-k * (H - z0)) / (2 * k)])
+    dUT = -k * ab[0] * np.exp(-k * z0) + k * ab[1] * np.exp(-k * (H - z0))
+    exz = 0.5 * (0.5 * (-(c @ basis[2]) / k + dUT) - 0.5 * k * (c @ basis[0]))
+    return k * exz / (2 * np.pi)
+
+
+def _slitDoubleLaplacianIntegrand(k, z0, H, direction):
+    """k/(2 pi) times the angle-averaged Lap_x Lap_y of the reflected Green's function at the source (mu = 1)."""
+    _, lapSource = _slitFreeWallValues(k, z0, H, direction)
+    c = _slitPoloidal(k, H, -lapSource)
+    basis = _slitBasis(k, z0, H)
+    if direction == 'perpendicular':
+        return k * (c @ (basis[2] - k * k * basis[0])) / (2 * np.pi)
+    # The x-x component averaged over the direction of k is U_L / 2 (the toroidal part is harmonic).
+    return k * 0.5 * (-(c @ (basis[3] - k * k * basis[1])) / k) / (2 * np.pi)
+
+
+def _slitQuadrature(integrand, l, width, direction):
+    H, z0 = width / l, 1.0
+    near = min(z0, H - z0)
+    edges = [1e-7 / near] + [x / near for x in (0.1, 1, 3, 10, 30, 100)]
+    return sum(integrate.quad(integrand, lo, hi, args=(z0, H, direction), epsabs=1e-15, epsrel=1e-11, limit=200)[0]
+               for lo, hi in zip(edges[:-1], edges[1:]))
+
+
+def twoWallSeriesCoefficients(l, width, direction='parallel'):
+    """(c1, c3, c4, c5): a sphere of radius a centred at distance l from one wall of a slit of width L moves with
+    M/M0 = 1 - c1 x + c3 x^3 - c4 x^4 - c5 x^5 + O(x^6), x = a/l, along ('parallel') or across ('perpendicular')
+    the walls (the comment above twoWallReflectionCoefficients). c4 = 40 pi^2 |E|^2 (mu = 1, lengths in units of
+    l, E the reflected strain per unit force) is zero at mid-channel, where the reflected flow is symmetric;
+    c5 = -(pi/6) Lap_x Lap_y G_R. One wall: 45/256, 1/16 (parallel), 135/256, 1/8 (perpendicular)."""
     c1, c3 = twoWallReflectionCoefficients(l, width, direction)
+    strain = _slitQuadrature(_slitStrainIntegrand, l, width, direction)
+    c4 = 40 * np.pi ** 2 * (2 * strain ** 2 if direction == 'parallel' else 1.5 * strain ** 2)
+    c5 = -np.pi / 6 * _slitQuadrature(_slitDoubleLaplacianIntegrand, l, width, direction)
+    return c1, c3, c4, c5
+
+
+def twoWallMobility(M0, a, l, width, direction='parallel', order=3):
+    """The sphere's slit mobility exact to O(x^order), x = a/l: M0 (1 - c1 x + c3 x^3) for order 3
+    (twoWallReflectionCoefficients), with - c4 x^4 for order 4 and - c5 x^5 for order 5
+    (twoWallSeriesCoefficients). The error is the next order: for one wall perpendicular the x^6 coefficient is
+    +0.78 (Brenner's series), so at x = 0.56 the order-5 series is 3% below Brenner's exact value (1.5% for order 4:
+    the series is asymptotic, its terms alternate in size)."""
+    if order not in (3, 4, 5):
+        raise ValueError('twoWallMobility: order must be 3, 4 or 5, not %r' % (order,))
     x = a / l
-    return M0 * (1 - c1 * x + c3 * x ** 3)
+    if order == 3:
+        c1, c3 = twoWallReflectionCoefficients(l, width, direction)
+        return M0 * (1 - c1 * x + c3 * x ** 3)
+    c1, c3, c4, c5 = twoWallSeriesCoefficients(l, width, direction)
+    return M0 * (1 - c1 * x + c3 * x ** 3 - c4 * x ** 4 - (c5 * x ** 5 if order == 5 else 0.0))
 
 # --- periodic boxes ------------------------------------------------------------------------------------
 

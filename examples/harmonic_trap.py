@@ -13,10 +13,16 @@ shows what the paper's step gives for the usual full-step velocity of BAOAB, v +
 kT/m (1 - omega0^2 dt^2 / 4): only 53% of the right standard deviation.
 
     PYTHONPATH=build/python /usr/bin/python3 examples/harmonic_trap.py            # about 3 minutes on 2 cores
-    PYTHONPATH=build/python /usr/bin/python3 examples/harmonic_trap.py --steps 2000   # a quick look
+    PYTHONPATH=build/python /usr/bin/python3 examples/harmonic_trap.py --quick    # 600 steps, what the tests run
 
 Prints the measured standard deviations with standard errors next to the theory (1 nm, 0.01136 nm/ps),
 writes harmonic_trap.png (histograms over the Gibbs-Boltzmann and Maxwell curves) and harmonic_trap.csv.
+
+What the fluid does is in the dynamics, not in the distribution: the position autocorrelation C(s dt)/C(0) over
+s = 1 to 4 steps is printed with its standard error (tests/python/test_examples.py compares the quick run's with
+the committed full run's). The particle moves with the fluid around it (drag dt/m = 443): it swings through the
+trap in about 3.7 steps: C(dt) = +0.230, C(2 dt) = -0.442 (examples/results/harmonic_trap). Without the fluid,
+the bead's drag Upsilon alone (overdamped) would relax it at K/Upsilon: C(150 ps) = 0.9935.
 """
 import argparse
 import os
@@ -72,6 +78,20 @@ def standardDeviation(samples, batches=50):
     return sigma, varianceError / (2 * sigma)
 
 
+def positionAutocorrelation(x, lags, batches=50):
+    """C(s)/C(0) = <x_{n+s}.x_n>/<x_n.x_n> over the components, and its standard error from the spread of the same
+    ratio within batches of consecutive samples."""
+    usable = len(x) // batches * batches
+    size = usable // batches
+    values, errors = [], []
+    for s in lags:
+        ratios = [np.sum(x[b * size + s:(b + 1) * size] * x[b * size:(b + 1) * size - s]) /
+                  np.sum(x[b * size:(b + 1) * size - s] ** 2) for b in range(batches)]
+        values.append(np.sum(x[s:usable] * x[:usable - s]) / np.sum(x[:usable - s] ** 2))
+        errors.append(np.std(ratios, ddof=1) / np.sqrt(batches))
+    return np.array(values), np.array(errors)
+
+
 def plotHistograms(path, x, v, vFull, sigmaX, sigmaV):
     import matplotlib
     matplotlib.use('Agg')
@@ -102,8 +122,12 @@ def main():
     parser.add_argument('--equilibration', type=int, default=500, help='steps discarded first')
     parser.add_argument('--platform', default='CPU')
     parser.add_argument('--seed', type=int, default=2018)
+    parser.add_argument('--quick', action='store_true', help='600 steps after 100, 20 batches (what the tests run)')
+    parser.add_argument('--batches', type=int, default=50, help='batch means for the standard errors (default 50)')
     parser.add_argument('--output', default='.', help='directory for harmonic_trap.png and harmonic_trap.csv')
     args = parser.parse_args()
+    if args.quick:
+        args.steps, args.equilibration, args.batches = 600, 100, 20
 
     n, h, mass, temperature = 30, 1.0, 19200.0, 298.15
     kT = BOLTZ * temperature
@@ -137,9 +161,9 @@ def main():
     x = np.array(sampler.positions) - n * h / 2
     v = np.array(sampler.velocities)
     vFull = v - 0.5 * args.step * (K / mass) * x  # BAOAB's full-step velocity v + dt/2 F(X^{n+1})/m
-    measuredX, errorX = standardDeviation(x)
-    measuredV, errorV = standardDeviation(v)
-    measuredFull, errorFull = standardDeviation(vFull)
+    measuredX, errorX = standardDeviation(x, args.batches)
+    measuredV, errorV = standardDeviation(v, args.batches)
+    measuredFull, errorFull = standardDeviation(vFull, args.batches)
     fullTheory = sigmaV * np.sqrt(max(1 - omegaDt**2 / 4, 0.0))
 
     print('\n%d steps in %.0f s (%.1f ms per step)' % (args.steps, elapsed, 1e3 * elapsed / args.steps))
@@ -159,6 +183,15 @@ def main():
     except mm.OpenMMException as error:
         print('  - the paper\'s explicit exchange is refused:\n      %s' % str(error).split(': ', 1)[1])
 
+    lags = (1, 2, 3, 4)
+    measuredC, errorC = positionAutocorrelation(x, lags, args.batches)
+    noFluid = np.exp(-K * args.step * np.array(lags) / drag)
+    print('\nPosition autocorrelation C(s dt)/C(0) (x, y, z pooled; batch means), and what the bead\'s drag alone would '
+          'give without the fluid (overdamped, exp(-K s dt/Upsilon)):')
+    print('%6s %12s %12s %12s' % ('lag', 'measured', 'std. error', 'no fluid'))
+    for s, value, error, theory in zip(lags, measuredC, errorC, noFluid):
+        print('%6d %12.4f %12.4f %12.4f' % (s, value, error, theory))
+
     os.makedirs(args.output, exist_ok=True)
     png = os.path.join(args.output, 'harmonic_trap.png')
     plotHistograms(png, x, v, vFull, sigmaX, sigmaV)
@@ -168,6 +201,8 @@ def main():
         f.write('position_std_nm,%.8g,%.3g,%.8g\n' % (measuredX, errorX, sigmaX))
         f.write('velocity_std_nm_per_ps,%.8g,%.3g,%.8g\n' % (measuredV, errorV, sigmaV))
         f.write('full_step_velocity_std_nm_per_ps,%.8g,%.3g,%.8g\n' % (measuredFull, errorFull, fullTheory))
+        for s, value, error in zip(lags, measuredC, errorC):    # no closed-form theory: compared between runs
+            f.write('position_autocorrelation_lag%d,%.8g,%.3g,\n' % (s, value, error))
     print('\nwrote %s and %s' % (png, csv))
 
 

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from openmmselm.physics import hydrodynamics as hd
+from openmmselm.physics.constants import BOLTZMANN
 from openmmselm.physics.models import WATER_VISCOSITY as MU
 
 EXAMPLES = os.path.join(os.path.dirname(__file__), '..', '..', 'examples')
@@ -55,10 +56,31 @@ def test_xml_files_written_by_one_example_run_in_the_other(tmp_path):
     assert (tmp_path / 'final.xml').exists()
 
 
-def test_harmonic_trap_demo_short_run(tmp_path):
-    out = run('harmonic_trap.py', '--steps', '300', '--equilibration', '10', '--output', str(tmp_path))
-    assert 'position std' in out and 'velocity std' in out and 'explicit exchange is refused' in out
-    assert (tmp_path / 'harmonic_trap.png').exists() and (tmp_path / 'harmonic_trap.csv').exists()
+def test_harmonic_trap_quick_run_samples_gibbs_boltzmann_and_the_full_runs_dynamics(tmp_path):
+    """The main demo (Fig. 3, the paper's step, omega0 dt = 1.70) --quick: 600 steps after 100, errors from 20 batch
+    means. (i) The position, kept-velocity and full-step-velocity standard deviations within 4 standard errors of
+    Gibbs-Boltzmann, Maxwell and BAOAB's sqrt(kT/m (1 - omega0^2 dt^2 / 4)) (the full run, 30 000 steps, gives
+    -0.4, 0.0 and +0.7 SE); the SE about 2% of each (quick: 0.023 nm, 0.00026 and 0.00021 nm/ps). (ii) The dynamics,
+    which is the fluid's: the position autocorrelation C(s dt)/C(0) at s = 1-4 within 4 combined SE of the committed
+    full run (examples/results/harmonic_trap: +0.230, -0.442, -0.381, -0.067, SE 0.002-0.004; quick +0.224, -0.420,
+    -0.374, -0.105, SE 0.015-0.028). The particle with the fluid removed, overdamped with the bead's drag alone, has
+    C(s dt) = exp(-K s dt/Upsilon) = 0.9935^s: 50 combined SE away at s = 1. (iii) The explicit exchange is refused at this step."""
+    out = run('harmonic_trap.py', '--quick', '--output', str(tmp_path))
+    assert 'explicit exchange is refused' in out
+    quick = {r['quantity']: r for r in readCsv(tmp_path / 'harmonic_trap.csv')}
+    full = {r['quantity']: r for r in committed('harmonic_trap')}
+    for name in ('position_std_nm', 'velocity_std_nm_per_ps', 'full_step_velocity_std_nm_per_ps'):
+        row = quick[name]
+        assert row['standard_error'] < 0.04 * row['theory'], name
+        assert abs(row['measured'] - row['theory']) < 4 * row['standard_error'], name
+        assert abs(full[name]['measured'] - full[name]['theory']) < 4 * full[name]['standard_error'], name
+    kT = BOLTZMANN * 298.15
+    noFluid = np.exp(-kT * 150.0 / 56760.0)
+    for lag in (1, 2, 3, 4):
+        q, f = quick['position_autocorrelation_lag%d' % lag], full['position_autocorrelation_lag%d' % lag]
+        combined = np.hypot(q['standard_error'], f['standard_error'])
+        assert abs(q['measured'] - f['measured']) < 4 * combined, lag
+        assert abs(noFluid ** lag - f['measured']) > 4 * combined, lag
 
 
 # --- Fig. 5 ----------------------------------------------------------------------------------------------

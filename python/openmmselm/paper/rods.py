@@ -69,7 +69,8 @@ from ..physics.models import TrimerParameters
 __all__ = ['KT_298', 'RodSceneParameters', 'RodScene', 'diluteParameters', 'denseParameters',
            'placeTrimers', 'buildRodSystem', 'buildSELMIntegrator', 'buildLangevinIntegrator',
            'buildRodScene', 'sceneObjects', 'writeSceneXml', 'readSceneMetadata', 'trimersFromSystem', 'channelHeightFromSystem',
-           'freeSpaceBeadMobility', 'langevinFriction', 'wcaEnergy', 'wallEnergy',
+           'freeSpaceBeadMobility', 'langevinFriction', 'wcaEnergy', 'wallEnergy', 'idealRodCentreDensity',
+           'idealRodOrderParameters', 'idealPairAngleDensity',
            'FORCE_GROUPS', 'SCENE_FILES']
 
 #: kT at 298.15 K in kJ/mol (OpenMM's gas constant).
@@ -454,6 +455,61 @@ def wallEnergy(z, params):
     z = np.asarray(z, dtype=float)
     return wcaEnergy(z, params.wallSigma, params.wallEpsilon) + \
         wcaEnergy(params.channelSize[2] - z, params.wallSigma, params.wallEpsilon)
+
+
+def _idealRodWeights(z, cosines, params):
+    """exp(-U/kT) of a rigid rod (beads at -s, 0, s along its axis) with its centre at heights z and its axis at the
+    polar cosines, in the walls' WCA alone: shape (len(z), len(cosines))."""
+    kT = BOLTZMANN * params.trimer.temperature
+    s = params.trimer.beadSpacing
+    z = np.asarray(z, dtype=float)[:, None]
+    lz = params.channelSize[2]
+    # A bead at or beyond a wall has infinite energy: clip its distance to 0.2 sigma_w, where exp(-U/kT) underflows.
+    floor = 0.2 * params.wallSigma
+    energy = sum(wallEnergy(np.clip(z + i * s * np.asarray(cosines)[None, :], floor, lz - floor), params) for i in (-1, 0, 1))
+    return np.exp(-energy / kT)
+
+
+def idealRodCentreDensity(z, params, nAngles=400):
+    """The equilibrium density (1/nm) of the centres of non-interacting rigid rods across the channel: the wall WCA of
+    the three beads, Boltzmann-weighted and averaged over isotropic axes, normalised over [0, Lz]. The scene's rods
+    also repel each other and their bonds flex (by 0.01-0.02 nm); at the dilute density (100 rods in 36 000 nm^3)
+    those change the profile by the second virial term, a few percent. Beads keep about 1 nm off each wall; a rod
+    lying flat keeps its centre there too, one standing up 2 nm off, so the density rises over the first 2 nm."""
+    lz = params.channelSize[2]
+    cosines, weights = _cosineQuadrature(nAngles)
+    grid = np.linspace(0.0, lz, 4001)
+    norm = np.trapz(_idealRodWeights(grid, cosines, params) @ weights, grid)
+    return (_idealRodWeights(z, cosines, params) @ weights) / norm
+
+
+def _cosineQuadrature(n):
+    """Gauss-Legendre nodes and weights on cos(theta) in [0, 1] (the weights sum to 1)."""
+    nodes, weights = np.polynomial.legendre.leggauss(n)
+    return 0.5 * (nodes + 1), 0.5 * weights
+
+
+def idealRodOrderParameters(params, degrees=(2, 4, 6), nAngles=400, nHeights=4001):
+    """<P_l(cos theta)> over the whole channel of non-interacting rigid rods (theta their axis' angle to the walls'
+    normal): near the walls rods lie flat, so <P_2> < 0. For independent rods with azimuthally uniform axes the
+    addition theorem gives the pair-angle density (1/2) sin(gamma) sum_l (2l + 1) <P_l>^2 P_l(cos gamma) (l even,
+    <P_0> = 1): isotropic up to (1/2) sin(gamma) 5 <P_2>^2 P_2(cos gamma)."""
+    from numpy.polynomial import legendre
+    lz = params.channelSize[2]
+    cosines, quadrature = _cosineQuadrature(nAngles)
+    grid = np.linspace(0.0, lz, nHeights)
+    weights = np.trapz(_idealRodWeights(grid, cosines, params), grid, axis=0) * quadrature
+    weights /= weights.sum()
+    return {l: float(np.sum(weights * legendre.legval(cosines, [0] * l + [1]))) for l in degrees}
+
+
+def idealPairAngleDensity(gamma, params):
+    """The pair-angle density (1/rad) of independent ideal rods in the channel (idealRodOrderParameters)."""
+    from numpy.polynomial import legendre
+    order = idealRodOrderParameters(params)
+    x = np.cos(np.asarray(gamma, dtype=float))
+    series = 1 + sum((2 * l + 1) * value ** 2 * legendre.legval(x, [0] * l + [1]) for l, value in order.items())
+    return 0.5 * np.sin(gamma) * series
 
 
 # ----------------------------------------------------------------------------------------------

@@ -50,14 +50,14 @@ LOADS = {'M_xx': 0, 'M_zz': 2, 'Mrot_x': 3, 'Mrot_z': 5}
 
 
 def options():
-    parser = optionParser(__doc__, 'fig08_output', 'level 3, period 48 nm, three gaps')
+    parser = optionParser(__doc__, 'fig08_output', 'level 3, period 48 nm, gaps 2, 4 and 10 nm')
     parser.add_argument('--period', type=int, help='periodic length in x and y, cells (default 90)')
     parser.add_argument('--gaps', type=float, nargs='+', help='surface-to-wall distances d (nm), default 2 ... 10')
     parser.add_argument('--level', type=int, help='icosphere level (default 4)')
     args = parser.parse_args()
     if args.quick:
         args.period = args.period or 48
-        args.gaps = args.gaps or [2.0, 5.0, 10.0]
+        args.gaps = args.gaps or [2.0, 4.0, 10.0]
         args.level = 3 if args.level is None else args.level
     args.period = args.period or 90
     args.gaps = args.gaps or [2.0, 3.0, 4.0, 6.0, 8.0, 10.0]

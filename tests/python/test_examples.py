@@ -207,20 +207,52 @@ def test_fig07_full_run_in_the_papers_reading():
 
 # --- Fig. 8 ----------------------------------------------------------------------------------------------
 
-def test_fig08_quick_rotation_follows_the_far_field_theory(tmp_path):
-    """--quick: level-3 ellipsoid, period 48 nm (full: level 4, 90 nm). At the largest gap, d = 10 nm, both
-    rotations follow the far-field rotlet theory (the walls' -(5/16), -(1/8) / (8 pi mu l^3), superposed) to
-    1% of M, in the quick and in the full run (found <= 0.3% in both): the wall effect there is 0.3-2% of M
-    and the theory's neglected terms are higher powers of 1/l. The quick translations are not asserted: their
-    unbounded reference, extrapolated from H <= 48 nm with one wall term, is off by ~4% (fig05's quick shows the
-    same)."""
+def test_fig08_quick_translations_agree_with_the_full_run_and_rotations_with_the_far_field_theory(tmp_path):
+    """--quick: the level-3 ellipsoid, period 48 nm, gaps d = 2, 4, 10 nm (full: level 4, 90 nm). (i) The figure's
+    point, the translations: M_xx and M_zz of both orientations agree with the committed full run within 3% at
+    d = 4 and 10 nm and 6.5% at d = 2 nm. What the quick size changes was measured: the level-3 shell against level 4
+    in the quick box is 1.0-2.3% faster at d >= 4 nm and up to 5.7% at d = 2 nm (M_zz standing, in the lubrication
+    gap); the 48 nm box against the 90 nm one changes level 4 by under 0.9% (images removed exactly). A model without
+    the walls (M = the unbounded M_inf) is 25-40% faster at d = 10 nm and 80-420% at d = 2 nm, and fails. (ii) At
+    d = 10 nm both rotations follow the far-field rotlet theory (the walls' -(5/16), -(1/8) / (8 pi mu l^3),
+    superposed) to 1% of M, in the quick and the full run (found <= 0.3% in both)."""
     out = run('fig08_ellipsoid_near_wall.py', '--quick', '--output', str(tmp_path))
     assert 'run time' in out
     quick, full = readCsv(tmp_path / 'fig08_ellipsoid_near_wall.csv'), committed('fig08_ellipsoid_near_wall')
+    for orientation in ('parallel', 'perpendicular'):
+        for gap in (2.0, 4.0, 10.0):
+            q, f = rowWhere(quick, orientation=orientation, gap=gap), rowWhere(full, orientation=orientation, gap=gap)
+            for key in ('M_xx', 'M_zz'):
+                assert abs(q[key] / f[key] - 1) < (0.065 if gap == 2.0 else 0.03), (orientation, gap, key)
+                unbounded = f[key] / f[key + '_over_unbounded']
+                assert abs(unbounded / f[key] - 1) > 0.2, (orientation, gap, key)
     for rows in (quick, full):
         for orientation in ('parallel', 'perpendicular'):
             r = rowWhere(rows, orientation=orientation, gap=10.0)
             assert abs(r['rel_Mrot_x']) < 0.01 and abs(r['rel_Mrot_z']) < 0.01
+
+
+def test_fig08_full_run_translations_converge_to_the_exact_first_reflection():
+    """The committed full run against the slit's exact first reflection of the body's Stokeslet (no superposition;
+    the unbounded M_inf from fig05's extrapolation): the far field holds when the gap is large against the body.
+    Standing on the wall, M_xx and M_zz are within 1% of it from d = 6 nm on (found -0.65% to +0.45%) but not at
+    d = 4 nm (M_zz -3.0%) or below (lubrication); lying along it, M_xx comes down to it monotonically, to within 2%
+    at d = 8-10 nm (found +8.4% at 2 nm, +1.6% at 10), while M_zz, whose gap is the 2.5 nm semi-axis away from the
+    centre's, is +5.1% at 10 nm. A model without walls (M = M_inf) is 28-40% above the reference at d >= 6 nm."""
+    full = committed('fig08_ellipsoid_near_wall')
+    standing = {r['gap']: r for r in full if r['orientation'] == 'perpendicular'}
+    lying = {r['gap']: r for r in full if r['orientation'] == 'parallel'}
+    for gap in (6.0, 8.0, 10.0):
+        for key in ('M_xx', 'M_zz'):
+            r = standing[gap]
+            assert abs(r['rel_exact_' + key]) < 0.01, (gap, key)
+            reference = r[key] / (1 + r['rel_exact_' + key])
+            assert r[key] / r[key + '_over_unbounded'] / reference - 1 > 0.2
+    assert standing[4.0]['rel_exact_M_zz'] < -0.02
+    gaps = sorted(lying)
+    assert all(lying[a]['rel_exact_M_xx'] > lying[b]['rel_exact_M_xx'] > 0 for a, b in zip(gaps, gaps[1:]))
+    assert lying[8.0]['rel_exact_M_xx'] < 0.02 and lying[10.0]['rel_exact_M_xx'] < 0.02
+    assert 0.04 < lying[10.0]['rel_exact_M_zz'] < 0.06
 
 
 # --- Sec. 5.3 --------------------------------------------------------------------------------------------

@@ -34,6 +34,18 @@ the three h (observed order q) and a Richardson extrapolation in h with that ord
 --quick (CI): the r = 3 nm level-3 shell (as tests/python/test_hydrodynamics.py) at h = 1 and 0.75 in a
 12 nm slit of period 24 nm.  Writes convergence_h.csv (one row per case, appended as it goes),
 convergence_slit.csv, convergence_h.png; prints the tables and the run time.
+
+--fine: Fig. 5 at small p with one level at every h: the sphere and the p = 0.5 and 0.3 ellipsoids with the level-6
+icosphere (node spacing 0.078 nm: 0.16, 0.20, 0.23 and 0.31 h) at h = 0.5, 0.4, 1/3 and 0.25 nm in the same box.
+The node density matters for the thin body (p = 0.3 at h = 0.5: M_x 1.3% apart between levels 5 and 6), so a level
+change inside the series would masquerade as grid convergence. Writes convergence_fine.csv (resumable: rows are
+appended as they finish) and, from it, convergence_fine_summary.csv and convergence_fine.png: each mobility against
+Perrin and Chwang-Wu (nominal, and with the sphere's thickness at the same h: both tend to the same limit), the
+observed order q of delta(h) = delta0 + C h^q through each three consecutive h (it should settle), and the limit
+from the last three (with q from them) and from a least-squares fit of all four.
+
+    PYTHONPATH=build/python OPENMM_CPU_THREADS=1 /usr/bin/python3 examples/convergence_h.py --fine --platform CPU \
+        --output examples/results/convergence_h                                          # ~3 h of one core
 """
 import argparse
 import csv
@@ -46,6 +58,8 @@ import matplotlib
 matplotlib.use('Agg')
 import matplotlib.pyplot as plt
 
+from openmmselm.paper import shellconvergence as sc
+from openmmselm.paper.shellconvergence import observedOrder
 from openmmselm.physics import hydrodynamics as hd
 from openmmselm.physics.mobility import SteadyProbe, rigidBodyMobility
 from openmmselm.physics.models import WATER_VISCOSITY, ShellParameters, addShell, channelSystem, waterIntegrator
@@ -62,6 +76,8 @@ def options():
     parser.add_argument('--output', default='convergence_output')
     parser.add_argument('--platform', default='Reference')
     parser.add_argument('--quick', action='store_true', help='CI size: r = 3 nm level-3 sphere, h = 1 and 0.75, 12 nm slit')
+    parser.add_argument('--fine', action='store_true', help='level 6 at h = 0.5, 0.4, 1/3, 0.25 (convergence_fine.csv)')
+    parser.add_argument('--analyse-only', action='store_true', help='tables and plots from the CSV files, no solves')
     parser.add_argument('--parts', nargs='+', default=['sphere', 'slit', 'ellipsoid'],
                         help='which parts to run (sphere, slit, ellipsoid)')
     args = parser.parse_args()
@@ -73,9 +89,18 @@ def options():
         args.radius, args.width, args.period = SEMI_MAJOR, 24.0, 48.0
         args.sphereCases = [(1.0, 4), (1.0, 5), (0.75, 4), (0.75, 5), (0.5, 5)]
     args.slitCases = [(1.0, 4), (0.75, 4), (0.75, 5), (0.5, 5)]
+    args.csvName = 'convergence_h.csv'
     args.slitHeights = [7.0, 10.0, 15.0]
     args.ellipsoidCases = [(1.0, 4), (0.75, 4), (0.5, 5)]
+    if args.fine:
+        args.parts = ['fine']
+        args.csvName = 'convergence_fine.csv'
     return args
+
+
+#: --fine: the grid spacings (nm) and the one icosphere level used at all of them.
+FINE_SPACINGS = (0.5, 0.4, 1 / 3, 0.25)
+FINE_LEVEL = 6
 
 
 def cells(length, h):
@@ -129,34 +154,24 @@ def readRows(path):
     return [{k: (float(v) if k != 'part' else v) for k, v in r.items() if v != ''} for r in _rawRows(path)]
 
 
-def observedOrder(h, delta):
-    """(q, C, delta0) with delta(h) = delta0 + C h^q through three points (h descending)."""
-    (h1, h2, h3), (d1, d2, d3) = h, delta
-    ratio = (d1 - d2) / (d2 - d3)
-    f = lambda q: (h1 ** q - h2 ** q) / (h2 ** q - h3 ** q) - ratio
-    try:
-        q = optimize.brentq(f, 0.05, 8.0)
-    except ValueError:
-        return float('nan'), float('nan'), float('nan')
-    C = (d1 - d2) / (h1 ** q - h2 ** q)
-    return q, C, d1 - C * h1 ** q
-
-
 def runSphere(args, out):
-    path = os.path.join(out, 'convergence_h.csv')
+    path = os.path.join(out, args.csvName)
     done = {(r['h'], r['level'], r['p']) for r in readRows(path)}
     center = (args.period / 2, args.period / 2, args.width / 2)
     for h, level in args.sphereCases:
-        if (h, level, 1.0) in done:
-            continue
-        start = time.time()
-        m, its = boxMobility((args.radius,) * 3, level, h, args.width, args.period, center, (0, 3), args.platform)
-        row = dict(part='sphere', p=1.0, h=h, level=level, node_spacing_over_h=args.radius / 2 ** level / h,
-                   M_x_box=m[0, 0], Mrot_x_box=m[3, 3], a_T_faxen=faxenRadius(m[0, 0], args.width),
-                   a_R_box=hd.rotationalRadius(m[3, 3], MU), iterations=its[0] + its[3], seconds=time.time() - start)
-        append(path, row)
-        print('sphere h = %.2f level %d: a_T (Faxen midplane) %.4f nm, a_R (box) %.4f nm  [%d CG iterations, %.0f s]'
-              % (h, level, row['a_T_faxen'], row['a_R_box'], row['iterations'], row['seconds']), flush=True)
+        if (h, level, 1.0) not in done:
+            append(path, sphereRow(args, h, level, center))
+
+
+def sphereRow(args, h, level, center):
+    start = time.time()
+    m, its = boxMobility((args.radius,) * 3, level, h, args.width, args.period, center, (0, 3), args.platform)
+    row = dict(part='sphere', p=1.0, h=h, level=level, node_spacing_over_h=args.radius / 2 ** level / h,
+               M_x_box=m[0, 0], Mrot_x_box=m[3, 3], a_T_faxen=faxenRadius(m[0, 0], args.width),
+               a_R_box=hd.rotationalRadius(m[3, 3], MU), iterations=its[0] + its[3], seconds=time.time() - start)
+    print('sphere h = %.3f level %d: a_T (Faxen midplane) %.4f nm, a_R (box) %.4f nm  [%d CG iterations, %.0f s]'
+          % (h, level, row['a_T_faxen'], row['a_R_box'], row['iterations'], row['seconds']), flush=True)
+    return row
 
 
 def runSlit(args, out):
@@ -178,24 +193,41 @@ def runSlit(args, out):
 
 
 def runEllipsoid(args, out):
-    path = os.path.join(out, 'convergence_h.csv')
+    path = os.path.join(out, args.csvName)
     done = {(r['h'], r['level'], r['p']) for r in readRows(path)}
     center = (args.period / 2, args.period / 2, args.width / 2)
     # p = 0.3 first: the thinnest body is the question (is Fig. 5's deviation resolution?).
     for p in (0.3, 0.5):
         for h, level in args.ellipsoidCases:
-            if (h, level, p) in done:
-                continue
-            start = time.time()
-            m, its = boxMobility((SEMI_MAJOR, SEMI_MAJOR * p, SEMI_MAJOR * p), level, h, args.width, args.period,
-                                 center, (0, 1, 3), args.platform)
-            row = dict(part='ellipsoid', p=p, h=h, level=level, node_spacing_over_h=SEMI_MAJOR / 2 ** level / h,
-                       M_x_box=m[0, 0], M_y_box=m[1, 1], Mrot_x_box=m[3, 3],
-                       iterations=sum(its.values()), seconds=time.time() - start)
-            append(path, row)
-            print('ellipsoid p = %.1f h = %.2f level %d: M_x %.5e M_y %.5e Mrot_x %.5e  [%d CG iterations, %.0f s]'
-                  % (p, h, level, row['M_x_box'], row['M_y_box'], row['Mrot_x_box'], row['iterations'],
-                     row['seconds']), flush=True)
+            if (h, level, p) not in done:
+                append(path, ellipsoidRow(args, p, h, level, center))
+
+
+def ellipsoidRow(args, p, h, level, center):
+    start = time.time()
+    m, its = boxMobility((SEMI_MAJOR, SEMI_MAJOR * p, SEMI_MAJOR * p), level, h, args.width, args.period,
+                         center, (0, 1, 3), args.platform)
+    row = dict(part='ellipsoid', p=p, h=h, level=level, node_spacing_over_h=SEMI_MAJOR / 2 ** level / h,
+               M_x_box=m[0, 0], M_y_box=m[1, 1], Mrot_x_box=m[3, 3],
+               iterations=sum(its.values()), seconds=time.time() - start)
+    print('ellipsoid p = %.1f h = %.3f level %d: M_x %.5e M_y %.5e Mrot_x %.5e  [%d CG iterations, %.0f s]'
+          % (p, h, level, row['M_x_box'], row['M_y_box'], row['Mrot_x_box'], row['iterations'],
+             row['seconds']), flush=True)
+    return row
+
+
+def runFine(args, out):
+    """--fine: at each h in turn (coarsest first, so that a stopped run leaves whole spacings), the sphere and the
+    p = 0.3 and 0.5 ellipsoids at FINE_LEVEL."""
+    path = os.path.join(out, args.csvName)
+    done = {(r['h'], r['level'], r['p']) for r in readRows(path)}
+    center = (args.period / 2, args.period / 2, args.width / 2)
+    for h in FINE_SPACINGS:
+        if (h, FINE_LEVEL, 1.0) not in done:
+            append(path, sphereRow(args, h, FINE_LEVEL, center))
+        for p in (0.3, 0.5):
+            if (h, FINE_LEVEL, p) not in done:
+                append(path, ellipsoidRow(args, p, h, FINE_LEVEL, center))
 
 
 def fig05Reference():
@@ -347,16 +379,119 @@ def plot(args, out, spheres, rows, reference):
     plt.close(fig)
 
 
+COMMITTED_CONVERGENCE_CSV = os.path.join(HERE, 'results', 'convergence_h', 'convergence_h.csv')
+FINE_QUANTITIES = ('mean_nominal', 'spin_nominal', 'mean_effective', 'spin_effective')
+
+
+def fineTable(fineRows, baseRows, reference):
+    """(spacings descending, {h: (a_T, a_R)}, {(p, h): ellipsoidDeviations}) of the --fine rows, with the box's
+    shifts from the h = 1 level-4 base rows and fig05's reference."""
+    shifts = sc.boxShifts(baseRows, reference)
+    spheres = {r['h']: sc.sphereRadii(r, shifts) for r in fineRows if r['part'] == 'sphere'}
+    bodies = {(r['p'], r['h']): sc.ellipsoidDeviations(r, spheres[r['h']], shifts)
+              for r in fineRows if r['part'] == 'ellipsoid' and r['h'] in spheres}
+    return sorted(spheres, reverse=True), spheres, bodies
+
+
+def fineAnalysis(out):
+    """Tables, convergence_fine_summary.csv, convergence_fine_extrapolation.csv and convergence_fine.png from
+    convergence_fine.csv; returns the extrapolation rows."""
+    reference = fig05Reference()
+    fineRows = readRows(os.path.join(out, 'convergence_fine.csv'))
+    hs, spheres, bodies = fineTable(fineRows, readRows(COMMITTED_CONVERGENCE_CSV), reference)
+    print('\nLevel %d at every h (box H = 24 nm, period 48 nm; continuum shifts from h = 1, level 4, and fig05)' % FINE_LEVEL)
+    print('%7s %8s %8s | %-41s | %-41s' % ('h', 'a_T-5', 'a_R-5', 'p = 0.5: mean, spin nominal; effective',
+                                          'p = 0.3: mean, spin nominal; effective'))
+    summary = []
+    for h in hs:
+        cells = []
+        for p in (0.5, 0.3):
+            d = bodies.get((p, h))
+            cells.append(' '.join('%+9.4f' % d[k] for k in FINE_QUANTITIES) if d else '(not run)')
+            if d:
+                summary.append(dict(p=p, h=h, level=FINE_LEVEL, delta_T=spheres[h][0] - SEMI_MAJOR,
+                                    delta_R=spheres[h][1] - SEMI_MAJOR, **d))
+        print('%7.4f %8.4f %8.4f | %s | %s' % (h, spheres[h][0] - SEMI_MAJOR, spheres[h][1] - SEMI_MAJOR, *cells))
+    extrapolation = []
+    series = {('sphere', 'delta_T'): [spheres[h][0] - SEMI_MAJOR for h in hs],
+              ('sphere', 'delta_R'): [spheres[h][1] - SEMI_MAJOR for h in hs]}
+    for p in (0.5, 0.3):
+        have = [h for h in hs if (p, h) in bodies]
+        if have == hs:
+            for k in FINE_QUANTITIES:
+                series[('p=%g' % p, k)] = [bodies[(p, h)][k] for h in hs]
+    print('\nObserved order q and limit v0 of v = v0 + C h^q: each three consecutive h, and a least-squares fit of all')
+    for (body, name), values in series.items():
+        cells = []
+        if len(hs) >= 3:
+            for triplet, q, v0 in sc.orderSequence(hs, values):
+                extrapolation.append(dict(body=body, quantity=name, fit='h=' + '/'.join('%.4g' % h for h in triplet),
+                                          order=q, limit=v0, rms=0.0))
+                cells.append('q %5.2f -> %+8.4f' % (q, v0))
+        if len(hs) >= 4:
+            v0, C, q, rms = sc.powerLawFit(hs, values)
+            extrapolation.append(dict(body=body, quantity=name, fit='least-squares', order=q, limit=v0, rms=rms))
+            cells.append('fit q %5.2f -> %+8.4f (rms %.1e)' % (q, v0, rms))
+        print('  %-7s %-15s %s' % (body, name, ' | '.join(cells)))
+    for name, rows in (('convergence_fine_summary.csv', summary), ('convergence_fine_extrapolation.csv', extrapolation)):
+        if rows:
+            with open(os.path.join(out, name), 'w', newline='') as handle:
+                writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+                writer.writeheader()
+                writer.writerows(rows)
+    plotFine(out, hs, spheres, bodies, extrapolation)
+    return extrapolation
+
+
+def plotFine(out, hs, spheres, bodies, extrapolation):
+    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.2))
+    left.plot(hs, [spheres[h][0] - SEMI_MAJOR for h in hs], 'o-', color='C0', label='translation, a_T - 5 nm')
+    left.plot(hs, [spheres[h][1] - SEMI_MAJOR for h in hs], 's--', color='C3', label='rotation, a_R - 5 nm')
+    left.set_xlim(0, 0.55)
+    left.set_ylim(bottom=0)
+    left.set_xlabel('grid spacing h (nm)')
+    left.set_ylabel('thickness (nm)')
+    left.set_title('sphere, level %d: hydrodynamic thickness' % FINE_LEVEL)
+    left.legend(fontsize=8)
+    limits = {(r['body'], r['quantity']): r['limit'] for r in extrapolation if r['fit'] == 'least-squares'}
+    for p, colour in ((0.5, 'C1'), (0.3, 'C2')):
+        pts = [h for h in hs if (p, h) in bodies]
+        for key, marker, label in (('mean_nominal', 'o-', 'mean / Perrin - 1'), ('spin_nominal', 's--', 'spin / Chwang-Wu - 1'),
+                                   ('mean_effective', 'o:', 'mean, with thickness'), ('spin_effective', 's:', 'spin, with thickness')):
+            right.plot(pts, [bodies[(p, h)][key] for h in pts], marker, color=colour, ms=4,
+                       label='p = %.1f, %s' % (p, label), alpha=1.0 if 'nominal' in key else 0.6)
+            if ('p=%g' % p, key) in limits:
+                right.plot([0], [limits[('p=%g' % p, key)]], marker[0], color=colour, mfc='none', ms=8)
+    right.axhspan(-0.03, 0.03, color='0.9', zorder=0)
+    right.axhline(0, color='k', lw=0.5)
+    right.set_xlim(-0.02, 0.55)
+    right.set_xlabel('grid spacing h (nm)')
+    right.set_ylabel('relative deviation')
+    right.set_title('ellipsoids, level %d (open: limit h -> 0; band: 3%%)' % FINE_LEVEL)
+    right.legend(fontsize=6)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, 'convergence_fine.png'), dpi=120)
+    plt.close(fig)
+
+
 def main():
     args = options()
     os.makedirs(args.output, exist_ok=True)
     start = time.time()
-    if 'sphere' in args.parts:
-        runSphere(args, args.output)
-    if 'slit' in args.parts:
-        runSlit(args, args.output)
-    if 'ellipsoid' in args.parts:
-        runEllipsoid(args, args.output)
+    if args.fine:
+        if not args.analyse_only:
+            runFine(args, args.output)
+        fineAnalysis(args.output)
+        print('\nwrote %s/convergence_fine.csv, convergence_fine_summary.csv and convergence_fine.png; run time %.0f s'
+              % (args.output, time.time() - start))
+        return
+    if not args.analyse_only:
+        if 'sphere' in args.parts:
+            runSphere(args, args.output)
+        if 'slit' in args.parts:
+            runSlit(args, args.output)
+        if 'ellipsoid' in args.parts:
+            runEllipsoid(args, args.output)
     analyse(args, args.output)
     print('\nwrote %s/convergence_h.csv and convergence_h.png; run time %.0f s' % (args.output, time.time() - start))
 

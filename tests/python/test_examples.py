@@ -315,15 +315,22 @@ def test_fig10_lag_quick_generalised_relation_at_every_lag_and_the_full_runs_D(t
 
 # --- grid convergence --------------------------------------------------------------------------------------
 
-def test_convergence_quick_effective_radius_shrinks_with_h(tmp_path):
-    """--quick: the r = 3 nm shell at h = 1, 0.75 (level 3) and 0.5 nm (level 4) in an 18 nm slit, its
-    translational radius from Faxen's midplane series. The thickness delta = a - r that the kernel adds
-    shrinks at least as fast as h (first order would give ratios 0.75 and 0.67; found 0.67 and 0.60), and at
-    h = 1 it is the blob's ~h/2 to 3/4 h (found 0.69 h, the unbounded extrapolation 0.67 h)."""
+def test_convergence_quick_effective_radius_tends_to_the_shells_radius(tmp_path):
+    """--quick: the r = 3 nm shell at h = 1, 0.75 (level 3) and 0.5 nm (level 4) in an 18 nm slit of period 36 nm,
+    its translational radius from Faxen's midplane series (walls and images accounted for) and its rotational
+    radius in the box. The blob's thickness delta = a - r shrinks with h at an observed order between 1 and 2 and
+    extrapolates (delta = delta0 + C h^q through the three) to the nodes' surface: |delta0| < 0.15 nm, 5% of r
+    (found q = 1.60 and delta0 = +0.075 nm for translation, 1.47 and +0.083 for rotation; the committed r = 5 nm
+    run gives +0.013 and +0.048, and changing the level at fixed h moves delta0 by 0.04 nm there). Read without
+    the walls (the box mobility taken as 1/(6 pi mu a)), the same mobilities extrapolate to delta0 = +1.58 nm."""
+    from openmmselm.paper import shellconvergence as sc
     out = run('convergence_h.py', '--quick', '--output', str(tmp_path))
     assert 'run time' in out
-    rows = {r['h']: r for r in readCsv(tmp_path / 'convergence_h.csv')}
-    delta = {h: rows[h]['a_T_faxen'] - 3.0 for h in (1.0, 0.75, 0.5)}
-    assert 0.4 < delta[1.0] < 0.8
-    assert delta[0.75] < 0.8 * delta[1.0]
-    assert delta[0.5] < 0.8 * delta[0.75]
+    rows = sorted(readCsv(tmp_path / 'convergence_h.csv'), key=lambda r: -r['h'])
+    hs = [r['h'] for r in rows]
+    assert hs == [1.0, 0.75, 0.5]
+    for key in ('a_T_faxen', 'a_R_box'):
+        q, C, delta0 = sc.observedOrder(hs, [r[key] - 3.0 for r in rows])
+        assert 1.0 < q < 2.0 and abs(delta0) < 0.15, (key, q, delta0)
+    q, C, delta0 = sc.observedOrder(hs, [hd.stokesRadius(r['M_x_box'], MU) - 3.0 for r in rows])
+    assert delta0 > 1.0

@@ -8,6 +8,9 @@ Fig. 15: the plane-averaged mode of u_x obeys the Crank-Nicolson step of the 1D 
     momentum exchange accounts for.
 Fig. 12: the measured centre speed of the driven suspensions against the Stokes flow of the measured bead density,
     the dense gap explained by the rods' own drift and an effective viscosity proportional to the rod density.
+The tests on the committed CSVs recompute their numbers from fixed data (a regression); the live check runs the
+two-fluid explanation of Fig. 15 on a fresh CI-size simulation (conftest.ciEquilibriumRuns, shared with
+test_rods.py, so it costs no extra run).
 """
 import os
 
@@ -188,6 +191,45 @@ def test_bead_fluid_model_without_beads_is_the_fluid_alone_and_accounts_for_the_
                 print('dense layer %d at 1 ps: measured %.4f, model %.4f, fluid alone %.4f: %.2f of the drop'
                       % (k, c[0], model[0, k], fluidAlone[k], share))
                 assert 0.75 < share < 1.0
+
+
+def test_live_ci_run_the_rods_speed_up_the_fluids_decorrelation_by_the_two_fluid_models_amount(ciEquilibriumRuns):
+    """Live, the Fig. 15 explanation on a fresh run: the CI equilibrium SELM run (conftest: 40 trimers in 24 x 24 x 12
+    nm, beads' excess mass 0.55 of the fluid's, 8000 steps, fluid layers every 0.5 ps, fixed seed). C(1 ps)/C(0) of
+    the plane-averaged u_x and u_y pooled over the eight layers 2-9 (more than 2 nm from the walls) and the two
+    components: whole-series values, the error from 10 time blocks of each component (20 estimates). The two-fluid
+    model (continuum.beadFluidLayerAutocorrelation with the run's own bead counts per layer) predicts 0.231, the
+    fluid alone 0.308; measured 0.244 +- 0.008 (+1.8 and -8.3 errors). Asserted: within 4 errors of the model and
+    more than 5 from the fluid alone (a fluid that does not feel its rods). C(0) is the fluid's equipartition
+    kT/(rho h^3 Nx Ny) within 4 block errors in every layer (found within 2.2): the rods change how fast a
+    fluctuation decays, not its size."""
+    run = ciEquilibriumRuns['selm']
+    params = rods.diluteParameters(gridSize=(24, 24, 12), numTrimers=40)
+    tr = run.trajectory
+    dt = tr['fluid_times'][1] - tr['fluid_times'][0]
+    lag = int(round(1.0 / dt))
+    assert lag * dt == pytest.approx(1.0)
+    centre = slice(2, 10)
+    equipartition = continuum.layerVariance(rods.BOLTZMANN * params.trimer.temperature, WATER, 1.0, 24, 24)
+    whole, blocks = [], []
+    for key in ('fluid_ux', 'fluid_uy'):
+        u = tr[key]
+        c = analysis.autocovarianceFft(u, lag)
+        whole.append((c[lag] / c[0])[centre].mean())
+        labels = analysis.blockLabels(len(u), 10)
+        perBlock = np.array([analysis.autocovarianceFft(u[labels == b], lag) for b in range(10)])
+        blocks += list((perBlock[:, lag] / perBlock[:, 0])[:, centre].mean(axis=1))
+        c0Sem = perBlock[:, 0].std(axis=0, ddof=1) / np.sqrt(10)
+        assert np.all(np.abs(c[0] - equipartition) < 4 * c0Sem), key
+    measured, error = np.mean(whole), np.std(blocks, ddof=1) / np.sqrt(len(blocks))
+    beads = np.histogram(run.positions[:, :, 2].ravel(), np.arange(13.0))[0] / len(run.times)
+    model = continuum.beadFluidLayerAutocorrelation(beads, params.trimer.beadMass, params.trimer.drag, 24, 24, WATER,
+                                                    WATER, [1.0])[0][centre].mean()
+    alone = continuum.beadFluidLayerAutocorrelation(np.zeros(12), params.trimer.beadMass, params.trimer.drag, 24, 24,
+                                                    WATER, WATER, [1.0])[0][centre].mean()
+    print('centre C(1 ps): measured %.4f +- %.4f, two-fluid model %.4f, fluid alone %.4f' % (measured, error, model, alone))
+    assert abs(measured - model) < 4 * error
+    assert alone - measured > 5 * error
 
 
 # ----------------------------------------------------------------------------------------------

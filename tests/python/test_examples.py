@@ -110,6 +110,36 @@ def test_fig05_quick_rotation_agrees_with_the_full_run(tmp_path):
     assert spinQuick < -0.05 and spinFull < -0.05
 
 
+def test_fig05_full_run_in_the_papers_reading_and_with_the_shells_own_thickness():
+    """The committed full run (level 4, h = 1 nm, unbounded by extrapolation) in both readings, the theory
+    recomputed here. The paper's: the shell scaled to the prolate spheroid of its effective radius, a_eff and
+    c = a_eff p (the paper takes a_eff = 5.45 nm for both; the shell's own are 5.557 nm translating and 5.461 nm
+    rotating): the orientation-averaged translation against Perrin is -1.0% at p = 0.9, -9.9% at 0.5 and -21.4% at
+    0.3, the spin against Chwang-Wu -2.6%, -23.5% and -52.1% (with 5.45 nm for both: -2.9%, -11.6%, -22.9% and
+    -3.2%, -24.0%, -52.4%). The stricter: the shell's own hydrodynamic thickness (5.557 and 5.461 nm minus 5 nm)
+    added to both semi-axes: -0.3%, -5.0%, -13.1% and -0.4%, -8.3%, -29.5%. Both readings find the paper's
+    agreement near p = 1 and not at small p; convergence_fine.csv shows that the small-p deficit is resolution."""
+    full = {r['p']: r for r in committed('fig05_ellipsoid_mobility')}
+    sphere = full[1.0]
+    aT = hd.stokesRadius(sphere['M_mean'], MU)
+    aR = hd.rotationalRadius(sphere['Mrot_axial'], MU)
+    assert (aT, aR) == (pytest.approx(5.557, abs=5e-4), pytest.approx(5.461, abs=5e-4))
+    expected = {0.9: (-0.010, -0.026, -0.029, -0.032, -0.003, -0.004), 0.5: (-0.099, -0.235, -0.116, -0.240, -0.050, -0.083),
+                0.3: (-0.214, -0.521, -0.229, -0.524, -0.131, -0.295)}
+    for p, numbers in expected.items():
+        r = full[p]
+
+        def against(aMean, cMean, aSpin, cSpin):
+            return (r['M_mean'] / float(hd.perrinMobility(aMean, cMean / aMean, MU)) - 1,
+                    r['Mrot_axial'] / float(hd.chwangWuRotationalMobility(aSpin, cSpin, MU)) - 1)
+        scaled = against(aT, aT * p, aR, aR * p)
+        literal = against(5.45, 5.45 * p, 5.45, 5.45 * p)
+        own = against(aT, 5.0 * p + aT - 5.0, aR, 5.0 * p + aR - 5.0)
+        assert scaled == (pytest.approx(r['rel_mean_vs_perrin_scaled'], abs=2e-4), pytest.approx(r['rel_spin_vs_chwangWu_scaled'], abs=2e-4))
+        assert own == (pytest.approx(r['rel_mean_vs_perrin_effective'], abs=2e-4), pytest.approx(r['rel_spin_vs_chwangWu_effective'], abs=2e-4))
+        assert scaled + literal + own == tuple(pytest.approx(v, abs=6e-4) for v in numbers[:2] + numbers[2:4] + numbers[4:])
+
+
 # --- Fig. 7 ----------------------------------------------------------------------------------------------
 
 @pytest.fixture(scope='module')

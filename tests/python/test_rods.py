@@ -22,14 +22,9 @@ from openmmselm.paper import rodreport, rods
 from openmmselm.tools import run as runner
 from openmmselm.tools.recorder import TrajectoryRecorder, loadTrajectory
 
+from conftest import CI_GRID, DRIVEN_TRIMERS, EQUILIBRIUM_TRIMERS
+
 KT = rods.KT_298
-CI_GRID = (24, 24, 12)
-DRIVEN_TRIMERS = 200       # 1050 / (60 * 30 * 20) nm^-3 * 24 * 24 * 12 nm^3 = 202
-EQUILIBRIUM_TRIMERS = 40
-# The driven flow spins up over (1 + M_beads/M_fluid) Lz^2/(pi^2 nu) = (1 + 11.5/4.16) 14.6 ps = 55 ps: the
-# beads' excess mass is 2.8 times the fluid's. 2000 steps (200 ps) before recording leave under 3% of it.
-DRIVEN_STEPS, DRIVEN_EQUILIBRATION = 3000, 2000
-EQUILIBRIUM_STEPS = 8000
 
 
 def cpu():
@@ -431,37 +426,16 @@ def test_equilibration_counts_from_the_states_step(tinySceneDir, tmp_path):
 # CI runs
 # ----------------------------------------------------------------------------------------------
 
-def _run(sceneDir, integrator, prefix, steps, extra):
-    runner.main([os.path.join(sceneDir, 'system.xml'), os.path.join(sceneDir, integrator + '.xml'),
-                 os.path.join(sceneDir, 'state.xml'), '--steps', str(steps), '--report-interval', str(steps),
-                 '--record', prefix] + extra)
-    return prefix
+@pytest.fixture(scope='module')
+def drivenRuns(ciDrivenRuns):
+    """The CI driven runs (conftest.ciDrivenRuns: 200 trimers, the dense number density, 2000 + 3000 steps)."""
+    return ciDrivenRuns
 
 
 @pytest.fixture(scope='module')
-def drivenRuns(tmp_path_factory):
-    base = tmp_path_factory.mktemp('driven')
-    scene = str(base / 'scene')
-    rods.writeSceneXml(rods.buildRodScene(rods.diluteParameters(gridSize=CI_GRID, numTrimers=DRIVEN_TRIMERS)), scene)
-    extra = ['--equilibrate', str(DRIVEN_EQUILIBRATION), '--record-interval', '10']
-    return {
-        'selm': rodreport.loadRun('ci-selm-driven', _run(scene, 'selm', str(base / 'selm'), DRIVEN_STEPS,
-                                                         extra + ['--fluid-interval', '5'])),
-        'langevin': rodreport.loadRun('ci-langevin-driven', _run(scene, 'langevin', str(base / 'langevin'),
-                                                                 DRIVEN_STEPS, extra))}
-
-
-@pytest.fixture(scope='module')
-def equilibriumRuns(tmp_path_factory):
-    base = tmp_path_factory.mktemp('equilibrium')
-    scene = str(base / 'scene')
-    rods.writeSceneXml(rods.buildRodScene(rods.diluteParameters(gridSize=CI_GRID, numTrimers=EQUILIBRIUM_TRIMERS)), scene)
-    extra = ['--set', 'fieldForce=0', '--record-interval', '10', '--record-lag', '5']
-    return {
-        'selm': rodreport.loadRun('dilute-selm-equilibrium', _run(scene, 'selm', str(base / 'selm'), EQUILIBRIUM_STEPS,
-                                                                  extra + ['--fluid-interval', '5'])),
-        'langevin': rodreport.loadRun('dilute-langevin-equilibrium', _run(scene, 'langevin', str(base / 'langevin'),
-                                                                          EQUILIBRIUM_STEPS, extra))}
+def equilibriumRuns(ciEquilibriumRuns):
+    """The CI equilibrium runs (conftest.ciEquilibriumRuns: 40 trimers, 8000 steps, lagged frames, fluid layers)."""
+    return ciEquilibriumRuns
 
 
 def _zeroTemperatureMomentumBalance(stepSize, spinUp=1000.0, window=300.0):
@@ -669,7 +643,15 @@ def test_fig16_pair_diffusion_lags_and_theory(equilibriumRuns):
         rodreport.pairDiffusionAnalysis(run, nBlocks=2)
 
 
-def test_report_page_has_every_figure(drivenRuns, equilibriumRuns, tmp_path):
+def test_report_page_has_every_figure_and_its_numbers_are_the_physics(drivenRuns, equilibriumRuns, tmp_path):
+    """The report of the four CI runs: every figure's PNGs are on the page, and the numbers it prints say what the
+    physics requires, each within 4 of its own batch-means error: Fig. 12, SELM's bead profile curved (Poiseuille,
+    a/err > 4), its mean drift more than 10 times a lone bead's M0 F (the fluid collects all beads' force), the wall
+    force carrying the field's N F; Langevin's profile flat and its drift M0 F; Fig. 13, pair angles isotropic
+    (|z| < 4 in 9 bins) for both; Fig. 15, the layers' C(0) the fluid's equipartition kT/(rho h^3 Nx Ny) (the mean
+    over the layers within 3%, the wall and centre layers within 4 errors) and the centre decorrelating more slowly
+    than the wall layer; Fig. 16, Langevin's distinct rods uncorrelated. A model without the fluid's coupling fails
+    the Fig. 12 SELM lines, one without walls the Poiseuille curvature."""
     runs = list(drivenRuns.values()) + list(equilibriumRuns.values())
     page, numbers = rodreport.buildRodReport(runs, str(tmp_path))
     html = open(page, encoding='utf-8').read()
@@ -679,20 +661,56 @@ def test_report_page_has_every_figure(drivenRuns, equilibriumRuns, tmp_path):
         assert pngs and all(p in html for p in pngs), figure
     assert 'class="missing"' not in html
     assert set(numbers['fig16frames']) == {'dilute-selm-equilibrium', 'dilute-langevin-equilibrium'}
-    assert numbers['fig12']['ci-selm-driven']['bead a/err'] > 4
+    selm, langevin = numbers['fig12']['ci-selm-driven'], numbers['fig12']['ci-langevin-driven']
+    M0F = selm['M0 F (nm/ps)']
+    assert selm['bead a/err'] > 4 and selm['mean drift (nm/ps)'][0] > 10 * M0F
+    wall, wallSem = selm['wall force / N F']
+    assert abs(wall - 1) < 4 * wallSem and wallSem < 0.25
+    assert abs(langevin['bead a/err']) < 4
+    drift, driftSem = langevin['mean drift (nm/ps)']
+    assert abs(drift - M0F) < 4 * driftSem
+    for label in ('dilute-selm-equilibrium', 'dilute-langevin-equilibrium'):
+        assert numbers['fig13'][label]['pair-angle max |z| (9 bins)'] < 4
+    fig15 = numbers['fig15']['dilute-selm-equilibrium']
+    equipartition = fig15['kT/(rho h^3 Nx Ny) (nm^2/ps^2)']
+    assert fig15['C(0) mean over layers'] == pytest.approx(equipartition, rel=0.03)
+    for layer in ('wall', 'centre'):
+        value, sem = fig15['C(0) %s layer' % layer]
+        assert abs(value - equipartition) < 4 * sem
+    assert fig15['tau_c centre layer (ps)'] > fig15['tau_c wall layer (ps)']
+    for key, (value, sem) in ((k, v) for k, v in numbers['fig16']['dilute-langevin-equilibrium'].items() if k.startswith('Phi')):
+        assert abs(value) < 4 * sem, key
 
 
-def test_example_quick_version_writes_scenes_runs_and_report(tmp_path):
+def test_example_quick_version_runs_the_eight_runs_and_their_physics(tmp_path):
+    """rods_channel.py --quick, 300 steps after 600: the scenes and the eight recordings and the report are written,
+    and the runs carry the physics even this short: in the dense driven SELM run the beads drift with the flow
+    they drive (spun up over 60 ps, past its 55 ps), faster than a lone bead's M0 F by more than 4 batch-means errors,
+    while in both Langevin runs every bead drifts at M0 F (within 4 errors). (The dilute SELM run's collective flow,
+    a fifth of the dense one's, is lost in 300 steps' thermal noise.) The printed full-run
+    commands are eight, with the paper's 1e6 steps."""
     import subprocess
     import sys
     script = os.path.join(os.path.dirname(__file__), '..', '..', 'examples', 'rods_channel.py')
-    result = subprocess.run([sys.executable, script, '--quick', '--steps', '300', '--equilibrate', '20', '--output',
+    result = subprocess.run([sys.executable, script, '--quick', '--steps', '300', '--equilibrate', '600', '--output',
                              str(tmp_path)], capture_output=True, text=True, env=os.environ)
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
     for density in ('dilute', 'dense'):
         assert sorted(os.listdir(tmp_path / 'scenes' / density)) == sorted(rods.SCENE_FILES)
     assert len([f for f in os.listdir(tmp_path / 'runs') if f.endswith('_00000.npz')]) == 8
     assert (tmp_path / 'report' / 'report.html').exists()
+    M0F = KT * rods.freeSpaceBeadMobility()
+    for density in ('dilute', 'dense'):
+        drift = {}
+        for integrator in ('selm', 'langevin'):
+            label = '%s-%s-driven' % (density, integrator)
+            run = rodreport.loadRun(label, str(tmp_path / 'runs' / label))
+            drift[integrator] = rodreport.velocityProfileAnalysis(run)['meanDrift']
+        (v, sem), (vl, seml) = drift['selm'], drift['langevin']
+        print(density, 'SELM drift %.3g +- %.2g, Langevin %.3g +- %.2g, M0 F %.3g' % (v, sem, vl, seml, M0F))
+        assert abs(vl - M0F) < 4 * seml, density
+        if density == 'dense':
+            assert v - M0F > 4 * sem, density
     # The documented full-run commands are printed, eight of them, and run from the output directory.
     dry = subprocess.run([sys.executable, script, '--dry-run', '--output', str(tmp_path / 'full')], capture_output=True,
                          text=True, env=os.environ)

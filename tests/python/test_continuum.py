@@ -283,3 +283,33 @@ def test_committed_fig12_dilute_centre_speed_is_the_stokes_flow_plus_the_rods_ow
     # The self drift: positive, small against the dense centre speed (under 2.5%), 15% of the dilute one.
     assert 0 < selfDrift < 0.025 * dense.centreMeasured and 0.1 < selfDrift / dilute.centrePredicted < 0.25
     assert 0.17 < g < 0.21
+
+
+def test_committed_fig12_local_viscosity_ratio_exceeds_the_fluids_and_its_shear_dependence_is_not_resolved():
+    """The dense SELM driven run: the ratio of the mean-field flow's shear to the beads' measured shear between
+    neighbouring layers, mu (U_{k+1} - U_k)/(v_{k+1} - v_k), an apparent viscosity of the suspension in units of mu.
+    Its error from the layers' batch-means errors taken as independent (an upper bound: errors of one run's blocks are
+    positively correlated between layers, which shrinks the error of a difference). Where the beads' shear rate is
+    1.4e-3 to 2.6e-3 per ps (z = 1.5-6.5 and 13.5-18.5 nm) the ratios are 1.18-1.34, pooled (weights 1/SE^2)
+    1.256 +- 0.008: the rods make the suspension more viscous than the fluid by far more than 4 SE. Where it is 3e-4
+    to 1.1e-3 per ps (z = 6.5-9.5 and 10.5-13.5 nm) they are 1.30-1.49 with errors 0.17-0.77, pooled 1.34 +- 0.11:
+    within 1 SE of the high-shear value, so the committed profile does not resolve a shear dependence."""
+    params = rods.denseParameters()
+    comparison = continuum.fig12Comparison(os.path.join(RESULTS, 'fig12_dense-selm-driven_beads.csv'), 3 * params.numTrimers,
+                                           params.channelSize[0] * params.channelSize[1], params.fieldForce,
+                                           params.fluidViscosity)
+    dv = np.diff(comparison.measured)
+    ratio = np.diff(comparison.predicted) / dv
+    error = np.abs(ratio) * np.hypot(comparison.measuredSem[1:], comparison.measuredSem[:-1]) / np.abs(dv)
+    rate = np.abs(dv)
+    for k in range(len(dv)):
+        if np.isfinite(ratio[k]):
+            print('z %4.1f-%4.1f nm: shear rate %.2e /ps, ratio %.3f +- %.3f' % (comparison.z[k], comparison.z[k + 1],
+                                                                           rate[k], ratio[k], error[k]))
+    pooled = {}
+    for name, chosen in (('high', rate > 1.4e-3), ('low', (rate > 3e-4) & (rate < 1.1e-3))):
+        weights = 1 / error[chosen] ** 2
+        pooled[name] = (np.sum(weights * ratio[chosen]) / np.sum(weights), 1 / np.sqrt(np.sum(weights)))
+        print('%s shear: pooled ratio %.3f +- %.3f over %d interfaces' % (name, *pooled[name], chosen.sum()))
+    assert pooled['high'][0] - 1 > 4 * pooled['high'][1]
+    assert abs(pooled['low'][0] - pooled['high'][0]) < 4 * np.hypot(pooled['low'][1], pooled['high'][1])

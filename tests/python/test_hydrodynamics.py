@@ -140,7 +140,7 @@ def test_two_wall_series_to_fifth_order_reproduces_the_single_wall_series_brenne
     minus the fifth-order series is then O(x^6) with the coefficient 0.78 (found 0.7825-0.7779 at x = 0.001-0.008 in
     50-digit arithmetic): asserted in [0.75, 0.80] at x = 0.01, 0.02, 0.04 (an error of 0.005 in c5 would move the
     ratio by 0.5 at x = 0.01). A quarter of the way across (l = L/4, x = a/l), Faxen's published series
-    1 - 0.6526 x + 0.1475 x^3 - 0.131 x^4 - 0.0644 x^5 (Happel & Brenner 7-4.40) to its last digit; mid-channel
+    1 - 0.6526 x + 0.1475 x^3 - 0.131 x^4 - 0.0644 x^5 (Happel & Brenner) to its last digit; mid-channel
     the reflected flow is symmetric, so its strain and the x^4 term vanish, and the x^5 term is Faxen's 0.169
     (his midplane series' x^4 term, +0.21, is not a stresslet term: it is not reproduced)."""
     for direction, expected in (('parallel', (45 / 256, 1 / 16)), ('perpendicular', (135 / 256, 1 / 8))):

@@ -5,6 +5,8 @@ import re
 import subprocess
 import sys
 
+import pytest
+
 README = os.path.join(os.path.dirname(__file__), '..', '..', 'README.md')
 
 
@@ -40,7 +42,8 @@ def test_quick_start_samples_gibbs_boltzmann_and_the_wall_slows_a_bead(tmp_path)
     # One snapshot of the fluid's kinetic energy per mode: a chi-squared mean of standard error sqrt(2/modes), about 0.018.
     ke, se = number(r'kinetic energy per mode / \(kT/2\) = ([-0-9.]+) \+- ([0-9.]+)', out)
     assert 0 < se < 0.05 and abs(ke - 1) < 4 * se
-    # Deterministic: the wall lowers the parallel mobility of the bead 2.5 nm from it (its slip 1/drag is unchanged).
+    # Deterministic: the wall lowers the parallel mobility of the bead 2.5 nm from it (its slip 1/drag is unchanged):
+    # the README's "about 0.92" (printed 0.921). Without the walls' effect it would be 1 (both beads alike).
     ratio, = number(r'mobility at z = 2.5 nm / at mid-channel = ([0-9.]+)', out)
-    assert 0.8 < ratio < 1.0
+    assert ratio == pytest.approx(0.92, abs=0.005)
     assert 'Potential Energy' in out  # OpenMM's StateDataReporter reports from inside the SELM run

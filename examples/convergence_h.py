@@ -383,22 +383,12 @@ COMMITTED_CONVERGENCE_CSV = os.path.join(HERE, 'results', 'convergence_h', 'conv
 FINE_QUANTITIES = ('mean_nominal', 'spin_nominal', 'mean_effective', 'spin_effective')
 
 
-def fineTable(fineRows, baseRows, reference):
-    """(spacings descending, {h: (a_T, a_R)}, {(p, h): ellipsoidDeviations}) of the --fine rows, with the box's
-    shifts from the h = 1 level-4 base rows and fig05's reference."""
-    shifts = sc.boxShifts(baseRows, reference)
-    spheres = {r['h']: sc.sphereRadii(r, shifts) for r in fineRows if r['part'] == 'sphere'}
-    bodies = {(r['p'], r['h']): sc.ellipsoidDeviations(r, spheres[r['h']], shifts)
-              for r in fineRows if r['part'] == 'ellipsoid' and r['h'] in spheres}
-    return sorted(spheres, reverse=True), spheres, bodies
-
-
 def fineAnalysis(out):
     """Tables, convergence_fine_summary.csv, convergence_fine_extrapolation.csv and convergence_fine.png from
     convergence_fine.csv; returns the extrapolation rows."""
     reference = fig05Reference()
     fineRows = readRows(os.path.join(out, 'convergence_fine.csv'))
-    hs, spheres, bodies = fineTable(fineRows, readRows(COMMITTED_CONVERGENCE_CSV), reference)
+    hs, spheres, bodies = sc.convergenceTable(fineRows, readRows(COMMITTED_CONVERGENCE_CSV), reference)
     print('\nLevel %d at every h (box H = 24 nm, period 48 nm; continuum shifts from h = 1, level 4, and fig05)' % FINE_LEVEL)
     print('%7s %8s %8s | %-41s | %-41s' % ('h', 'a_T-5', 'a_R-5', 'p = 0.5: mean, spin nominal; effective',
                                           'p = 0.3: mean, spin nominal; effective'))

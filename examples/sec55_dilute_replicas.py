@@ -78,13 +78,14 @@ def finishedRuns(folder):
     return rows
 
 
-def quickSweep(output, replicas=3, steps=600, equilibrate=200):
+def quickSweep(output, replicas=3, steps=600, equilibrate=200, platform='CPU'):
     from openmmselm.sweep import Run, Sweep, grid
     runs = []
     for integrator in ('langevin', 'selm'):
         base = Run(params={'integrator': integrator}, builder=os.path.abspath(__file__) + ':replicaScene',
                    builderArgs={'integrator': integrator, 'quick': True}, steps=steps, equilibrate=equilibrate,
-                   threads=1, reportInterval=steps, record={'interval': 10, 'lag': 5, 'precision': 'double'})
+                   platform=platform, threads=1, reportInterval=steps,
+                   record={'interval': 10, 'lag': 5, 'precision': 'double'})
         runs += grid(base, **{'builderArgs.replica': list(range(replicas))})
     return Sweep(runs, output).run(inProcess=True, quiet=True)
 
@@ -94,12 +95,13 @@ def main(argv=None):
     parser.add_argument('--output', default='sec55_dilute_replicas_report')
     parser.add_argument('--quick', action='store_true', help='the quick scene, 3 replicas of 600 steps, in process')
     parser.add_argument('--report-only', metavar='SWEEP', help="a finished (or partly finished) sweep's folder")
+    parser.add_argument('--platform', default='CPU', help='OpenMM platform of the --quick runs (the sweep: its spec)')
     args = parser.parse_args(argv)
     from openmmselm.paper import replicas as R
     if args.report_only:
         summary = R.replicaReport(finishedRuns(args.report_only), args.output, lambda r: replicaParameters(r, False))
     elif args.quick:
-        table = quickSweep(os.path.join(args.output, 'sweep'))
+        table = quickSweep(os.path.join(args.output, 'sweep'), platform=args.platform)
         summary = R.replicaReport(table, os.path.join(args.output, 'report'), lambda r: replicaParameters(r, True))
     else:
         parser.error('run the sweep (examples/sweeps/sec55_dilute_replicas.toml), then --report-only; or --quick')

@@ -96,3 +96,67 @@ def test_replica_profiles_of_ideal_rods_match_the_theory_and_uniform_rods_fail_i
     values = np.array([[1.0, np.nan], [3.0, 2.0], [5.0, 4.0]])
     m, e, _ = R.replicaMean(values)
     assert m == pytest.approx([3.0, 3.0]) and e == pytest.approx([2 / np.sqrt(3), 1.0])
+
+
+# ----------------------------------------------------------------------------------------------
+# The committed replicas of the paper's dilute scene
+# ----------------------------------------------------------------------------------------------
+
+def _committed(name):
+    return np.genfromtxt(os.path.join(RESULTS, name), delimiter=',', names=True)
+
+
+def _summary():
+    with open(os.path.join(RESULTS, 'summary.json')) as f:
+        return json.load(f)
+
+
+def test_committed_dilute_replicas_density_is_the_ideal_rods_and_the_same_with_and_without_hydrodynamics():
+    """Fig. 13's dilute profile from the committed replicas (examples/results/sec55_dilute_replicas: 100 trimers in
+    the paper's channel, each replica its own placement, errors sd/sqrt(R) between replicas). Against the ideal
+    rigid rods in the walls' WCA (rods.idealRodCentreDensity, bin-averaged; the rods' mutual WCA left out, a second
+    virial effect of a few percent at this density): every bin within 4 errors, for SELM and Langevin. Both integrators
+    sample the same Gibbs-Boltzmann distribution, so the profiles agree (paired replica by replica, both start from
+    the same placements: chi^2 p > 1e-3). The lower half holds half the rods within 4 errors (the single paper-length
+    run's 59-62% was its one placement). Rods that did not feel the walls (a uniform 1/Lz) fail: the bins within 1 nm
+    of a wall, empty in the theory, would hold 1/Lz per nm."""
+    d = _committed('fig13_dilute_replicas_density.csv')
+    summary = _summary()
+    theory = d['ideal_rods']
+    for integrator in ('selm', 'langevin'):
+        mean, sem = d[integrator], d[integrator + '_sem']
+        used = sem > 0
+        assert np.all(np.abs(mean - theory)[used] < 4 * sem[used]), integrator
+        # Where no replica has a rod the theory is zero too (below 1e-3 of the middle).
+        assert np.all(theory[~used] < 1e-3 * theory.max()), integrator
+        fraction, fractionSem = summary[integrator]['lower-half fraction']
+        assert abs(fraction - 0.5) < 4 * fractionSem, integrator
+        assert not np.all(np.abs(mean - 1 / 20.0)[used] < 4 * sem[used]), integrator
+    assert summary['selm vs langevin, paired']['density p'] > 1e-3
+
+
+def test_committed_dilute_replicas_pair_angles_are_isotropic():
+    """The pair-angle density (all pairs of a frame, pooled over a replica) within 4 errors of (1/2) sin(theta) in every
+    bin for SELM and Langevin: the ideal rods' flat-lying bias at the walls changes it by 1e-3 at most, below the
+    errors (about 2e-3 of the peak)."""
+    a = _committed('fig13_dilute_replicas_angles.csv')
+    for integrator in ('selm', 'langevin'):
+        assert np.all(np.abs(a[integrator] - a['isotropic']) < 4 * a[integrator + '_sem']), integrator
+
+
+def test_committed_dilute_replicas_fig16_only_the_self_plus_distinct_reading_has_a_signal():
+    """Fig. 16 at the paper's lag (5 steps) on the diagonal slabs, from the committed replicas, in units of C(0) tau^2:
+    distinct rods within 4 errors of zero in every slab, SELM and Langevin alike (equal-time velocities of distinct rods
+    are independent at equilibrium, and 0.5 ps is too short for momentum to pass between rods); the self plus distinct
+    reading far above zero (more than 4 errors) wherever rods are; and a rod's own <dx^2> the same in every slab within
+    4 errors of its mean (the wall slabs' depleted occupancy is what makes the per-pair reading larger there)."""
+    f = _committed('fig16_dilute_replicas.csv')
+    for integrator in ('selm', 'langevin'):
+        distinct, distinctSem = f[integrator + '_distinct'], f[integrator + '_distinct_sem']
+        ok = np.isfinite(distinct) & (distinctSem > 0)
+        assert ok.sum() >= 8
+        assert np.all(np.abs(distinct[ok]) < 4 * distinctSem[ok]), integrator
+        both, bothSem = f[integrator + '_selfPlusDistinct'], f[integrator + '_selfPlusDistinct_sem']
+        assert np.all(both[ok] > 4 * bothSem[ok]), integrator
+        own, ownSem = f[integrator + '_selfMsd'], f[integrator + '_selfMsd_sem']
+        assert np.all(np.abs(own - np.mean(own)) < 4 * ownSem), integrator

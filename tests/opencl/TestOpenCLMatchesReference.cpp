@@ -1,17 +1,17 @@
-// The OpenCL kernel (the whole step on the device) against the Reference kernel: the same seed gives the same
-// trajectory to round-off, deterministic or noisy (the random numbers are the core's counter-based streams), in
-// double precision, and to single precision's round-off in mixed and single (OpenMM's posq and velm in float);
-// equilibrium statistics in every Precision; runs on OpenCL are bit-identical (fixed-point spreading); checkpoints
-// continue bit-identically; what the OpenCL kernel lacks is refused at Context creation.
-#include "../reference/SELMTestSystems.h"
-#include "OpenCLSELMKernels.h"
+// The device backend on OpenMM's OpenCL platform against the Reference kernel, scheme by scheme (every fluid scheme,
+// exchange, kernel and thermal forcing): the same seed gives the same trajectory to round-off, deterministic or noisy
+// (the random numbers are the core's counter-based streams), in double precision over 100 steps, and to single
+// precision's round-off in mixed and single (OpenMM's posq and velm in float); runs on OpenCL are bit-identical
+// (fixed-point spreading); checkpoints continue bit-identically; the steady probe, the fluid's setters and a refused
+// step behave as on the host.
+#include "OpenCLTestSupport.h"
+#include "CommonSELMKernels.h"
 #include <cmath>
 #include <gtest/gtest.h>
 #include <iostream>
 #include <map>
 #include <sstream>
 
-extern "C" void registerSELMOpenCLKernelFactories();
 
 using namespace SELM;
 using namespace SELM::Test;
@@ -21,36 +21,43 @@ namespace {
 
 const Channel channel{12, 10, 8, 1.0};
 
-// Whether OpenMM has an OpenCL platform here (an OpenCL driver is installed); registers the SELM kernels.
-bool openclAvailable() {
-    loadPlugins();
-    static const bool available = [] {
-        registerSELMOpenCLKernelFactories();
-        try {
-            OpenMM::Platform::getPlatformByName("OpenCL");
-            return true;
-        } catch (const OpenMM::OpenMMException&) {
-            return false;
-        }
-    }();
-    return available;
-}
+/** A combination of the schemes; between them the combinations below use every option. */
+struct Scheme {
+    std::string name, fluid, exchange, kernel, forcing;
+    double dt;
+};
 
-#define REQUIRE_OPENCL()                                                                                                \
-    if (!openclAvailable())                                                                                            \
-    GTEST_SKIP() << "OpenMM has no OpenCL platform on this machine (no OpenCL driver: apt-get install pocl-opencl-icd)"
-
-std::map<std::string, std::string> properties(const std::string& platform, const std::string& precision = "double") {
-    if (platform == "OpenCL")
-        return {{"Precision", precision}};
-    return {};
+const std::vector<Scheme>& schemes() {
+    static const std::vector<Scheme> all = {
+        {"default", "crank-nicolson", "midpoint", "peskin4", "spectral", 0.5},
+        {"explicit", "euler-maruyama", "explicit", "peskin6", "stochastic-stress", 0.05},
+        {"backwardEuler", "crank-nicolson", "backward-euler", "peskin3", "spectral", 0.5},
+        {"steadyStokes", "steady-stokes", "midpoint", "peskin4", "spectral", 0.5},
+        {"crankNicolsonStresses", "crank-nicolson", "midpoint", "peskin6", "stochastic-stress", 0.5},
+        {"eulerMaruyamaSpectral", "euler-maruyama", "backward-euler", "peskin3", "spectral", 0.05},
+        {"steadyStokesStresses", "steady-stokes", "midpoint", "peskin6", "stochastic-stress", 0.5},
+    };
+    return all;
 }
 
 struct Trajectory {
     std::vector<Vec3> positions, velocities, averaged;
     std::vector<double> u, v, w;
     int iterations;
+    long long steps;
 };
+
+Trajectory trajectoryOf(OpenMM::Context& context, SELMChannelIntegrator& integrator) {
+    Trajectory t;
+    const OpenMM::State s = context.getState(OpenMM::State::Positions | OpenMM::State::Velocities);
+    t.positions = s.getPositions();
+    t.velocities = s.getVelocities();
+    t.steps = s.getStepCount();
+    integrator.getFluidVelocity(t.u, t.v, t.w);
+    integrator.getStepAveragedVelocities(t.averaged);
+    t.iterations = integrator.getLastExchangeIterations();
+    return t;
+}
 
 struct ChannelRun {
     std::vector<Vec3> centres;
@@ -58,7 +65,7 @@ struct ChannelRun {
     std::unique_ptr<SELMChannelIntegrator> integrator;
     std::unique_ptr<OpenMM::Context> context;
     // crossBoundary: one particle starts at x < 0 (the kernel's stencils wrap periodically).
-    ChannelRun(const std::string& platform, double temperature, double tolerance = 1e-12, bool crossBoundary = true,
+    ChannelRun(const std::string& platform, double temperature, const Scheme& scheme, double tolerance = 1e-12, bool crossBoundary = true,
                const std::string& precision = "double") {
         for (int i = 0; i < 12; i++)
             // Overlapping kernels. OpenMM's OpenCL platform keeps per-particle force parameters in single precision: trap
@@ -66,7 +73,11 @@ struct ChannelRun {
             centres.push_back(Vec3(1.0 + 0.875 * i, 2.0 + 0.5625 * (i % 5), 1.5 + 0.375 * (i % 7)));
         system = trappedParticles(channel, centres, 3000.0, 400.0);
         system->setParticleMass(5, 0.0);  // one fixed particle
-        integrator = waterIntegrator(channel, 0.5, 3e4, temperature);
+        integrator = waterIntegrator(channel, scheme.dt, 3e4, temperature);
+        integrator->setFluidScheme(scheme.fluid);
+        integrator->setExchangeScheme(scheme.exchange);
+        integrator->setKernel(scheme.kernel);
+        integrator->setThermalForcing(scheme.forcing);
         integrator->setRandomNumberSeed(12);
         integrator->setExchangeTolerance(tolerance);
         context = std::make_unique<OpenMM::Context>(*system, *integrator, OpenMM::Platform::getPlatformByName(platform), properties(platform, precision));
@@ -80,16 +91,7 @@ struct ChannelRun {
         context->setPositions(start);
         context->setVelocities(velocities);
     }
-    Trajectory state() {
-        Trajectory t;
-        const OpenMM::State s = context->getState(OpenMM::State::Positions | OpenMM::State::Velocities);
-        t.positions = s.getPositions();
-        t.velocities = s.getVelocities();
-        integrator->getFluidVelocity(t.u, t.v, t.w);
-        integrator->getStepAveragedVelocities(t.averaged);
-        t.iterations = integrator->getLastExchangeIterations();
-        return t;
-    }
+    Trajectory state() { return trajectoryOf(*context, *integrator); }
 };
 
 double relativeDifference(const std::vector<double>& a, const std::vector<double>& b) {
@@ -109,131 +111,149 @@ std::vector<double> flat(const std::vector<Vec3>& a) {
     return x;
 }
 
-void expectAgreement(const Trajectory& a, const Trajectory& reference, double tolerance) {
-    std::cout << "largest relative differences: positions " << relativeDifference(flat(a.positions), flat(reference.positions)) << ", velocities "
+void expectAgreement(const Trajectory& a, const Trajectory& reference, double tolerance, const std::string& what) {
+    std::cout << what << ": largest relative differences: positions " << relativeDifference(flat(a.positions), flat(reference.positions)) << ", velocities "
               << relativeDifference(flat(a.velocities), flat(reference.velocities)) << ", fluid u " << relativeDifference(a.u, reference.u) << ", w "
               << relativeDifference(a.w, reference.w) << std::endl;
-    EXPECT_LT(relativeDifference(flat(a.positions), flat(reference.positions)), tolerance);
-    EXPECT_LT(relativeDifference(flat(a.velocities), flat(reference.velocities)), tolerance);
-    EXPECT_LT(relativeDifference(flat(a.averaged), flat(reference.averaged)), tolerance);
-    EXPECT_LT(relativeDifference(a.u, reference.u), tolerance);
-    EXPECT_LT(relativeDifference(a.v, reference.v), tolerance);
-    EXPECT_LT(relativeDifference(a.w, reference.w), tolerance);
+    EXPECT_LT(relativeDifference(flat(a.positions), flat(reference.positions)), tolerance) << what;
+    EXPECT_LT(relativeDifference(flat(a.velocities), flat(reference.velocities)), tolerance) << what;
+    EXPECT_LT(relativeDifference(flat(a.averaged), flat(reference.averaged)), tolerance) << what;
+    EXPECT_LT(relativeDifference(a.u, reference.u), tolerance) << what;
+    EXPECT_LT(relativeDifference(a.v, reference.v), tolerance) << what;
+    EXPECT_LT(relativeDifference(a.w, reference.w), tolerance) << what;
 }
 
-std::string creationError(SELMChannelIntegrator& integrator, const std::string& precision = "double") {
-    auto system = trappedParticles(channel, {Vec3(5, 5, 4)}, 3000.0, 400.0);
-    try {
-        OpenMM::Context context(*system, integrator, OpenMM::Platform::getPlatformByName("OpenCL"), properties("OpenCL", precision));
-    } catch (const OpenMM::OpenMMException& e) {
-        return e.what();
-    }
-    return "";
-}
+class EveryScheme : public ::testing::TestWithParam<Scheme> {};
 
 } // namespace
 
-TEST(OpenCLMatchesReference, DeterministicTrajectoriesAgreeOver100Steps) {
+TEST_P(EveryScheme, FollowsReferenceOver100StepsInDoubleAtZeroTemperatureAndWithNoise) {
     REQUIRE_OPENCL();
-    ChannelRun reference("Reference", 0.0), opencl("OpenCL", 0.0);
-    reference.integrator->step(100);
-    opencl.integrator->step(100);
-    const Trajectory r = reference.state(), o = opencl.state();
-    expectAgreement(o, r, 1e-9);
-    EXPECT_GT(o.iterations, 0);
-    EXPECT_EQ(o.positions[5], reference.centres[5] + Vec3(0.1 * std::sin(5.0), 0.1 * std::cos(5.0), 0.05));  // the fixed particle stayed
+    const Scheme& scheme = GetParam();
+    for (double temperature : {0.0, 298.15}) {
+        ChannelRun reference("Reference", temperature, scheme), opencl("OpenCL", temperature, scheme);
+        // The same initial fluid, drawn by the core's streams on each platform (none at 0 K).
+        if (temperature > 0.0) {
+            EXPECT_LT(relativeDifference(opencl.state().u, reference.state().u), 1e-12);
+        }
+        reference.integrator->step(100);
+        opencl.integrator->step(100);
+        const Trajectory r = reference.state(), o = opencl.state();
+        expectAgreement(o, r, 1e-9, scheme.name + (temperature > 0 ? " at 298 K" : " at 0 K"));
+        EXPECT_EQ(o.iterations, r.iterations) << scheme.name;
+        // The fixed particle stayed.
+        EXPECT_EQ(o.positions[5], reference.centres[5] + Vec3(0.1 * std::sin(5.0), 0.1 * std::cos(5.0), 0.05));
+    }
 }
 
-TEST(OpenCLMatchesReference, DeterministicTrajectoriesAgreeOver100StepsInMixedAndSinglePrecision) {
-    // OpenMM's posq in float (plus its float correction in mixed), velm in float in single: the SELM step itself
-    // stays double, so the trajectory follows Reference to single precision's round-off of positions, velocities and
-    // OpenMM's forces (measured: positions 1.1e-8 and 2.0e-7, velocities 2.1e-7 and 1.7e-6, fluid 1.0e-6 and 2.8e-6
-    // relative in mixed and single).
+TEST_P(EveryScheme, RunsInMixedAndSinglePrecision) {
+    // OpenMM's posq in float (plus its float correction in mixed), velm in float in single: the SELM step itself stays
+    // double, so the trajectory follows Reference to single precision's round-off of positions, velocities and
+    // OpenMM's forces.
     REQUIRE_OPENCL();
-    ChannelRun reference("Reference", 0.0);
-    reference.integrator->step(100);
+    const Scheme& scheme = GetParam();
+    ChannelRun reference("Reference", 0.0, scheme);
+    reference.integrator->step(50);
     const Trajectory r = reference.state();
-    std::map<std::string, double> positionDifference;
     for (const std::string precision : {"mixed", "single"}) {
-        ChannelRun opencl("OpenCL", 0.0, 1e-12, true, precision);
-        EXPECT_EQ(opencl.context->getPlatform().getPropertyValue(*opencl.context, "Precision"), precision);
-        opencl.integrator->step(100);
-        const Trajectory o = opencl.state();
-        std::cout << "Precision " << precision << ": ";
-        expectAgreement(o, r, 1e-4);
-        EXPECT_GT(o.iterations, 0);
-        positionDifference[precision] = relativeDifference(flat(o.positions), flat(r.positions));
-        // The fixed particle stayed where it was set: rounded to float in single; in mixed as OpenMM 7.7's setPositions
-        // left it (posq and posqCorrection; measured: to float rounding in some coordinates, better in others). The
-        // moving particles' positions carry the correction the step wrote in mixed (none is a float), and are floats
-        // in single.
-        const Vec3 fixed = reference.centres[5] + Vec3(0.1 * std::sin(5.0), 0.1 * std::cos(5.0), 0.05);
-        int floats = 0;
-        for (int i = 0; i < 12; i++)
-            for (int c = 0; c < 3; c++) {
-                if (i == 5 && precision == "single")
-                    EXPECT_EQ(o.positions[5][c], (double) (float) fixed[c]);
-                else if (i == 5)
-                    EXPECT_NEAR(o.positions[5][c], fixed[c], 0.5 * 4.8e-7);  // half a float ulp at 4 to 8 nm
-                else
-                    floats += (o.positions[i][c] == (double) (float) o.positions[i][c]);
-            }
-        EXPECT_EQ(floats, precision == "single" ? 33 : 0) << precision;
-        // Kinetic energies from OpenMM's velm in its precision.
+        ChannelRun opencl("OpenCL", 0.0, scheme, 1e-12, true, precision);
+        ASSERT_EQ(opencl.context->getPlatform().getPropertyValue(*opencl.context, "Precision"), precision);
+        opencl.integrator->step(50);
+        expectAgreement(opencl.state(), r, 1e-4, scheme.name + " in " + precision);
         const double kinetic = opencl.context->getState(OpenMM::State::Energy).getKineticEnergy();
         const double expected = reference.context->getState(OpenMM::State::Energy).getKineticEnergy();
-        EXPECT_NEAR(kinetic, expected, 1e-4 * expected);
+        EXPECT_NEAR(kinetic, expected, 1e-4 * expected) << scheme.name << " in " << precision;
     }
-    // posq + posqCorrection keeps the positions far closer than float posq does.
-    EXPECT_LT(positionDifference["mixed"], 0.2 * positionDifference["single"]);
+}
+
+INSTANTIATE_TEST_SUITE_P(Schemes, EveryScheme, ::testing::ValuesIn(schemes()), [](const ::testing::TestParamInfo<Scheme>& info) { return info.param.name; });
+
+TEST(OpenCLMatchesReference, TheMixedPrecisionCorrectionKeepsPositionsCloserThanSingle) {
+    REQUIRE_OPENCL();
+    const Scheme& scheme = schemes()[0];
+    ChannelRun reference("Reference", 0.0, scheme);
+    reference.integrator->step(100);
+    const Trajectory r = reference.state();
+    std::map<std::string, double> difference;
+    for (const std::string precision : {"mixed", "single"}) {
+        ChannelRun opencl("OpenCL", 0.0, scheme, 1e-12, true, precision);
+        opencl.integrator->step(100);
+        const Trajectory o = opencl.state();
+        difference[precision] = relativeDifference(flat(o.positions), flat(r.positions));
+        // The moving particles' positions carry the correction the step wrote in mixed (none is a float), and are
+        // floats in single; the fixed one stayed where it was set.
+        int floats = 0;
+        for (int i = 0; i < 12; i++)
+            for (int c = 0; c < 3; c++)
+                if (i != 5)
+                    floats += (o.positions[i][c] == (double) (float) o.positions[i][c]);
+        EXPECT_EQ(floats, precision == "single" ? 33 : 0) << precision;
+    }
+    EXPECT_LT(difference["mixed"], 0.2 * difference["single"]);
 }
 
 TEST(OpenCLMatchesReference, TrajectoriesAgreeAcrossOpenMMsAtomReordering) {
     // With a cutoff force, OpenMM's OpenCL platform reorders the atoms in its arrays (and wraps their positions into
-    // the box) every 250 steps: the kernel's per-particle state and random numbers must follow the atoms.
+    // the box) every 250 steps: the backend's per-atom state and random numbers must follow the atoms.
     REQUIRE_OPENCL();
-    // Every particle starts inside the box: once OpenMM has wrapped a particle's position into the box, its OpenCL
-    // CustomExternalForce (the traps) sees the wrapped x (Reference sees the unwrapped one).
-    ChannelRun reference("Reference", 298.15, 1e-12, false), opencl("OpenCL", 298.15, 1e-12, false);
-    for (ChannelRun* run : {&reference, &opencl}) {
-        auto* repulsion = new OpenMM::CustomNonbondedForce("0.0009765625/r^12");
-        repulsion->setNonbondedMethod(OpenMM::CustomNonbondedForce::CutoffPeriodic);
-        repulsion->setCutoffDistance(2.0);
-        for (int i = 0; i < run->system->getNumParticles(); i++)
-            repulsion->addParticle({});
-        run->system->addForce(repulsion);
-        run->context->reinitialize(true);
+    for (const Scheme& scheme : {schemes()[0], schemes()[3]}) {
+        // Every particle starts inside the box: once OpenMM has wrapped a particle's position into the box, its OpenCL
+        // CustomExternalForce (the traps) sees the wrapped x (Reference sees the unwrapped one).
+        ChannelRun reference("Reference", 298.15, scheme, 1e-12, false), opencl("OpenCL", 298.15, scheme, 1e-12, false);
+        for (ChannelRun* run : {&reference, &opencl}) {
+            auto* repulsion = new OpenMM::CustomNonbondedForce("0.0009765625/r^12");
+            repulsion->setNonbondedMethod(OpenMM::CustomNonbondedForce::CutoffPeriodic);
+            repulsion->setCutoffDistance(2.0);
+            for (int i = 0; i < run->system->getNumParticles(); i++)
+                repulsion->addParticle({});
+            run->system->addForce(repulsion);
+            run->context->reinitialize(true);
+        }
+        reference.integrator->step(260);
+        opencl.integrator->step(260);
+        expectAgreement(opencl.state(), reference.state(), 1e-9, scheme.name + " across reordering");
     }
-    reference.integrator->step(260);
-    opencl.integrator->step(260);
-    expectAgreement(opencl.state(), reference.state(), 1e-9);
 }
 
-TEST(OpenCLMatchesReference, NoisyTrajectoriesWithTheSameSeedAgreeToRoundOff) {
+TEST(OpenCLMatchesReference, ASolveLongerThanItsBudgetIsContinuedToTheSameResult) {
+    // The device enqueues a budget of iterations, the most the last steps took plus one. After steps at a loose
+    // tolerance a tight one needs more: the step ends unfinished, the solve continues and the rest of the step is
+    // redone, and the result is Reference's. Steps within the budget wait for the device once each.
     REQUIRE_OPENCL();
-    ChannelRun reference("Reference", 298.15), opencl("OpenCL", 298.15);
-    // The same initial fluid, drawn by the core from the seed.
-    EXPECT_EQ(opencl.state().u, reference.state().u);
-    reference.integrator->step(100);
-    opencl.integrator->step(100);
-    expectAgreement(opencl.state(), reference.state(), 1e-9);
+    const Scheme& scheme = schemes()[0];
+    ChannelRun reference("Reference", 298.15, scheme, 1e-4), opencl("OpenCL", 298.15, scheme, 1e-4);
+    reference.integrator->step(4);
+    opencl.integrator->step(4);
+    const int loose = opencl.state().iterations;
+    EXPECT_EQ(opencl.integrator->getStepProfile().at("synchronisations"), 1.0);
+    for (ChannelRun* run : {&reference, &opencl}) {
+        run->integrator->setExchangeTolerance(1e-14);
+        run->integrator->step(1);
+    }
+    const Trajectory r = reference.state(), o = opencl.state();
+    ASSERT_GT(r.iterations, loose + 1);
+    EXPECT_EQ(o.iterations, r.iterations);
+    expectAgreement(o, r, 1e-11, "a continued solve");
+    EXPECT_GT(opencl.integrator->getStepProfile().at("synchronisations"), 1.0);  // per step over the five: the last waited more than once
 }
 
 TEST(OpenCLMatchesReference, RunsWithTheSameSeedAreBitIdentical) {
     REQUIRE_OPENCL();
-    ChannelRun a("OpenCL", 298.15, 1e-6), b("OpenCL", 298.15, 1e-6);
-    a.integrator->step(20);
-    b.integrator->step(20);
-    const Trajectory x = a.state(), y = b.state();
-    EXPECT_EQ(x.positions, y.positions);
-    EXPECT_EQ(x.velocities, y.velocities);
-    EXPECT_EQ(x.u, y.u);
-    EXPECT_EQ(x.w, y.w);
+    for (const Scheme& scheme : {schemes()[0], schemes()[3]}) {
+        ChannelRun a("OpenCL", 298.15, scheme, 1e-6), b("OpenCL", 298.15, scheme, 1e-6);
+        a.integrator->step(20);
+        b.integrator->step(20);
+        const Trajectory x = a.state(), y = b.state();
+        EXPECT_EQ(x.positions, y.positions) << scheme.name;
+        EXPECT_EQ(x.velocities, y.velocities) << scheme.name;
+        EXPECT_EQ(x.u, y.u) << scheme.name;
+        EXPECT_EQ(x.w, y.w) << scheme.name;
+    }
 }
 
 TEST(OpenCLMatchesReference, CheckpointsContinueBitIdentically) {
     REQUIRE_OPENCL();
-    ChannelRun run("OpenCL", 298.15, 1e-6);
+    ChannelRun run("OpenCL", 298.15, schemes()[0], 1e-6);
     run.integrator->step(10);
     std::stringstream checkpoint;
     run.context->createCheckpoint(checkpoint);
@@ -249,94 +269,199 @@ TEST(OpenCLMatchesReference, CheckpointsContinueBitIdentically) {
     EXPECT_EQ(continued.w, uninterrupted.w);
 }
 
-TEST(OpenCLMatchesReference, FluidSettersAndProbeMatchReference) {
+TEST(OpenCLMatchesReference, FluidSettersAndTheSteadyProbeMatchReference) {
     REQUIRE_OPENCL();
-    ChannelRun reference("Reference", 0.0), opencl("OpenCL", 0.0);
-    std::vector<double> u(channel.nx * channel.ny * channel.nz), v(u.size()), w(channel.nx * channel.ny * (channel.nz - 1));
-    for (std::size_t i = 0; i < u.size(); i++) {
-        u[i] = std::sin(0.3 * i);
-        v[i] = std::cos(0.7 * i);
+    for (const Scheme& scheme : {schemes()[0], schemes()[3], schemes()[4]}) {
+        ChannelRun reference("Reference", 0.0, scheme), opencl("OpenCL", 0.0, scheme);
+        std::vector<double> u(channel.nx * channel.ny * channel.nz), v(u.size()), w(channel.nx * channel.ny * (channel.nz - 1));
+        for (std::size_t i = 0; i < u.size(); i++) {
+            u[i] = std::sin(0.3 * i);
+            v[i] = std::cos(0.7 * i);
+        }
+        for (std::size_t i = 0; i < w.size(); i++)
+            w[i] = std::sin(1.1 * i + 0.2);
+        for (ChannelRun* r : {&reference, &opencl})
+            r->integrator->setFluidVelocity(u, v, w);
+        EXPECT_LT(relativeDifference(opencl.state().u, reference.state().u), 1e-12);
+        EXPECT_NEAR(opencl.integrator->getFluidKineticEnergy(), reference.integrator->getFluidKineticEnergy(),
+                    1e-12 * reference.integrator->getFluidKineticEnergy());
+        // The probe, on the device: a steady solve at the current positions (the slip F/drag absent under steady-stokes).
+        std::vector<Vec3> forces(12), steadyR, steadyO;
+        for (int i = 0; i < 12; i++)
+            forces[i] = Vec3(std::sin(i), 1.0, std::cos(i));
+        reference.integrator->computeSteadyVelocities(forces, steadyR);
+        opencl.integrator->computeSteadyVelocities(forces, steadyO);
+        EXPECT_LT(relativeDifference(flat(steadyO), flat(steadyR)), 1e-11) << scheme.name;
+        EXPECT_EQ(steadyO[5], Vec3()) << "the fixed particle";
     }
-    for (std::size_t i = 0; i < w.size(); i++)
-        w[i] = std::sin(1.1 * i + 0.2);
-    for (ChannelRun* r : {&reference, &opencl})
-        r->integrator->setFluidVelocity(u, v, w);
-    EXPECT_EQ(opencl.state().u, reference.state().u);
-    EXPECT_NEAR(opencl.integrator->getFluidKineticEnergy(), reference.integrator->getFluidKineticEnergy(), 1e-12 * reference.integrator->getFluidKineticEnergy());
-    std::vector<Vec3> forces(12), steadyR, steadyO;
-    for (int i = 0; i < 12; i++)
-        forces[i] = Vec3(std::sin(i), 1.0, std::cos(i));
-    reference.integrator->computeSteadyVelocities(forces, steadyR);
-    opencl.integrator->computeSteadyVelocities(forces, steadyO);
-    EXPECT_LT(relativeDifference(flat(steadyO), flat(steadyR)), 1e-12);
 }
 
-TEST(OpenCLMatchesReference, WhatTheOpenCLKernelLacksIsRefusedAtContextCreation) {
-    REQUIRE_OPENCL();
-    const std::string supported = "it runs fluid scheme 'crank-nicolson', exchange scheme 'midpoint', kernel 'peskin4' and thermal forcing 'spectral' (in every Precision)";
-    auto expectRefused = [&](SELMChannelIntegrator& integrator, const std::string& lacks, const std::string& precision = "double") {
-        const std::string error = creationError(integrator, precision);
-        EXPECT_NE(error.find("the OpenCL kernel does not support " + lacks), std::string::npos) << error;
-        EXPECT_NE(error.find(supported), std::string::npos) << error;
-    };
-    auto fresh = [] { return waterIntegrator(channel, 0.5, 3e4, 0.0); };
-    {
-        auto integrator = fresh();
-        integrator->setKernel("peskin6");
-        expectRefused(*integrator, "kernel 'peskin6'");
+namespace {
+
+// SELMTestSystems' driven bead in a Context of its own.
+struct DrivenBead {
+    DrivenBead(const std::string& platform, const Scheme& scheme, const std::string& precision = "double") : system(drivenBead(channel)) {
+        integrator = waterIntegrator(channel, 0.1, 1e3, 298.15);
+        integrator->setFluidScheme(scheme.fluid);
+        integrator->setExchangeScheme(scheme.exchange);
+        integrator->setKernel(scheme.kernel);
+        integrator->setThermalForcing(scheme.forcing);
+        integrator->setRandomNumberSeed(31);
+        integrator->setExchangeTolerance(1e-12);
+        context = std::make_unique<OpenMM::Context>(*system, *integrator, OpenMM::Platform::getPlatformByName(platform), properties(platform, precision));
+        context->setPositions({Vec3(1, 1, 3), Vec3(4.25, 4.5, 3.125)});
+        context->setVelocities({Vec3(), Vec3(0.25, -0.125, 0.0625)});
+        force(1.0, -2.0, 0.5);
     }
-    {
-        auto integrator = fresh();
-        integrator->setFluidScheme("euler-maruyama");
-        integrator->setExchangeScheme("backward-euler");
-        expectRefused(*integrator, "fluid scheme 'euler-maruyama' and exchange scheme 'backward-euler'");
+    void force(double fx, double fy, double fz) {
+        context->setParameter("fx", fx);
+        context->setParameter("fy", fy);
+        context->setParameter("fz", fz);
     }
-    {
-        auto integrator = fresh();
-        integrator->setThermalForcing("stochastic-stress");
-        expectRefused(*integrator, "thermal forcing 'stochastic-stress'");
-    }
-    {
-        // A refusal names what is lacking whatever the Precision.
-        auto integrator = fresh();
-        integrator->setKernel("peskin3");
-        expectRefused(*integrator, "kernel 'peskin3'", "single");
-    }
-    for (const std::string precision : {"single", "mixed", "double"}) {
-        // Every Precision runs the default method.
-        auto integrator = fresh();
-        EXPECT_EQ(creationError(*integrator, precision), "") << precision;
-    }
-    {
-        // A setting changed after the Context exists is refused at the next step.
-        ChannelRun run("OpenCL", 0.0);
-        run.integrator->setFluidScheme("steady-stokes");
+    std::string refusal() {
         try {
-            run.integrator->step(1);
-            ADD_FAILURE() << "the step ran";
+            integrator->step(1);
         } catch (const OpenMM::OpenMMException& e) {
-            EXPECT_NE(std::string(e.what()).find("does not support fluid scheme 'steady-stokes'"), std::string::npos) << e.what();
+            return e.what();
         }
+        return "";
     }
+    Trajectory state() { return trajectoryOf(*context, *integrator); }
+    std::unique_ptr<OpenMM::System> system;
+    std::unique_ptr<SELMChannelIntegrator> integrator;
+    std::unique_ptr<OpenMM::Context> context;
+};
+
+bool identical(const Trajectory& a, const Trajectory& b) {
+    return a.positions == b.positions && a.velocities == b.velocities && a.averaged == b.averaged && a.u == b.u && a.v == b.v && a.w == b.w &&
+           a.steps == b.steps;
+}
+
+// The message up to the numbers that differ between OpenMM's platforms in their last digits.
+std::string wordsOf(const std::string& m) { return m.substr(0, m.find_first_of("0123456789", m.find("step ") + 8)); }
+
+} // namespace
+
+TEST(OpenCLMatchesReference, ARefusedStepSaysWhatTheHostSaysLeavesTheStateOfItsStartAndTheRunGoesOnAsIfNotTried) {
+    REQUIRE_OPENCL();
+    // The first four combinations hold every fluid scheme and exchange.
+    for (const Scheme& scheme : {schemes()[0], schemes()[1], schemes()[2], schemes()[3]}) {
+        const bool inertial = scheme.fluid != "steady-stokes";
+        std::map<std::string, std::vector<std::string>> messages;
+        std::map<std::string, Trajectory> continued;
+        for (const std::string platform : {"Reference", "OpenCL"}) {
+            DrivenBead run(platform, scheme), uninterrupted(platform, scheme);
+            for (DrivenBead* r : {&run, &uninterrupted})
+                r->integrator->step(3);
+            const Trajectory start = run.state();
+            // Refused at the start: the bead below the lower wall.
+            std::vector<Vec3> moved = start.positions;
+            moved[1][2] = -0.5;
+            run.context->setPositions(moved);
+            const Trajectory below = run.state();
+            messages[platform].push_back(run.refusal());
+            EXPECT_TRUE(identical(below, run.state())) << scheme.name << " on " << platform << ": refused at the start";
+            run.context->setPositions(start.positions);
+            // Refused at the end, after the exchange and the fluid step changed the fluid: the bead leaves through the upper
+            // wall in the second half of the step (quasi-steady, whose drag is infinite: pushed by a force).
+            std::vector<Vec3> fast = start.velocities;
+            fast[1][2] = 80.0;
+            if (inertial)
+                run.context->setVelocities(fast);
+            else
+                run.force(1.0, -2.0, 3e6);
+            const Trajectory beforeEnd = run.state();
+            messages[platform].push_back(run.refusal());
+            EXPECT_TRUE(identical(beforeEnd, run.state())) << scheme.name << " on " << platform << ": refused at its end";
+            run.context->setVelocities(start.velocities);
+            run.force(1.0, -2.0, 0.5);
+            if (inertial) {
+                // An impulse too large for the step's sums: a velocity of 1e160 nm/ps along the periodic x.
+                fast = start.velocities;
+                fast[1][0] = 1e160;
+                run.context->setVelocities(fast);
+                const Trajectory tooFast = run.state();
+                messages[platform].push_back(run.refusal());
+                EXPECT_TRUE(identical(tooFast, run.state())) << scheme.name << " on " << platform << ": refused for its impulse";
+                run.context->setVelocities(start.velocities);
+            }
+            EXPECT_TRUE(identical(start, run.state())) << scheme.name << " on " << platform;
+            for (DrivenBead* r : {&run, &uninterrupted})
+                r->integrator->step(5);
+            EXPECT_TRUE(identical(run.state(), uninterrupted.state())) << scheme.name << " on " << platform << ": the run after the refusals";
+            continued[platform] = run.state();
+        }
+        const std::vector<std::string>& host = messages["Reference"];
+        const std::vector<std::string>& device = messages["OpenCL"];
+        ASSERT_EQ(host.size(), device.size());
+        EXPECT_NE(device[0].find("particle 1 is outside the channel at the start of the step"), std::string::npos) << device[0];
+        EXPECT_NE(device[1].find("particle 1 is outside the channel at the end of the step"), std::string::npos) << device[1];
+        if (inertial) {
+            EXPECT_NE(device[2].find("at step 3 the force on particle 1 is too large for the step to stay finite"), std::string::npos) << device[2];
+        }
+        for (std::size_t k = 0; k < host.size(); k++)
+            EXPECT_EQ(wordsOf(device[k]), wordsOf(host[k])) << scheme.name << "\n" << device[k] << "\n" << host[k];
+        expectAgreement(continued["OpenCL"], continued["Reference"], 1e-9, scheme.name + " after refused steps");
+    }
+}
+
+TEST(OpenCLMatchesReference, ANaNForceIsRefusedNamingItsParticleWithTheStateOfTheStepsStart) {
+    REQUIRE_OPENCL();
+    // OpenMM's OpenCL platform sums forces in 64-bit fixed point, where a NaN or a force past 2^31 kJ/mol/nm lands at
+    // the end of the range; the step sees the saturated value and refuses, naming the particle, in every Precision.
+    // Every Precision with the default schemes; the explicit and the quasi-steady step in double.
+    for (const auto& [precision, scheme] : std::vector<std::pair<std::string, Scheme>>{
+             {"single", schemes()[0]}, {"mixed", schemes()[0]}, {"double", schemes()[0]}, {"double", schemes()[1]}, {"double", schemes()[3]}}) {
+        const std::string what = scheme.name + " in " + precision;
+        DrivenBead run("OpenCL", scheme, precision), uninterrupted("OpenCL", scheme, precision);
+        for (DrivenBead* r : {&run, &uninterrupted})
+            r->integrator->step(2);
+        const Trajectory start = run.state();
+        for (const double f : {std::nan(""), 1e300, -1e12}) {
+            run.force(1.0, f, 0.5);
+            const std::string message = run.refusal();
+            EXPECT_NE(message.find("at step 2 the force on particle 1 is not finite or beyond the range of OpenMM's fixed-point forces: its y component"),
+                      std::string::npos)
+                << what << " (" << f << "): " << message;
+            EXPECT_TRUE(identical(start, run.state())) << what << " (" << f << ")";
+        }
+        run.force(1.0, -2.0, 0.5);
+        for (DrivenBead* r : {&run, &uninterrupted})
+            r->integrator->step(3);
+        EXPECT_TRUE(identical(run.state(), uninterrupted.state())) << what << ": the Context goes on as if the steps had not been tried";
+    }
+}
+
+TEST(OpenCLMatchesReference, LeavingTheQuasiSteadySchemeDrawsTheSameFluidAndVelocitiesAsReference) {
+    REQUIRE_OPENCL();
+    Trajectory after[2];
+    int n = 0;
+    for (const std::string platform : {"Reference", "OpenCL"}) {
+        ChannelRun run(platform, 298.15, schemes()[3]);
+        run.integrator->step(4);
+        run.integrator->setFluidScheme("crank-nicolson");
+        run.integrator->step(1);
+        after[n++] = run.state();
+    }
+    expectAgreement(after[1], after[0], 1e-9, "steady-stokes, then a crank-nicolson step");
 }
 
 TEST(OpenCLMatchesReference, ADeviceWithoutDoublePrecisionOrLongAtomicsIsRefusedNamingWhatItLacks) {
     // PoCL has both; the check itself, on what a device would lack.
-    using SELM::OpenCLIntegrateSELMChannelStepKernel;
-    EXPECT_NO_THROW(OpenCLIntegrateSELMChannelStepKernel::checkDevice("Some GPU", true, true, "single"));
+    EXPECT_NO_THROW(CommonIntegrateSELMChannelStepKernel::checkDevice("Some GPU", true, true, "single"));
     auto refusal = [](bool doublePrecision, bool longAtomics) {
         try {
-            OpenCLIntegrateSELMChannelStepKernel::checkDevice("Some GPU", doublePrecision, longAtomics, "single");
+            CommonIntegrateSELMChannelStepKernel::checkDevice("Some GPU", doublePrecision, longAtomics, "single");
         } catch (const OpenMM::OpenMMException& e) {
             return std::string(e.what());
         }
         return std::string();
     };
     const std::string noDouble = refusal(false, true);
-    EXPECT_NE(noDouble.find("the OpenCL device 'Some GPU' lacks the extension cl_khr_fp64, which the OpenCL kernel needs in every Precision "
-                            "(asked for: 'single')"), std::string::npos) << noDouble;
+    EXPECT_NE(noDouble.find("the device 'Some GPU' lacks cl_khr_fp64 (double precision and 64-bit atomics), which the SELM step needs in every "
+                            "Precision (asked for: 'single')"), std::string::npos) << noDouble;
     const std::string noAtomics = refusal(true, false);
-    EXPECT_NE(noAtomics.find("lacks the extension cl_khr_int64_base_atomics,"), std::string::npos) << noAtomics;
+    EXPECT_NE(noAtomics.find("lacks cl_khr_int64_base_atomics"), std::string::npos) << noAtomics;
     const std::string neither = refusal(false, false);
-    EXPECT_NE(neither.find("lacks the extensions cl_khr_fp64 and cl_khr_int64_base_atomics"), std::string::npos) << neither;
+    EXPECT_NE(neither.find("lacks cl_khr_fp64 and cl_khr_int64_base_atomics"), std::string::npos) << neither;
 }

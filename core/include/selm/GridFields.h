@@ -54,12 +54,17 @@ struct FaceField {
 
 /** this += a * x, component by component (self and x are different fields), over the team in contiguous shares. */
 void addScaled(FaceField& self, double a, const FaceField& x, const Parallel& parallel = Parallel::serial());
+/** out = y + a * x, component by component (out a third field, of y's size), with the bits of addScaled(y, a, x). */
+void addScaledInto(const FaceField& y, double a, const FaceField& x, FaceField& out);
 /** Sum over every face of a_f b_f (no volume factor). */
 double dot(const FaceField& a, const FaceField& b);
 /** Sum over particles of a_p . b_p (particle vectors: impulses, slips, Krylov vectors). */
 double dot(const std::vector<OpenMM::Vec3>& a, const std::vector<OpenMM::Vec3>& b);
 /** Largest |value| over all faces; NaN if any value is NaN. */
 double maxAbs(const FaceField& a);
+/** A face field from its three components (the API's u, v, w) and back. */
+FaceField fromComponents(const std::vector<double>& u, const std::vector<double>& v, const std::vector<double>& w);
+void toComponents(const FaceField& f, std::vector<double>& u, std::vector<double>& v, std::vector<double>& w);
 /** Copies a flat vector (u, then v, then w) into a face field and back; used by tests and checkpoints. */
 void unpack(const double* flat, FaceField& f);
 void pack(const FaceField& f, double* flat);

@@ -64,6 +64,7 @@ against the lag, log axis, with the generalised relation's 2 kT chi(dt)/dt/(2 kT
 tables and the run time.
 """
 import argparse
+import sys
 import time
 
 import numpy as np
@@ -85,6 +86,7 @@ BLOCKS = 12
 TETHER_XY = 0.5                         # kJ/mol/nm^2
 TETHER_Z = {2.0: 2.0, 10.0: 1.0}        # kJ/mol/nm^2, by height; others: 1
 CHI_AXES = (0, 2)                       # x and z
+FLOOR_HEIGHT = 0.5                      # nm: fig10's soft bead floor (zw), a guard for the integrator's 0 < z
 
 
 def options():
@@ -99,10 +101,12 @@ def options():
     parser.add_argument('--chi-configs', type=int, help='configurations of each run with a step response '
                                                         '(default 3; --quick 2)')
     parser.add_argument('--seed', type=int, default=1910)
+    parser.add_argument('--tether-z', type=float, help='the tether stiffness across the wall (kJ/mol/nm^2) at every '
+                        'height, instead of tetherStiffness (a stiff one keeps the beads off the floor)')
     args = parser.parse_args()
     args.heights = args.heights or ([10.0] if args.quick else [2.0, 10.0])
     args.scheme = args.scheme or (['crank-nicolson'] if args.quick else ['crank-nicolson', 'steady-stokes'])
-    args.steps = args.steps or (12000 if args.quick else 400000)
+    args.steps = args.steps or (12000 if args.quick else 1000000)
     args.lags = args.lags or list(QUICK_LAGS_PS if args.quick else LAGS_PS)
     args.chi_configs = args.chi_configs or (2 if args.quick else 3)
     args.lagFrames = [int(round(lag / (FRAME * PARAMS.stepSize))) for lag in args.lags]
@@ -111,15 +115,16 @@ def options():
     return args
 
 
-def tetherStiffness(z0):
-    """(k along the wall, k across it) in kJ/mol/nm^2 for trimers at height z0: tau = 1/(k M) of 20 ns or more."""
-    return TETHER_XY, TETHER_Z.get(float(z0), 1.0)
+def tetherStiffness(z0, across=None):
+    """(k along the wall, k across it) in kJ/mol/nm^2 for trimers at height z0: tau = 1/(k M) of 20 ns or more;
+    across, when given, replaces the second."""
+    return TETHER_XY, TETHER_Z.get(float(z0), 1.0) if across is None else float(across)
 
 
-def weakPairSystem(box, z0):
-    """fig10's tethered pair at separation SEPARATION, with the tethers set to tetherStiffness(z0)."""
+def weakPairSystem(box, z0, across=None):
+    """fig10's tethered pair at separation SEPARATION, with the tethers set to tetherStiffness(z0, across)."""
     system, trimers = pairSystem(box, z0, SEPARATION, tethered=True)
-    kxy, kz = tetherStiffness(z0)
+    kxy, kz = tetherStiffness(z0, across)
     for force in system.getForces():
         if isinstance(force, mm.CustomCentroidBondForce):
             for i in range(force.getNumGlobalParameters()):
@@ -149,10 +154,41 @@ def tetherFactor(M11, M12, k, t):
     return (plus * gp + minus * gm) / (2 * M11), (plus * gp - minus * gm) / (2 * M12)
 
 
+def confinementFactor(samples, mobility, lagTimes, binWidth=0.05):
+    """D_zz(t)/(2 kT M) of overdamped diffusion across the wall, at constant mobility M, in the potential whose
+    equilibrium is the sampled distribution of the centroids' heights (the tether, the floor and anything else that
+    shapes it): the heights binned at binWidth, the Smoluchowski generator discretised with detailed balance (rate
+    i -> i +- 1 = (kT M / dz^2) sqrt(p_j / p_i)), MSD(t) = sum_ij p_i (z_j - z_i)^2 [exp(R t)]_ij, divided by
+    2 kT M t. For a Gaussian sample it is the tether's own factor (1 - exp(-x))/x, x = k M t; a hard floor that cuts
+    the distribution lowers it further. Only meaningful for a run much longer than the tether's relaxation time
+    (the sample must be the equilibrium)."""
+    from scipy.linalg import expm
+    z = np.asarray(samples, dtype=float).ravel()
+    counts, edges = np.histogram(z, np.arange(z.min(), z.max() + binWidth, binWidth))
+    # The lattice cannot cross an empty bin: keep the run of occupied bins around the median (a short run's sparse
+    # tails beyond its first empty bin are dropped).
+    middle = min(np.searchsorted(edges, np.median(z)) - 1, len(counts) - 1)
+    empty = np.flatnonzero(counts == 0)
+    low = empty[empty < middle].max() + 1 if np.any(empty < middle) else 0
+    high = empty[empty > middle].min() if np.any(empty > middle) else len(counts)
+    counts, edges = counts[low:high], edges[low:high + 1]
+    p = counts / counts.sum()
+    centres = 0.5 * (edges[1:] + edges[:-1])
+    rate = KT * mobility / binWidth ** 2
+    n = len(p)
+    R = np.zeros((n, n))
+    for i in range(n - 1):
+        R[i, i + 1] = rate * np.sqrt(p[i + 1] / p[i])
+        R[i + 1, i] = rate * np.sqrt(p[i] / p[i + 1])
+    R -= np.diag(R.sum(axis=1))
+    square = (centres[None, :] - centres[:, None]) ** 2
+    return np.array([p @ (expm(R * t) * square).sum(axis=1) / (2 * KT * mobility * t) for t in lagTimes])
+
+
 def lagRun(z0, scheme, args, seed):
     """One long tethered-pair run: trajectory of the centroids, the probe along it, configurations for chi."""
     box = args.box
-    system, trimers = weakPairSystem(box, z0)
+    system, trimers = weakPairSystem(box, z0, args.tether_z)
     integrator = waterIntegrator((box, box, WIDTH), PARAMS.stepSize, PARAMS.drag, PARAMS.temperature)
     integrator.setFluidScheme(scheme)
     integrator.setRandomNumberSeed(seed)
@@ -163,12 +199,13 @@ def lagRun(z0, scheme, args, seed):
     integrator.step(1000)
     numFrames = args.steps // FRAME
     chiFrames = set(int(f) for f in np.linspace(0, numFrames, args.chi_configs + 2)[1:-1])
-    frames, mobility, configs, lowest = [], [], [], np.inf
+    frames, mobility, configs, lowest, onFloor = [], [], [], np.inf, 0
     start = time.time()
     for f in range(numFrames):
         x = context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(unit.nanometer)
         frames.append([x[trimers.indices[0]].mean(axis=0), x[trimers.indices[1]].mean(axis=0)])
         lowest = min(lowest, x[:, 2].min())
+        onFloor += x[:, 2].min() < FLOOR_HEIGHT
         if f % PROBE_EVERY == 0 or f in chiFrames:
             M11, M12 = pairMobility(probe, trimers)
             if f % PROBE_EVERY == 0:
@@ -178,6 +215,11 @@ def lagRun(z0, scheme, args, seed):
                 m = centroidMobility(probe, [trimers.indices[0], trimers.indices[1]])
                 configs.append((x.copy(), np.diag(m[:3, :3]), np.diag(M12)))
         integrator.step(FRAME)
+        if (f + 1) % max(1, numFrames // 20) == 0:
+            elapsed = time.time() - start
+            print('  %s z0 = %g nm: %3.0f%% of %d steps, %.0f s, about %.0f s left' % (
+                scheme, z0, 100.0 * (f + 1) / numFrames, args.steps, elapsed, elapsed * (numFrames / (f + 1) - 1)),
+                file=sys.stderr, flush=True)
     runSeconds = time.time() - start
     del context
     # Step responses (temperature 0) from the stored configurations, up to the longest lag: chi[c, lag, a, k],
@@ -192,7 +234,8 @@ def lagRun(z0, scheme, args, seed):
                 chis[c, n, :, k] = chi[lag * FRAME - 1, :, k]
     return dict(frames=np.array(frames), mobility=np.array(mobility), chis=chis,
                 configMobility=np.array([[m11, m12] for _, m11, m12 in configs]), lowest=lowest,
-                runSeconds=runSeconds, chiSeconds=time.time() - start - runSeconds, tether=tetherStiffness(z0))
+                runSeconds=runSeconds, chiSeconds=time.time() - start - runSeconds, tether=tetherStiffness(z0, args.tether_z),
+                floorFraction=onFloor / numFrames)
 
 
 def generalisedPrediction(run, lagFrames):
@@ -219,6 +262,10 @@ def lagRows(z0, scheme, args, seed):
     meanM = mobility.mean(axis=0)
     phi, phiSE = generalisedPrediction(run, args.lagFrames)      # (lags, 2 [11, 12], 3)
     kxy, kz = run['tether']
+    lagTimes = [lag * FRAME * PARAMS.stepSize for lag in args.lagFrames]
+    confinement = confinementFactor(frames[:, :, 2], meanM[0, 2], lagTimes)
+    gaussian = confinementFactor(z0 + np.random.default_rng(0).normal(scale=np.sqrt(KT / kz), size=frames[:, :, 2].size),
+                                 meanM[0, 2], lagTimes)
     rows = []
     for n, lag in enumerate(args.lagFrames):
         t = lag * FRAME * PARAMS.stepSize
@@ -259,7 +306,13 @@ def lagRows(z0, scheme, args, seed):
                     row['2kTchi_over_lag' + c] = twoKTM * phi[n, p, k]
                     row['SE_2kTchi_over_lag' + c] = spread
                     row['z_vs_chi_D' + c] = chiExcess[p, k] / np.hypot(SEchi[p, k], spread)
+        row['confinement11_zz'] = confinement[n]
+        # The 1-D confinement model times the trimer's own shape relaxation (phi over the tether's share of it).
+        row['prediction_confined11_zz'] = confinement[n] * row['phi11_zz'] / row['tether_factor11_zz']
+        row['confinement_gaussian11_zz'] = gaussian[n]
+        row['centroid_z_sd'] = float(frames[:, :, 2].std())
         row['lowest_bead_z'] = run['lowest']
+        row['floor_contact_fraction'] = run['floorFraction']
         row['run_seconds'] = run['runSeconds']
         row['chi_seconds'] = run['chiSeconds']
         rows.append(row)
@@ -269,9 +322,11 @@ def lagRows(z0, scheme, args, seed):
 def printTable(rows):
     first = rows[0]
     print('\n%s, z0 = %g nm, s = %g nm, %d x %d x %d box, %d steps (run %.0f s, step responses %.0f s), tethers '
-          'k = %g (xy), %g (z) kJ/mol/nm^2, lowest bead z = %.2f nm' % (
+          'k = %g (xy), %g (z) kJ/mol/nm^2, lowest bead z = %.2f nm, a bead inside the floor (z < %g nm) in %.1f%% of '
+          'the frames' % (
               first['scheme'], first['z0'], first['separation'], first['box'], first['box'], WIDTH, first['steps'],
-              first['run_seconds'], first['chi_seconds'], first['tether_kxy'], first['tether_kz'], first['lowest_bead_z']))
+              first['run_seconds'], first['chi_seconds'], first['tether_kxy'], first['tether_kz'], first['lowest_bead_z'],
+              FLOOR_HEIGHT, 100 * first['floor_contact_fraction']))
     print('  steady probe along the run, 2 kT M (nm^2/ps): ' + ', '.join(
         '%s %.4e' % (c, first['2kTM' + c]) for c in ('11_xx', '11_yy', '11_zz', '12_xx', '12_yy', '12_zz')))
     print('  %7s %-6s %11s %9s %8s %7s %8s %7s %7s %8s' % ('lag ps', 'comp', 'D nm^2/ps', 'SE', 'D/2kTM', 'SE',
@@ -283,6 +338,11 @@ def printTable(rows):
             print('  %7g %-6s %11.4e %9.2e %8.3f %7.3f %+8.2f %s' % (
                 row['lag_ps'], c, row['D' + c], row['SE_D' + c], row['D%s_over_2kTM' % c],
                 row['SE_D%s_over_2kTM' % c], row['z_vs_M_D' + c], chi))
+    print('  across the wall, D11_zz/(2 kT M) against the 1-D confinement model (the sampled heights, constant M) '
+          'times the shape relaxation phi/tether: ' + ', '.join(
+              '%g ps %.3f +- %.3f vs %.3f (Gaussian tether alone %.3f)' % (
+                  r['lag_ps'], r['D11_zz_over_2kTM'], r['SE_D11_zz_over_2kTM'], r['prediction_confined11_zz'],
+                  r['confinement_gaussian11_zz'] * r['phi11_zz'] / r['tether_factor11_zz']) for r in rows))
     print(flush=True)
 
 

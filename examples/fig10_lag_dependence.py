@@ -26,8 +26,7 @@ equilibrium spread is sqrt(kT/k) = 2.2 nm along the wall, 1.1-1.6 nm across), so
 ensemble around s = 4 nm and z0, and 2 kT M is the average along the trajectory of the steady probe
 (SteadyProbe on the running Context, every 50 ps), not its value at the start. The longest lag is then
 limited by the run length: block errors at lag dt over a run of T go as sqrt(dt/T), and the default
---steps 400000 (40 ns) puts the self terms' SE at 1000 ps at 10-24% of D (the table gives them; 10% takes
-about 2.5 times as long).
+--steps 1000000 (100 ns) puts the self terms' SE at 1000 ps at 4-13% of D (the table gives them).
 
 Errors. The run is cut into 12 consecutive blocks; at each lag a block's estimate uses only the windows that
 lie inside it, so the blocks are independent and SE = std(block estimates)/sqrt(12). D/(2 kT M) is given with
@@ -47,16 +46,23 @@ z-score (D - 2 kT chi/dt)/SE with D's.
 The probe's M is the instantaneous centroid mobility (mean bead velocity per uniform force, the bonds
 unrelaxed: centroidMobility). Under a steady load the trimer's shape relaxes (the straight trimer's bending
 has no linear stiffness), so its sustained centroid velocity is a few % below M: with steady-stokes (no
-fluid inertia) phi is 0.95-0.99 at 5 ps and 0.86-0.91 at 1000 ps (tether included), and the default schemes'
-phi reaches 0.94-0.96 at 1000 ps: that, not 1, is where D/(2 kT M) is headed.
+fluid inertia) phi is 0.95-0.99 at 5 ps and 0.87-0.91 at 1000 ps (tether included), and the default schemes'
+phi reaches 0.92-0.96 at 1000 ps: that, not 1, is where D/(2 kT M) is headed.
 
 What to expect: with the inertial schemes D11(5 ps) is 0.27-0.57 x 2 kT M (the steady flow has not formed)
 and approaches its limit as the channel's shear modes (40 ps and faster) relax, within 2 SE of 2 kT M from
 100-500 ps; with steady-stokes D is at its limit from the shortest lag. The generalised relation holds at
-every lag in both (rms 1.3 SE), except near the wall at long lags, where the z motion meets the wall and the
-soft floor (steady-stokes, z0 = 2 nm, zz: up to 5 SE at 500-1000 ps).
+every lag in both (rms 1.2 SE, 3 SE at most).
 
-    PYTHONPATH=build/python /usr/bin/python3 examples/fig10_lag_dependence.py --output out/fig10_lag          # ~13 min
+Across the wall near it (z0 = 2 nm) D11_zz falls further below 2 kT M at long lags: the centroid diffuses in a
+potential, the tether and the soft bead floor (FLOOR_HEIGHT), whose heights are not the tether's Gaussian. The
+columns confinement11_zz and prediction_confined11_zz give overdamped diffusion in the potential whose
+equilibrium is the run's own height distribution (confinementFactor), times the shape relaxation; the
+confinement_gaussian11_zz column the same for the tether's Gaussian alone, floor_contact_fraction how often a
+bead is inside the floor. --tether-z K sets the tether across the wall to K at every height (a stiff one holds
+the heights to the tether's: --heights 2 --scheme steady-stokes --tether-z 20 is the committed stiff_tether/).
+
+    PYTHONPATH=build/python /usr/bin/python3 examples/fig10_lag_dependence.py --output out/fig10_lag          # ~1 h
     PYTHONPATH=build/python /usr/bin/python3 examples/fig10_lag_dependence.py --quick --output out/fig10_lag  # seconds
 
 Writes fig10_lag_dependence.csv (one row per scheme, height and lag) and fig10_lag_dependence.png (D/(2 kT M)

@@ -26,8 +26,7 @@ equilibrium spread is sqrt(kT/k) = 2.2 nm along the wall, 1.1-1.6 nm across), so
 ensemble around s = 4 nm and z0, and 2 kT M is the average along the trajectory of the steady probe
 (SteadyProbe on the running Context, every 50 ps), not its value at the start. The longest lag is then
 limited by the run length: block errors at lag dt over a run of T go as sqrt(dt/T), and the default
---steps 400000 (40 ns) puts the self terms' SE at 1000 ps at 10-24% of D (the table gives them; 10% takes
-about 2.5 times as long).
+--steps 1000000 (100 ns) puts the self terms' SE at 1000 ps at 4-13% of D (the table gives them).
 
 Errors. The run is cut into 12 consecutive blocks; at each lag a block's estimate uses only the windows that
 lie inside it, so the blocks are independent and SE = std(block estimates)/sqrt(12). D/(2 kT M) is given with
@@ -47,16 +46,23 @@ z-score (D - 2 kT chi/dt)/SE with D's.
 The probe's M is the instantaneous centroid mobility (mean bead velocity per uniform force, the bonds
 unrelaxed: centroidMobility). Under a steady load the trimer's shape relaxes (the straight trimer's bending
 has no linear stiffness), so its sustained centroid velocity is a few % below M: with steady-stokes (no
-fluid inertia) phi is 0.95-0.99 at 5 ps and 0.86-0.91 at 1000 ps (tether included), and the default schemes'
-phi reaches 0.94-0.96 at 1000 ps: that, not 1, is where D/(2 kT M) is headed.
+fluid inertia) phi is 0.95-0.99 at 5 ps and 0.87-0.91 at 1000 ps (tether included), and the default schemes'
+phi reaches 0.92-0.96 at 1000 ps: that, not 1, is where D/(2 kT M) is headed.
 
 What to expect: with the inertial schemes D11(5 ps) is 0.27-0.57 x 2 kT M (the steady flow has not formed)
 and approaches its limit as the channel's shear modes (40 ps and faster) relax, within 2 SE of 2 kT M from
 100-500 ps; with steady-stokes D is at its limit from the shortest lag. The generalised relation holds at
-every lag in both (rms 1.3 SE), except near the wall at long lags, where the z motion meets the wall and the
-soft floor (steady-stokes, z0 = 2 nm, zz: up to 5 SE at 500-1000 ps).
+every lag in both (rms 1.2 SE, 3 SE at most).
 
-    PYTHONPATH=build/python /usr/bin/python3 examples/fig10_lag_dependence.py --output out/fig10_lag          # ~13 min
+Across the wall near it (z0 = 2 nm) D11_zz falls further below 2 kT M at long lags: the centroid diffuses in a
+potential, the tether and the soft bead floor (FLOOR_HEIGHT), whose heights are not the tether's Gaussian. The
+columns confinement11_zz and prediction_confined11_zz give overdamped diffusion in the potential whose
+equilibrium is the run's own height distribution (confinementFactor), times the shape relaxation; the
+confinement_gaussian11_zz column the same for the tether's Gaussian alone, floor_contact_fraction how often a
+bead is inside the floor. --tether-z K sets the tether across the wall to K at every height (a stiff one holds
+the heights to the tether's: --heights 2 --scheme steady-stokes --tether-z 20 is the committed stiff_tether/).
+
+    PYTHONPATH=build/python /usr/bin/python3 examples/fig10_lag_dependence.py --output out/fig10_lag          # ~1 h
     PYTHONPATH=build/python /usr/bin/python3 examples/fig10_lag_dependence.py --quick --output out/fig10_lag  # seconds
 
 Writes fig10_lag_dependence.csv (one row per scheme, height and lag) and fig10_lag_dependence.png (D/(2 kT M)
@@ -64,6 +70,7 @@ against the lag, log axis, with the generalised relation's 2 kT chi(dt)/dt/(2 kT
 tables and the run time.
 """
 import argparse
+import sys
 import time
 
 import numpy as np
@@ -85,6 +92,7 @@ BLOCKS = 12
 TETHER_XY = 0.5                         # kJ/mol/nm^2
 TETHER_Z = {2.0: 2.0, 10.0: 1.0}        # kJ/mol/nm^2, by height; others: 1
 CHI_AXES = (0, 2)                       # x and z
+FLOOR_HEIGHT = 0.5                      # nm: fig10's soft bead floor (zw), a guard for the integrator's 0 < z
 
 
 def options():
@@ -99,10 +107,12 @@ def options():
     parser.add_argument('--chi-configs', type=int, help='configurations of each run with a step response '
                                                         '(default 3; --quick 2)')
     parser.add_argument('--seed', type=int, default=1910)
+    parser.add_argument('--tether-z', type=float, help='the tether stiffness across the wall (kJ/mol/nm^2) at every '
+                        'height, instead of tetherStiffness (a stiff one keeps the beads off the floor)')
     args = parser.parse_args()
     args.heights = args.heights or ([10.0] if args.quick else [2.0, 10.0])
     args.scheme = args.scheme or (['crank-nicolson'] if args.quick else ['crank-nicolson', 'steady-stokes'])
-    args.steps = args.steps or (12000 if args.quick else 400000)
+    args.steps = args.steps or (12000 if args.quick else 1000000)
     args.lags = args.lags or list(QUICK_LAGS_PS if args.quick else LAGS_PS)
     args.chi_configs = args.chi_configs or (2 if args.quick else 3)
     args.lagFrames = [int(round(lag / (FRAME * PARAMS.stepSize))) for lag in args.lags]
@@ -111,15 +121,16 @@ def options():
     return args
 
 
-def tetherStiffness(z0):
-    """(k along the wall, k across it) in kJ/mol/nm^2 for trimers at height z0: tau = 1/(k M) of 20 ns or more."""
-    return TETHER_XY, TETHER_Z.get(float(z0), 1.0)
+def tetherStiffness(z0, across=None):
+    """(k along the wall, k across it) in kJ/mol/nm^2 for trimers at height z0: tau = 1/(k M) of 20 ns or more;
+    across, when given, replaces the second."""
+    return TETHER_XY, TETHER_Z.get(float(z0), 1.0) if across is None else float(across)
 
 
-def weakPairSystem(box, z0):
-    """fig10's tethered pair at separation SEPARATION, with the tethers set to tetherStiffness(z0)."""
+def weakPairSystem(box, z0, across=None):
+    """fig10's tethered pair at separation SEPARATION, with the tethers set to tetherStiffness(z0, across)."""
     system, trimers = pairSystem(box, z0, SEPARATION, tethered=True)
-    kxy, kz = tetherStiffness(z0)
+    kxy, kz = tetherStiffness(z0, across)
     for force in system.getForces():
         if isinstance(force, mm.CustomCentroidBondForce):
             for i in range(force.getNumGlobalParameters()):
@@ -149,10 +160,41 @@ def tetherFactor(M11, M12, k, t):
     return (plus * gp + minus * gm) / (2 * M11), (plus * gp - minus * gm) / (2 * M12)
 
 
+def confinementFactor(samples, mobility, lagTimes, binWidth=0.05):
+    """D_zz(t)/(2 kT M) of overdamped diffusion across the wall, at constant mobility M, in the potential whose
+    equilibrium is the sampled distribution of the centroids' heights (the tether, the floor and anything else that
+    shapes it): the heights binned at binWidth, the Smoluchowski generator discretised with detailed balance (rate
+    i -> i +- 1 = (kT M / dz^2) sqrt(p_j / p_i)), MSD(t) = sum_ij p_i (z_j - z_i)^2 [exp(R t)]_ij, divided by
+    2 kT M t. For a Gaussian sample it is the tether's own factor (1 - exp(-x))/x, x = k M t; a hard floor that cuts
+    the distribution lowers it further. Only meaningful for a run much longer than the tether's relaxation time
+    (the sample must be the equilibrium)."""
+    from scipy.linalg import expm
+    z = np.asarray(samples, dtype=float).ravel()
+    counts, edges = np.histogram(z, np.arange(z.min(), z.max() + binWidth, binWidth))
+    # The lattice cannot cross an empty bin: keep the run of occupied bins around the median (a short run's sparse
+    # tails beyond its first empty bin are dropped).
+    middle = min(np.searchsorted(edges, np.median(z)) - 1, len(counts) - 1)
+    empty = np.flatnonzero(counts == 0)
+    low = empty[empty < middle].max() + 1 if np.any(empty < middle) else 0
+    high = empty[empty > middle].min() if np.any(empty > middle) else len(counts)
+    counts, edges = counts[low:high], edges[low:high + 1]
+    p = counts / counts.sum()
+    centres = 0.5 * (edges[1:] + edges[:-1])
+    rate = KT * mobility / binWidth ** 2
+    n = len(p)
+    R = np.zeros((n, n))
+    for i in range(n - 1):
+        R[i, i + 1] = rate * np.sqrt(p[i + 1] / p[i])
+        R[i + 1, i] = rate * np.sqrt(p[i] / p[i + 1])
+    R -= np.diag(R.sum(axis=1))
+    square = (centres[None, :] - centres[:, None]) ** 2
+    return np.array([p @ (expm(R * t) * square).sum(axis=1) / (2 * KT * mobility * t) for t in lagTimes])
+
+
 def lagRun(z0, scheme, args, seed):
     """One long tethered-pair run: trajectory of the centroids, the probe along it, configurations for chi."""
     box = args.box
-    system, trimers = weakPairSystem(box, z0)
+    system, trimers = weakPairSystem(box, z0, args.tether_z)
     integrator = waterIntegrator((box, box, WIDTH), PARAMS.stepSize, PARAMS.drag, PARAMS.temperature)
     integrator.setFluidScheme(scheme)
     integrator.setRandomNumberSeed(seed)
@@ -163,12 +205,13 @@ def lagRun(z0, scheme, args, seed):
     integrator.step(1000)
     numFrames = args.steps // FRAME
     chiFrames = set(int(f) for f in np.linspace(0, numFrames, args.chi_configs + 2)[1:-1])
-    frames, mobility, configs, lowest = [], [], [], np.inf
+    frames, mobility, configs, lowest, onFloor = [], [], [], np.inf, 0
     start = time.time()
     for f in range(numFrames):
         x = context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(unit.nanometer)
         frames.append([x[trimers.indices[0]].mean(axis=0), x[trimers.indices[1]].mean(axis=0)])
         lowest = min(lowest, x[:, 2].min())
+        onFloor += x[:, 2].min() < FLOOR_HEIGHT
         if f % PROBE_EVERY == 0 or f in chiFrames:
             M11, M12 = pairMobility(probe, trimers)
             if f % PROBE_EVERY == 0:
@@ -178,6 +221,11 @@ def lagRun(z0, scheme, args, seed):
                 m = centroidMobility(probe, [trimers.indices[0], trimers.indices[1]])
                 configs.append((x.copy(), np.diag(m[:3, :3]), np.diag(M12)))
         integrator.step(FRAME)
+        if (f + 1) % max(1, numFrames // 20) == 0:
+            elapsed = time.time() - start
+            print('  %s z0 = %g nm: %3.0f%% of %d steps, %.0f s, about %.0f s left' % (
+                scheme, z0, 100.0 * (f + 1) / numFrames, args.steps, elapsed, elapsed * (numFrames / (f + 1) - 1)),
+                file=sys.stderr, flush=True)
     runSeconds = time.time() - start
     del context
     # Step responses (temperature 0) from the stored configurations, up to the longest lag: chi[c, lag, a, k],
@@ -192,7 +240,8 @@ def lagRun(z0, scheme, args, seed):
                 chis[c, n, :, k] = chi[lag * FRAME - 1, :, k]
     return dict(frames=np.array(frames), mobility=np.array(mobility), chis=chis,
                 configMobility=np.array([[m11, m12] for _, m11, m12 in configs]), lowest=lowest,
-                runSeconds=runSeconds, chiSeconds=time.time() - start - runSeconds, tether=tetherStiffness(z0))
+                runSeconds=runSeconds, chiSeconds=time.time() - start - runSeconds, tether=tetherStiffness(z0, args.tether_z),
+                floorFraction=onFloor / numFrames)
 
 
 def generalisedPrediction(run, lagFrames):
@@ -219,6 +268,10 @@ def lagRows(z0, scheme, args, seed):
     meanM = mobility.mean(axis=0)
     phi, phiSE = generalisedPrediction(run, args.lagFrames)      # (lags, 2 [11, 12], 3)
     kxy, kz = run['tether']
+    lagTimes = [lag * FRAME * PARAMS.stepSize for lag in args.lagFrames]
+    confinement = confinementFactor(frames[:, :, 2], meanM[0, 2], lagTimes)
+    gaussian = confinementFactor(z0 + np.random.default_rng(0).normal(scale=np.sqrt(KT / kz), size=frames[:, :, 2].size),
+                                 meanM[0, 2], lagTimes)
     rows = []
     for n, lag in enumerate(args.lagFrames):
         t = lag * FRAME * PARAMS.stepSize
@@ -259,7 +312,13 @@ def lagRows(z0, scheme, args, seed):
                     row['2kTchi_over_lag' + c] = twoKTM * phi[n, p, k]
                     row['SE_2kTchi_over_lag' + c] = spread
                     row['z_vs_chi_D' + c] = chiExcess[p, k] / np.hypot(SEchi[p, k], spread)
+        row['confinement11_zz'] = confinement[n]
+        # The 1-D confinement model times the trimer's own shape relaxation (phi over the tether's share of it).
+        row['prediction_confined11_zz'] = confinement[n] * row['phi11_zz'] / row['tether_factor11_zz']
+        row['confinement_gaussian11_zz'] = gaussian[n]
+        row['centroid_z_sd'] = float(frames[:, :, 2].std())
         row['lowest_bead_z'] = run['lowest']
+        row['floor_contact_fraction'] = run['floorFraction']
         row['run_seconds'] = run['runSeconds']
         row['chi_seconds'] = run['chiSeconds']
         rows.append(row)
@@ -269,9 +328,11 @@ def lagRows(z0, scheme, args, seed):
 def printTable(rows):
     first = rows[0]
     print('\n%s, z0 = %g nm, s = %g nm, %d x %d x %d box, %d steps (run %.0f s, step responses %.0f s), tethers '
-          'k = %g (xy), %g (z) kJ/mol/nm^2, lowest bead z = %.2f nm' % (
+          'k = %g (xy), %g (z) kJ/mol/nm^2, lowest bead z = %.2f nm, a bead inside the floor (z < %g nm) in %.1f%% of '
+          'the frames' % (
               first['scheme'], first['z0'], first['separation'], first['box'], first['box'], WIDTH, first['steps'],
-              first['run_seconds'], first['chi_seconds'], first['tether_kxy'], first['tether_kz'], first['lowest_bead_z']))
+              first['run_seconds'], first['chi_seconds'], first['tether_kxy'], first['tether_kz'], first['lowest_bead_z'],
+              FLOOR_HEIGHT, 100 * first['floor_contact_fraction']))
     print('  steady probe along the run, 2 kT M (nm^2/ps): ' + ', '.join(
         '%s %.4e' % (c, first['2kTM' + c]) for c in ('11_xx', '11_yy', '11_zz', '12_xx', '12_yy', '12_zz')))
     print('  %7s %-6s %11s %9s %8s %7s %8s %7s %7s %8s' % ('lag ps', 'comp', 'D nm^2/ps', 'SE', 'D/2kTM', 'SE',
@@ -283,6 +344,11 @@ def printTable(rows):
             print('  %7g %-6s %11.4e %9.2e %8.3f %7.3f %+8.2f %s' % (
                 row['lag_ps'], c, row['D' + c], row['SE_D' + c], row['D%s_over_2kTM' % c],
                 row['SE_D%s_over_2kTM' % c], row['z_vs_M_D' + c], chi))
+    print('  across the wall, D11_zz/(2 kT M) against the 1-D confinement model (the sampled heights, constant M) '
+          'times the shape relaxation phi/tether: ' + ', '.join(
+              '%g ps %.3f +- %.3f vs %.3f (Gaussian tether alone %.3f)' % (
+                  r['lag_ps'], r['D11_zz_over_2kTM'], r['SE_D11_zz_over_2kTM'], r['prediction_confined11_zz'],
+                  r['confinement_gaussian11_zz'] * r['phi11_zz'] / r['tether_factor11_zz']) for r in rows))
     print(flush=True)
 
 

@@ -8,6 +8,9 @@ Fig. 15: the plane-averaged mode of u_x obeys the Crank-Nicolson step of the 1D 
     momentum exchange accounts for.
 Fig. 12: the measured centre speed of the driven suspensions against the Stokes flow of the measured bead density,
     the dense gap explained by the rods' own drift and an effective viscosity proportional to the rod density.
+The tests on the committed CSVs recompute their numbers from fixed data (a regression); the live check runs the
+two-fluid explanation of Fig. 15 on a fresh CI-size simulation (conftest.ciEquilibriumRuns, shared with
+test_rods.py, so it costs no extra run).
 """
 import os
 
@@ -190,6 +193,45 @@ def test_bead_fluid_model_without_beads_is_the_fluid_alone_and_accounts_for_the_
                 assert 0.75 < share < 1.0
 
 
+def test_live_ci_run_the_rods_speed_up_the_fluids_decorrelation_by_the_two_fluid_models_amount(ciEquilibriumRuns):
+    """Live, the Fig. 15 explanation on a fresh run: the CI equilibrium SELM run (conftest: 40 trimers in 24 x 24 x 12
+    nm, beads' excess mass 0.55 of the fluid's, 8000 steps, fluid layers every 0.5 ps, fixed seed). C(1 ps)/C(0) of
+    the plane-averaged u_x and u_y pooled over the eight layers 2-9 (more than 2 nm from the walls) and the two
+    components: whole-series values, the error from 10 time blocks of each component (20 estimates). The two-fluid
+    model (continuum.beadFluidLayerAutocorrelation with the run's own bead counts per layer) predicts 0.231, the
+    fluid alone 0.308; measured 0.244 +- 0.008 (+1.8 and -8.3 errors). Asserted: within 4 errors of the model and
+    more than 5 from the fluid alone (a fluid that does not feel its rods). C(0) is the fluid's equipartition
+    kT/(rho h^3 Nx Ny) within 4 block errors in every layer (found within 2.2): the rods change how fast a
+    fluctuation decays, not its size."""
+    run = ciEquilibriumRuns['selm']
+    params = rods.diluteParameters(gridSize=(24, 24, 12), numTrimers=40)
+    tr = run.trajectory
+    dt = tr['fluid_times'][1] - tr['fluid_times'][0]
+    lag = int(round(1.0 / dt))
+    assert lag * dt == pytest.approx(1.0)
+    centre = slice(2, 10)
+    equipartition = continuum.layerVariance(rods.BOLTZMANN * params.trimer.temperature, WATER, 1.0, 24, 24)
+    whole, blocks = [], []
+    for key in ('fluid_ux', 'fluid_uy'):
+        u = tr[key]
+        c = analysis.autocovarianceFft(u, lag)
+        whole.append((c[lag] / c[0])[centre].mean())
+        labels = analysis.blockLabels(len(u), 10)
+        perBlock = np.array([analysis.autocovarianceFft(u[labels == b], lag) for b in range(10)])
+        blocks += list((perBlock[:, lag] / perBlock[:, 0])[:, centre].mean(axis=1))
+        c0Sem = perBlock[:, 0].std(axis=0, ddof=1) / np.sqrt(10)
+        assert np.all(np.abs(c[0] - equipartition) < 4 * c0Sem), key
+    measured, error = np.mean(whole), np.std(blocks, ddof=1) / np.sqrt(len(blocks))
+    beads = np.histogram(run.positions[:, :, 2].ravel(), np.arange(13.0))[0] / len(run.times)
+    model = continuum.beadFluidLayerAutocorrelation(beads, params.trimer.beadMass, params.trimer.drag, 24, 24, WATER,
+                                                    WATER, [1.0])[0][centre].mean()
+    alone = continuum.beadFluidLayerAutocorrelation(np.zeros(12), params.trimer.beadMass, params.trimer.drag, 24, 24,
+                                                    WATER, WATER, [1.0])[0][centre].mean()
+    print('centre C(1 ps): measured %.4f +- %.4f, two-fluid model %.4f, fluid alone %.4f' % (measured, error, model, alone))
+    assert abs(measured - model) < 4 * error
+    assert alone - measured > 5 * error
+
+
 # ----------------------------------------------------------------------------------------------
 # Fig. 12: the Stokes flow of the measured bead density
 # ----------------------------------------------------------------------------------------------
@@ -241,3 +283,33 @@ def test_committed_fig12_dilute_centre_speed_is_the_stokes_flow_plus_the_rods_ow
     # The self drift: positive, small against the dense centre speed (under 2.5%), 15% of the dilute one.
     assert 0 < selfDrift < 0.025 * dense.centreMeasured and 0.1 < selfDrift / dilute.centrePredicted < 0.25
     assert 0.17 < g < 0.21
+
+
+def test_committed_fig12_local_viscosity_ratio_exceeds_the_fluids_and_its_shear_dependence_is_not_resolved():
+    """The dense SELM driven run: the ratio of the mean-field flow's shear to the beads' measured shear between
+    neighbouring layers, mu (U_{k+1} - U_k)/(v_{k+1} - v_k), an apparent viscosity of the suspension in units of mu.
+    Its error from the layers' batch-means errors taken as independent (an upper bound: errors of one run's blocks are
+    positively correlated between layers, which shrinks the error of a difference). Where the beads' shear rate is
+    1.4e-3 to 2.6e-3 per ps (z = 1.5-6.5 and 13.5-18.5 nm) the ratios are 1.18-1.34, pooled (weights 1/SE^2)
+    1.256 +- 0.008: the rods make the suspension more viscous than the fluid by far more than 4 SE. Where it is 3e-4
+    to 1.1e-3 per ps (z = 6.5-9.5 and 10.5-13.5 nm) they are 1.30-1.49 with errors 0.17-0.77, pooled 1.34 +- 0.11:
+    within 1 SE of the high-shear value, so the committed profile does not resolve a shear dependence."""
+    params = rods.denseParameters()
+    comparison = continuum.fig12Comparison(os.path.join(RESULTS, 'fig12_dense-selm-driven_beads.csv'), 3 * params.numTrimers,
+                                           params.channelSize[0] * params.channelSize[1], params.fieldForce,
+                                           params.fluidViscosity)
+    dv = np.diff(comparison.measured)
+    ratio = np.diff(comparison.predicted) / dv
+    error = np.abs(ratio) * np.hypot(comparison.measuredSem[1:], comparison.measuredSem[:-1]) / np.abs(dv)
+    rate = np.abs(dv)
+    for k in range(len(dv)):
+        if np.isfinite(ratio[k]):
+            print('z %4.1f-%4.1f nm: shear rate %.2e /ps, ratio %.3f +- %.3f' % (comparison.z[k], comparison.z[k + 1],
+                                                                           rate[k], ratio[k], error[k]))
+    pooled = {}
+    for name, chosen in (('high', rate > 1.4e-3), ('low', (rate > 3e-4) & (rate < 1.1e-3))):
+        weights = 1 / error[chosen] ** 2
+        pooled[name] = (np.sum(weights * ratio[chosen]) / np.sum(weights), 1 / np.sqrt(np.sum(weights)))
+        print('%s shear: pooled ratio %.3f +- %.3f over %d interfaces' % (name, *pooled[name], chosen.sum()))
+    assert pooled['high'][0] - 1 > 4 * pooled['high'][1]
+    assert abs(pooled['low'][0] - pooled['high'][0]) < 4 * np.hypot(pooled['low'][1], pooled['high'][1])

@@ -33,6 +33,31 @@ static void raiseSELMError(const char* message) {
 }
 %}
 
+// Steps run without the GIL, as OpenMM's own Integrator.step: Python threads beside a run (a sweep's heartbeat, a
+// progress reporter) go on while it steps.
+%exception SELM::SELMChannelIntegrator::step {
+    std::string selmError;
+    bool openmmError = false, failed = false;
+    Py_BEGIN_ALLOW_THREADS
+    try {
+        $action
+    } catch (const OpenMM::OpenMMException& e) {
+        failed = openmmError = true;
+        selmError = e.what();
+    } catch (const std::exception& e) {
+        failed = true;
+        selmError = e.what();
+    }
+    Py_END_ALLOW_THREADS
+    if (failed) {
+        if (openmmError)
+            raiseSELMError(selmError.c_str());
+        else
+            PyErr_SetString(PyExc_RuntimeError, selmError.c_str());
+        SWIG_fail;
+    }
+}
+
 %exception {
     try {
         $action

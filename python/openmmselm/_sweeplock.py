@@ -64,8 +64,11 @@ class FolderLock:
         """Why the lock `holder` is stale (a sentence), or None when it is live."""
         now = time.time() if now is None else now
         age = now - float(holder.get('heartbeat', 0))
-        if holder.get('host') == self.host and not pidAlive(holder.get('pid', -1)):
-            return 'its process %s on %s is gone' % (holder.get('pid'), self.host)
+        if holder.get('host') == self.host:
+            # On this host the process itself answers: a live one may be inside a long block of steps.
+            if not pidAlive(holder.get('pid', -1)):
+                return 'its process %s on %s is gone' % (holder.get('pid'), self.host)
+            return None
         if age > self.timeout:
             return 'its heartbeat is %.0f s old (more than %.0f s)' % (age, self.timeout)
         return None

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <gtest/gtest.h>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <sstream>
 
@@ -429,6 +430,102 @@ TEST(OpenCLMatchesReference, ANaNForceIsRefusedNamingItsParticleWithTheStateOfTh
         for (DrivenBead* r : {&run, &uninterrupted})
             r->integrator->step(3);
         EXPECT_TRUE(identical(run.state(), uninterrupted.state())) << what << ": the Context goes on as if the steps had not been tried";
+    }
+}
+
+TEST(OpenCLMatchesReference, ARefusalWhileTheExchangeSolveRunsLeavesNothingOfItForTheNextSteps) {
+    REQUIRE_OPENCL();
+    // At a tolerance far below the last steps', the solve outruns its budget of iterations; a refusal then finds it
+    // unfinished, with its last spreading in the device's accumulator.
+    DrivenBead run("OpenCL", schemes()[0]), uninterrupted("OpenCL", schemes()[0]);
+    for (DrivenBead* r : {&run, &uninterrupted}) {
+        r->integrator->setExchangeTolerance(1e-4);
+        r->integrator->step(3);
+        r->integrator->setExchangeTolerance(1e-14);
+    }
+    const Trajectory start = run.state();
+    std::vector<Vec3> below = start.positions;
+    below[1][2] = -0.5;
+    run.context->setPositions(below);
+    EXPECT_NE(run.refusal().find("particle 1 is outside the channel at the start of the step"), std::string::npos);
+    run.context->setPositions(start.positions);
+    for (DrivenBead* r : {&run, &uninterrupted})
+        r->integrator->step(3);
+    EXPECT_TRUE(identical(run.state(), uninterrupted.state()));
+}
+
+TEST(OpenCLMatchesReference, AKernelChangedOnABoundIntegratorIsTakenAsOnReference) {
+    REQUIRE_OPENCL();
+    Trajectory after[2];
+    int n = 0;
+    for (const std::string platform : {"Reference", "OpenCL"}) {
+        ChannelRun run(platform, 298.15, schemes()[0]);
+        run.integrator->step(3);
+        run.integrator->setKernel("peskin6");  // wider stencils than the Context was made with
+        run.integrator->step(3);
+        run.integrator->setKernel("peskin3");
+        run.integrator->step(3);
+        after[n++] = run.state();
+    }
+    expectAgreement(after[1], after[0], 1e-9, "peskin4, then peskin6, then peskin3");
+}
+
+TEST(OpenCLMatchesReference, AFixedParticlesForceEntersNeitherTheProbeNorARefusal) {
+    REQUIRE_OPENCL();
+    std::map<std::string, std::vector<std::vector<Vec3>>> probes;
+    std::map<std::string, std::string> refusals;
+    for (const std::string platform : {"Reference", "OpenCL"}) {
+        std::unique_ptr<OpenMM::System> system = drivenBead(channel);
+        auto* onFixed = new OpenMM::CustomExternalForce("-g*x");
+        onFixed->addGlobalParameter("g", 1.0);
+        onFixed->addParticle(0, {});
+        system->addForce(onFixed);
+        std::unique_ptr<SELMChannelIntegrator> integrator = waterIntegrator(channel, 0.1, 1e3, 298.15);
+        integrator->setRandomNumberSeed(31);
+        OpenMM::Context context(*system, *integrator, OpenMM::Platform::getPlatformByName(platform), properties(platform, "double"));
+        context.setPositions({Vec3(1, 1, 3), Vec3(4.25, 4.5, 3.125)});
+        for (const double g : {1.0, 1e300, std::numeric_limits<double>::infinity()}) {
+            std::vector<Vec3> steady;
+            integrator->computeSteadyVelocities({Vec3(g, 0, 0), Vec3(1.0, -2.0, 0.5)}, steady);
+            probes[platform].push_back(steady);
+            EXPECT_EQ(steady[1], probes[platform][0][1]) << platform << ": the fixed particle's force " << g;
+            EXPECT_EQ(steady[0], Vec3()) << platform;
+        }
+        context.setParameter("g", std::nan(""));
+        context.setParameter("fx", std::nan(""));
+        try {
+            integrator->step(1);
+        } catch (const OpenMM::OpenMMException& e) {
+            refusals[platform] = e.what();
+        }
+    }
+    for (std::size_t k = 0; k < probes["Reference"].size(); k++)
+        EXPECT_LT(relativeDifference(flat(probes["OpenCL"][k]), flat(probes["Reference"][k])), 1e-11) << k;
+    for (const std::string platform : {"Reference", "OpenCL"})
+        EXPECT_NE(refusals[platform].find("the force on particle 1 is not finite"), std::string::npos) << platform << ": " << refusals[platform];
+}
+
+TEST(OpenCLMatchesReference, TheQuasiSteadyStepChecksItsStartAsTheHostDoes) {
+    REQUIRE_OPENCL();
+    std::map<std::string, std::vector<std::string>> messages;
+    for (const std::string platform : {"Reference", "OpenCL"}) {
+        DrivenBead run(platform, schemes()[3]);
+        run.integrator->step(2);
+        const Trajectory start = run.state();
+        std::vector<Vec3> velocities = start.velocities, positions = start.positions;
+        velocities[1][0] = std::nan("");
+        run.context->setVelocities(velocities);
+        messages[platform].push_back(run.refusal());
+        run.context->setVelocities(start.velocities);
+        positions[1][2] = std::nan("");
+        run.context->setPositions(positions);
+        messages[platform].push_back(run.refusal());
+        run.context->setPositions(start.positions);
+        EXPECT_TRUE(identical(run.state(), start)) << platform;
+    }
+    for (std::size_t k = 0; k < 2; k++) {
+        EXPECT_NE(messages["OpenCL"][k].find("became unstable"), std::string::npos) << messages["OpenCL"][k];
+        EXPECT_EQ(wordsOf(messages["OpenCL"][k]), wordsOf(messages["Reference"][k])) << messages["OpenCL"][k] << "\n" << messages["Reference"][k];
     }
 }
 

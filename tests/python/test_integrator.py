@@ -302,3 +302,31 @@ def test_step_profile_reports_every_phase():
     assert profile['overlapped'] <= profile['noise'] + profile['fluid']
     assert profile['noise'] + profile['exchange'] + profile['fluid'] <= (profile['step'] + profile['overlapped']) * 1.01
     assert 0 < profile['transforms'] < profile['step']
+
+
+def test_steps_run_without_the_gil_so_python_threads_beside_them_go_on():
+    # A sweep's lock heartbeat is such a thread: holding the GIL through a long block of steps would silence it.
+    import threading
+    import time
+    grid = (32, 32, 16)
+    system, positions = trappedSystem(grid=grid)
+    integrator = waterIntegrator(grid=grid)
+    context = mm.Context(system, integrator, mm.Platform.getPlatformByName('Reference'))
+    context.setPositions(positions)
+    integrator.step(1)
+    ticks, done = [], threading.Event()
+
+    def tick():
+        while not done.is_set():
+            ticks.append(time.perf_counter())
+            time.sleep(0.002)
+    thread = threading.Thread(target=tick)
+    thread.start()
+    time.sleep(0.05)
+    start = time.perf_counter()
+    integrator.step(20)
+    end = time.perf_counter()
+    done.set()
+    thread.join()
+    during = [t for t in ticks if start < t < end]
+    assert end - start > 0.05 and len(during) >= 5, (end - start, len(during))

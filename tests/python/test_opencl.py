@@ -68,7 +68,7 @@ def test_every_scheme_runs_on_opencl_and_follows_reference(schemes):
 @pytest.mark.parametrize('precision', ['mixed', 'single'])
 def test_mixed_and_single_precision_follow_the_reference_trajectory_to_single_precision(precision):
     """OpenMM's positions and velocities in float (posq plus its correction in mixed); the SELM step in double:
-    deterministic trajectories agree with Reference to 1e-4 relative (measured: 1e-7 mixed, 1e-6 single)."""
+    deterministic trajectories agree with Reference to 1e-4 relative."""
     reference, opencl = simulate('Reference', 0.0), simulate('OpenCL', 0.0, precision=precision)
     for a, b in zip(opencl, reference):
         assert np.max(np.abs(a - b)) <= 1e-4 * np.max(np.abs(b))
@@ -105,10 +105,9 @@ def trapNumbers(directory):
 def test_harmonic_trap_demo_on_opencl_samples_gibbs_boltzmann_and_follows_the_cpu_run(tmp_path):
     """The demo (Fig. 3; 30^3 grid, the paper's step, omega0 dt = 1.70) on OpenCL in OpenMM's default Precision
     (single). 300 steps: the position, kept-velocity and full-step-velocity standard deviations within 4 of their
-    standard errors (the demo's 50 batch means; measured 0.975 +- 0.029 nm, 0.01131 +- 0.00029 nm/ps, 0.00621 +-
-    0.00020 nm/ps) of the theory, and the standard errors as small as 300 steps give. 50 steps on OpenCL and on CPU
+    standard errors (the demo's 50 batch means) of the theory, and the standard errors as small as 300 steps give. 50 steps on OpenCL and on CPU
     with the same seed: the same random streams and OpenMM's initial velocities from the same seed give the same path,
-    so the printed numbers agree to single precision's round-off grown over the steps (measured: 4e-7, 1e-7 and 1e-6 relative). The
+    so the printed numbers agree to single precision's round-off grown over the steps. The
     paths part later (the step map at omega0 dt = 1.7 with the kernel moving 1.7 h a step amplifies round-off: even
     OpenCL in double and CPU differ by 1e-4 nm after 300 steps at the default exchange tolerance, single by 0.2 nm)."""
     out = runExample('harmonic_trap.py', '--steps', '300', '--equilibration', '10', '--platform', 'OpenCL', '--output', str(tmp_path / 'long'))

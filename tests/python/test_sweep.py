@@ -396,7 +396,8 @@ def test_a_live_lock_is_respected_and_stale_ones_are_taken_over(scene, tmp_path)
     gone = subprocess.Popen(['true'])
     gone.wait()
     host = socket.gethostname()
-    locks = {11: {'host': host, 'pid': os.getpid(), 'token': 'live', 'heartbeat': time.time() + 30},   # this test: alive
+    # Seed 11: this test's own process, alive on this host however old its heartbeat (a long block of steps).
+    locks = {11: {'host': host, 'pid': os.getpid(), 'token': 'live', 'heartbeat': time.time() - 3600},
              12: {'host': host, 'pid': gone.pid, 'token': 'dead', 'heartbeat': time.time()},          # its process is gone
              13: {'host': 'elsewhere.invalid', 'pid': 1, 'token': 'old', 'heartbeat': time.time() - 3600}}  # silent an hour
     for seed, lock in locks.items():

@@ -109,8 +109,8 @@ TEST_P(RefusedSteps, LeaveTheStateOfTheirStartAndTheRunGoesOnAsIfNotTried) {
         EXPECT_NE(message.find("at step 3 the force on particle 1 is too large for the step to stay finite"), std::string::npos) << s.name() << ": " << message;
         EXPECT_NE(message.find("1e+200"), std::string::npos) << s.name() << ": " << message;
     } else {
-        EXPECT_FALSE(message.empty()) << s.name() << ": the step with a force of 1e200 ran";
-        std::cout << s.name() << ": " << message << std::endl;
+        // The quasi-steady step spreads the force itself: the fluid it solves for overflows first.
+        EXPECT_NE(message.find("became unstable at step 3: the fluid velocity is not finite"), std::string::npos) << s.name() << ": " << message;
     }
     EXPECT_TRUE(start == Snapshot(run)) << s.name() << ": the step refused for its force left a changed state";
 

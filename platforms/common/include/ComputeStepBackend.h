@@ -34,12 +34,9 @@ namespace SELM {
  */
 class ComputeStepBackend : public StepBackend {
 public:
-    /**
-     * masses: every particle of the System (0: fixed); the device's arrays are the context's. The programs are
-     * compiled for the grid and the parameters' kernel.
-     */
+    /** The device's arrays are the context's; the programs are compiled for the grid and the parameters' kernel. */
     ComputeStepBackend(OpenMM::ComputeContext& context, const DeviceXYTransformsFactory& makeTransforms, const ChannelParameters& parameters,
-                       const CoupledParticles& particles, const std::vector<double>& masses);
+                       const CoupledParticles& particles);
     ~ComputeStepBackend() override;
 
     /** Host-device traffic and the device's launches are not the backend's to count; this counts its own waits. */
@@ -118,7 +115,7 @@ private:
     struct Stencils {
         OpenMM::ComputeArray index, weight, count, squares;
     };
-    void compilePrograms();
+    void compilePrograms(PeskinKernel::Type kernelType);
     Kernel& kernel(const std::string& name);
     void uploadFactors();
     OpenMM::ComputeArray& field(FieldRole role);
@@ -149,7 +146,6 @@ private:
     [[noreturn]] void refuse(std::uint64_t step);
     void restoreStart();
     void randomArgs(Kernel& k, std::uint64_t step);
-    int particleGroups() const { return numPartials_; }
 
     OpenMM::ComputeContext& cc_;
     ChannelParameters params_;
@@ -195,8 +191,8 @@ private:
     OpenMM::ComputeArray rhsPartials_, advancePartials_, productPartials_, maxPartials_, normPartials_, solveState_, solveNorms_, scalars_, report_;
     OpenMM::ComputeArray slipWhite_;
     bool solving_ = false, solved_ = false;
-    int nextIteration_ = 1, lastIterations_ = 0, current_ = 0;
-    double solveC_ = 0.0, solveTolerance_ = 0.0;
+    int nextIteration_ = 1, lastIterations_ = 0;
+    double solveTolerance_ = 0.0;
     int solveMax_ = 0, solveLast_ = 0;
     std::deque<int> recentIterations_;
     std::uint64_t step_ = 0, synchronisations_ = 0;

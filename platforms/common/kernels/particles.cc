@@ -96,9 +96,10 @@ KERNEL void driftToEnd(GLOBAL real4* RESTRICT posq, GLOBAL real4* RESTRICT posqC
 }
 
 // The kernels located at the positions (checked inside the channel, raising `flag`), kept in located; with forces, the
-// force on each coupled slot kept (the overdamped step's start).
-KERNEL void locateAtPositions(GLOBAL const real4* RESTRICT posq, GLOBAL const real4* RESTRICT posqCorrection, GLOBAL const mm_long* RESTRICT force,
-                              int keepForces, GLOBAL const int* RESTRICT atomIndex, GLOBAL const double* RESTRICT inverseMass, GLOBAL double* RESTRICT located,
+// force on each coupled slot kept and the positions and velocities checked finite (the overdamped step's start, checked
+// as the host checks every scheme's start).
+KERNEL void locateAtPositions(GLOBAL const real4* RESTRICT posq, GLOBAL const real4* RESTRICT posqCorrection, GLOBAL const mixed4* RESTRICT velm,
+                              GLOBAL const mm_long* RESTRICT force, int keepForces, GLOBAL const int* RESTRICT atomIndex, GLOBAL const double* RESTRICT inverseMass, GLOBAL double* RESTRICT located,
                               GLOBAL double* RESTRICT startForces, GLOBAL int* RESTRICT stencilIndex, GLOBAL double* RESTRICT stencilWeight,
                               GLOBAL int* RESTRICT stencilCount, GLOBAL double* RESTRICT squaredSums, GLOBAL int* RESTRICT report, int flag) {
     for (int slot = GLOBAL_ID; slot < PADDED_ATOMS; slot += GLOBAL_SIZE) {
@@ -112,9 +113,12 @@ KERNEL void locateAtPositions(GLOBAL const real4* RESTRICT posq, GLOBAL const re
         positionOf(posq, posqCorrection, slot, r);
         if (!insideChannel(r[0], r[1], r[2]))
             raise(report, flag);
+        const double v[3] = {velm[slot].x, velm[slot].y, velm[slot].z};
         for (int c = 0; c < 3; c++) {
             located[3 * slot + c] = r[c];
             if (keepForces) {
+                if (!isfinite(r[c]) || !isfinite(v[c]))
+                    raise(report, FLAG_NOT_FINITE_AT_START);
                 startForces[3 * slot + c] = (double) force[slot + c * PADDED_ATOMS] / (double) 0x100000000;
                 if (force[slot + c * PADDED_ATOMS] == (mm_long) 0x8000000000000000 || force[slot + c * PADDED_ATOMS] == (mm_long) 0x7FFFFFFFFFFFFFFF)
                     raise(report, FLAG_FORCE_SATURATED);

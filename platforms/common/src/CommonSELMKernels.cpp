@@ -57,7 +57,7 @@ void CommonIntegrateSELMChannelStepKernel::initialize(const OpenMM::System& syst
     const int seed = (integrator.getRandomNumberSeed() == 0 ? osrngseed() : integrator.getRandomNumberSeed());
     dynamics_ = std::make_unique<ChannelDynamics>(params, masses, (std::uint64_t) (std::uint32_t) seed,
                                                   [&](const ChannelParameters& p, const CoupledParticles& particles) {
-                                                      auto backend = std::make_unique<ComputeStepBackend>(cc_, makeTransforms_, p, particles, masses);
+                                                      auto backend = std::make_unique<ComputeStepBackend>(cc_, makeTransforms_, p, particles);
                                                       backend_ = backend.get();
                                                       return backend;
                                                   });

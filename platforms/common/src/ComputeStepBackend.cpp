@@ -112,7 +112,7 @@ struct ComputeStepBackend::Kernel {
 };
 
 ComputeStepBackend::ComputeStepBackend(OpenMM::ComputeContext& context, const DeviceXYTransformsFactory& makeTransforms, const ChannelParameters& parameters,
-                                       const CoupledParticles& particles, const std::vector<double>& masses)
+                                       const CoupledParticles& particles)
     : cc_(context), params_(parameters), grid_(parameters.grid), particles_(particles), numAtoms_(context.getNumAtoms()),
       paddedAtoms_(context.getPaddedNumAtoms()), compiledKernel_(parameters.kernel) {
     OpenMM::ContextSelector selector(cc_);
@@ -139,7 +139,6 @@ ComputeStepBackend::ComputeStepBackend(OpenMM::ComputeContext& context, const De
         inverseMass[particles.index[p]] = particles.inverseMass[p];
         rank[particles.index[p]] = (int) p;
     }
-    (void) masses;
     inverseMass_.initialize<double>(cc_, std::max(1, numAtoms_), "selmInverseMass");
     coupledRank_.initialize<int>(cc_, std::max(1, numAtoms_), "selmCoupledRank");
     if (numAtoms_ > 0) {
@@ -155,6 +154,8 @@ ComputeStepBackend::ComputeStepBackend(OpenMM::ComputeContext& context, const De
     savedPosq_.initialize(cc_, paddedAtoms_, cc_.getPosq().getElementSize(), "selmSavedPosq");
     savedCorrection_.initialize(cc_, paddedAtoms_, cc_.getPosq().getElementSize(), "selmSavedPosqCorrection");
     savedVelm_.initialize(cc_, paddedAtoms_, cc_.getVelm().getElementSize(), "selmSavedVelm");
+    for (ComputeArray* a : {&savedPosq_, &savedCorrection_, &savedVelm_})
+        cc_.clearBuffer(*a);  // the padding the first pass does not save is restored as OpenMM keeps it: zero
     for (ComputeArray* a : {&kicked_, &located_, &startForces_, &driftDirection_, &steadyVelocities_, &slotValues_, &slotResults_, &rhs_, &diagonal_,
                             &residual_, &precond_, &direction_, &solution_, &product_}) {
         a->initialize<double>(cc_, 3 * paddedAtoms_, "selmSlotVector");
@@ -217,14 +218,14 @@ ComputeStepBackend::ComputeStepBackend(OpenMM::ComputeContext& context, const De
         pressureRows.insert(pressureRows.end(), f.rows().begin(), f.rows().end());
     pressureFactors_.initialize<double>(cc_, (int) pressureRows.size(), "selmPressureFactors");
     pressureFactors_.upload(pressureRows);
-    compilePrograms();
+    compilePrograms(compiledKernel_);
 }
 
 ComputeStepBackend::~ComputeStepBackend() = default;
 
-void ComputeStepBackend::compilePrograms() {
+void ComputeStepBackend::compilePrograms(PeskinKernel::Type kernelType) {
     const ChannelGrid& g = grid_;
-    const int width = PeskinKernel(compiledKernel_).width();
+    const int width = PeskinKernel(kernelType).width();
     std::map<std::string, std::string> defines = {
         {"SELM_DEVICE_CODE", "1"},
         {"NX", std::to_string(g.nx)},
@@ -241,7 +242,7 @@ void ComputeStepBackend::compilePrograms() {
         {"PADDED_ATOMS", std::to_string(paddedAtoms_)},
         {"NUM_COUPLED", std::to_string(std::max<std::size_t>(1, particles_.size()))},
         {"WIDTH", std::to_string(width)},
-        {"KERNEL_TYPE", std::to_string((int) compiledKernel_)},
+        {"KERNEL_TYPE", std::to_string((int) kernelType)},
         {"BLOCK", std::to_string(block_)},
         {"NUM_PARTIALS", std::to_string(numPartials_)},
         {"STREAM_FLUID_FORCING", std::to_string((unsigned) StepNoise::FluidForcing) + "u"},
@@ -259,7 +260,8 @@ void ComputeStepBackend::compilePrograms() {
         {"FLAG_IMPULSE_BEYOND_RANGE", std::to_string(ImpulseBeyondRange)},
         {"IMPULSE_LIMIT", exact(StateChecks::spreadLimit(particles_.size()))},
     };
-    kernels_.clear();
+    // Compiled aside and swapped in whole: a kernel change that fails to compile leaves the backend as it was.
+    std::map<std::string, std::unique_ptr<Kernel>> compiled;
     for (const Program& p : programs()) {
         std::string source;
         for (const char* s : p.sources)
@@ -268,28 +270,33 @@ void ComputeStepBackend::compilePrograms() {
         for (const char* name : p.kernels) {
             auto k = std::make_unique<Kernel>();
             k->kernel = program->createKernel(name);
-            kernels_[name] = std::move(k);
+            compiled[name] = std::move(k);
         }
     }
     for (Stencils* s : {&stencils_, &plus_, &minus_}) {
-        s->index.initialize<int>(cc_, paddedAtoms_ * 6 * width, "selmStencilIndex");
-        s->weight.initialize<double>(cc_, paddedAtoms_ * 6 * width, "selmStencilWeight");
-        s->count.initialize<int>(cc_, paddedAtoms_ * 6, "selmStencilCount");
-        s->squares.initialize<double>(cc_, paddedAtoms_ * 3, "selmStencilSquaredWeights");
+        if (!s->index.isInitialized()) {
+            s->index.initialize<int>(cc_, paddedAtoms_ * 6 * width, "selmStencilIndex");
+            s->weight.initialize<double>(cc_, paddedAtoms_ * 6 * width, "selmStencilWeight");
+            s->count.initialize<int>(cc_, paddedAtoms_ * 6, "selmStencilCount");
+            s->squares.initialize<double>(cc_, paddedAtoms_ * 3, "selmStencilSquaredWeights");
+        } else if (s->index.getSize() != paddedAtoms_ * 6 * width) {
+            s->index.resize(paddedAtoms_ * 6 * width);
+            s->weight.resize(paddedAtoms_ * 6 * width);
+        }
         for (ComputeArray* a : {&s->index, &s->weight, &s->count, &s->squares})
             cc_.clearBuffer(*a);
     }
+    kernels_ = std::move(compiled);
+    compiledKernel_ = kernelType;
 }
 
 ComputeStepBackend::Kernel& ComputeStepBackend::kernel(const std::string& name) { return *kernels_.at(name); }
 
 void ComputeStepBackend::configure(const ChannelParameters& p) {
     OpenMM::ContextSelector selector(cc_);
+    if (p.kernel != compiledKernel_)
+        compilePrograms(p.kernel);
     params_ = p;
-    if (p.kernel != compiledKernel_) {
-        compiledKernel_ = p.kernel;
-        compilePrograms();
-    }
     uploadFactors();
 }
 
@@ -529,6 +536,8 @@ void ComputeStepBackend::abandonStep() {
         restoreStart();
     if (inStep_)
         report_.upload(reportZeros_.data(), true);
+    if (solving_)
+        cc_.clearBuffer(accumulator_);  // as in refuse()
     fluidWritten_ = false;
     quasiWritten_ = false;
     solving_ = false;
@@ -602,6 +611,8 @@ void ComputeStepBackend::refuse(std::uint64_t step) {
         hostFromPlanes(fluidRead(), fluid);
     restoreStart();
     report_.upload(reportZeros_.data(), true);
+    if (wasSolving)
+        cc_.clearBuffer(accumulator_);  // a solve cut short leaves its last spreading there; the next one adds to zero
     fluidWritten_ = false;
     solving_ = false;
     inStep_ = false;
@@ -609,12 +620,17 @@ void ComputeStepBackend::refuse(std::uint64_t step) {
     if (flags[NotFiniteAtStart])
         StateChecks::particlesFinite(particles_, start, startVelocities, step);
     if (flags[ForceSaturated]) {
+        std::vector<int> slotOf(numAtoms_);
         for (int s = 0; s < numAtoms_; s++)
+            slotOf[order[s]] = s;
+        // The coupled particles in the host's order: a fixed particle's force is never used, so never refused.
+        for (std::size_t p = 0; p < particles_.size(); p++)
             for (int c = 0; c < 3; c++) {
-                const long long f = force[s + c * paddedAtoms_];
+                const int i = particles_.index[p];
+                const long long f = force[slotOf[i] + c * paddedAtoms_];
                 if (f == (long long) 0x7FFFFFFFFFFFFFFF || f == (long long) 0x8000000000000000) {
                     std::ostringstream m;
-                    m << "at step " << step << " the force on particle " << order[s] << " is not finite or beyond the range of OpenMM's fixed-point forces: its "
+                    m << "at step " << step << " the force on particle " << i << " is not finite or beyond the range of OpenMM's fixed-point forces: its "
                       << "xyz"[c] << " component reads " << (double) f / 4294967296.0
                       << " kJ/mol/nm, the end of the range (2^31 kJ/mol/nm), where a NaN lands too. Check the System's forces (an expression evaluated "
                          "outside its domain, a singular potential).";
@@ -639,7 +655,8 @@ void ComputeStepBackend::refuse(std::uint64_t step) {
         }
         StateChecks::impulsesInRange(particles_, rhsCoupled, forces, kickedCoupled, step);
     }
-    if (wasSolving && result.status != ConjugateGradientResult::Status::Converged)
+    // A solve cut short by the refusal (still running) has no outcome to report.
+    if (wasSolving && solveStateHost_[0] != SELM_CG_RUNNING && result.status != ConjugateGradientResult::Status::Converged)
         throw Error(conjugateGradientFailure(result, solveTolerance_));
     StateChecks::particlesFinite(particles_, end, endVelocities, step);
     if (flags[FluidNotFinite])
@@ -674,6 +691,7 @@ void ComputeStepBackend::locate(bool keepForces, Flag flag) {
         .begin()
         .arg(cc_.getPosq())
         .arg(correction)
+        .arg(cc_.getVelm())
         .arg(cc_.getLongForceBuffer())
         .value(keepForces ? 1 : 0)
         .arg(cc_.getAtomIndexArray())
@@ -923,7 +941,6 @@ ConjugateGradientResult ComputeStepBackend::solveImpulse(double c, double tolera
         solving_ = true;
         solved_ = true;
         nextIteration_ = 1;
-        solveC_ = c;
         solveTolerance_ = tolerance;
         solveMax_ = maxIterations;
         kernel("startSolve")
@@ -1214,13 +1231,11 @@ void ComputeStepBackend::moveWithVelocities(double dt) {
 
 void ComputeStepBackend::spreadForces(const std::vector<Vec3>& forces) {
     OpenMM::ContextSelector selector(cc_);
-    const std::vector<int>& order = cc_.getAtomIndex();
-    std::vector<double> values(3 * paddedAtoms_, 0.0);
-    for (int s = 0; s < numAtoms_; s++)
-        for (int c = 0; c < 3; c++)
-            values[3 * s + c] = forces[order[s]][c];
-    slotValues_.upload(values);
-    // Fixed particles' forces are not spread: their stencils are empty.
+    // Only the coupled particles' forces: a fixed particle's would set the spreading's fixed-point scale.
+    std::vector<Vec3> coupled(particles_.size());
+    for (std::size_t p = 0; p < particles_.size(); p++)
+        coupled[p] = forces[particles_.index[p]];
+    uploadByRank(coupled, slotValues_);
     spreadSlots(slotValues_, 1.0, stencils_, field(FieldRole::ProbeFlow), false);
 }
 

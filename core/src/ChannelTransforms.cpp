@@ -78,6 +78,46 @@ std::array<void*, ChannelTransforms::NumKinds> makePlans(const ChannelGrid& grid
     return plans;
 }
 
+// The passes of the Nz-long xy transforms by slab (ChannelTransforms::forwardRows and the others), planned on arrays of
+// the pressure's and its spectrum's sizes at the offsets where they execute, so that the arrays they execute on have
+// the alignment FFTW planned for.
+std::vector<std::array<void*, 4>> makeSlabPlans(const ChannelGrid& grid, const Slabs& slabs, unsigned flags) {
+    const int len = grid.nz, nyHalf = grid.nyHalf();
+    GridArray real(grid.numColumns() * len);
+    SpectralArray spec(grid.numModes() * len);
+    std::vector<std::array<void*, 4>> plans(slabs.count(), std::array<void*, 4>{});
+    bool failed = false;
+    for (int s = 0; s < slabs.count(); s++) {
+        const RowRange rows = slabs.rows(s), modes = slabs.modes(s);
+        if (rows.last > rows.first) {
+            double* in = real.data() + (std::size_t) rows.first * grid.ny * len;
+            fftw_complex* out = asFftw(spec.data() + (std::size_t) rows.first * nyHalf * len);
+            const fftw_iodim y{grid.ny, len, len};
+            const fftw_iodim forward[2] = {{rows.last - rows.first, grid.ny * len, nyHalf * len}, {len, 1, 1}};
+            const fftw_iodim inverse[2] = {{rows.last - rows.first, nyHalf * len, grid.ny * len}, {len, 1, 1}};
+            plans[s][0] = fftw_plan_guru_dft_r2c(1, &y, 2, forward, in, out, flags);
+            plans[s][3] = fftw_plan_guru_dft_c2r(1, &y, 2, inverse, out, in, flags);
+            failed = failed || plans[s][0] == nullptr || plans[s][3] == nullptr;
+        }
+        if (modes.last > modes.first) {
+            fftw_complex* block = asFftw(spec.data() + (std::size_t) modes.first * len);
+            const fftw_iodim x{grid.nx, nyHalf * len, nyHalf * len};
+            const fftw_iodim levels{(modes.last - modes.first) * len, 1, 1};
+            plans[s][1] = fftw_plan_guru_dft(1, &x, 1, &levels, block, block, FFTW_FORWARD, flags);
+            plans[s][2] = fftw_plan_guru_dft(1, &x, 1, &levels, block, block, FFTW_BACKWARD, flags);
+            failed = failed || plans[s][1] == nullptr || plans[s][2] == nullptr;
+        }
+    }
+    if (failed) {
+        for (auto& slab : plans)
+            for (void* p : slab)
+                if (p != nullptr)
+                    fftw_destroy_plan(asPlan(p));
+        throw Error("FFTW could not create a plan of the slab transforms for this grid");
+    }
+    return plans;
+}
+
 // Scratch arrays the size of the largest transform of each kind, for timing plans (executed on them directly, so the
 // execution counts do not change).
 struct Scratch {
@@ -113,7 +153,8 @@ double bestTime(int kind, void* plan, Scratch& a, int repeats) {
 }
 } // namespace
 
-ChannelTransforms::ChannelTransforms(const ChannelGrid& grid, Planning planning, const Parallel& parallel) : grid_(grid), parallel_(parallel) {
+ChannelTransforms::ChannelTransforms(const ChannelGrid& grid, Planning planning, const Parallel& parallel)
+    : grid_(grid), parallel_(parallel), slabs_(grid, parallel.numThreads()) {
     const unsigned flags = (planning == Planning::Deterministic ? FFTW_ESTIMATE : FFTW_MEASURE);
     // Patience pays for the serial xy transforms (bench/results/design_choices.md); for the z transforms it finds
     // nothing faster, and for threaded plans, which it times with every split of the work, it takes far longer.
@@ -130,6 +171,18 @@ ChannelTransforms::ChannelTransforms(const ChannelGrid& grid, Planning planning,
     const ExecutingOn team(parallel);  // measured planning times the plans on the team
     fftw_plan_with_nthreads(threaded ? parallel.numThreads() : 1);
     plans_ = makePlans(grid, threaded ? flags : serialXYFlags, flags);
+    if (parallel.numThreads() > 1) {
+        // Each member executes its slab's plans serially: planned like the serial xy transforms.
+        fftw_plan_with_nthreads(1);
+        try {
+            slabPlans_ = makeSlabPlans(grid, slabs_, serialXYFlags);
+        } catch (...) {
+            for (void* p : plans_)
+                fftw_destroy_plan(asPlan(p));
+            throw;
+        }
+        fftw_plan_with_nthreads(threaded ? parallel.numThreads() : 1);
+    }
     if (threaded && planning != Planning::Deterministic) {
         // A threaded plan that the planner timed while the host was busy can be several times slower than a serial
         // one. Time both, in turns, and keep the faster for each transform.
@@ -162,6 +215,10 @@ ChannelTransforms::~ChannelTransforms() {
     for (void* p : plans_)
         if (p != nullptr)
             fftw_destroy_plan(asPlan(p));
+    for (auto& slab : slabPlans_)
+        for (void* p : slab)
+            if (p != nullptr)
+                fftw_destroy_plan(asPlan(p));
 }
 
 int ChannelTransforms::slot(int columnLength) const { return columnLength == grid_.nz ? 0 : 1; }
@@ -178,6 +235,38 @@ void ChannelTransforms::inverseXY(int columnLength, Complex* in, double* out) co
     counts_[slot(columnLength) == 0 ? InverseXY : InverseXYw]++;
     const ExecutingOn team(parallel_);
     fftw_execute_dft_c2r(asPlan(plans_[slot(columnLength) == 0 ? InverseXY : InverseXYw]), asFftw(in), out);
+}
+
+void ChannelTransforms::forwardRows(int slab, const double* in, Complex* out) const {
+    if (slab == 0)
+        counts_[ForwardXY]++;
+    if (void* plan = slabPlans_[slab][0]) {
+        const std::size_t offset = (std::size_t) slabs_.rows(slab).first * grid_.nz;
+        fftw_execute_dft_r2c(asPlan(plan), const_cast<double*>(in) + offset * grid_.ny, asFftw(out + offset * grid_.nyHalf()));
+    }
+}
+
+void ChannelTransforms::forwardModes(int slab, Complex* spectrum) const {
+    if (void* plan = slabPlans_[slab][1]) {
+        fftw_complex* block = asFftw(spectrum + (std::size_t) slabs_.modes(slab).first * grid_.nz);
+        fftw_execute_dft(asPlan(plan), block, block);
+    }
+}
+
+void ChannelTransforms::inverseModes(int slab, Complex* spectrum) const {
+    if (void* plan = slabPlans_[slab][2]) {
+        fftw_complex* block = asFftw(spectrum + (std::size_t) slabs_.modes(slab).first * grid_.nz);
+        fftw_execute_dft(asPlan(plan), block, block);
+    }
+}
+
+void ChannelTransforms::inverseRows(int slab, Complex* in, double* out) const {
+    if (slab == 0)
+        counts_[InverseXY]++;
+    if (void* plan = slabPlans_[slab][3]) {
+        const std::size_t offset = (std::size_t) slabs_.rows(slab).first * grid_.nz;
+        fftw_execute_dft_c2r(asPlan(plan), asFftw(in + offset * grid_.nyHalf()), out + offset * grid_.ny);
+    }
 }
 
 void ChannelTransforms::sineSynthesisZ(int component, double* data) const {

@@ -4,11 +4,14 @@
 namespace SELM {
 
 ColumnOrder::ColumnOrder(const ChannelGrid& grid, const Parallel& parallel) : grid_(grid), parallel_(parallel) {
-    // Spreading is split into equal blocks of x rows, one per thread.
-    const int owners = std::min(parallel.numThreads(), grid.nx);
+    // Spreading is split into the team's slabs of x rows, one per thread.
+    const Slabs slabs(grid, parallel.numThreads());
+    const int owners = slabs.count();
     ownerFirstRow_.resize(owners + 1);
-    for (int t = 0; t <= owners; t++)
-        ownerFirstRow_[t] = grid.nx * t / owners;
+    for (int t = 0; t < owners; t++)
+        ownerFirstRow_[t] = slabs.rows(t).first;
+    ownerFirstRow_[owners] = grid.nx;
+    ownerFirstRank_.assign(owners + 1, 0);
     ownerParticles_.resize(owners);
 }
 
@@ -20,6 +23,9 @@ void ColumnOrder::sort(const std::vector<ParticleStencil>& located, std::vector<
         columnCounts_[s.x[0].index[1] * g.ny + s.y[0].index[1] + 1]++;
     for (std::size_t c = 1; c < columnCounts_.size(); c++)
         columnCounts_[c] += columnCounts_[c - 1];
+    // columnCounts_[c] is now the number of particles in the columns before c: where each owner's particles start.
+    for (std::size_t t = 0; t < ownerFirstRank_.size(); t++)
+        ownerFirstRank_[t] = (std::size_t) columnCounts_[(std::size_t) ownerFirstRow_[t] * g.ny];
     order_.resize(located.size());
     for (std::size_t p = 0; p < located.size(); p++)
         order_[columnCounts_[located[p].x[0].index[1] * g.ny + located[p].y[0].index[1]]++] = (int) p;
@@ -58,6 +64,7 @@ void ColumnOrder::sort(const std::vector<ParticleStencil>& located, std::vector<
 void ColumnOrder::clear() {
     order_.clear();
     rank_.clear();
+    std::fill(ownerFirstRank_.begin(), ownerFirstRank_.end(), 0);
     for (std::vector<int>& list : ownerParticles_)
         list.clear();
 }

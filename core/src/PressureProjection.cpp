@@ -34,36 +34,43 @@ PressureProjection::PressureProjection(const ChannelTransforms& transforms, cons
     spectrum_ = transforms.makeSpectrum(g.nz);
 }
 
-void PressureProjection::solveNegatedPoisson(CellField& p) {
-    const ChannelGrid& g = transforms_.grid();
-    const int nz = g.nz;
-    transforms_.forwardXY(nz, p.data(), spectrum_.data());
-    // Groups of Lanes modes whose z-recurrences run side by side (they are independent chains).
-    const std::size_t numGroups = (modes_.size() + Lanes - 1) / Lanes;
-    parallel_.forRange(numGroups, [&](std::size_t begin, std::size_t end, int) {
-        for (std::size_t group = begin; group < end; group++) {
-            const std::size_t first = group * Lanes;
-            if (first + Lanes > modes_.size()) {
-                for (std::size_t mode = first; mode < modes_.size(); mode++)
-                    modes_[mode].solve(&spectrum_[mode * nz]);
-                continue;
-            }
-            const BandedLDLT* factors[Lanes];
-            Complex* columns[Lanes];
-            for (int j = 0; j < Lanes; j++) {
-                factors[j] = &modes_[first + j];
-                columns[j] = &spectrum_[(first + j) * nz];
-            }
-            BandedLDLT::solveTogether<Lanes>(factors, columns);
+void PressureProjection::solveModes(std::size_t first, std::size_t last) {
+    const int nz = transforms_.grid().nz;
+    for (std::size_t mode = first; mode < last; mode += Lanes) {
+        if (mode + Lanes > last) {
+            for (std::size_t m = mode; m < last; m++)
+                modes_[m].solve(&spectrum_[m * nz]);
+            return;
         }
-    });
+        const BandedLDLT* factors[Lanes];
+        Complex* columns[Lanes];
+        for (int j = 0; j < Lanes; j++) {
+            factors[j] = &modes_[mode + j];
+            columns[j] = &spectrum_[(mode + j) * nz];
+        }
+        BandedLDLT::solveTogether<Lanes>(factors, columns);
+    }
+}
+
+void PressureProjection::removeMeanPressure() {
     // The mean pressure is arbitrary; zero it (the mean mode's levels average to it).
+    const int nz = transforms_.grid().nz;
     Complex mean = 0.0;
     for (int k = 0; k < nz; k++)
         mean += spectrum_[k];
     mean /= (double) nz;
     for (int k = 0; k < nz; k++)
         spectrum_[k] -= mean;
+}
+
+void PressureProjection::solveNegatedPoisson(CellField& p) {
+    const ChannelGrid& g = transforms_.grid();
+    const int nz = g.nz;
+    transforms_.forwardXY(nz, p.data(), spectrum_.data());
+    // Groups of Lanes modes whose z-recurrences run side by side (they are independent chains).
+    const std::size_t numGroups = (modes_.size() + Lanes - 1) / Lanes;
+    parallel_.forRange(numGroups, [&](std::size_t begin, std::size_t end, int) { solveModes(begin * Lanes, std::min(modes_.size(), end * Lanes)); });
+    removeMeanPressure();
     transforms_.inverseXY(nz, spectrum_.data(), p.data());
 }
 
@@ -74,11 +81,49 @@ void PressureProjection::solvePoisson(CellField& p) {
 }
 
 void PressureProjection::project(FaceField& u) {
+    if (transforms_.hasSlabTransforms()) {
+        parallel_.forMembers([&](const Parallel::Member& member) { project(u, member); });
+        return;
+    }
     // P u = u - G Lc^+ D u = u + G (-Lc)^+ D u.
     const ChannelGrid& g = transforms_.grid();
     StaggeredOperators::divergence(g, u, pressure_, parallel_);
     solveNegatedPoisson(pressure_);
     StaggeredOperators::addGradient(g, pressure_, 1.0, u, parallel_);
+}
+
+void PressureProjection::project(FaceField& u, const Parallel::Member& member) {
+    const ChannelGrid& g = transforms_.grid();
+    const Slabs& slabs = transforms_.slabs();
+    const int nyHalf = g.nyHalf();
+    // Member m takes slabs m, m + count, ... (with as many members as slabs: its own).
+    auto eachSlab = [&](const auto& body) {
+        for (int s = member.index(); s < slabs.count(); s += member.count())
+            body(s);
+    };
+    eachSlab([&](int s) {
+        const RowRange rows = slabs.rows(s);
+        StaggeredOperators::divergence(g, u, pressure_, rows.first, rows.last);
+        transforms_.forwardRows(s, pressure_.data(), spectrum_.data());
+    });
+    member.barrier();
+    eachSlab([&](int s) {
+        const RowRange ky = slabs.modes(s);
+        transforms_.forwardModes(s, spectrum_.data());
+        for (int kx = 0; kx < g.nx; kx++)
+            solveModes((std::size_t) kx * nyHalf + ky.first, (std::size_t) kx * nyHalf + ky.last);
+        if (ky.contains(0))
+            removeMeanPressure();
+        transforms_.inverseModes(s, spectrum_.data());
+    });
+    member.barrier();
+    eachSlab([&](int s) { transforms_.inverseRows(s, spectrum_.data(), pressure_.data()); });
+    member.barrier();
+    eachSlab([&](int s) {
+        const RowRange rows = slabs.rows(s);
+        StaggeredOperators::addGradient(g, pressure_, 1.0, u, rows.first, rows.last);
+    });
+    member.barrier();
 }
 
 } // namespace SELM

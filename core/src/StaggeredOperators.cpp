@@ -63,6 +63,11 @@ void divergence(const ChannelGrid& g, const FaceField& u, CellField& div, const 
     });
 }
 
+void divergence(const ChannelGrid& g, const FaceField& u, CellField& div, int first, int last) {
+    for (int i = first; i < last; i++)
+        divergenceRow(g, u, div.data(), i);
+}
+
 void gradient(const ChannelGrid& g, const CellField& p, FaceField& grad, const Parallel& parallel) {
     if (grad[0].size() != g.numComponent(0) || grad[2].size() != g.numComponent(2))
         grad.resize(g);
@@ -77,6 +82,12 @@ void addGradient(const ChannelGrid& g, const CellField& p, double scale, FaceFie
         for (int i = (int) begin; i < (int) end; i++)
             addGradientRow(g, p.data(), a, out, i);
     });
+}
+
+void addGradient(const ChannelGrid& g, const CellField& p, double scale, FaceField& out, int first, int last) {
+    const double a = scale / g.h;
+    for (int i = first; i < last; i++)
+        addGradientRow(g, p.data(), a, out, i);
 }
 
 void applyFaceLaplacian(const ChannelGrid& g, const FaceField& u, double b, FaceField& out, double a, const Parallel& parallel) {

@@ -3,6 +3,7 @@
 
 #include "selm/GridFields.h"
 #include "selm/Parallel.h"
+#include "selm/Slabs.h"
 #include <array>
 #include <complex>
 #include <cstdint>
@@ -49,6 +50,22 @@ public:
     void forwardXY(int columnLength, const double* in, Complex* out) const;
     /** Destroys its input, as FFTW's multi-dimensional c2r does. */
     void inverseXY(int columnLength, Complex* in, double* out) const;
+    /**
+     * The xy transform of a stack of Nz-long columns (the pressure's) in its two passes, shared among a team's members
+     * (slabs()): forwardRows(s) is the y pass (r2c along y) of slab s's x rows, which reads and writes those rows only;
+     * once every slab's y pass is done, forwardModes(s) is the x pass (c2c along x) of block s's ky, in place. The
+     * inverse: inverseModes(s), in place, then, once every block's is done, inverseRows(s), the c2r y pass of slab s's
+     * rows, which destroys those rows of its input. FFTW's xy plans are these two passes, so with deterministic
+     * planning the results are forwardXY's and inverseXY's bit for bit. With a team of several threads only
+     * (hasSlabTransforms()); one execution of each pass of slab 0 counts as one forwardXY or inverseXY.
+     */
+    bool hasSlabTransforms() const { return slabPlans_.size() > 0; }
+    const Slabs& slabs() const { return slabs_; }
+    void forwardRows(int slab, const double* in, Complex* out) const;
+    void forwardModes(int slab, Complex* spectrum) const;
+    void inverseModes(int slab, Complex* spectrum) const;
+    void inverseRows(int slab, Complex* in, double* out) const;
+
     /** Component 0, 1: DST-III of length Nz; component 2: DST-I of length Nz-1. In place. */
     void sineSynthesisZ(int component, double* data) const;
     /**
@@ -77,6 +94,9 @@ private:
     ChannelGrid grid_;
     const Parallel& parallel_;
     std::array<void*, NumKinds> plans_{};  // FFTW plans, by kind
+    Slabs slabs_;
+    // By slab: the plans of forwardRows, forwardModes, inverseModes, inverseRows (null for an empty share).
+    std::vector<std::array<void*, 4>> slabPlans_;
 };
 
 } // namespace SELM

@@ -21,6 +21,14 @@ public:
     explicit PressureProjection(const ChannelTransforms& transforms, const Parallel& parallel = Parallel::serial());
     /** u <- P u. */
     void project(FaceField& u);
+    /**
+     * The same as one member's part of forMembers (every member calls it, with its Member): the divergence, the y pass
+     * of the transforms and, after the inverse, the gradient on the member's slabs of x rows, the x pass and the mode
+     * solves on its blocks of ky, with a barrier wherever a member reads what another wrote; the last barrier is after
+     * the gradient, so that u is the projected field everywhere when it returns. u's rows of the member's slabs, and
+     * the row after each, must be written before it is called (a barrier after the writes).
+     */
+    void project(FaceField& u, const Parallel::Member& member);
     /** The pressure with Lc p = rhs, mean zero, in place of rhs (which must have zero mean). */
     void solvePoisson(CellField& rhsInPressureOut);
     /**
@@ -33,6 +41,10 @@ private:
     static constexpr int Lanes = 4;  // modes solved side by side
     /** p <- (-Lc)^+ rhs, the positive operator's solve (the projection's sign is folded into its gradient). */
     void solveNegatedPoisson(CellField& rhsInPressureOut);
+    /** The solves of the modes [first, last) in place in spectrum_, Lanes side by side where they are consecutive. */
+    void solveModes(std::size_t first, std::size_t last);
+    /** The mean mode's solution made mean-free (the pressure is defined up to a constant). */
+    void removeMeanPressure();
 
     const ChannelTransforms& transforms_;
     const Parallel& parallel_;

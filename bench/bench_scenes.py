@@ -9,7 +9,8 @@ volume. For each: ms per step and simulated ns per wall-second for the Reference
 profile (OpenMM forces, noise, exchange, fluid, coupling) and the FFTW transform lower bound of the CPU kernel;
 the peak memory of each process; the growth exponent of the cost over the dense scenes; and the cost when a scene
 needs less (temperature 0, all particles fixed, the quasi-steady scheme), with the exchange solved to 1e-8 instead of the
-default 1e-6, and on 2 threads with the fluid step run after the forces instead of beside them. Writes scenes.csv and
+default 1e-6, on 2 threads with the fluid step run after the forces instead of beside them, and on 1 and 2 threads
+beside one busy process (a spin loop the benchmark starts before each of those blocks and stops after it). Writes scenes.csv and
 scenes.md. With --configs, the OpenCL configurations: the SELM kernel on OpenMM's OpenCL platform ('OpenCL' in double,
 'OpenCL mixed', 'OpenCL single') and OpenMM's LangevinIntegrator there ('Langevin OpenCL', '... mixed', '... single'),
 and 'CPU N threads' for any N; with --scenes, also 'channel 256x256x64 (1e5 beads)' (the GPU bundle, bench/gpu_bundle.sh,
@@ -53,7 +54,10 @@ CONFIGS = ['Reference', 'CPU 1 thread', 'CPU 2 threads', 'Langevin CPU 1 thread'
 # Precision a configuration names (double where it names none).
 OPENCL = ['OpenCL', 'OpenCL mixed', 'OpenCL single', 'Langevin OpenCL', 'Langevin OpenCL mixed', 'Langevin OpenCL single']
 REDUCED = ['CPU 1 thread, T = 0', 'CPU 1 thread, all fixed', 'CPU 1 thread, steady-stokes', 'CPU 1 thread, exchange tolerance 1e-8',
-           'CPU 2 threads, fluid step not overlapped']
+           'CPU 2 threads, fluid step not overlapped', 'CPU 1 thread, beside a busy process', 'CPU 2 threads, beside a busy process']
+# The configurations whose blocks run beside one busy process (a Python spin loop, started before each of their blocks
+# and stopped after it, so that the other configurations' blocks do not see it): a laptop's or a shared node's load.
+BUSY = 'beside a busy process'
 # --threads-above-cores: the CPU kernel asked for more threads than this host has cores (the team is capped at the CPUs
 # the process may use), against as many threads as the cores, in turns (bench/results/threads_above_cores.md).
 THREADS_SCENES = ['small 16x16x8 (20 trimers)', 'fluid 16x16x8']
@@ -199,10 +203,16 @@ def measureScene(sceneName, configs, quick):
             server, error = servers[config]
             if server is None:
                 continue
-            server.stdin.write('block %d\n' % blockSteps(config))
-            server.stdin.flush()
-            if not reply(server, isNumber):
-                servers[config] = (None, lastError(server))
+            busy = subprocess.Popen([sys.executable, '-c', 'while True: pass']) if BUSY in config else None
+            try:
+                server.stdin.write('block %d\n' % blockSteps(config))
+                server.stdin.flush()
+                if not reply(server, isNumber):
+                    servers[config] = (None, lastError(server))
+            finally:
+                if busy is not None:
+                    busy.kill()
+                    busy.wait()
     rows = []
     for config in configs:
         server, error = servers[config]
@@ -275,6 +285,13 @@ def summary(rows):
                            threads, s['ms_per_step'], s['ms_per_step'] / l['ms_per_step'], threads, l['ms_per_step'], roundRatios.min(),
                            roundRatios.max(), np.median(roundRatios), boundRatio(s),
                            s['profile_transforms_ms'], s['profile_forces_ms']))
+    one, two = by.get((dense, 'CPU 1 thread, ' + BUSY)), by.get((dense, 'CPU 2 threads, ' + BUSY))
+    if one and two:
+        roundRatios = np.array(two['blocks_ms']) / np.array(one['blocks_ms'])
+        out.append('Dense scene %s: CPU 2 threads %.2f ms/step (median %.2f) against 1 thread %.2f (median %.2f), %.2fx (block by block, in '
+                   'turns, %.2f-%.2fx, median %.2fx).' % (BUSY, two['ms_per_step'], two['ms_per_step_median'], one['ms_per_step'],
+                                                         one['ms_per_step_median'], two['ms_per_step'] / one['ms_per_step'], roundRatios.min(),
+                                                         roundRatios.max(), np.median(roundRatios)))
     for n in SCENES:
         for config in ('OpenCL', 'OpenCL mixed', 'OpenCL single'):
             o, c, l = by.get((n, config)), cpuKernelRow(by, n), langevinOpenCLRow(by, n, openclPrecision(config))

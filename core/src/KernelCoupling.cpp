@@ -78,13 +78,31 @@ void KernelCoupling::scatter(const Vec3* force, const int* order, FaceField& f, 
     }
     // Each owner's rows are one chunk, taken by whichever thread is free.
     parallel_.forRange(columns_.numOwners(), [&](std::size_t begin, std::size_t end, int) {
-        for (std::size_t t = begin; t < end; t++) {
-            const std::vector<int>& ranks = columns_.ownerParticles(t);
-            const RowRange rows = columns_.ownerRows(t);
-            clearRows(rows.first, rows.last);
-            scatterStencils(path_, view, stencils_.data(), order, ranks.data(), ranks.size(), force, invVolume, rows);
-        }
+        for (std::size_t t = begin; t < end; t++)
+            scatterOwner(t, force, order, f, mode);
     });
+}
+
+void KernelCoupling::scatterOwner(std::size_t t, const Vec3* force, const int* order, FaceField& f, Accumulate mode) const {
+    const auto view = gridView(f, grid_);
+    const std::vector<int>& ranks = columns_.ownerParticles(t);
+    const RowRange rows = columns_.ownerRows(t);
+    if (mode == Accumulate::Overwrite)
+        for (int c = 0; c < 3; c++)
+            std::fill(view.comp[c] + rows.first * view.rowStride[c], view.comp[c] + rows.last * view.rowStride[c], 0.0);
+    scatterStencils(path_, view, stencils_.data(), order, ranks.data(), ranks.size(), force, 1.0 / grid_.cellVolume(), rows);
+}
+
+void KernelCoupling::spreadSlabInColumnOrder(std::size_t s, const std::vector<Vec3>& force, FaceField& f, Accumulate mode) const {
+    if (columns_.numOwners() < 2) {
+        scatter(force.data(), nullptr, f, mode);
+        return;
+    }
+    scatterOwner(s, force.data(), nullptr, f, mode);
+}
+
+void KernelCoupling::interpolateRanksInColumnOrder(const FaceField& u, std::size_t begin, std::size_t end, std::vector<Vec3>& out) const {
+    gatherStencils(path_, gridView(u, grid_), stencils_.data(), nullptr, begin, end, out.data());
 }
 
 double KernelCoupling::sumSquaredWeights(int p, int c) const { return squaredWeightSums_[p][c]; }

@@ -361,6 +361,7 @@ struct Parallel::Team {
         region.body.store(&r, std::memory_order_relaxed);
         region.finished.store(0, std::memory_order_relaxed);
         region.aborted.store(false, std::memory_order_relaxed);
+        region.arrived.store(0, std::memory_order_relaxed);  // a region left by an exception may have left members counted
         region.callerWaited = Clock::duration(0);
         region.sequence.fetch_add(1);
         foreground.published.fetch_add(1);

@@ -1,4 +1,5 @@
 #include "selm/SlipResponse.h"
+#include <chrono>
 #include <cmath>
 
 namespace SELM {
@@ -21,6 +22,10 @@ void SlipResponse::product(const std::vector<double>& inverseMass, const std::ve
     if (fluidShare.size() != coupling_.grid().numFaces())
         fluidShare.resize(coupling_.grid());
     const auto overwrite = KernelCoupling::Accumulate::Overwrite;
+    if (inColumnOrder && coupling_.numSlabs() > 1 && projection_.runsOnMembers()) {
+        productOnMembers(inverseMass, q, out, fluidShare);
+        return;
+    }
     inColumnOrder ? coupling_.spreadInColumnOrder(q, fluidShare, overwrite) : coupling_.spread(q, fluidShare, overwrite);
     projection_.project(fluidShare);
     inColumnOrder ? coupling_.interpolateInColumnOrder(fluidShare, interpolated_) : coupling_.interpolate(fluidShare, interpolated_);
@@ -28,6 +33,33 @@ void SlipResponse::product(const std::vector<double>& inverseMass, const std::ve
     coupling_.parallel().forRange(q.size(), [&](std::size_t begin, std::size_t end, int) {
         for (std::size_t r = begin; r < end; r++)
             out[r] = q[r] * inverseMass[r] + interpolated_[r] * inverseDensity_;
+    });
+}
+
+// One region for the whole product: each member spreads into its slabs' rows, projects (the projection's own slabs and
+// blocks of modes, with its barriers), then interpolates the particles whose columns are in its slabs, whose stencils
+// reach rows it has just written. Every value is computed as the serial product computes it, so the bits are the same.
+void SlipResponse::productOnMembers(const std::vector<double>& inverseMass, const std::vector<Vec3>& q, std::vector<Vec3>& out, FaceField& fluidShare) {
+    const auto overwrite = KernelCoupling::Accumulate::Overwrite;
+    out.resize(q.size());
+    interpolated_.resize(q.size());
+    const std::size_t slabs = coupling_.numSlabs();
+    coupling_.parallel().forMembers([&](const Parallel::Member& member) {
+        const auto started = std::chrono::steady_clock::now();
+        for (std::size_t s = member.index(); s < slabs; s += member.count())
+            coupling_.spreadSlabInColumnOrder(s, q, fluidShare, overwrite);
+        const auto spread = std::chrono::steady_clock::now();
+        member.barrier();
+        projection_.project(fluidShare, member);
+        const auto projected = std::chrono::steady_clock::now();
+        for (std::size_t s = member.index(); s < slabs; s += member.count()) {
+            const auto ranks = coupling_.slabRanks(s);
+            coupling_.interpolateRanksInColumnOrder(fluidShare, ranks.first, ranks.second, interpolated_);
+            for (std::size_t r = ranks.first; r < ranks.second; r++)
+                out[r] = q[r] * inverseMass[r] + interpolated_[r] * inverseDensity_;
+        }
+        if (member.index() == 0)
+            coupling_.addSeconds(std::chrono::duration<double>(spread - started + std::chrono::steady_clock::now() - projected).count());
     });
 }
 

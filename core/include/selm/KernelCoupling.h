@@ -56,6 +56,19 @@ public:
     void interpolateInColumnOrder(const FaceField& u, std::vector<OpenMM::Vec3>& out) const;
     void spreadInColumnOrder(const std::vector<OpenMM::Vec3>& force, FaceField& f, Accumulate mode = Accumulate::Add) const;
     const Parallel& parallel() const { return parallel_; }
+    /**
+     * The two in column order by slabs of x rows (the team's Slabs, one per spreading thread), for a product run as
+     * one forMembers region: spreadSlabInColumnOrder(s) writes the rows of slab s only, adding the shares of every
+     * particle that reaches them in column order (with Overwrite, clearing them first), so the slabs together give
+     * spreadInColumnOrder's field bit for bit; interpolateRanksInColumnOrder writes out[n] (out already sized) for the
+     * ranks [begin, end), and slabRanks(s) are the ranks of the particles whose columns lie in slab s. Neither is
+     * timed: the caller adds its own time with addSeconds, once for all members.
+     */
+    std::size_t numSlabs() const { return columns_.numOwners(); }
+    std::pair<std::size_t, std::size_t> slabRanks(std::size_t s) const { return columns_.ownerRanks(s); }
+    void spreadSlabInColumnOrder(std::size_t s, const std::vector<OpenMM::Vec3>& force, FaceField& f, Accumulate mode) const;
+    void interpolateRanksInColumnOrder(const FaceField& u, std::size_t begin, std::size_t end, std::vector<OpenMM::Vec3>& out) const;
+    void addSeconds(double seconds) const { seconds_ += seconds; }
     /** The particles by column: columnOrder()[n] is the particle of rank n (set by locate). */
     const std::vector<int>& columnOrder() const { return columns_.order(); }
     /** sum_f w_pf^2 for particle p and component c: the diagonal of Gamma Gamma^T (without the projection). */
@@ -68,6 +81,8 @@ private:
     void gather(const FaceField& u, const int* order, OpenMM::Vec3* out) const;
     // f += Lambda F with F of rank n at force[order[n]] (or force[n] without order).
     void scatter(const OpenMM::Vec3* force, const int* order, FaceField& f, Accumulate mode) const;
+    // The same on the rows of owner t only.
+    void scatterOwner(std::size_t t, const OpenMM::Vec3* force, const int* order, FaceField& f, Accumulate mode) const;
 
     ChannelGrid grid_;
     PeskinKernel kernel_;

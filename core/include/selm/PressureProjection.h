@@ -29,6 +29,8 @@ public:
      * the row after each, must be written before it is called (a barrier after the writes).
      */
     void project(FaceField& u, const Parallel::Member& member);
+    /** Whether project(u) runs as one forMembers region (a team of several threads): then project(u, member) pays. */
+    bool runsOnMembers() const { return transforms_.hasSlabTransforms(); }
     /** The pressure with Lc p = rhs, mean zero, in place of rhs (which must have zero mean). */
     void solvePoisson(CellField& rhsInPressureOut);
     /**

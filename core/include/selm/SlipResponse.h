@@ -28,6 +28,8 @@ public:
 private:
     void product(const std::vector<double>& inverseMass, const std::vector<OpenMM::Vec3>& q, std::vector<OpenMM::Vec3>& out, FaceField& fluidShare,
                  bool inColumnOrder);
+    void productOnMembers(const std::vector<double>& inverseMass, const std::vector<OpenMM::Vec3>& q, std::vector<OpenMM::Vec3>& out,
+                          FaceField& fluidShare);
     const KernelCoupling& coupling_;
     PressureProjection& projection_;
     double inverseDensity_;

@@ -81,7 +81,7 @@ void PressureProjection::solvePoisson(CellField& p) {
 }
 
 void PressureProjection::project(FaceField& u) {
-    if (runsOnMembers()) {
+    if (runsOnMembers() && !parallel_.contended()) {
         parallel_.forMembers([&](const Parallel::Member& member) { project(u, member); });
         return;
     }

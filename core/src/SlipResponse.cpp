@@ -22,7 +22,9 @@ void SlipResponse::product(const std::vector<double>& inverseMass, const std::ve
     if (fluidShare.size() != coupling_.grid().numFaces())
         fluidShare.resize(coupling_.grid());
     const auto overwrite = KernelCoupling::Accumulate::Overwrite;
-    if (inColumnOrder && coupling_.numSlabs() > 1 && projection_.runsOnMembers()) {
+    // While the team is contended its loops run on the caller alone: the product's usual loops then cost what they
+    // cost on one thread, without the slabs' extra passes.
+    if (inColumnOrder && coupling_.numSlabs() > 1 && projection_.runsOnMembers() && !coupling_.parallel().contended()) {
         productOnMembers(inverseMass, q, out, fluidShare);
         return;
     }

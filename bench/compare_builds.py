@@ -7,7 +7,8 @@ Each round runs every (configuration, build) once, each in a process of its own,
 rounds, so that a host whose speed drifts slows both builds alike; a configuration's ratio after/before is taken
 round by round. Configurations: 'CPU N threads' (the CPU kernel), 'OpenCL double|mixed|single' (the device kernel on
 OpenMM's OpenCL platform), 'Langevin OpenCL' and 'Langevin CPU' (OpenMM's LangevinIntegrator on the same System, for
-scale). The host's pauses before and after are measured as bench_scenes.py does.
+scale); 'CPU N threads, beside a busy process': with a Python spin loop started before that timing's process and stopped
+after it (the load of a laptop or a shared node). The host's pauses before and after are measured as bench_scenes.py does.
 """
 import argparse
 import json
@@ -17,7 +18,9 @@ import subprocess
 import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-CONFIGS = ['CPU 1 thread', 'CPU 2 threads', 'OpenCL double', 'OpenCL single', 'Langevin OpenCL', 'Langevin CPU']
+BUSY = ', beside a busy process'
+CONFIGS = ['CPU 1 thread', 'CPU 2 threads', 'CPU 1 thread' + BUSY, 'CPU 2 threads' + BUSY, 'OpenCL double', 'OpenCL single', 'Langevin OpenCL',
+           'Langevin CPU']
 
 # One timing, in a child process: the build's Python package first on the path.
 CHILD = r'''
@@ -27,7 +30,7 @@ import openmm as mm, openmmselm
 sys.path.insert(0, sys.argv[2])
 from bench_scenes import SCENES, buildScene
 from openmmselm.paper import rods
-config, steps = sys.argv[3], int(sys.argv[4])
+config, steps = sys.argv[3].split(',')[0], int(sys.argv[4])
 params, system, positions = buildScene(SCENES['dense (1050 trimers)'])
 if 'Langevin' in config:
     integrator = rods.buildLangevinIntegrator(params)
@@ -53,6 +56,16 @@ print(json.dumps((time.perf_counter() - start) / steps * 1e3))
 
 
 def timeOnce(build, config, steps):
+    busy = subprocess.Popen([sys.executable, '-c', 'while True: pass']) if BUSY in config else None
+    try:
+        return timeChild(build, config, steps)
+    finally:
+        if busy is not None:
+            busy.kill()
+            busy.wait()
+
+
+def timeChild(build, config, steps):
     out = subprocess.run([sys.executable, '-c', CHILD, os.path.join(os.path.abspath(build), 'python'), HERE, config, str(steps)],
                          capture_output=True, text=True, env=dict(os.environ, POCL_CACHE_DIR=os.environ.get('POCL_CACHE_DIR', '/tmp/pocl-compare')))
     if out.returncode != 0:

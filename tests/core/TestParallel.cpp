@@ -262,3 +262,78 @@ TEST(Parallel, TheCallerHelpsWithTheBackgroundTasksLoops) {
             ASSERT_EQ(h, 1);
     }
 }
+
+TEST(Parallel, RegionsRunEveryMemberOnceAndBarriersOrderTheirWrites) {
+    // Each member writes its slot, passes a barrier, reads every slot, passes another, and the next pass overwrites:
+    // any member that passed a barrier early would read a stale value.
+    const Parallel team(3);
+    std::vector<int> slots(3, -1);
+    std::atomic<int> wrong(0), calls(0);
+    for (int round = 0; round < 500; round++) {
+        if (round % 50 == 0)
+            std::this_thread::sleep_for(std::chrono::microseconds(400));  // the workers asleep at the region's start
+        team.forMembers([&](const Parallel::Member& m) {
+            calls++;
+            if (m.count() != 3)
+                return;  // a solo run (contended() may hold on a loaded host): nothing to order
+            for (int pass = 0; pass < 3; pass++) {
+                slots[m.index()] = 10 * round + pass;
+                m.barrier();
+                for (int v : slots)
+                    if (v != 10 * round + pass)
+                        wrong++;
+                m.barrier();
+            }
+        });
+    }
+    EXPECT_EQ(wrong.load(), 0);
+    EXPECT_GE(calls.load(), 500);
+}
+
+TEST(Parallel, RegionsShareEachMembersWorkWhateverTheCount) {
+    // Member::share covers [0, n) in contiguous pieces aligned as asked, for a team and for a solo run.
+    for (int count : {1, 2, 3, 7})
+        for (std::size_t n : {0, 1, 5, 64, 1001}) {
+            std::size_t next = 0;
+            for (int index = 0; index < count; index++) {
+                const auto share = Parallel::Member(nullptr, index, count).share(n, 4);
+                EXPECT_EQ(share.first, next);
+                EXPECT_TRUE(share.first == n || share.first % 4 == 0);
+                next = share.second;
+            }
+            EXPECT_EQ(next, n);
+        }
+}
+
+TEST(Parallel, ARegionsExceptionReachesTheCallerAndReleasesTheOthers) {
+    const Parallel team(2);
+    for (int thrower : {0, 1}) {
+        EXPECT_THROW(team.forMembers([&](const Parallel::Member& m) {
+            if (m.index() == thrower || m.count() == 1)
+                throw std::runtime_error("in the region");
+            m.barrier();  // the other member waits here for the thrower, which never comes
+            m.barrier();
+        }),
+                     std::runtime_error);
+        std::atomic<int> calls(0);
+        team.forMembers([&](const Parallel::Member& m) {
+            m.barrier();
+            calls += (m.count() == 1 ? 2 : 1);
+        });
+        EXPECT_EQ(calls.load(), 2);
+    }
+}
+
+TEST(Parallel, RegionsInsideLoopsRunSolo) {
+    const Parallel team(2);
+    std::atomic<int> soloRuns(0);
+    team.forRange(2, [&](std::size_t begin, std::size_t end, int) {
+        for (std::size_t i = begin; i < end; i++)
+            team.forMembers([&](const Parallel::Member& m) {
+                m.barrier();  // does nothing for a solo run
+                if (m.count() == 1 && m.index() == 0)
+                    soloRuns++;
+            });
+    });
+    EXPECT_EQ(soloRuns.load(), 2);
+}

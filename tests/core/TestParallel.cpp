@@ -2,7 +2,8 @@
 // exceptions reach the caller; workers that went to sleep between loops are woken (no lost wake-up); loops
 // started inside loops run serially; FFTW's threaded plans, run on the team, give the serial transforms' results; a
 // background task runs beside the caller, whose loops meanwhile run serially on it with the usual chunks, and the
-// caller helps with the task's loops once it waits for it.
+// caller helps with the task's loops once it waits for it; a region (forMembers) runs each member once with barriers
+// that order their writes, passes a member's exception to the caller, and runs solo inside a loop.
 #include "selm/ChannelTransforms.h"
 #include "selm/Parallel.h"
 #include <algorithm>

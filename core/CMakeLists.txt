@@ -26,6 +26,7 @@ add_library(SELMCore OBJECT
     src/ModeStokesSolver.cpp
     src/OverdampedStokesStep.cpp
     src/Parallel.cpp
+    src/ParticleDrags.cpp
     src/PeskinKernel.cpp
     src/PressureProjection.cpp
     src/RandomStream.cpp

@@ -90,6 +90,15 @@ _nanometer = _unit.nanometer
 _density = _unit.dalton / _unit.nanometer**3
 _viscosity = _unit.dalton / (_unit.nanometer * _unit.picosecond)
 _drag = _unit.dalton / _unit.picosecond
+
+def _particleIndex(index, method):
+    """A particle's index as an int: a value that is not a whole number (1.5, True) is refused, not truncated."""
+    import numbers
+    if isinstance(index, bool) or not isinstance(index, numbers.Integral) or not -2**31 <= int(index) < 2**31:
+        from ._errors import SELMError
+        raise SELMError('SELMChannelIntegrator.%s: index = %r is not allowed; it must be a whole number (a particle\'s index '
+                        'in the System)' % (method, index))
+    return int(index)
 %}
 
 %pythonprepend SELM::SELMChannelIntegrator::SELMChannelIntegrator %{
@@ -137,6 +146,16 @@ _drag = _unit.dalton / _unit.picosecond
 %pythonappend SELM::SELMChannelIntegrator::getDrag %{
     val = _unit.Quantity(val, _drag)
 %}
+%pythonprepend SELM::SELMChannelIntegrator::setParticleDrag %{
+    index = _particleIndex(index, 'setParticleDrag')
+    drag = _inUnit(drag, _drag)
+%}
+%pythonprepend SELM::SELMChannelIntegrator::getParticleDrag %{
+    index = _particleIndex(index, 'getParticleDrag')
+%}
+%pythonappend SELM::SELMChannelIntegrator::getParticleDrag %{
+    val = _unit.Quantity(val, _drag)
+%}
 %pythonappend SELM::SELMChannelIntegrator::getStepProfile %{
     val = dict(val)
 %}
@@ -163,6 +182,8 @@ public:
     void setFluidViscosity(double viscosity);
     double getDrag() const;
     void setDrag(double drag);
+    void setParticleDrag(int index, double drag);
+    double getParticleDrag(int index) const;
     const std::string& getFluidScheme() const;
     void setFluidScheme(const std::string& scheme);
     const std::string& getExchangeScheme() const;
@@ -280,7 +301,9 @@ public:
         """The direct deterministic mobility probe. forces: one 3-vector per particle of the System (kJ/mol/nm;
         an array of shape (N, 3), a list of Vec3, or a Quantity). Returns the steady particle velocities (nm/ps) at the
         Context's current positions as a numpy array (N, 3): the grand mobility times the forces from one steady Stokes
-        solve, M F + F/drag (M F for 'steady-stokes'); fixed particles get 0. The simulation state is not changed."""
+        solve, M F + F_i/drag_i with each particle's own drag (M F for 'steady-stokes'); fixed particles get 0. It takes the
+        parameters of the last step (a change, such as setParticleDrag, takes effect at the next step). The simulation state
+        is not changed."""
         import numpy
         f = _realArray(_inUnit(forces, _unit.kilojoule_per_mole / _unit.nanometer), 'computeSteadyVelocities: forces')
         if f.ndim != 2 or f.shape[1] != 3:

@@ -1,6 +1,7 @@
 #include "selm/ChannelCheckpoint.h"
 #include "selm/CheckpointFormat.h"
 #include "selm/Error.h"
+#include <cmath>
 #include <istream>
 #include <ostream>
 #include <sstream>
@@ -18,7 +19,8 @@ void readRaw(std::istream& in, T& x) {
 }
 } // namespace
 
-void ChannelCheckpoint::write(std::ostream& stream, const ChannelGrid& grid, std::uint64_t seed, std::uint64_t steps, const FaceField& fluid) {
+void ChannelCheckpoint::write(std::ostream& stream, const ChannelGrid& grid, std::uint64_t seed, std::uint64_t steps, const FaceField& fluid,
+                              const std::vector<double>& particleDrags) {
     std::ostringstream out;
     writeRaw(out, grid.nx);
     writeRaw(out, grid.ny);
@@ -28,11 +30,15 @@ void ChannelCheckpoint::write(std::ostream& stream, const ChannelGrid& grid, std
     writeRaw(out, steps);
     for (int c = 0; c < 3; c++)
         out.write(reinterpret_cast<const char*>(fluid[c].data()), sizeof(double) * fluid[c].size());
+    writeRaw(out, (std::uint64_t) particleDrags.size());
+    out.write(reinterpret_cast<const char*>(particleDrags.data()), sizeof(double) * particleDrags.size());
     CheckpointFormat::write(stream, out.str());
 }
 
 ChannelCheckpoint ChannelCheckpoint::read(std::istream& stream, const ChannelGrid& grid) {
-    std::istringstream in(CheckpointFormat::read(stream));
+    std::uint32_t version;
+    const std::string payload = CheckpointFormat::read(stream, version);
+    std::istringstream in(payload);
     ChannelGrid g;
     readRaw(in, g.nx);
     readRaw(in, g.ny);
@@ -48,6 +54,23 @@ ChannelCheckpoint ChannelCheckpoint::read(std::istream& stream, const ChannelGri
     checkpoint.fluid = FaceField(grid);
     for (int c = 0; c < 3; c++)
         in.read(reinterpret_cast<char*>(checkpoint.fluid[c].data()), sizeof(double) * checkpoint.fluid[c].size());
+    if (version >= 3) {
+        std::uint64_t count = 0;
+        readRaw(in, count);
+        // The count is checked against what the block holds before anything is allocated for it.
+        if (!in || count > (payload.size() - (std::size_t) in.tellg()) / sizeof(double))
+            throw Error("the checkpoint's integrator block does not match its grid's size");
+        checkpoint.particleDrags.resize((std::size_t) count);
+        in.read(reinterpret_cast<char*>(checkpoint.particleDrags.data()), sizeof(double) * checkpoint.particleDrags.size());
+        for (std::size_t i = 0; in && i < checkpoint.particleDrags.size(); i++) {
+            const double drag = checkpoint.particleDrags[i];
+            if (drag != 0.0 && !(drag > 0.0 && std::isfinite(drag))) {
+                std::ostringstream m;
+                m << "the checkpoint's drag of particle " << i << " is " << drag << " Da/ps; it must be a finite number > 0 (or 0: none set)";
+                throw Error(m.str());
+            }
+        }
+    }
     if (!in || in.peek() != std::char_traits<char>::eof())
         throw Error("the checkpoint's integrator block does not match its grid's size");
     return checkpoint;

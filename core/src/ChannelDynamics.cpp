@@ -14,7 +14,8 @@ using OpenMM::Vec3;
 
 ChannelDynamics::ChannelDynamics(const ChannelParameters& parameters, const std::vector<double>& masses, std::uint64_t seed,
                                  const StepBackendFactory& makeBackend)
-    : params_((parameters.validate(), parameters)), particles_(masses), seed_(seed), backend_(makeBackend(params_, particles_)) {
+    : params_((parameters.validate(), ParameterChecks::particleDragIndices(parameters.particleDrags, masses.size()), parameters)), particles_(masses),
+      numParticles_(masses.size()), seed_(seed), backend_(makeBackend(params_, particles_)) {
     backend_->setSeed(seed_);
     buildSchemes();
     sampleFluidEquilibrium();
@@ -28,6 +29,7 @@ void ChannelDynamics::buildSchemes() {
 
 void ChannelDynamics::setParameters(const ChannelParameters& p) {
     p.validate();
+    ParameterChecks::particleDragIndices(p.particleDrags, numParticles_);
     if (p.grid != params_.grid)
         throw Error("gridSize and gridSpacing cannot change once a Context exists; create a new Context");
     if (p == params_)
@@ -131,12 +133,16 @@ void ChannelDynamics::writeCheckpoint(std::ostream& out) const {
     finishFluidStep();
     FaceField fluid(params_.grid);
     backend_->readField(FieldRole::Fluid, fluid);
-    ChannelCheckpoint::write(out, params_.grid, seed_, stepCount_, fluid);
+    ChannelCheckpoint::write(out, params_.grid, seed_, stepCount_, fluid, params_.particleDrags);
 }
 
 void ChannelDynamics::readCheckpoint(std::istream& in) {
     finishFluidStep();
     const ChannelCheckpoint checkpoint = ChannelCheckpoint::read(in, params_.grid);
+    // The particles' drags are the checkpoint's (adopted first: a refusal, such as the explicit exchange's limit, leaves the state as it was).
+    ChannelParameters p = params_;
+    p.particleDrags = checkpoint.particleDrags;
+    setParameters(p);
     seed_ = checkpoint.seed;
     backend_->setSeed(seed_);
     stepCount_ = checkpoint.steps;

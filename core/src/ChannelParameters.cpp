@@ -99,6 +99,16 @@ void gridSpacing(double h) {
     }
 }
 
+void particleDragIndices(const std::vector<double>& particleDrags, std::size_t numParticles) {
+    for (std::size_t i = numParticles; i < particleDrags.size(); i++)
+        if (particleDrags[i] != 0.0) {
+            std::ostringstream m;
+            m << "setParticleDrag: particle index " << i << " is out of range; the System has " << numParticles << " particles (indices 0 to "
+              << (long long) numParticles - 1 << ")";
+            throw Error(m.str());
+        }
+}
+
 } // namespace ParameterChecks
 
 void ChannelParameters::validate() const {
@@ -109,6 +119,9 @@ void ChannelParameters::validate() const {
     ParameterChecks::positive("fluidDensity", fluidDensity, "Da/nm^3");
     ParameterChecks::positive("fluidViscosity", fluidViscosity, "Da/(nm ps)");
     ParameterChecks::positive("drag", drag, "Da/ps");
+    for (std::size_t i = 0; i < particleDrags.size(); i++)
+        if (particleDrags[i] != 0.0)
+            ParameterChecks::positive("particleDrag(" + std::to_string(i) + ")", particleDrags[i], "Da/ps");
     if (!(exchangeTolerance > 0.0 && exchangeTolerance < 1.0)) {
         std::ostringstream m;
         m << "exchangeTolerance = " << exchangeTolerance << " is not allowed; it must lie in (0, 1)";
@@ -134,6 +147,15 @@ void ChannelParameters::validate() const {
               << ", " << std::numeric_limits<double>::max() << "]); gridSpacing = " << h << " nm, stepSize = " << timeStep
               << " ps, fluidDensity = " << fluidDensity << " Da/nm^3, fluidViscosity = " << fluidViscosity << " Da/(nm ps), drag = " << drag
               << " Da/ps are too far apart";
+            throw Error(m.str());
+        }
+    for (std::size_t i = 0; i < particleDrags.size(); i++)
+        if (particleDrags[i] != 0.0 && !std::isnormal(particleDrags[i] * timeStep / cellMass)) {
+            std::ostringstream m;
+            m << "particleDrag(" << i << ")*stepSize/(fluidDensity*gridSpacing^3) = " << particleDrags[i] * timeStep / cellMass
+              << " is not a normal double (it must lie in [" << std::numeric_limits<double>::min() << ", " << std::numeric_limits<double>::max()
+              << "]); particleDrag(" << i << ") = " << particleDrags[i] << " Da/ps, stepSize = " << timeStep << " ps, gridSpacing = " << h
+              << " nm, fluidDensity = " << fluidDensity << " Da/nm^3 are too far apart";
             throw Error(m.str());
         }
 }

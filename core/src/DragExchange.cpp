@@ -1,20 +1,22 @@
 #include "selm/DragExchange.h"
 #include "selm/Error.h"
 #include "selm/ImpulseSolver.h"
+#include "selm/ParticleDrags.h"
 #include <cmath>
 
 namespace SELM {
 
-std::unique_ptr<DragExchange> DragExchange::create(const ChannelParameters& p) {
+std::unique_ptr<DragExchange> DragExchange::create(const ChannelParameters& p, const CoupledParticles& particles) {
+    const double drag = ParticleDrags(p, particles).reference;
     if (p.exchangeScheme == ExchangeSchemeType::Explicit)
-        return std::make_unique<ExplicitExchange>(p);
+        return std::make_unique<ExplicitExchange>(p, drag);
     if (p.exchangeScheme == ExchangeSchemeType::BackwardEuler)
-        return std::make_unique<BackwardEulerExchange>(p);
-    return std::make_unique<MidpointExchange>(p);
+        return std::make_unique<BackwardEulerExchange>(p, drag);
+    return std::make_unique<MidpointExchange>(p, drag);
 }
 
-ExplicitExchange::ExplicitExchange(const ChannelParameters& p)
-    : x_(p.drag * p.timeStep), noiseAmplitude_(std::sqrt(2.0 * p.kT() * p.drag * p.timeStep)), inverseDensity_(1.0 / p.fluidDensity) {}
+ExplicitExchange::ExplicitExchange(const ChannelParameters& p, double drag)
+    : x_(drag * p.timeStep), noiseAmplitude_(std::sqrt(2.0 * p.kT() * drag * p.timeStep)), inverseDensity_(1.0 / p.fluidDensity) {}
 
 void ExplicitExchange::begin(StepBackend& b) { b.exchangeRightHandSide(x_, noiseAmplitude_); }
 
@@ -34,14 +36,13 @@ void ImplicitExchange::finish(StepBackend& b) {
     b.applyImpulse(inverseDensity_);
 }
 
-MidpointExchange::MidpointExchange(const ChannelParameters& p)
-    : ImplicitExchange(p, 0.5 * (p.drag * p.timeStep), 1.0 / p.fluidDensity), x_(p.drag * p.timeStep),
-      noiseAmplitude_(std::sqrt(2.0 * p.kT() * p.drag * p.timeStep)) {}
+MidpointExchange::MidpointExchange(const ChannelParameters& p, double drag)
+    : ImplicitExchange(p, 0.5 * (drag * p.timeStep), 1.0 / p.fluidDensity), x_(drag * p.timeStep), noiseAmplitude_(std::sqrt(2.0 * p.kT() * drag * p.timeStep)) {}
 
 void MidpointExchange::begin(StepBackend& b) { b.exchangeRightHandSide(x_, noiseAmplitude_); }
 
-BackwardEulerExchange::BackwardEulerExchange(const ChannelParameters& p)
-    : ImplicitExchange(p, p.drag * p.timeStep, 1.0 / p.fluidDensity), x_(p.drag * p.timeStep), kT_(p.kT()),
+BackwardEulerExchange::BackwardEulerExchange(const ChannelParameters& p, double drag)
+    : ImplicitExchange(p, drag * p.timeStep, 1.0 / p.fluidDensity), x_(drag * p.timeStep), kT_(p.kT()),
       fluidAmplitude_(std::sqrt(kT_ / (p.fluidDensity * p.grid.cellVolume()))) {}
 
 void BackwardEulerExchange::begin(StepBackend& b) {

@@ -1,5 +1,6 @@
 #include "selm/HostStepBackend.h"
 #include "selm/Error.h"
+#include "selm/ParticleDrags.h"
 #include "selm/StabilityLimits.h"
 #include "selm/StaggeredOperators.h"
 #include "selm/StateChecks.h"
@@ -37,6 +38,9 @@ void HostStepBackend::renewCoupling(std::unique_ptr<KernelCoupling>& coupling) {
 void HostStepBackend::configure(const ChannelParameters& p) {
     params_ = p;
     const std::size_t n = particles_.size();
+    const ParticleDrags drags(p, particles_);
+    dragScale_ = drags.uniform ? std::vector<double>() : drags.scale;
+    inverseDrag_ = drags.inverse;
     // Every buffer a step of these schemes uses is sized here, not in a step: a step allocates nothing.
     renewCoupling(coupling_);
     steady_.setViscosity(p.fluidViscosity);
@@ -309,8 +313,9 @@ void HostStepBackend::exchangeRightHandSide(double x, double amplitude) {
     rhs_.resize(n);
     const double limit = StateChecks::spreadLimit(n);
     bool inRange = true;
+    const bool scaled = !dragScale_.empty();
     for (std::size_t p = 0; p < n; p++) {
-        rhs_[p] = (kicked_[p] - interpolated_[p]) * (-x);
+        rhs_[p] = (kicked_[p] - interpolated_[p]) * (scaled ? -x * dragScale_[p] : -x);
         if (amplitude != 0.0)
             rhs_[p] += normal3(impulseNormals_, p) * amplitude;
         inRange &= std::abs(rhs_[p][0]) <= limit && std::abs(rhs_[p][1]) <= limit && std::abs(rhs_[p][2]) <= limit;
@@ -325,19 +330,22 @@ void HostStepBackend::addEquilibriumSlipSample(double x, double kT, double fluid
     coupling_->interpolate(whiteFluid_, interpolated_);
     for (std::size_t p = 0; p < particles_.size(); p++) {
         const Vec3 s = normal3(slipParticleNormals_, p) * std::sqrt(kT * particles_.inverseMass[p]) + interpolated_[p] * fluidAmplitude;
-        rhs_[p] += s * x;
+        rhs_[p] += s * (dragScale_.empty() ? x : x * dragScale_[p]);
     }
 }
 
 void HostStepBackend::takeRightHandSideAsImpulse() {
     impulse_ = rhs_;
+    if (!dragScale_.empty())
+        for (std::size_t p = 0; p < particles_.size(); p++)
+            impulse_[p] *= dragScale_[p];
     fluidShare_.setZero();
     coupling_->spread(impulse_, fluidShare_);
     projection_.project(fluidShare_);
 }
 
 ConjugateGradientResult HostStepBackend::solveImpulse(double c, double tolerance, int maxIterations) {
-    const ConjugateGradientResult result = impulseSolver_->solve(particles_.inverseMass, c, rhs_, impulse_, fluidShare_, tolerance, maxIterations);
+    const ConjugateGradientResult result = impulseSolver_->solve(particles_.inverseMass, dragScale_, c, rhs_, impulse_, fluidShare_, tolerance, maxIterations);
     if (result.status == ConjugateGradientResult::Status::Converged)
         lastIterations_ = result.iterations;
     return result;
@@ -472,7 +480,7 @@ void HostStepBackend::interpolateProbe(const std::vector<Vec3>& forces, double s
     out.assign(forces.size(), Vec3());
     for (std::size_t p = 0; p < particles_.size(); p++) {
         const int i = particles_.index[p];
-        out[i] = interpolated_[p] + forces[i] * slip;
+        out[i] = interpolated_[p] + forces[i] * (slip * inverseDrag_[p]);
     }
 }
 

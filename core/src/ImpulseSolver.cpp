@@ -33,10 +33,12 @@ std::array<double, 2> blockedSums(const Parallel& parallel, std::size_t n, std::
 } // namespace
 
 // The exchange's vectors in the coupling's column order, on the host, with its fused passes (ConjugateGradients.h):
-// A = I + c W, M = the Jacobi diagonal.
+// A = I + c S W S, M = the Jacobi diagonal. With S = I (scaled false) the products with S are left out, not taken with 1.
 struct ImpulseSolver::ColumnOrderSpace {
     ImpulseSolver& s;
     const std::vector<double>& inverseMass;
+    const std::vector<double>& dragScale;
+    const bool scaled;
     double c;
     const std::vector<Vec3>& b;
     FaceField& fluidShare;
@@ -50,6 +52,8 @@ struct ImpulseSolver::ColumnOrderSpace {
         if (bb == 0.0)
             return {0.0, 0.0};
         s.inverseMass_.resize(n);
+        s.dragScale_.resize(scaled ? n : 0);
+        s.scaledDirection_.resize(scaled ? n : 0);
         s.diagonal_.resize(n);
         s.residual_.resize(n);
         s.precond_.resize(n);
@@ -63,10 +67,16 @@ struct ImpulseSolver::ColumnOrderSpace {
                 s.residual_[r] = b[p];
                 s.solution_[r] = Vec3();
                 for (int k = 0; k < 3; k++) {
-                    s.diagonal_[r][k] = jacobiDiagonal(c, inverseMass[p], s.coupling_.sumSquaredWeights(p, k), s.density_, s.cellVolume_);
+                    const double squares = s.coupling_.sumSquaredWeights(p, k);
+                    s.diagonal_[r][k] = scaled ? selmScaledJacobiDiagonal(c, dragScale[p], inverseMass[p], squares, s.density_, s.cellVolume_)
+                                               : jacobiDiagonal(c, inverseMass[p], squares, s.density_, s.cellVolume_);
                     s.precond_[r][k] = s.residual_[r][k] / s.diagonal_[r][k];
                 }
                 s.direction_[r] = s.precond_[r];
+                if (scaled) {
+                    s.dragScale_[r] = dragScale[p];
+                    s.scaledDirection_[r] = s.direction_[r] * dragScale[p];
+                }
                 sum += s.residual_[r].dot(s.precond_[r]);
             }
             return std::array<double, 2>{sum, 0.0};
@@ -74,12 +84,13 @@ struct ImpulseSolver::ColumnOrderSpace {
         return {rz, bb};
     }
 
+    // The share of the spread S d, which the fluid share follows.
     double applyOperator() {
-        s.response_.applyInColumnOrder(s.inverseMass_, s.direction_, s.product_, s.directionShare_);
+        s.response_.applyInColumnOrder(s.inverseMass_, scaled ? s.scaledDirection_ : s.direction_, s.product_, s.directionShare_);
         return blockedSums(parallel, n, s.partialSums_, [&](std::size_t begin, std::size_t end) {
             double sum = 0.0;
             for (std::size_t r = begin; r < end; r++) {
-                s.product_[r] = s.direction_[r] + s.product_[r] * c;
+                s.product_[r] = s.direction_[r] + s.product_[r] * (scaled ? c * s.dragScale_[r] : c);
                 sum += s.direction_[r].dot(s.product_[r]);
             }
             return std::array<double, 2>{sum, 0.0};
@@ -106,25 +117,29 @@ struct ImpulseSolver::ColumnOrderSpace {
 
     void newDirection(double beta) {
         parallel.forRange(n, [&](std::size_t begin, std::size_t end, int) {
-            for (std::size_t r = begin; r < end; r++)
+            for (std::size_t r = begin; r < end; r++) {
                 s.direction_[r] = s.precond_[r] + s.direction_[r] * beta;
+                if (scaled)
+                    s.scaledDirection_[r] = s.direction_[r] * s.dragScale_[r];
+            }
         });
     }
 };
 
-ConjugateGradientResult ImpulseSolver::solve(const std::vector<double>& inverseMass, double c, const std::vector<Vec3>& b, std::vector<Vec3>& dp,
-                                             FaceField& fluidShare, double tolerance, int maxIterations) {
+ConjugateGradientResult ImpulseSolver::solve(const std::vector<double>& inverseMass, const std::vector<double>& dragScale, double c, const std::vector<Vec3>& b,
+                                             std::vector<Vec3>& dp, FaceField& fluidShare, double tolerance, int maxIterations) {
     const std::size_t n = b.size();
     dp.assign(n, Vec3());
     fluidShare.setZero();
     // The iteration runs in the coupling's column order (KernelCoupling::interpolateInColumnOrder), each thread
     // on its own share of the particles.
     const std::vector<int>& order = coupling_.columnOrder();
-    ColumnOrderSpace space{*this, inverseMass, c, b, fluidShare, coupling_.parallel(), order, n};
+    const bool scaled = !dragScale.empty();
+    ColumnOrderSpace space{*this, inverseMass, dragScale, scaled, c, b, fluidShare, coupling_.parallel(), order, n};
     const ConjugateGradientResult result = conjugateGradients(space, tolerance, maxIterations);
     if (result.status == ConjugateGradientResult::Status::Converged && result.iterations > 0)
         for (std::size_t r = 0; r < n; r++)
-            dp[order[r]] = solution_[r];
+            dp[order[r]] = scaled ? solution_[r] * dragScale_[r] : solution_[r];
     return result;
 }
 

@@ -4,15 +4,15 @@
 namespace SELM {
 
 InertialSplitting::InertialSplitting(const ChannelParameters& parameters, const CoupledParticles& particles)
-    : parameters_(parameters), numCoupled_(particles.size()), fluidScheme_(FluidScheme::create(parameters)), exchange_(DragExchange::create(parameters)),
-      forcingScale_(parameters.thermalForcingScale()) {}
+    : parameters_(parameters), particles_(particles), numCoupled_(particles.size()), fluidScheme_(FluidScheme::create(parameters)),
+      exchange_(DragExchange::create(parameters, particles)), forcingScale_(parameters.thermalForcingScale()) {}
 
 void InertialSplitting::checkExplicitExchangeLimit(StepBackend& b, std::uint64_t step) {
     b.finishFluidStep();  // the eigenvalue search uses the projection
     if (parameters_.exchangeScheme != ExchangeSchemeType::Explicit || numCoupled_ == 0)
         return;
     b.locateAtPositions(StepPoint::BeforeFirstStep, step);
-    StabilityLimits::checkExplicitExchange(parameters_, b, numCoupled_);
+    StabilityLimits::checkExplicitExchange(parameters_, particles_, b);
     explicitLimitChecked_ = true;
 }
 

@@ -9,7 +9,8 @@ void SteadyVelocityProbe::velocities(const ChannelParameters& parameters, const 
     b.locateAtPositions(StepPoint::Probe, step);
     b.spreadForces(forces);
     b.solveStokes(StokesSolve::Steady, FieldRole::ProbeFlow, FieldRole::ProbeFlow);
-    const double slip = (parameters.fluidScheme == FluidSchemeType::SteadyStokes ? 0.0 : 1.0 / parameters.drag);
+    // The slip F_i/Upsilon_i with each particle's own drag; none in the quasi-steady scheme, whose drag is infinite.
+    const double slip = (parameters.fluidScheme == FluidSchemeType::SteadyStokes ? 0.0 : 1.0);
     b.interpolateProbe(forces, slip, velocities);
 }
 

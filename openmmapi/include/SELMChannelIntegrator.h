@@ -55,9 +55,21 @@ public:
     /** Fluid (dynamic) viscosity mu (Da/(nm ps)). */
     double getFluidViscosity() const { return fluidViscosity; }
     void setFluidViscosity(double viscosity);
-    /** Stokes drag Upsilon between each coupled particle and the fluid (Da/ps). */
+    /** Stokes drag Upsilon between each coupled particle and the fluid (Da/ps): the default of getParticleDrag. */
     double getDrag() const { return drag; }
     void setDrag(double drag);
+    /**
+     * A particle's own Stokes drag Upsilon_i (Da/ps), in place of getDrag() for it: a mixture of bead sizes. Every use
+     * of the drag takes each particle's own: the exchange (X = diag(Upsilon_i dt)) and its noise, its stability
+     * limit, and the steady probe (M F + F_i/Upsilon_i); "steady-stokes" has no drag (it is infinite for every
+     * particle). index is the particle's index in the System (refused beyond it when bound to a Context, and at
+     * Context creation); it may change between steps. Serialized and checkpointed (loading a checkpoint sets them).
+     */
+    void setParticleDrag(int index, double drag);
+    /** Particle index's drag (Da/ps): its own (setParticleDrag), or getDrag(). */
+    double getParticleDrag(int index) const;
+    /** The particles that have a drag of their own, by index, and their drags (Da/ps). */
+    const std::map<int, double>& getParticleDrags() const { return particleDrags; }
     /**
      * The fluid scheme: "crank-nicolson" (default), "euler-maruyama" (the paper's), or "steady-stokes" (quasi-steady:
      * no fluid or particle inertia, infinite drag; particles move with the steady Stokes flow, Brownian dynamics).
@@ -76,7 +88,8 @@ public:
     /**
      * Relative residual at which the implicit exchange's conjugate-gradient solve stops (default 1e-6). The matrix is
      * I + c W with W positive definite, so the impulse's error is at most this fraction of the step's drag-and-noise
-     * impulse, however ill-conditioned the solve.
+     * impulse, however ill-conditioned the solve. With particles' own drags the same holds for S^-1 dp, S the diagonal
+     * of sqrt(drag_i / largest drag_i), the symmetric form I + c S W S of the solve.
      */
     double getExchangeTolerance() const { return exchangeTolerance; }
     void setExchangeTolerance(double tolerance);
@@ -147,8 +160,10 @@ public:
     /**
      * The direct deterministic mobility probe: for forces on every particle (kJ/mol/nm) at the Context's current
      * positions, the velocities (nm/ps) the particles reach at steady state, from one steady Stokes solve:
-     * the grand mobility times the forces, M F + F/drag (M F alone for "steady-stokes"). Fixed particles get 0.
-     * The simulation state is not changed. A non-finite force on a coupled particle is refused, naming it.
+     * the grand mobility times the forces, M F + F_i/drag_i with each particle's own drag (getParticleDrag; M F alone for
+     * "steady-stokes"). Fixed particles get 0. It takes the parameters of the last step (a change, such as setDrag or
+     * setParticleDrag, takes effect at the next step). The simulation state is not changed. A non-finite force on a
+     * coupled particle is refused, naming it.
      */
     void computeSteadyVelocities(const std::vector<OpenMM::Vec3>& forces, std::vector<OpenMM::Vec3>& velocities) const;
 
@@ -166,7 +181,10 @@ protected:
 private:
     void requireContext(const char* method) const;
     [[noreturn]] void refuseGridChangeWhenBound(const std::string& what) const;
+    /** Throws for an index that cannot be a particle's (negative, or past the bound System's); method names the caller. */
+    void checkParticleIndex(const char* method, int index) const;
     double temperature, gridSpacing = 0.0, fluidDensity, fluidViscosity, drag, exchangeTolerance;
+    std::map<int, double> particleDrags;
     std::vector<int> gridSize;
     std::string fluidScheme, exchangeScheme, kernelName, thermalForcing, fluidStepOverlap;
     bool deterministicTransforms;

@@ -38,6 +38,8 @@ public:
                                          std::vector<OpenMM::Vec3>& velocities) const = 0;
     virtual void createCheckpoint(OpenMM::ContextImpl& context, std::ostream& stream) const = 0;
     virtual void loadCheckpoint(OpenMM::ContextImpl& context, std::istream& stream) = 0;
+    /** The particles' own drags the step uses (by index, 0: the integrator's drag): after loadCheckpoint, the checkpoint's. */
+    virtual std::vector<double> getParticleDrags() const = 0;
 };
 
 } // namespace SELM

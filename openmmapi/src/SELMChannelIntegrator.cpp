@@ -82,6 +82,31 @@ void SELMChannelIntegrator::setDrag(double upsilon) {
     drag = upsilon;
 }
 
+void SELMChannelIntegrator::checkParticleIndex(const char* method, int index) const {
+    const int numParticles = (context != nullptr ? context->getSystem().getNumParticles() : -1);
+    if (index >= 0 && (numParticles < 0 || index < numParticles))
+        return;
+    std::ostringstream m;
+    m << "SELMChannelIntegrator." << method << ": particle index " << index << " is out of range; ";
+    if (numParticles < 0)
+        m << "it must be >= 0 (a particle's index in the System)";
+    else
+        m << "the System has " << numParticles << " particles (indices 0 to " << numParticles - 1 << ")";
+    throw OpenMMException(m.str());
+}
+
+void SELMChannelIntegrator::setParticleDrag(int index, double upsilon) {
+    checkParticleIndex("setParticleDrag", index);
+    callCore([&] { ParameterChecks::positive("particleDrag(" + std::to_string(index) + ")", upsilon, "Da/ps"); });
+    particleDrags[index] = upsilon;
+}
+
+double SELMChannelIntegrator::getParticleDrag(int index) const {
+    checkParticleIndex("getParticleDrag", index);
+    const auto own = particleDrags.find(index);
+    return own != particleDrags.end() ? own->second : drag;
+}
+
 void SELMChannelIntegrator::setFluidScheme(const std::string& scheme) {
     callCore([&] { fluidSchemes().parse(scheme); });
     fluidScheme = scheme;
@@ -228,5 +253,14 @@ void SELMChannelIntegrator::createCheckpoint(std::ostream& stream) const {
 }
 
 void SELMChannelIntegrator::loadCheckpoint(std::istream& stream) {
-    callCore([&] { kernel.getAs<IntegrateSELMChannelStepKernel>().loadCheckpoint(*context, stream); });
+    callCore([&] {
+        IntegrateSELMChannelStepKernel& stepKernel = kernel.getAs<IntegrateSELMChannelStepKernel>();
+        stepKernel.loadCheckpoint(*context, stream);
+        // The checkpoint's particle drags (none from an older format) are the integrator's from here on.
+        particleDrags.clear();
+        const std::vector<double> drags = stepKernel.getParticleDrags();
+        for (std::size_t i = 0; i < drags.size(); i++)
+            if (drags[i] != 0.0)
+                particleDrags[(int) i] = drags[i];
+    });
 }

@@ -16,8 +16,9 @@ using namespace SELM;
 using OpenMM::SerializationNode;
 
 namespace {
-// 2: fluidStepOverlap and deterministicTransforms (version 1 is read with their defaults).
-const int ProxyVersion = 2;
+// 2: fluidStepOverlap and deterministicTransforms; 3: the particles' own drags, a child ParticleDrags of Particle nodes
+// (index, drag). Older versions are read with the defaults of what they lack.
+const int ProxyVersion = 3;
 
 // SerializationNode's getDoubleProperty and getIntProperty read numbers leniently (atof: "abc" is 0, "1.5x" is 1.5), so
 // a typing error would silently become another parameter (temperature 0, no force groups). The proxy reads each of
@@ -122,6 +123,9 @@ void SELMChannelIntegratorProxy::serialize(const void* object, SerializationNode
     node.setIntProperty("randomSeed", integrator.getRandomNumberSeed());
     node.setStringProperty("fluidStepOverlap", integrator.getFluidStepOverlap());
     node.setBoolProperty("deterministicTransforms", integrator.getDeterministicTransforms());
+    SerializationNode& drags = node.createChildNode("ParticleDrags");
+    for (const auto& d : integrator.getParticleDrags())
+        drags.createChildNode("Particle").setIntProperty("index", d.first).setDoubleProperty("drag", d.second);
 }
 
 void* SELMChannelIntegratorProxy::deserialize(const SerializationNode& node) const {
@@ -146,6 +150,11 @@ void* SELMChannelIntegratorProxy::deserialize(const SerializationNode& node) con
             integrator->setFluidStepOverlap(node.getStringProperty("fluidStepOverlap"));
             integrator->setDeterministicTransforms(readBool(node, "deterministicTransforms"));
         }
+        if (version >= 3)
+            for (const SerializationNode& child : node.getChildren())
+                if (child.getName() == "ParticleDrags")
+                    for (const SerializationNode& particle : child.getChildren())
+                        integrator->setParticleDrag(readInt(particle, "index"), readDouble(particle, "drag"));
     } catch (...) {
         delete integrator;
         throw;

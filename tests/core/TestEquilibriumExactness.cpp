@@ -9,6 +9,7 @@
 #include "selm/SpectralThermalForcing.h"
 #include "selm/StaggeredOperators.h"
 #include "selm/StochasticStressForcing.h"
+#include <cstdio>
 #include <gtest/gtest.h>
 
 using namespace SELM;
@@ -153,7 +154,7 @@ LinearStep exchangeAndFluidMaps(const ExchangeCase& ec) {
     std::vector<Vec3> x = ec.positions, unused(ec.positions.size()), forces(ec.positions.size());
     backend.bind(x, unused, forces);
     backend.locateAtPositions(StepPoint::Start, 0);
-    auto exchange = DragExchange::create(p);
+    auto exchange = DragExchange::create(p, particles);
     auto fluid = FluidScheme::create(p);
     const int nf = (int) g.numFaces(), n3 = 3 * (int) ec.positions.size();
     const double scale = std::sqrt(2.0 * p.kT() * p.fluidViscosity / (g.cellVolume() * p.timeStep));
@@ -245,5 +246,74 @@ TEST(EquilibriumExactness, ImplicitExchangesTendToEulerMaruyamaAsDragVanishes) {
             }
             previous = diffT;
         }
+    }
+}
+
+namespace {
+
+// The three beads of overlappingBeads with drags over six decades (drag 1e-3, 1 and 1e3 times drag dt/m = x per 602.2 Da).
+ExchangeCase mixedBeads(double dragTimesDtOverMass, ExchangeSchemeType scheme) {
+    ExchangeCase ec = overlappingBeads(dragTimesDtOverMass, scheme);
+    ec.params.particleDrags = {1e-3 * ec.params.drag, ec.params.drag, 1e3 * ec.params.drag};
+    return ec;
+}
+
+} // namespace
+
+TEST(EquilibriumExactness, WithEachParticlesOwnDragTheImplicitExchangesKeepGibbsBoltzmann) {
+    for (ExchangeSchemeType scheme : {ExchangeSchemeType::Midpoint, ExchangeSchemeType::BackwardEuler})
+        for (double x : {1e-2, 1.0, 100.0}) {
+            const LinearStep m = exchangeAndFluidMaps(mixedBeads(x, scheme));
+            const double error = relativeError(m.T * m.C * m.T.transpose() + m.B * m.B.transpose(), m.C);
+            EXPECT_LT(error, 1e-10) << exchangeSchemes().name(scheme) << ", drag dt/m = " << x << " (times 1e-3, 1, 1e3)";
+            Eigen::EigenSolver<Eigen::MatrixXd> eig(m.T);
+            EXPECT_LT(eig.eigenvalues().cwiseAbs().maxCoeff(), 1.0 + 1e-9) << exchangeSchemes().name(scheme) << ", drag dt/m = " << x;
+            // The drags matter: the map is not that of the one drag.
+            EXPECT_GT(relativeError(m.T, exchangeAndFluidMaps(overlappingBeads(x, scheme)).T), 1e-3) << exchangeSchemes().name(scheme);
+            std::printf("%s, drag dt/m = %g x (1e-3, 1, 1e3): |T C T^T + B B^T - C| / |C| = %.1e\n", exchangeSchemes().name(scheme).c_str(), x, error);
+        }
+}
+
+TEST(EquilibriumExactness, EachExchangeSolvesItsSystemWithEachParticlesOwnDrag) {
+    // At zero temperature, fluid at rest and v = e_j: the impulse dp = M (v' - v) of each exchange against its
+    // equation with X = diag(drag_i dt) and the dense W of the slip response: explicit dp = -X v, midpoint
+    // (I + X W/2) dp = -X v, backward-Euler (I + X W) dp = -X v, to round-off, with drags over six decades.
+    for (ExchangeSchemeType scheme : {ExchangeSchemeType::Explicit, ExchangeSchemeType::Midpoint, ExchangeSchemeType::BackwardEuler}) {
+        ExchangeCase ec = mixedBeads(1.0, scheme);
+        ChannelParameters& p = ec.params;
+        p.temperature = 0.0;
+        const CoupledParticles particles(ec.masses);
+        HostStepBackend backend(p, particles);
+        backend.configure(p);
+        std::vector<Vec3> x = ec.positions, unused(3), forces(3);
+        backend.bind(x, unused, forces);
+        backend.locateAtPositions(StepPoint::Start, 0);
+        const Eigen::MatrixXd W = matrixOf(9, 9, [&](const double* in, double* out) {
+            std::vector<Vec3> q(3), Wq;
+            for (int i = 0; i < 9; i++)
+                q[i / 3][i % 3] = in[i];
+            backend.applySlipResponse(q, Wq);
+            for (int i = 0; i < 9; i++)
+                out[i] = Wq[i / 3][i % 3];
+        });
+        Eigen::MatrixXd X = Eigen::MatrixXd::Zero(9, 9);
+        for (int i = 0; i < 9; i++)
+            X(i, i) = p.dragOf(i / 3) * p.timeStep;
+        auto exchange = DragExchange::create(p, particles);
+        const Eigen::MatrixXd dp = matrixOf(9, 9, [&](const double* v0, double* out) {
+            backend.writeFluid(FaceField(p.grid));
+            std::vector<Vec3>& v = backend.exchangeVelocities();
+            v.assign(3, Vec3());
+            for (int i = 0; i < 9; i++)
+                v[i / 3][i % 3] = v0[i];
+            exchange->begin(backend);
+            exchange->finish(backend);
+            for (int i = 0; i < 9; i++)
+                out[i] = ec.masses[i / 3] * (v[i / 3][i % 3] - v0[i]);
+        });
+        const double c = scheme == ExchangeSchemeType::Explicit ? 0.0 : scheme == ExchangeSchemeType::Midpoint ? 0.5 : 1.0;
+        const Eigen::MatrixXd residual = (Eigen::MatrixXd::Identity(9, 9) + c * X * W) * dp + X;
+        EXPECT_LT(residual.norm() / X.norm(), 1e-11) << exchangeSchemes().name(scheme);
+        std::printf("%s: |(I + c X W) dp + X v| / |X| = %.1e\n", exchangeSchemes().name(scheme).c_str(), residual.norm() / X.norm());
     }
 }

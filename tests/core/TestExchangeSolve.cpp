@@ -5,6 +5,7 @@
 #include "RandomFields.h"
 #include "selm/ConjugateGradients.h"
 #include "selm/ImpulseSolver.h"
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -54,10 +55,10 @@ TEST(ExchangeSolve, ImpulseErrorIsAtMostToleranceTimesTheRightHandSide) {
         const std::vector<double> inverseMass(beads.size(), 1.0 / mass);
         std::vector<Vec3> exact, dp;
         FaceField share(p.grid);
-        const int exactIterations = ImpulseSolver(p, coupling, projection).solve(inverseMass, c, b, exact, share, 1e-14).iterations;
+        const int exactIterations = ImpulseSolver(p, coupling, projection).solve(inverseMass, {}, c, b, exact, share, 1e-14).iterations;
         int previous = exactIterations;
         for (double tol : {1e-8, 1e-6, 1e-4}) {
-            const int iterations = ImpulseSolver(p, coupling, projection).solve(inverseMass, c, b, dp, share, tol).iterations;
+            const int iterations = ImpulseSolver(p, coupling, projection).solve(inverseMass, {}, c, b, dp, share, tol).iterations;
             EXPECT_LT(iterations, previous) << "mass " << mass << ", tolerance " << tol;
             previous = iterations;
             const double error = distance(dp, exact) / norm(b);
@@ -66,6 +67,63 @@ TEST(ExchangeSolve, ImpulseErrorIsAtMostToleranceTimesTheRightHandSide) {
                         exactIterations, error);
         }
     }
+}
+
+TEST(ExchangeSolve, WithEachParticlesOwnDragTheScaledErrorIsAtMostTheTolerance) {
+    // Drags log-uniform over six decades: the solve is (I + c S W S) y = b with s_i = sqrt(drag_i / max drag), every
+    // eigenvalue at least 1, so |y - y*| <= tol |b| still holds; dp = S y. The converged dp solves the exchange's own,
+    // unsymmetric system (I + c S^2 W) dp = S b (c S^2 = diag(drag_i dt)/2 for the midpoint exchange) to round-off.
+    ChannelParameters p;
+    p.grid = ChannelGrid(16, 12, 10, 1.0);
+    p.timeStep = 0.1;
+    const ChannelTransforms transforms(p.grid);
+    PressureProjection projection(transforms, Parallel::serial());
+    KernelCoupling coupling(p.grid, PeskinKernel());
+    std::mt19937 rng(13);
+    std::uniform_real_distribution<double> uniform(0, 1);
+    std::vector<Vec3> beads(400);
+    for (Vec3& r : beads)
+        r = Vec3(16 * uniform(rng), 12 * uniform(rng), 0.3 + 9.4 * uniform(rng));
+    coupling.locate(beads);
+    std::vector<double> drags(beads.size()), scale(beads.size());
+    for (double& d : drags)
+        d = 5.676e4 * std::pow(10.0, 6.0 * uniform(rng) - 3.0);
+    const double largest = *std::max_element(drags.begin(), drags.end());
+    for (std::size_t i = 0; i < drags.size(); i++)
+        scale[i] = std::sqrt(drags[i] / largest);
+    const std::vector<Vec3> b = SELM::Test::randomVectors(beads.size(), rng);
+    const double c = 0.5 * largest * p.timeStep;
+    const std::vector<double> inverseMass(beads.size(), 1.0 / 19200.0);
+    std::vector<Vec3> exact, dp;
+    FaceField share(p.grid);
+    const int exactIterations = ImpulseSolver(p, coupling, projection).solve(inverseMass, scale, c, b, exact, share, 1e-14).iterations;
+    // The unsymmetric system, by the slip response W: (I + c S^2 W) dp - S b.
+    SlipResponse response(coupling, projection, p.fluidDensity);
+    std::vector<Vec3> Wdp, residual(beads.size()), Sb(beads.size());
+    FaceField scratch(p.grid);
+    response.apply(inverseMass, exact, Wdp, scratch);
+    for (std::size_t i = 0; i < beads.size(); i++) {
+        residual[i] = exact[i] + Wdp[i] * (c * scale[i] * scale[i]) - b[i] * scale[i];
+        Sb[i] = b[i] * scale[i];
+    }
+    EXPECT_LT(norm(residual), 1e-12 * norm(Sb));
+    auto unscaled = [&](const std::vector<Vec3>& x) {
+        std::vector<Vec3> y(x.size());
+        for (std::size_t i = 0; i < x.size(); i++)
+            y[i] = x[i] / scale[i];
+        return y;
+    };
+    int previous = exactIterations;
+    for (double tol : {1e-8, 1e-6, 1e-4}) {
+        const int iterations = ImpulseSolver(p, coupling, projection).solve(inverseMass, scale, c, b, dp, share, tol).iterations;
+        EXPECT_LT(iterations, previous) << "tolerance " << tol;
+        previous = iterations;
+        const double error = distance(unscaled(dp), unscaled(exact)) / norm(b);
+        EXPECT_LE(error, tol + 1e-14) << "tolerance " << tol << ", " << iterations << " iterations";
+        std::printf("drags over six decades, tolerance %.0e: %2d iterations (%d to 1e-14), |S^-1 (dp - dp*)| / |b| = %.2e\n", tol, iterations,
+                    exactIterations, error);
+    }
+    std::printf("drags over six decades: |(I + c S^2 W) dp* - S b| / |S b| = %.2e\n", norm(residual) / norm(Sb));
 }
 
 namespace {

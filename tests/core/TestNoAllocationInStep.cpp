@@ -11,6 +11,7 @@
 #include <cstring>
 #include <dlfcn.h>
 #include <fftw3.h>
+#include <cmath>
 #include <gtest/gtest.h>
 #include <random>
 
@@ -78,6 +79,7 @@ struct Case {
     ExchangeSchemeType exchange;
     ThermalForcingType forcing;
     bool overlapFluid = false;
+    bool ownDrags = false;  // each bead its own drag (over three decades)
 };
 
 // The plugin's allocations over `steps` steps; FFTW's are printed.
@@ -89,6 +91,8 @@ long allocationsPerSteps(const Case& c, int steps) {
     p.fluidScheme = c.fluid;
     p.exchangeScheme = c.exchange;
     p.thermalForcing = c.forcing;
+    for (int i = 0; c.ownDrags && i < c.beads; i++)
+        p.particleDrags.push_back(p.drag * std::pow(10.0, -(i % 4)));
     Execution e;
     e.threads = c.threads;
     e.planning = ChannelTransforms::Planning::Patient;  // the CPU kernel's
@@ -150,6 +154,12 @@ TEST(NoAllocationInStep, NoSchemeAllocatesInsideAStep) {
         {"backward-euler", small, 200, 1, FluidSchemeType::CrankNicolsonStokes, ExchangeSchemeType::BackwardEuler, ThermalForcingType::Spectral},
         {"euler-maruyama + explicit", small, 200, 1, FluidSchemeType::EulerMaruyama, ExchangeSchemeType::Explicit, ThermalForcingType::Spectral},
         {"steady-stokes", small, 200, 1, FluidSchemeType::SteadyStokes, ExchangeSchemeType::Midpoint, ThermalForcingType::Spectral},
+        {"each particle's own drag, 2 threads", small, 200, 2, FluidSchemeType::CrankNicolsonStokes, ExchangeSchemeType::Midpoint,
+         ThermalForcingType::Spectral, false, true},
+        {"each particle's own drag, backward-euler", small, 200, 1, FluidSchemeType::CrankNicolsonStokes, ExchangeSchemeType::BackwardEuler,
+         ThermalForcingType::Spectral, false, true},
+        {"each particle's own drag, explicit", small, 200, 1, FluidSchemeType::EulerMaruyama, ExchangeSchemeType::Explicit, ThermalForcingType::Spectral,
+         false, true},
     };
     for (const Case& c : cases)
         EXPECT_EQ(allocationsPerSteps(c, 3), 0) << c.name;

@@ -228,6 +228,76 @@ TEST(StabilityMatrix, ExplicitSchemesRunAtNineTenthsOfTheirLimitsAndAreRefusedAb
         SELM::Error);
 }
 
+TEST(StabilityMatrix, TheExplicitExchangeWithEachParticlesOwnDragRunsBelowItsLimitAndIsRefusedAbove) {
+    // Its limit is lambda_max(X W) < 2, X = diag(drag_i dt): from the dense X W (similar to the symmetric
+    // X^1/2 W X^1/2), dt* = 2 / lambda_max(diag(drag_i) W). Drags over six decades on beads of 3 to 3000 Da, the
+    // lightest with the smallest drags, so that one drag for all, the largest or the smallest, would put the limit
+    // a hundred times off either way. At zero temperature from a small velocity: at 0.99 dt* 200 steps dissipate the
+    // energy; at 1.01 dt* the step is refused (before the first step: each bead alone is within its own limit there).
+    ChannelParameters p;
+    p.grid = ChannelGrid(8, 8, 6, 1.0);
+    p.exchangeScheme = ExchangeSchemeType::Explicit;
+    p.temperature = 0.0;
+    p.drag = 2e4;
+    const std::vector<Vec3> beads = trickyBeads(p.grid, 6, 1.0, 0.1 * p.grid.h);
+    const std::vector<double> masses = {3000.0, 3000.0, 300.0, 300.0, 30.0, 3.0};
+    p.particleDrags = {2e4, 2e4, 2e2, 2e3, 2e1, 2e-2};
+    double limit = 0;
+    {
+        ChannelTransforms transforms(p.grid);
+        PressureProjection projection(transforms);
+        KernelCoupling coupling(p.grid, PeskinKernel());
+        coupling.locate(beads);
+        SlipResponse response(coupling, projection, p.fluidDensity);
+        std::vector<double> inverseMass;
+        for (double m : masses)
+            inverseMass.push_back(1.0 / m);
+        FaceField share(p.grid);
+        Eigen::MatrixXd W(18, 18);
+        for (int j = 0; j < 18; j++) {
+            std::vector<Vec3> q(6), out;
+            q[j / 3][j % 3] = 1.0;
+            response.apply(inverseMass, q, out, share);
+            for (int i = 0; i < 18; i++)
+                W(i, j) = out[i / 3][i % 3];
+        }
+        Eigen::MatrixXd dragW = W;
+        for (int i = 0; i < 18; i++)
+            dragW.row(i) *= p.dragOf(i / 3);
+        limit = 2.0 / Eigen::EigenSolver<Eigen::MatrixXd>(dragW).eigenvalues().real().maxCoeff();
+        const double lambdaW = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(0.5 * (W + W.transpose())).eigenvalues().maxCoeff();
+        EXPECT_LT(2.0 / (2e4 * lambdaW), 0.01 * limit);
+        EXPECT_GT(2.0 / (2e-2 * lambdaW), 100 * limit);
+    }
+    p.timeStep = 0.99 * limit;
+    HostChannelDynamics stable(p, masses, 3);
+    std::vector<Vec3> x = beads, v(6), f(6);
+    for (int i = 0; i < 6; i++)
+        v[i] = Vec3(1e-3 * std::sin(i + 1.0), 1e-3 * std::cos(i + 2.0), 1e-3 * std::sin(3.0 * i));
+    const double start = stable.particleKineticEnergy(v) + stable.fluidKineticEnergy();
+    for (int s = 0; s < 200; s++)
+        stable.step(x, v, f);
+    EXPECT_LT(stable.particleKineticEnergy(v) + stable.fluidKineticEnergy(), start);
+    p.timeStep = 1.01 * limit;
+    HostChannelDynamics refused(p, masses, 3);
+    x = beads;
+    try {
+        refused.step(x, v, f);
+        ADD_FAILURE() << "a step past the limit ran";
+    } catch (const SELM::Error& e) {
+        EXPECT_NE(std::string(e.what()).find("unstable for this configuration"), std::string::npos) << e.what();
+    }
+    // Past the limit of the bead with the largest drag dt/m alone: refused at once, naming it.
+    p.timeStep = 1.2 * 2.0 * masses[0] / 2e4;
+    try {
+        HostChannelDynamics alone(p, masses, 3);
+        ADD_FAILURE() << "a step past one bead's own limit was accepted";
+    } catch (const SELM::Error& e) {
+        EXPECT_NE(std::string(e.what()).find("for any configuration"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("particle 0 of mass 3000 Da and drag 20000 Da/ps"), std::string::npos) << e.what();
+    }
+}
+
 TEST(StabilityMatrix, QuasiSteadyStokesAtExtremeSteps) {
     for (double step : {1e-3, 1.0, 30.0}) {
         ChannelParameters p;

@@ -22,7 +22,7 @@ struct Trajectory {
 };
 
 Trajectory run(const std::string& platformName, double temperature, int threads, const std::string& fluidStepOverlap = "auto",
-               bool deterministicTransforms = false) {
+               bool deterministicTransforms = false, bool ownDrags = false) {
     std::vector<Vec3> centres;
     for (int i = 0; i < 12; i++)
         centres.push_back(Vec3(1.0 + 0.9 * i, 2.0 + 0.55 * (i % 5), 1.5 + 0.4 * (i % 7)));  // overlapping kernels
@@ -31,6 +31,8 @@ Trajectory run(const std::string& platformName, double temperature, int threads,
     integrator->setRandomNumberSeed(12);
     integrator->setFluidStepOverlap(fluidStepOverlap);
     integrator->setDeterministicTransforms(deterministicTransforms);
+    for (int i = 0; ownDrags && i < 12; i++)
+        integrator->setParticleDrag(i, 3e4 * std::pow(10.0, -(i % 7)));  // six decades
     std::map<std::string, std::string> properties;
     if (platformName == "CPU")
         properties["Threads"] = std::to_string(threads);
@@ -92,6 +94,12 @@ TEST(CpuMatchesReference, StochasticTrajectoriesWithTheSameSeedAgreeToo) {
     const Trajectory reference = run("Reference", 298.15, 1);
     for (int threads : {1, 2})
         expectAgreement(run("CPU", 298.15, threads), reference, 1e-8);
+}
+
+TEST(CpuMatchesReference, EachParticlesOwnDragGivesTheSameTrajectoryOnTwoThreads) {
+    // Drags over six decades; one thread is TestSELMParticleDrags'.
+    loadPlugins();
+    expectAgreement(run("CPU", 298.15, 2, "auto", true, true), run("Reference", 298.15, 1, "auto", true, true), 1e-8);
 }
 
 TEST(CpuMatchesReference, CpuRunsAreBitIdenticalForTheSameSeedAndThreads) {

@@ -317,6 +317,43 @@ TEST(OpenCLMatchesReference, FluidSettersAndTheSteadyProbeMatchReference) {
     }
 }
 
+TEST(OpenCLMatchesReference, EachParticlesOwnDragFollowsReferenceInEveryPrecision) {
+    // Drags over six decades (3e4 down to 3e-2 Da/ps, set on the bound integrators), the same trajectory as Reference:
+    // to 1e-9 in double over 100 noisy steps, with the same iterations, and to single precision's round-off in mixed and
+    // single; then the steady probe M F + F_i/drag_i.
+    REQUIRE_OPENCL();
+    auto setDrags = [](ChannelRun& run) {
+        for (int i = 0; i < 12; i++)
+            run.integrator->setParticleDrag(i, 3e4 * std::pow(10.0, -(i % 7)));
+    };
+    for (const Scheme& scheme : {schemes()[0], schemes()[1], schemes()[2]}) {
+        ChannelRun reference("Reference", 298.15, scheme), opencl("OpenCL", 298.15, scheme);
+        for (ChannelRun* run : {&reference, &opencl}) {
+            setDrags(*run);
+            run->integrator->step(100);
+        }
+        const Trajectory r = reference.state(), o = opencl.state();
+        expectAgreement(o, r, 1e-9, scheme.name + " with each particle's own drag");
+        EXPECT_EQ(o.iterations, r.iterations) << scheme.name;
+        std::vector<Vec3> forces(12), steadyR, steadyO;
+        for (int i = 0; i < 12; i++)
+            forces[i] = Vec3(std::sin(i), 1.0, std::cos(i));
+        reference.integrator->computeSteadyVelocities(forces, steadyR);
+        opencl.integrator->computeSteadyVelocities(forces, steadyO);
+        EXPECT_LT(relativeDifference(flat(steadyO), flat(steadyR)), 1e-11) << scheme.name;
+    }
+    const Scheme& scheme = schemes()[0];
+    ChannelRun reference("Reference", 0.0, scheme);
+    setDrags(reference);
+    reference.integrator->step(50);
+    for (const std::string precision : {"mixed", "single"}) {
+        ChannelRun opencl("OpenCL", 0.0, scheme, 1e-12, true, precision);
+        setDrags(opencl);
+        opencl.integrator->step(50);
+        expectAgreement(opencl.state(), reference.state(), 1e-4, scheme.name + " with each particle's own drag in " + precision);
+    }
+}
+
 namespace {
 
 // A fixed particle, then a coupled bead (1000 Da) driven by a uniform force (fx, fy, fz), global parameters.

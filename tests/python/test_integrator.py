@@ -302,3 +302,37 @@ def test_step_profile_reports_every_phase():
     assert profile['overlapped'] <= profile['noise'] + profile['fluid']
     assert profile['noise'] + profile['exchange'] + profile['fluid'] <= (profile['step'] + profile['overlapped']) * 1.01
     assert 0 < profile['transforms'] < profile['step']
+
+
+def test_particle_drags_take_numbers_and_quantities_are_checked_and_travel_with_the_integrator():
+    integrator = waterIntegrator(drag=2e4)
+    integrator.setParticleDrag(1, 3e3)
+    integrator.setParticleDrag(np.int64(0), 5e2 * unit.dalton / unit.picosecond)
+    assert integrator.getParticleDrag(1) == 3e3 * unit.dalton / unit.picosecond
+    assert integrator.getParticleDrag(0).value_in_unit(unit.dalton / unit.picosecond) == 5e2
+    assert integrator.getParticleDrag(7) == integrator.getDrag()
+    for index, fragment in ((1.5, 'index = 1.5 is not allowed'), (True, 'index = True is not allowed'), (-1, 'particle index -1 is out of range')):
+        with pytest.raises(openmmselm.SELMError, match=re.escape(fragment)):
+            integrator.setParticleDrag(index, 1e3)
+    for drag in (0.0, -1.0, float('nan')):
+        with pytest.raises(openmmselm.SELMError, match=re.escape('particleDrag(2) = ') + '.*' + re.escape('it must be a finite number > 0')):
+            integrator.setParticleDrag(2, drag)
+    for other in (mm.XmlSerializer.deserialize(mm.XmlSerializer.serialize(integrator)), copy.copy(integrator), pickle.loads(pickle.dumps(integrator))):
+        assert [other.getParticleDrag(i) for i in range(3)] == [integrator.getParticleDrag(i) for i in range(3)]
+    system, positions = trappedSystem()
+    context = mm.Context(system, integrator, mm.Platform.getPlatformByName('Reference'))
+    with pytest.raises(openmmselm.SELMError, match=re.escape('particle index 2 is out of range; the System has 2 particles')):
+        integrator.setParticleDrag(2, 1e3)
+    # The probe: M F + F_i/drag_i, the slip of each particle's own drag on top of the flow.
+    # A change takes effect at the next step, and so in the probe after it (here at the same positions).
+    forces = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    probes = []
+    for drag in (5e2, 2.5e2):
+        integrator.setParticleDrag(0, drag)
+        context.setPositions(positions)
+        integrator.step(1)
+        context.setPositions(positions)
+        probes.append(integrator.computeSteadyVelocities(forces))
+    one, two = probes
+    assert two[0, 0] - one[0, 0] == pytest.approx(1 / 2.5e2 - 1 / 5e2, rel=1e-12)
+    assert np.allclose(two[1], one[1], rtol=0, atol=1e-18)

@@ -2,7 +2,7 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 set(KERNEL_TESTS TestSELMEquilibrium TestSELMIntegratorBehaviour TestSELMBadInput TestSELMCheckpointIntegrity TestSELMNonFiniteForces
-    TestSELMLeavingQuasiSteady TestSELMRefusedSteps)
+    TestSELMLeavingQuasiSteady TestSELMRefusedSteps TestSELMParticleDrags)
 foreach(test ${KERNEL_TESTS})
     add_executable(${test} ${test}.cpp)
     target_link_libraries(${test} PRIVATE OpenMMSELMCPU OpenMMSELMReference OpenMMSELM OpenMM::OpenMM GTest::gtest_main)

@@ -102,11 +102,11 @@ TEST_P(CheckpointIntegrity, AnotherFormatVersionIsRefusedNamingBothVersions) {
     const std::uint32_t version = 7;
     std::memcpy(&c[tag + 8], &version, sizeof(version));
     const std::string message = load(c);
-    EXPECT_NE(message.find("format version 7; this build reads version 2"), std::string::npos) << message;
+    EXPECT_NE(message.find("format version 7; this build reads versions 2 to 3"), std::string::npos) << message;
     // A block of the first format (no version field, no checksum) is named as version 1.
     std::string old = checkpoint;
     old.replace(tag, 8, "SELMCKP1");
-    EXPECT_NE(load(old).find("format version 1; this build reads version 2"), std::string::npos) << load(old);
+    EXPECT_NE(load(old).find("format version 1; this build reads versions 2 to 3"), std::string::npos) << load(old);
 }
 
 TEST_P(CheckpointIntegrity, ATruncatedBlockIsRefused) {

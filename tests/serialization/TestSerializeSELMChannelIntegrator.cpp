@@ -3,7 +3,9 @@
 #include "openmm/serialization/XmlSerializer.h"
 #include <cstdlib>
 #include <gtest/gtest.h>
+#include <cstring>
 #include <sstream>
+#include <tuple>
 
 using namespace SELM;
 
@@ -18,11 +20,16 @@ TEST(SerializeSELMChannelIntegrator, RoundTripKeepsEveryParameter) {
     integrator.setIntegrationForceGroups(5);
     integrator.setFluidStepOverlap("never");
     integrator.setDeterministicTransforms(true);
+    integrator.setParticleDrag(7, 1.0 / 3.0);
+    integrator.setParticleDrag(0, 5.676e10);
     std::stringstream xml;
     OpenMM::XmlSerializer::serialize<OpenMM::Integrator>(&integrator, "Integrator", xml);
     OpenMM::Integrator* copy = OpenMM::XmlSerializer::deserialize<OpenMM::Integrator>(xml);
     SELMChannelIntegrator* c = dynamic_cast<SELMChannelIntegrator*>(copy);
     ASSERT_NE(c, nullptr);
+    EXPECT_EQ(c->getParticleDrags(), integrator.getParticleDrags());
+    EXPECT_EQ(c->getParticleDrag(7), 1.0 / 3.0);
+    EXPECT_EQ(c->getParticleDrag(3), 5.676e4);
     EXPECT_EQ(c->getStepSize(), 0.035);
     EXPECT_EQ(c->getTemperature(), 310.0);
     EXPECT_EQ(c->getGridSize(), (std::vector<int>{12, 10, 7}));
@@ -54,7 +61,7 @@ TEST(SerializeSELMChannelIntegrator, VersionOneReadsWithTheDefaultsOfLaterSettin
         ASSERT_NE(at, std::string::npos) << attribute << " in " << text;
         text.erase(at, attribute.size());
     }
-    const std::size_t version = text.find("version=\"2\"");
+    const std::size_t version = text.find("version=\"3\"");
     ASSERT_NE(version, std::string::npos);
     text.replace(version, 11, "version=\"1\"");
     std::stringstream old(text);
@@ -65,6 +72,40 @@ TEST(SerializeSELMChannelIntegrator, VersionOneReadsWithTheDefaultsOfLaterSettin
     EXPECT_EQ(c->getFluidStepOverlap(), "auto");
     EXPECT_FALSE(c->getDeterministicTransforms());
     delete copy;
+}
+
+TEST(SerializeSELMChannelIntegrator, VersionTwoReadsWithNoParticleDragsAndABadDragIsRefused) {
+    SELMChannelIntegrator integrator(0.035, 310.0, {12, 10, 7}, 0.9, 700.0, 650.0, 5.676e4);
+    integrator.setParticleDrag(2, 1e3);
+    std::stringstream xml;
+    OpenMM::XmlSerializer::serialize<OpenMM::Integrator>(&integrator, "Integrator", xml);
+    const std::string text = xml.str();
+    ASSERT_NE(text.find("<Particle drag=\"1000\" index=\"2\""), std::string::npos) << text;
+    // Version 2 had no particle drags: a version 2 file (with no such child) reads with none set.
+    std::string old = text;
+    const std::size_t open = old.find("<ParticleDrags>"), close = old.find("</ParticleDrags>");
+    ASSERT_NE(open, std::string::npos);
+    old.erase(open, close + std::strlen("</ParticleDrags>") - open);
+    old.replace(old.find("version=\"3\""), 11, "version=\"2\"");
+    std::stringstream in(old);
+    OpenMM::Integrator* copy = OpenMM::XmlSerializer::deserialize<OpenMM::Integrator>(in);
+    EXPECT_TRUE(dynamic_cast<SELMChannelIntegrator&>(*copy).getParticleDrags().empty());
+    delete copy;
+    // A drag or an index that the setter refuses is refused, naming it.
+    for (const auto& [from, to, fragment] : std::vector<std::tuple<std::string, std::string, std::string>>{
+             {"drag=\"1000\"", "drag=\"-1\"", "particleDrag(2) = -1 Da/ps is not allowed"},
+             {"drag=\"1000\"", "drag=\"1e3x\"", "attribute drag=\"1e3x\" is not a decimal number"},
+             {"index=\"2\"", "index=\"-4\"", "particle index -4 is out of range"}}) {
+        std::string bad = text;
+        bad.replace(bad.find(from), from.size(), to);
+        std::stringstream badIn(bad);
+        try {
+            delete OpenMM::XmlSerializer::deserialize<OpenMM::Integrator>(badIn);
+            ADD_FAILURE() << to << " was read";
+        } catch (const std::exception& e) {
+            EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+        }
+    }
 }
 
 namespace {

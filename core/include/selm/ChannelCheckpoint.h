@@ -5,20 +5,27 @@
 #include "selm/GridFields.h"
 #include <cstdint>
 #include <iosfwd>
+#include <vector>
 
 namespace SELM {
 
 /**
  * The binary checkpoint of the channel's state: the grid (Nx, Ny, Nz, h), the random seed, the step count (the
- * random numbers are counter-based, so seed and count are the whole random state) and the fluid velocity, in the
- * machine's byte order, inside the frame of CheckpointFormat (tag, format version, length, checksum).
+ * random numbers are counter-based, so seed and count are the whole random state), the fluid velocity and (from
+ * format version 3) the particles' own drags, in the machine's byte order, inside the frame of CheckpointFormat
+ * (tag, format version, length, checksum).
  */
 struct ChannelCheckpoint {
     std::uint64_t seed = 0, steps = 0;
     FaceField fluid;
+    std::vector<double> particleDrags;  ///< ChannelParameters::particleDrags (empty from a version 2 block: none set)
 
-    static void write(std::ostream& out, const ChannelGrid& grid, std::uint64_t seed, std::uint64_t steps, const FaceField& fluid);
-    /** Throws Error for a bad frame (CheckpointFormat), a block of another grid, or one whose size does not match its grid. */
+    static void write(std::ostream& out, const ChannelGrid& grid, std::uint64_t seed, std::uint64_t steps, const FaceField& fluid,
+                      const std::vector<double>& particleDrags);
+    /**
+     * Throws Error for a bad frame (CheckpointFormat), a block of another grid, one whose size does not match its grid,
+     * or a particle drag that is neither 0 (none set) nor a finite number > 0.
+     */
     static ChannelCheckpoint read(std::istream& in, const ChannelGrid& grid);
 };
 

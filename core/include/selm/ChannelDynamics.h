@@ -81,8 +81,9 @@ public:
     /** The steady velocities for forces at the current positions (SteadyVelocityProbe); the fluid state is not touched. */
     void steadyVelocities(const std::vector<OpenMM::Vec3>& forces, std::vector<OpenMM::Vec3>& velocities);
 
-    /** The state in the ChannelCheckpoint format. */
+    /** The state in the ChannelCheckpoint format, with the particles' own drags (parameters().particleDrags). */
     void writeCheckpoint(std::ostream& out) const;
+    /** Reads a checkpoint; its particle drags (none from a version 2 block) replace the parameters'. */
     void readCheckpoint(std::istream& in);
 
     StepBackend& backend() { return *backend_; }
@@ -95,6 +96,7 @@ private:
 
     ChannelParameters params_;
     CoupledParticles particles_;
+    std::size_t numParticles_;  // the System's, coupled or fixed (the range of a particle drag's index)
     std::uint64_t seed_;
     std::unique_ptr<StepBackend> backend_;
     std::unique_ptr<TimeStepScheme> scheme_;

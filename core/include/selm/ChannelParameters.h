@@ -33,7 +33,8 @@ struct ChannelParameters {
     double temperature = 298.15;                                ///< T (K)
     double fluidDensity = 602.2;                                ///< rho (Da/nm^3): water, 1000 kg/m^3
     double fluidViscosity = 602.2;                              ///< mu (Da/(nm ps)): water, 1 mPa s
-    double drag = 0.0;                                          ///< Upsilon (Da/ps), one value for every coupled particle
+    double drag = 0.0;                                          ///< Upsilon (Da/ps) of every coupled particle without one of its own
+    std::vector<double> particleDrags;                          ///< by particle of the System, its own Upsilon_i (Da/ps), 0: `drag`; may end early
     FluidSchemeType fluidScheme = FluidSchemeType::CrankNicolsonStokes;
     ExchangeSchemeType exchangeScheme = ExchangeSchemeType::Midpoint;
     double exchangeTolerance = 1e-6;                            ///< relative residual of the implicit exchange solve (|dp - dp*| <= tol |b|)
@@ -43,8 +44,11 @@ struct ChannelParameters {
     bool operator==(const ChannelParameters& o) const {
         return grid == o.grid && timeStep == o.timeStep && temperature == o.temperature && fluidDensity == o.fluidDensity &&
                fluidViscosity == o.fluidViscosity && drag == o.drag && fluidScheme == o.fluidScheme && exchangeScheme == o.exchangeScheme &&
-               exchangeTolerance == o.exchangeTolerance && kernel == o.kernel && thermalForcing == o.thermalForcing;
+               exchangeTolerance == o.exchangeTolerance && kernel == o.kernel && thermalForcing == o.thermalForcing &&
+               particleDrags == o.particleDrags;
     }
+    /** Upsilon_i of particle i of the System (Da/ps): its own, or `drag`. */
+    double dragOf(std::size_t i) const { return i < particleDrags.size() && particleDrags[i] != 0.0 ? particleDrags[i] : drag; }
     /** kT in kJ/mol (= Da nm^2/ps^2). */
     double kT() const;
     /**
@@ -80,6 +84,8 @@ constexpr double BytesPerCell = 360.0;
 double estimatedBytes(const ChannelGrid& g);
 /** Throws, naming gridSize, the estimate and the limit, when estimatedBytes exceeds what this process may use. */
 void gridMemory(const ChannelGrid& g);
+/** Every particle whose drag is set (particleDrags) is one of the System's numParticles, naming the first that is not. */
+void particleDragIndices(const std::vector<double>& particleDrags, std::size_t numParticles);
 } // namespace ParameterChecks
 
 } // namespace SELM

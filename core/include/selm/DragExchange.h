@@ -2,6 +2,7 @@
 #define SELM_DRAG_EXCHANGE_H_
 
 #include "selm/ChannelParameters.h"
+#include "selm/CoupledParticles.h"
 #include "selm/StepBackend.h"
 #include <memory>
 
@@ -16,11 +17,17 @@ namespace SELM {
  * which conserves the total momentum, and makes the slip r = v - Gamma u an Ornstein-Uhlenbeck process
  * with rate Upsilon W and stationary covariance kT W (W = M^-1 + Gamma P Gamma^T / (rho h^3), SlipResponse.h).
  * Any update of r that keeps N(0, kT W) keeps the joint Gibbs-Boltzmann distribution of (u, v) exactly.
- * With x = Upsilon dt:
- *   explicit        dp = -x r + sqrt(2 kT x) xi                                   (Euler-Maruyama, the paper's)
- *   midpoint        (I + x W / 2) dp = -x r + sqrt(2 kT x) xi                     (implicit midpoint)
- *   backward-euler  (I + x W) dp = -x r + sqrt(2 kT x) xi + x s,  s ~ N(0, kT W)  (L-stable)
- * Written once over the platform's StepBackend; the kernels are located at the particles' midpoint positions.
+ * With X = diag(Upsilon_i dt), each particle's own drag (ParticleDrags.h):
+ *   explicit        dp = -X r + sqrt(2 kT X) xi                                   (Euler-Maruyama, the paper's)
+ *   midpoint        (I + X W / 2) dp = -X r + sqrt(2 kT X) xi                     (implicit midpoint)
+ *   backward-euler  (I + X W) dp = -X r + sqrt(2 kT X) xi + X s,  s ~ N(0, kT W)  (L-stable)
+ * Both implicit updates keep N(0, kT W) for any positive diagonal X, whether or not it commutes with W. I + c X W
+ * is not symmetric for unequal drags; with X = x S^2 (x = the largest drag times dt, S = diag(s_i), s_i <= 1) and
+ * dp = S y it is the symmetric positive definite system
+ *     (I + c x S W S) y = S^-1 b = -x S r + sqrt(2 kT x) xi (+ x S s),
+ * which the backend's passes solve (StepBackend: the right-hand side S^-1 b, the solve for y, dp = S y). For equal
+ * drags S = I exactly and this is the one-drag arithmetic. The kernels are located at the particles' midpoint
+ * positions; written once over the platform's StepBackend.
  */
 class DragExchange {
 public:
@@ -37,16 +44,19 @@ public:
     /** Conjugate-gradient iterations of the last solve (0 for the direct update). */
     virtual int lastIterations(const StepBackend& backend) const { return 0; }
 
-    static std::unique_ptr<DragExchange> create(const ChannelParameters& p);
+    /** The exchange of the parameters' scheme for the coupled particles' drags (x from the largest, ParticleDrags.h). */
+    static std::unique_ptr<DragExchange> create(const ChannelParameters& p, const CoupledParticles& particles);
 };
 
 /**
- * The paper's explicit Euler-Maruyama exchange. Its slip update r' = (I - x W) r + ... is stable only for
- * x lambda_max(W) < 2, and its temperature is too high by about x lambda / 2; kept as the paper's reference.
+ * The paper's explicit Euler-Maruyama exchange. Its slip update r' = (I - W X) r + ... is stable only for
+ * lambda_max(X W) = x lambda_max(S W S) < 2, and its temperature is too high by about x lambda / 2; kept as the
+ * paper's reference.
  */
 class ExplicitExchange : public DragExchange {
 public:
-    explicit ExplicitExchange(const ChannelParameters& p);
+    /** drag: the largest of the particles' drags (ParticleDrags::reference). */
+    ExplicitExchange(const ChannelParameters& p, double drag);
     void begin(StepBackend& backend) override;
     void finish(StepBackend& backend) override;
 
@@ -79,7 +89,7 @@ private:
  */
 class MidpointExchange : public ImplicitExchange {
 public:
-    explicit MidpointExchange(const ChannelParameters& p);
+    MidpointExchange(const ChannelParameters& p, double drag);
     void begin(StepBackend& backend) override;
 
 private:
@@ -97,7 +107,7 @@ private:
  */
 class BackwardEulerExchange : public ImplicitExchange {
 public:
-    explicit BackwardEulerExchange(const ChannelParameters& p);
+    BackwardEulerExchange(const ChannelParameters& p, double drag);
     bool drawsSlipSample() const override { return true; }
     void begin(StepBackend& backend) override;
 

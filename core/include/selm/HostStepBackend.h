@@ -137,6 +137,8 @@ private:
     double retiredCouplingSeconds_ = 0.0;
     std::unique_ptr<ImpulseSolver> impulseSolver_;
     int lastIterations_ = 0;
+    // By coupled particle: the drag scales s_i (empty for equal drags, S = I) and 1/Upsilon_i (ParticleDrags.h).
+    std::vector<double> dragScale_, inverseDrag_;
 
     // OpenMM's arrays of every particle (bind); per coupled particle p the step's own vectors (located_: where coupling_ is located).
     std::vector<OpenMM::Vec3>* positions_ = nullptr;

@@ -11,9 +11,11 @@
 namespace SELM {
 
 /**
- * Solves (I + c W) dp = b by conjugate gradients (W is SPD; a product is one spread, one projection and one
- * interpolation), with the Jacobi diagonal 1 + c (1/m + (2/3) sum w^2 / (rho h^3)) as preconditioner (2/3: the
- * share of an isotropic kernel's spread that survives the projection). The fluid share P Lambda dp is
+ * Solves (I + c S W S) y = b by conjugate gradients and returns dp = S y (W is SPD; a product is one spread, one
+ * projection and one interpolation; S = diag(s_i) are the particles' drag scales, ParticleDrags.h, so that the
+ * system stays symmetric for unequal drags), with the Jacobi diagonal 1 + c s_i^2 (1/m + (2/3) sum w^2 / (rho h^3))
+ * as preconditioner (2/3: the share of an isotropic kernel's spread that survives the projection). Every
+ * eigenvalue is at least 1, so |y - y*| <= tolerance |b| whatever the drags. The fluid share P Lambda dp is
  * accumulated from the search directions' shares, so it costs no extra projection. The iteration is
  * conjugateGradients (ConjugateGradients.h) on the host vectors in the coupling's column order: the host backend's
  * StepBackend::solveImpulse.
@@ -32,10 +34,11 @@ public:
     static constexpr int MaxIterations = 10000;
     /**
      * dp and fluidShare = P Lambda dp are outputs (both 0 for b = 0), to a relative residual `tolerance` within
-     * maxIterations; a failure is returned, not thrown.
+     * maxIterations; a failure is returned, not thrown. dragScale: s_i by particle, or empty for S = I (equal drags:
+     * then no product with S is formed).
      */
-    ConjugateGradientResult solve(const std::vector<double>& inverseMass, double c, const std::vector<OpenMM::Vec3>& b, std::vector<OpenMM::Vec3>& dp,
-                                  FaceField& fluidShare, double tolerance, int maxIterations = MaxIterations);
+    ConjugateGradientResult solve(const std::vector<double>& inverseMass, const std::vector<double>& dragScale, double c, const std::vector<OpenMM::Vec3>& b,
+                                  std::vector<OpenMM::Vec3>& dp, FaceField& fluidShare, double tolerance, int maxIterations = MaxIterations);
 
 private:
     struct ColumnOrderSpace;  // the conjugate-gradient iteration's vectors and passes (ConjugateGradients.h)
@@ -43,8 +46,8 @@ private:
     SlipResponse response_;
     double density_, cellVolume_;
     // By rank in the coupling's column order.
-    std::vector<double> inverseMass_;
-    std::vector<OpenMM::Vec3> residual_, precond_, direction_, product_, diagonal_, solution_;
+    std::vector<double> inverseMass_, dragScale_;
+    std::vector<OpenMM::Vec3> residual_, precond_, direction_, scaledDirection_, product_, diagonal_, solution_;
     std::vector<std::array<double, 2>> partialSums_;
     FaceField directionShare_;
 };

@@ -13,8 +13,9 @@ namespace SELM {
 /**
  * The deterministic steady response: for forces on every particle of the System (kJ/mol/nm), the velocities
  * (nm/ps) the coupled particles reach at steady state at their current positions, from one steady Stokes solve:
- * Gamma u + F/drag with -mu Lf u + G p = Lambda F, D u = 0 (the grand mobility times F; the slip F/drag is
- * absent in the quasi-steady scheme, whose drag is infinite). Fixed particles get 0. The fluid state is not
+ * Gamma u + F_i/Upsilon_i with -mu Lf u + G p = Lambda F, D u = 0 (the grand mobility times F, with each particle's
+ * own drag Upsilon_i; the slip is absent in the quasi-steady scheme, whose drag is infinite for every particle, so
+ * that particle drags play no part in it). Fixed particles get 0. The fluid state is not
  * touched. Written once over the platform's StepBackend.
  */
 namespace SteadyVelocityProbe {

@@ -63,7 +63,10 @@ public:
 
     // ---- configuration and state -------------------------------------------------------------------------------
 
-    /** Adopts parameters (factors, amplitudes); called at construction and when they change; the grid is fixed. */
+    /**
+     * Adopts parameters (factors, amplitudes, the particles' drag scales s_i of ParticleDrags.h); called at construction
+     * and when they change; the grid is fixed.
+     */
     virtual void configure(const ChannelParameters& parameters) = 0;
     /** The seed of the random streams (the fluid's initial draw and every step's numbers). */
     virtual void setSeed(std::uint64_t seed) = 0;
@@ -134,20 +137,24 @@ public:
      * that draws them where they are used does nothing here.
      */
     virtual void drawExchangeNoise(std::uint64_t step, bool slipSample, StepProfile& profile) = 0;
-    /** b = -x (v' - Gamma u) + amplitude xi (xi: ParticleImpulse; amplitude 0: none): the Euler-Maruyama impulse. */
+    /**
+     * b = -x s_i (v' - Gamma u) + amplitude xi (xi: ParticleImpulse; amplitude 0: none): the Euler-Maruyama impulse in
+     * the exchange's symmetric form, S^-1 (-X r + sqrt(2 kT X) xi) with X = x S^2 (DragExchange.h).
+     */
     virtual void exchangeRightHandSide(double x, double amplitude) = 0;
     /**
-     * b += x s with s = sqrt(kT/m) xi_p + fluidAmplitude Gamma P xi_f (SlipParticle, SlipFluid): an exact sample of
-     * N(0, kT W), the backward-Euler exchange's.
+     * b += x s_i s with s = sqrt(kT/m) xi_p + fluidAmplitude Gamma P xi_f (SlipParticle, SlipFluid): an exact sample of
+     * N(0, kT W), the backward-Euler exchange's (S^-1 X s).
      */
     virtual void addEquilibriumSlipSample(double x, double kT, double fluidAmplitude) = 0;
-    /** The explicit exchange: dp = b, and its fluid share P Lambda dp. */
+    /** The explicit exchange: dp = S b, and its fluid share P Lambda dp. */
     virtual void takeRightHandSideAsImpulse() = 0;
     /**
-     * The implicit exchanges: dp with (I + c W) dp = b by preconditioned conjugate gradients (ConjugateGradients.h,
-     * the Jacobi diagonal 1 + c (1/m + (2/3) sum w^2/(rho h^3))), and its fluid share P Lambda dp. A backend may run
-     * the iteration to its end (the result is returned) or enqueue a budget of iterations (Status::Pending; endStep
-     * then reports the outcome, and after ExchangeUnfinished a second call continues the same solve).
+     * The implicit exchanges: y with (I + c S W S) y = b by preconditioned conjugate gradients (ConjugateGradients.h,
+     * the Jacobi diagonal 1 + c s_i^2 (1/m + (2/3) sum w^2/(rho h^3)), portable/ExchangeRule.h), dp = S y, and its
+     * fluid share P Lambda dp. A backend may run the iteration to its end (the result is returned) or enqueue a budget
+     * of iterations (Status::Pending; endStep then reports the outcome, and after ExchangeUnfinished a second call
+     * continues the same solve).
      */
     virtual ConjugateGradientResult solveImpulse(double c, double tolerance, int maxIterations) = 0;
     /** Conjugate-gradient iterations of the last exchange solve (0 for a direct update or none). */
@@ -208,7 +215,7 @@ public:
 
     /** ProbeFlow = Lambda F for forces on every particle of the System (fixed ones ignored), at the located kernels. */
     virtual void spreadForces(const std::vector<OpenMM::Vec3>& forces) = 0;
-    /** out_i = Gamma ProbeFlow + slip F_i for the coupled particles, 0 for fixed ones. */
+    /** out_i = Gamma ProbeFlow + slip F_i / Upsilon_i (each particle's own drag) for the coupled particles, 0 for fixed ones. */
     virtual void interpolateProbe(const std::vector<OpenMM::Vec3>& forces, double slip, std::vector<OpenMM::Vec3>& out) = 0;
 };
 

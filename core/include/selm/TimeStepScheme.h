@@ -62,6 +62,7 @@ private:
     void checkExplicitExchangeLimit(StepBackend& backend, std::uint64_t step);
 
     const ChannelParameters parameters_;
+    const CoupledParticles& particles_;
     const std::size_t numCoupled_;
     std::unique_ptr<FluidScheme> fluidScheme_;
     std::unique_ptr<DragExchange> exchange_;

@@ -17,6 +17,12 @@ inline ChannelParameters channelParameters(const SELMChannelIntegrator& integrat
     p.fluidDensity = integrator.getFluidDensity();
     p.fluidViscosity = integrator.getFluidViscosity();
     p.drag = integrator.getDrag();
+    const std::map<int, double>& drags = integrator.getParticleDrags();
+    if (!drags.empty()) {
+        p.particleDrags.assign((std::size_t) drags.rbegin()->first + 1, 0.0);
+        for (const auto& d : drags)
+            p.particleDrags[d.first] = d.second;
+    }
     p.fluidScheme = fluidSchemes().parse(integrator.getFluidScheme());
     p.exchangeScheme = exchangeSchemes().parse(integrator.getExchangeScheme());
     p.exchangeTolerance = integrator.getExchangeTolerance();

@@ -35,6 +35,7 @@ public:
     void computeSteadyVelocities(OpenMM::ContextImpl& context, const std::vector<OpenMM::Vec3>& forces, std::vector<OpenMM::Vec3>& velocities) const override;
     void createCheckpoint(OpenMM::ContextImpl& context, std::ostream& stream) const override;
     void loadCheckpoint(OpenMM::ContextImpl& context, std::istream& stream) override;
+    std::vector<double> getParticleDrags() const override { return dynamics_->parameters().particleDrags; }
 
     /**
      * Throws, naming the device and what it lacks, unless it has double precision and 64-bit global atomics, which

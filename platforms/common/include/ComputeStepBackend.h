@@ -121,6 +121,8 @@ private:
     void compilePrograms();
     Kernel& kernel(const std::string& name);
     void uploadFactors();
+    /** The particles' drag scales and inverse drags by atom, uploaded when they change. */
+    void uploadDrags();
     OpenMM::ComputeArray& field(FieldRole role);
     /** The fluid the step reads: this step's copy once a pass has written it, the committed one before. */
     OpenMM::ComputeArray& fluidRead();
@@ -179,6 +181,9 @@ private:
 
     // The particles: by atom (OpenMM's original order), by slot (OpenMM's current order), and the step's start.
     OpenMM::ComputeArray inverseMass_, coupledRank_, probeVelocities_, savedPosq_, savedCorrection_, savedVelm_;
+    // By atom: the drag scales s_i and 1/Upsilon_i (ParticleDrags.h; 1 and 0 for fixed particles), and what was uploaded.
+    OpenMM::ComputeArray dragScale_, inverseDrag_;
+    std::vector<double> dragScaleHost_, inverseDragHost_;
     OpenMM::ComputeArray kicked_, located_, startForces_, driftDirection_, steadyVelocities_, slotValues_, slotResults_, atomValues_;
     Stencils stencils_, plus_, minus_;
     // The step-averaged velocities by atom: the last step's (averaged_[averagedCommitted_]) and the step's being taken.

@@ -9,9 +9,11 @@
 // (the spread is linear, so the new direction's spread is the previous one's plus that of z, spread where z is made):
 //   combineDirection  f_k = Lambda z_{k-1} + beta_k f_{k-1} from the accumulator, and D f_k   (decides after k-1)
 //   (xy transform)    solvePressureModes  phi_k = (-Lc)^+ D f_k     (inverse transform)
-//   exchangeProduct   d_k, q_k = A d_k = d_k + c (d_k/m + Gamma (f_k + G phi_k)/rho); d.q and max |q|
-//   exchangeAdvance   alpha_k, x += alpha d, r -= alpha q, z = r/D (spread into the accumulator), r.r, r.z, max |r|;
+//   exchangeProduct   d_k, q_k = A d_k = d_k + c s (s d_k/m + Gamma (f_k + G phi_k)/rho); d.q and max |q|
+//   exchangeAdvance   alpha_k, x += alpha d, r -= alpha q, z = r/D (s z spread into the accumulator), r.r, r.z, max |r|;
 //                     the fluid share P Lambda dp as sum alpha_k f_k plus G sum alpha_k phi_k
+// A = I + c S W S with S = diag(s), the particles' drag scales by atom (dragScale, 1 for equal drags: the core's
+// DragExchange.h), so that what is spread is S z and the solution x is S^-1 dp (applyImpulse takes S x).
 // solveState: [status, iterations]; solveNorms: [|r|, |b|]; scalars: per iteration k a record of SCALARS doubles.
 
 #define SCALAR_RZ 0     // r.z after iteration k-1 (the start's for k = 1)
@@ -21,10 +23,15 @@
 #define SCALAR_ALPHA 4
 #define SCALARS 5
 
-// b = -x (v' - Gamma u) + amplitude xi (stream ParticleImpulse by coupled rank); partials: b.b, max |b|; a component
+// A slot's drag scale s (0 on padding, which has no atom).
+DEVICE double slotDragScale(int slot, GLOBAL const int* RESTRICT atomIndex, GLOBAL const double* RESTRICT dragScale) {
+    return slot < NUM_ATOMS ? dragScale[atomIndex[slot]] : 0.0;
+}
+
+// b = -x s (v' - Gamma u) + amplitude xi (stream ParticleImpulse by coupled rank); partials: b.b, max |b|; a component
 // beyond IMPULSE_LIMIT (StateChecks::spreadLimit) raises FLAG_IMPULSE_BEYOND_RANGE.
 KERNEL void exchangeRightHandSide(GLOBAL const int* RESTRICT atomIndex, GLOBAL const double* RESTRICT inverseMass, GLOBAL const int* RESTRICT coupledRank,
-                                  GLOBAL const double* RESTRICT kicked, GLOBAL const double* RESTRICT fluid, GLOBAL const int* RESTRICT stencilIndex,
+                                  GLOBAL const double* RESTRICT dragScale, GLOBAL const double* RESTRICT kicked, GLOBAL const double* RESTRICT fluid, GLOBAL const int* RESTRICT stencilIndex,
                                   GLOBAL const double* RESTRICT stencilWeight, GLOBAL const int* RESTRICT stencilCount, double x, double amplitude,
                                   unsigned int s0, unsigned int s1, unsigned int k0, unsigned int k1, GLOBAL const double* RESTRICT zx,
                                   GLOBAL const double* RESTRICT ratio, GLOBAL double* RESTRICT rhs, GLOBAL double* RESTRICT partials,
@@ -34,10 +41,11 @@ KERNEL void exchangeRightHandSide(GLOBAL const int* RESTRICT atomIndex, GLOBAL c
     for (int slot = GLOBAL_ID; slot < PADDED_ATOMS; slot += GLOBAL_SIZE) {
         const int coupled = coupledSlot(slot, atomIndex, inverseMass);
         const int rank = coupled ? coupledRank[atomIndex[slot]] : 0;
+        const double xs = coupled ? -x * dragScale[atomIndex[slot]] : 0.0;
         for (int c = 0; c < 3; c++) {
             double b = 0.0;
             if (coupled) {
-                b = (kicked[3 * slot + c] - gatherComponent(fluid, fluid, 0, slot, c, stencilIndex, stencilWeight, stencilCount)) * (-x);
+                b = (kicked[3 * slot + c] - gatherComponent(fluid, fluid, 0, slot, c, stencilIndex, stencilWeight, stencilCount)) * xs;
                 if (amplitude != 0.0)
                     b += selmNormal((unsigned int) (3 * rank + c), STREAM_PARTICLE_IMPULSE, s0, s1, k0, k1, zx, ratio) * amplitude;
             }
@@ -56,10 +64,10 @@ KERNEL void exchangeRightHandSide(GLOBAL const int* RESTRICT atomIndex, GLOBAL c
     }
 }
 
-// b += x s, s = sqrt(kT/m) xi_p + fluidAmplitude Gamma P xi_f (xi_p: stream SlipParticle by coupled rank; P xi_f = white
-// + G phi): the backward-Euler exchange's sample of N(0, kT W); the partials of b redone.
+// b += x s_i s, s = sqrt(kT/m) xi_p + fluidAmplitude Gamma P xi_f (xi_p: stream SlipParticle by coupled rank; P xi_f =
+// white + G phi): the backward-Euler exchange's sample of N(0, kT W); the partials of b redone.
 KERNEL void addEquilibriumSlipSample(GLOBAL const int* RESTRICT atomIndex, GLOBAL const double* RESTRICT inverseMass, GLOBAL const int* RESTRICT coupledRank,
-                                     GLOBAL const double* RESTRICT white, GLOBAL const double* RESTRICT phi, GLOBAL const int* RESTRICT stencilIndex,
+                                     GLOBAL const double* RESTRICT dragScale, GLOBAL const double* RESTRICT white, GLOBAL const double* RESTRICT phi, GLOBAL const int* RESTRICT stencilIndex,
                                      GLOBAL const double* RESTRICT stencilWeight, GLOBAL const int* RESTRICT stencilCount, double x, double kT, double fluidAmplitude,
                                      unsigned int s0, unsigned int s1, unsigned int k0, unsigned int k1, GLOBAL const double* RESTRICT zx,
                                      GLOBAL const double* RESTRICT ratio, GLOBAL double* RESTRICT rhs, GLOBAL double* RESTRICT partials) {
@@ -72,7 +80,7 @@ KERNEL void addEquilibriumSlipSample(GLOBAL const int* RESTRICT atomIndex, GLOBA
                 const int atom = atomIndex[slot], rank = coupledRank[atom];
                 const double s = selmNormal((unsigned int) (3 * rank + c), STREAM_SLIP_PARTICLE, s0, s1, k0, k1, zx, ratio) * sqrt(kT * inverseMass[atom]) +
                                  gatherComponent(white, phi, 1, slot, c, stencilIndex, stencilWeight, stencilCount) * fluidAmplitude;
-                rhs[3 * slot + c] += s * x;
+                rhs[3 * slot + c] += s * (x * dragScale[atom]);
             }
             const double b = rhs[3 * slot + c];
             bb += b * b;
@@ -87,9 +95,10 @@ KERNEL void addEquilibriumSlipSample(GLOBAL const int* RESTRICT atomIndex, GLOBA
     }
 }
 
-// The explicit exchange: dp = b spread into the accumulator, its scale (from b's partials) in scalars[SCALAR_SCALE] of
-// record 0, for combineDirection to take and project.
-KERNEL void spreadRightHandSide(GLOBAL const double* RESTRICT rhs, GLOBAL const double* RESTRICT rhsPartials, GLOBAL const int* RESTRICT stencilIndex,
+// The explicit exchange: dp = S b spread into the accumulator, its scale (from b's partials: s <= 1) in
+// scalars[SCALAR_SCALE] of record 0, for combineDirection to take and project.
+KERNEL void spreadRightHandSide(GLOBAL const double* RESTRICT rhs, GLOBAL const double* RESTRICT rhsPartials, GLOBAL const int* RESTRICT atomIndex,
+                                GLOBAL const double* RESTRICT dragScale, GLOBAL const int* RESTRICT stencilIndex,
                                 GLOBAL const double* RESTRICT stencilWeight, GLOBAL const int* RESTRICT stencilCount, GLOBAL mm_ulong* RESTRICT accumulator,
                                 GLOBAL double* RESTRICT scalars) {
     LOCAL double scratch[BLOCK];
@@ -99,14 +108,16 @@ KERNEL void spreadRightHandSide(GLOBAL const double* RESTRICT rhs, GLOBAL const 
     for (int slot = GLOBAL_ID; slot < PADDED_ATOMS; slot += GLOBAL_SIZE)
         for (int c = 0; c < 3; c++)
             if (scale != 0.0 && rhs[3 * slot + c] != 0.0)
-                spreadComponent(rhs[3 * slot + c], slot, c, scale, stencilIndex, stencilWeight, stencilCount, accumulator);
+                spreadComponent(rhs[3 * slot + c] * slotDragScale(slot, atomIndex, dragScale), slot, c, scale, stencilIndex, stencilWeight, stencilCount,
+                                accumulator);
 }
 
 // The start (ConjugateGradients.h: x = 0, r = b, z = M^-1 r, d = z): b.b from the right-hand side's partials (0: dp = 0
 // at once, converged after no iteration); the Jacobi diagonal (selmJacobiDiagonal); z spread for the first direction;
 // the shares cleared; partials r.z, max |r|.
 KERNEL void startSolve(GLOBAL const double* RESTRICT rhs, GLOBAL const double* RESTRICT rhsPartials, GLOBAL const int* RESTRICT atomIndex,
-                       GLOBAL const double* RESTRICT inverseMass, GLOBAL const double* RESTRICT squaredSums, double c, double density,
+                       GLOBAL const double* RESTRICT inverseMass, GLOBAL const double* RESTRICT dragScale, GLOBAL const double* RESTRICT squaredSums,
+                       double c, double density,
                        GLOBAL const int* RESTRICT stencilIndex, GLOBAL const double* RESTRICT stencilWeight, GLOBAL const int* RESTRICT stencilCount,
                        GLOBAL double* RESTRICT diagonal, GLOBAL double* RESTRICT residual, GLOBAL double* RESTRICT precond, GLOBAL double* RESTRICT direction,
                        GLOBAL double* RESTRICT solution, GLOBAL mm_ulong* RESTRICT accumulator, GLOBAL double* RESTRICT shareFaces,
@@ -125,10 +136,10 @@ KERNEL void startSolve(GLOBAL const double* RESTRICT rhs, GLOBAL const double* R
     double rz = 0.0, maxR = 0.0;
     for (int slot = GLOBAL_ID; slot < PADDED_ATOMS; slot += GLOBAL_SIZE) {
         const int coupled = coupledSlot(slot, atomIndex, inverseMass);
-        const double invm = coupled ? inverseMass[atomIndex[slot]] : 0.0;
+        const double invm = coupled ? inverseMass[atomIndex[slot]] : 0.0, s = coupled ? dragScale[atomIndex[slot]] : 0.0;
         for (int k = 0; k < 3; k++) {
             const int i = 3 * slot + k;
-            diagonal[i] = coupled ? selmJacobiDiagonal(c, invm, squaredSums[i], density, CELL_VOLUME) : 1.0;
+            diagonal[i] = coupled ? selmScaledJacobiDiagonal(c, s, invm, squaredSums[i], density, CELL_VOLUME) : 1.0;
             residual[i] = rhs[i];
             precond[i] = residual[i] / diagonal[i];
             direction[i] = 0.0;
@@ -136,7 +147,7 @@ KERNEL void startSolve(GLOBAL const double* RESTRICT rhs, GLOBAL const double* R
             rz += residual[i] * precond[i];
             maxR = fmax(maxR, isfinite(residual[i]) ? fabs(residual[i]) : INFINITY);
             if (bb != 0.0 && scale != 0.0 && precond[i] != 0.0)
-                spreadComponent(precond[i], slot, k, scale, stencilIndex, stencilWeight, stencilCount, accumulator);
+                spreadComponent(precond[i] * s, slot, k, scale, stencilIndex, stencilWeight, stencilCount, accumulator);
         }
     }
     for (int f = GLOBAL_ID; f < FACES; f += GLOBAL_SIZE)
@@ -205,9 +216,9 @@ KERNEL void combineDirection(int k, double tolerance, int maxIterations, GLOBAL 
     }
 }
 
-// d_k = z_{k-1} + beta_k d_{k-1}; q_k = d_k + c (d_k/m + Gamma (f_k + G phi_k)/rho); partials d.q, max |q|.
+// d_k = z_{k-1} + beta_k d_{k-1}; q_k = d_k + c s (s d_k/m + Gamma (f_k + G phi_k)/rho); partials d.q, max |q|.
 KERNEL void exchangeProduct(int k, GLOBAL const int* RESTRICT solveState, GLOBAL const double* RESTRICT scalars, GLOBAL const int* RESTRICT atomIndex,
-                            GLOBAL const double* RESTRICT inverseMass, double c, double inverseDensity, GLOBAL const double* RESTRICT current,
+                            GLOBAL const double* RESTRICT inverseMass, GLOBAL const double* RESTRICT dragScale, double c, double inverseDensity, GLOBAL const double* RESTRICT current,
                             GLOBAL const double* RESTRICT phi, GLOBAL const int* RESTRICT stencilIndex, GLOBAL const double* RESTRICT stencilWeight,
                             GLOBAL const int* RESTRICT stencilCount, GLOBAL const double* RESTRICT precond, GLOBAL double* RESTRICT direction,
                             GLOBAL double* RESTRICT product, GLOBAL double* RESTRICT partials) {
@@ -217,11 +228,11 @@ KERNEL void exchangeProduct(int k, GLOBAL const int* RESTRICT solveState, GLOBAL
     double dq = 0.0, maxQ = 0.0;
     for (int slot = GLOBAL_ID; active && slot < PADDED_ATOMS; slot += GLOBAL_SIZE) {
         const int coupled = coupledSlot(slot, atomIndex, inverseMass);
-        const double invm = coupled ? inverseMass[atomIndex[slot]] : 0.0;
+        const double invm = coupled ? inverseMass[atomIndex[slot]] : 0.0, s = coupled ? dragScale[atomIndex[slot]] : 0.0;
         for (int i = 0; i < 3; i++) {
             const double d = precond[3 * slot + i] + direction[3 * slot + i] * beta;
             const double shared = coupled ? gatherComponent(current, phi, 1, slot, i, stencilIndex, stencilWeight, stencilCount) : 0.0;
-            const double q = d + (d * invm + shared * inverseDensity) * c;
+            const double q = d + ((d * s) * invm + shared * inverseDensity) * (c * s);
             direction[3 * slot + i] = d;
             product[3 * slot + i] = q;
             dq += d * q;
@@ -239,7 +250,7 @@ KERNEL void exchangeProduct(int k, GLOBAL const int* RESTRICT solveState, GLOBAL
 // alpha_k = r.z / d.q; x += alpha d, r -= alpha q, z = r/D, spread for the next direction (its scale from
 // max |r_{k-1}| + |alpha| max |q| >= max |z_k|); the shares += alpha f_k and alpha phi_k; partials r.r, r.z, max |r|.
 KERNEL void exchangeAdvance(int k, GLOBAL const int* RESTRICT solveState, GLOBAL double* RESTRICT scalars, GLOBAL const double* RESTRICT productPartials,
-                            GLOBAL const double* RESTRICT direction, GLOBAL const double* RESTRICT product, GLOBAL const double* RESTRICT diagonal,
+                            GLOBAL const int* RESTRICT atomIndex, GLOBAL const double* RESTRICT dragScale, GLOBAL const double* RESTRICT direction, GLOBAL const double* RESTRICT product, GLOBAL const double* RESTRICT diagonal,
                             GLOBAL double* RESTRICT solution, GLOBAL double* RESTRICT residual, GLOBAL double* RESTRICT precond,
                             GLOBAL const int* RESTRICT stencilIndex, GLOBAL const double* RESTRICT stencilWeight, GLOBAL const int* RESTRICT stencilCount,
                             GLOBAL mm_ulong* RESTRICT accumulator, GLOBAL const double* RESTRICT current, GLOBAL const double* RESTRICT phi,
@@ -264,7 +275,7 @@ KERNEL void exchangeAdvance(int k, GLOBAL const int* RESTRICT solveState, GLOBAL
             rz += residual[n] * precond[n];
             maxR = fmax(maxR, isfinite(residual[n]) ? fabs(residual[n]) : INFINITY);
             if (scale != 0.0 && precond[n] != 0.0)
-                spreadComponent(precond[n], slot, i, scale, stencilIndex, stencilWeight, stencilCount, accumulator);
+                spreadComponent(precond[n] * slotDragScale(slot, atomIndex, dragScale), slot, i, scale, stencilIndex, stencilWeight, stencilCount, accumulator);
         }
     for (int f = GLOBAL_ID; active && f < FACES; f += GLOBAL_SIZE)
         shareFaces[f] += alpha * current[f];
@@ -280,12 +291,13 @@ KERNEL void exchangeAdvance(int k, GLOBAL const int* RESTRICT solveState, GLOBAL
     }
 }
 
-// After the solve's budget of iterations (last): its stopping test, and once converged v' += dp/m and
+// After the solve's budget of iterations (last): its stopping test, and once converged v' += dp/m with dp = S x and
 // fluidOut = fluidIn - inverseDensity P Lambda dp (P Lambda dp = shareFaces + G sharePressure); with `solved` 0 the
-// explicit exchange's dp = b and P Lambda b = shareFaces + G sharePressure. Still running: nothing (the host continues).
+// explicit exchange's dp = S b and P Lambda dp = shareFaces + G sharePressure. Still running: nothing (the host continues).
 KERNEL void applyImpulse(int solved, int last, double tolerance, int maxIterations, GLOBAL const double* RESTRICT advancePartials,
                          GLOBAL int* RESTRICT solveState, GLOBAL double* RESTRICT solveNorms, GLOBAL const double* RESTRICT impulse,
-                         GLOBAL const int* RESTRICT atomIndex, GLOBAL const double* RESTRICT inverseMass, GLOBAL double* RESTRICT kicked,
+                         GLOBAL const int* RESTRICT atomIndex, GLOBAL const double* RESTRICT inverseMass, GLOBAL const double* RESTRICT dragScale,
+                         GLOBAL double* RESTRICT kicked,
                          GLOBAL const double* RESTRICT shareFaces, GLOBAL const double* RESTRICT sharePressure, double inverseDensity,
                          GLOBAL const double* RESTRICT fluidIn, GLOBAL double* RESTRICT fluidOut, GLOBAL mm_ulong* RESTRICT accumulator) {
     // Every thread reaches every barrier: group 0 may end the solve while others run, so each group reads the state once.
@@ -314,9 +326,9 @@ KERNEL void applyImpulse(int solved, int last, double tolerance, int maxIteratio
     }
     for (int slot = GLOBAL_ID; slot < PADDED_ATOMS; slot += GLOBAL_SIZE)
         if (coupledSlot(slot, atomIndex, inverseMass)) {
-            const double invm = inverseMass[atomIndex[slot]];
+            const double scaledInverseMass = dragScale[atomIndex[slot]] * inverseMass[atomIndex[slot]];
             for (int c = 0; c < 3; c++)
-                kicked[3 * slot + c] += impulse[3 * slot + c] * invm;
+                kicked[3 * slot + c] += impulse[3 * slot + c] * scaledInverseMass;
         }
     for (int cell = GLOBAL_ID; cell < CELLS; cell += GLOBAL_SIZE) {
         const int z = cell / PLANE, i = (cell / NY) % NX, j = cell % NY;

@@ -207,12 +207,14 @@ KERNEL void drawVelocities(GLOBAL mixed4* RESTRICT velm, GLOBAL const int* RESTR
 
 // out_atom = Gamma flow + slip F_atom for the coupled particles (forces by atom), 0 for the others: the steady probe.
 KERNEL void interpolateProbe(GLOBAL const double* RESTRICT flow, GLOBAL const double* RESTRICT forcesByAtom, double slip, GLOBAL const int* RESTRICT atomIndex,
-                             GLOBAL const double* RESTRICT inverseMass, GLOBAL const int* RESTRICT stencilIndex, GLOBAL const double* RESTRICT stencilWeight,
-                             GLOBAL const int* RESTRICT stencilCount, GLOBAL double* RESTRICT outByAtom) {
+                             GLOBAL const double* RESTRICT inverseMass, GLOBAL const double* RESTRICT inverseDrag, GLOBAL const int* RESTRICT stencilIndex,
+                             GLOBAL const double* RESTRICT stencilWeight, GLOBAL const int* RESTRICT stencilCount, GLOBAL double* RESTRICT outByAtom) {
     for (int slot = GLOBAL_ID; slot < NUM_ATOMS; slot += GLOBAL_SIZE) {
         const int atom = atomIndex[slot];
         const int coupled = coupledSlot(slot, atomIndex, inverseMass);
+        const double particleSlip = slip * inverseDrag[atom];
         for (int c = 0; c < 3; c++)
-            outByAtom[3 * atom + c] = coupled ? gatherComponent(flow, flow, 0, slot, c, stencilIndex, stencilWeight, stencilCount) + forcesByAtom[3 * atom + c] * slip : 0.0;
+            outByAtom[3 * atom + c] =
+                coupled ? gatherComponent(flow, flow, 0, slot, c, stencilIndex, stencilWeight, stencilCount) + forcesByAtom[3 * atom + c] * particleSlip : 0.0;
     }
 }

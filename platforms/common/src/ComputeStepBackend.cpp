@@ -7,6 +7,7 @@
 #include "selm/Error.h"
 #include "selm/ImpulseSolver.h"
 #include "selm/ModeStokesSolver.h"
+#include "selm/ParticleDrags.h"
 #include "selm/PressureProjection.h"
 #include "selm/RandomStream.h"
 #include "selm/SpectralThermalForcing.h"
@@ -142,6 +143,8 @@ ComputeStepBackend::ComputeStepBackend(OpenMM::ComputeContext& context, const De
     (void) masses;
     inverseMass_.initialize<double>(cc_, std::max(1, numAtoms_), "selmInverseMass");
     coupledRank_.initialize<int>(cc_, std::max(1, numAtoms_), "selmCoupledRank");
+    dragScale_.initialize<double>(cc_, std::max(1, numAtoms_), "selmDragScale");
+    inverseDrag_.initialize<double>(cc_, std::max(1, numAtoms_), "selmInverseDrag");
     if (numAtoms_ > 0) {
         inverseMass_.upload(inverseMass);
         coupledRank_.upload(rank);
@@ -291,6 +294,24 @@ void ComputeStepBackend::configure(const ChannelParameters& p) {
         compilePrograms();
     }
     uploadFactors();
+    uploadDrags();
+}
+
+void ComputeStepBackend::uploadDrags() {
+    const ParticleDrags drags(params_, particles_);
+    std::vector<double> scale(std::max(1, numAtoms_), 1.0), inverse(std::max(1, numAtoms_), 0.0);
+    for (std::size_t p = 0; p < particles_.size(); p++) {
+        scale[particles_.index[p]] = drags.scale[p];
+        inverse[particles_.index[p]] = drags.inverse[p];
+    }
+    if (scale != dragScaleHost_) {
+        dragScale_.upload(scale);
+        dragScaleHost_ = scale;
+    }
+    if (inverse != inverseDragHost_) {
+        inverseDrag_.upload(inverse);
+        inverseDragHost_ = inverse;
+    }
 }
 
 void ComputeStepBackend::uploadFactors() {
@@ -839,6 +860,7 @@ void ComputeStepBackend::exchangeRightHandSide(double x, double amplitude) {
                     .arg(cc_.getAtomIndexArray())
                     .arg(inverseMass_)
                     .arg(coupledRank_)
+                    .arg(dragScale_)
                     .arg(kicked_)
                     .arg(fluidRead())
                     .arg(stencils_.index)
@@ -863,6 +885,7 @@ void ComputeStepBackend::addEquilibriumSlipSample(double x, double kT, double fl
                     .arg(cc_.getAtomIndexArray())
                     .arg(inverseMass_)
                     .arg(coupledRank_)
+                    .arg(dragScale_)
                     .arg(slipWhite_)
                     .arg(pressure_)
                     .arg(stencils_.index)
@@ -880,6 +903,8 @@ void ComputeStepBackend::takeRightHandSideAsImpulse() {
         .begin()
         .arg(rhs_)
         .arg(rhsPartials_)
+        .arg(cc_.getAtomIndexArray())
+        .arg(dragScale_)
         .arg(stencils_.index)
         .arg(stencils_.weight)
         .arg(stencils_.count)
@@ -928,6 +953,7 @@ ConjugateGradientResult ComputeStepBackend::solveImpulse(double c, double tolera
             .arg(rhsPartials_)
             .arg(cc_.getAtomIndexArray())
             .arg(inverseMass_)
+            .arg(dragScale_)
             .arg(stencils_.squares)
             .value(c)
             .value(params_.fluidDensity)
@@ -990,6 +1016,7 @@ ConjugateGradientResult ComputeStepBackend::solveImpulse(double c, double tolera
             .arg(scalars_)
             .arg(cc_.getAtomIndexArray())
             .arg(inverseMass_)
+            .arg(dragScale_)
             .value(c)
             .value(1.0 / params_.fluidDensity)
             .arg(current)
@@ -1008,6 +1035,8 @@ ConjugateGradientResult ComputeStepBackend::solveImpulse(double c, double tolera
             .arg(solveState_)
             .arg(scalars_)
             .arg(productPartials_)
+            .arg(cc_.getAtomIndexArray())
+            .arg(dragScale_)
             .arg(direction_)
             .arg(product_)
             .arg(diagonal_)
@@ -1046,6 +1075,7 @@ void ComputeStepBackend::applyImpulse(double inverseDensity) {
         .arg(solved ? solution_ : rhs_)
         .arg(cc_.getAtomIndexArray())
         .arg(inverseMass_)
+        .arg(dragScale_)
         .arg(kicked_)
         .arg(solved ? shareFaces_ : directionShare_[0])
         .arg(solved ? sharePressure_ : pressure_)
@@ -1251,6 +1281,7 @@ void ComputeStepBackend::interpolateProbe(const std::vector<Vec3>& forces, doubl
         .value(slip)
         .arg(cc_.getAtomIndexArray())
         .arg(inverseMass_)
+        .arg(inverseDrag_)
         .arg(stencils_.index)
         .arg(stencils_.weight)
         .arg(stencils_.count)

@@ -29,6 +29,7 @@ public:
     void computeSteadyVelocities(OpenMM::ContextImpl& context, const std::vector<OpenMM::Vec3>& forces, std::vector<OpenMM::Vec3>& velocities) const override;
     void createCheckpoint(OpenMM::ContextImpl& context, std::ostream& stream) const override;
     void loadCheckpoint(OpenMM::ContextImpl& context, std::istream& stream) override;
+    std::vector<double> getParticleDrags() const override { return dynamics->parameters().particleDrags; }
 
 protected:
     /** How this platform runs the core for the integrator's settings: serially with deterministic FFTW plans here. */

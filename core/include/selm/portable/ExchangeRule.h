@@ -15,4 +15,12 @@ SELM_PORTABLE double selmJacobiDiagonal(double c, double inverseMass, double squ
     return 1.0 + c * (inverseMass + (2.0 / 3.0) * squaredWeightSum / (density * cellVolume));
 }
 
+/*
+ * The same for the symmetric form I + c S W S of unequal drags (DragExchange.h), s the particle's drag scale: its
+ * diagonal is 1 + c s^2 W_ii. s = 1 gives selmJacobiDiagonal's value exactly.
+ */
+SELM_PORTABLE double selmScaledJacobiDiagonal(double c, double dragScale, double inverseMass, double squaredWeightSum, double density, double cellVolume) {
+    return selmJacobiDiagonal(c * (dragScale * dragScale), inverseMass, squaredWeightSum, density, cellVolume);
+}
+
 #endif

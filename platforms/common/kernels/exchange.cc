@@ -28,6 +28,21 @@ DEVICE double slotDragScale(int slot, GLOBAL const int* RESTRICT atomIndex, GLOB
     return slot < NUM_ATOMS ? dragScale[atomIndex[slot]] : 0.0;
 }
 
+// A work-group's share of b.b and max |b| (infinite where b is not finite), which the next kernel reduces.
+DEVICE void addToNorms(double b, double* bb, double* maxB) {
+    *bb += b * b;
+    *maxB = fmax(*maxB, isfinite(b) ? fabs(b) : INFINITY);
+}
+
+DEVICE void writeNormPartials(double bb, double maxB, LOCAL double* scratch, GLOBAL double* RESTRICT partials) {
+    bb = groupSum(bb, scratch);
+    maxB = groupMax(maxB, scratch);
+    if (LOCAL_ID == 0) {
+        partials[GROUP_ID] = bb;
+        partials[NUM_PARTIALS + GROUP_ID] = maxB;
+    }
+}
+
 // b = -x s (v' - Gamma u) + amplitude xi (stream ParticleImpulse by coupled rank); partials: b.b, max |b|; a component
 // beyond IMPULSE_LIMIT (StateChecks::spreadLimit) raises FLAG_IMPULSE_BEYOND_RANGE.
 KERNEL void exchangeRightHandSide(GLOBAL const int* RESTRICT atomIndex, GLOBAL const double* RESTRICT inverseMass, GLOBAL const int* RESTRICT coupledRank,
@@ -52,16 +67,10 @@ KERNEL void exchangeRightHandSide(GLOBAL const int* RESTRICT atomIndex, GLOBAL c
             rhs[3 * slot + c] = b;
             if (!(fabs(b) <= IMPULSE_LIMIT))
                 raise(report, FLAG_IMPULSE_BEYOND_RANGE);
-            bb += b * b;
-            maxB = fmax(maxB, isfinite(b) ? fabs(b) : INFINITY);
+            addToNorms(b, &bb, &maxB);
         }
     }
-    bb = groupSum(bb, scratch);
-    maxB = groupMax(maxB, scratch);
-    if (LOCAL_ID == 0) {
-        partials[GROUP_ID] = bb;
-        partials[NUM_PARTIALS + GROUP_ID] = maxB;
-    }
+    writeNormPartials(bb, maxB, scratch, partials);
 }
 
 // b += x s_i s, s = sqrt(kT/m) xi_p + fluidAmplitude Gamma P xi_f (xi_p: stream SlipParticle by coupled rank; P xi_f =
@@ -83,16 +92,10 @@ KERNEL void addEquilibriumSlipSample(GLOBAL const int* RESTRICT atomIndex, GLOBA
                 rhs[3 * slot + c] += s * (x * dragScale[atom]);
             }
             const double b = rhs[3 * slot + c];
-            bb += b * b;
-            maxB = fmax(maxB, isfinite(b) ? fabs(b) : INFINITY);
+            addToNorms(b, &bb, &maxB);
         }
     }
-    bb = groupSum(bb, scratch);
-    maxB = groupMax(maxB, scratch);
-    if (LOCAL_ID == 0) {
-        partials[GROUP_ID] = bb;
-        partials[NUM_PARTIALS + GROUP_ID] = maxB;
-    }
+    writeNormPartials(bb, maxB, scratch, partials);
 }
 
 // The explicit exchange: dp = S b spread into the accumulator, its scale (from b's partials: s <= 1) in

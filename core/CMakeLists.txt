@@ -6,6 +6,7 @@ add_library(SELMCore OBJECT
     src/BandedLDLT.cpp
     src/ChannelCheckpoint.cpp
     src/ChannelDynamics.cpp
+    src/ChannelFlow.cpp
     src/CheckpointFormat.cpp
     src/ChannelParameters.cpp
     src/ChannelTransforms.cpp
@@ -40,6 +41,7 @@ add_library(SELMCore OBJECT
     src/StepNoise.cpp
     src/StochasticStressForcing.cpp
     src/ThermalForcing.cpp
-    src/TimeStepScheme.cpp)
+    src/TimeStepScheme.cpp
+    src/WallShearStress.cpp)
 target_include_directories(SELMCore PUBLIC include ${FFTW_INCLUDE_DIR})
 target_link_libraries(SELMCore PUBLIC OpenMM::OpenMM Eigen3::Eigen ${FFTW_THREADS_LIBRARY} ${FFTW_LIBRARY} Threads::Threads)

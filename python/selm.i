@@ -90,6 +90,18 @@ _nanometer = _unit.nanometer
 _density = _unit.dalton / _unit.nanometer**3
 _viscosity = _unit.dalton / (_unit.nanometer * _unit.picosecond)
 _drag = _unit.dalton / _unit.picosecond
+_forcePerVolume = _unit.kilojoule_per_mole / _unit.nanometer**4
+_velocity = _unit.nanometer / _unit.picosecond
+
+def _vector3(value, u, what):
+    """A 3-vector (Vec3, sequence, numpy array or a Quantity of one) as three floats in OpenMM units."""
+    import numpy
+    from ._errors import SELMError
+    value = _inUnit(value, u)
+    a = numpy.asarray(value)
+    if numpy.iscomplexobj(a) or a.shape != (3,) or not numpy.issubdtype(a.dtype, numpy.number):
+        raise SELMError('SELMChannelIntegrator.%s: %r is not a 3-vector of real numbers (x, y, z)' % (what, value))
+    return tuple(float(x) for x in a)
 %}
 
 %pythonprepend SELM::SELMChannelIntegrator::SELMChannelIntegrator %{
@@ -217,6 +229,25 @@ public:
         return out;
     }
 
+    void _setFluidBodyForce(double x, double y, double z) { $self->setFluidBodyForce(OpenMM::Vec3(x, y, z)); }
+    std::vector<double> _fluidBodyForce() const {
+        const OpenMM::Vec3 f = $self->getFluidBodyForce();
+        return {f[0], f[1], f[2]};
+    }
+    void _setWallVelocities(double lx, double ly, double lz, double ux, double uy, double uz) {
+        $self->setWallVelocities(OpenMM::Vec3(lx, ly, lz), OpenMM::Vec3(ux, uy, uz));
+    }
+    std::vector<double> _wallVelocities() const {
+        OpenMM::Vec3 lower, upper;
+        $self->getWallVelocities(lower, upper);
+        return {lower[0], lower[1], lower[2], upper[0], upper[1], upper[2]};
+    }
+    std::vector<double> _wallShearStress() const {
+        OpenMM::Vec3 lower, upper;
+        $self->getWallShearStress(lower, upper);
+        return {lower[0], lower[1], lower[2], upper[0], upper[1], upper[2]};
+    }
+
     /** Flat (x, y, z per particle) forces in kJ/mol/nm -> flat steady velocities in nm/ps. */
     std::vector<double> _steadyVelocities(const std::vector<double>& forces) const {
         std::vector<OpenMM::Vec3> f(forces.size() / 3), v;
@@ -268,6 +299,35 @@ public:
                 raise SELMError('SELMChannelIntegrator.setFluidVelocity: %s has shape %s, the grid needs %s' % (name, a.shape, s))
             arrays.append(a)
         self._setFluidVelocityBytes(*arrays)
+
+    def setFluidBodyForce(self, force):
+        """A uniform force per volume on the fluid (kJ/mol/nm^4; a Vec3, a 3-sequence or a Quantity of one), a mean
+        pressure gradient driving a Poiseuille flow; x and y only (a z component is refused: the walls take it up as
+        pressure)."""
+        self._setFluidBodyForce(*_vector3(force, _forcePerVolume, 'setFluidBodyForce'))
+
+    def getFluidBodyForce(self):
+        """The fluid body force, a Vec3 Quantity in kJ/mol/nm^4."""
+        import openmm
+        return _unit.Quantity(openmm.Vec3(*self._fluidBodyForce()), _forcePerVolume)
+
+    def setWallVelocities(self, lower, upper):
+        """The tangential velocities (nm/ps; Vec3s, 3-sequences or Quantities) of the walls at z = 0 and z = Nz h,
+        driving a Couette flow; their z components must be 0."""
+        self._setWallVelocities(*(_vector3(lower, _velocity, 'setWallVelocities: lower') + _vector3(upper, _velocity, 'setWallVelocities: upper')))
+
+    def getWallVelocities(self):
+        """(lower, upper): the walls' velocities, Vec3 Quantities in nm/ps."""
+        import openmm
+        v = self._wallVelocities()
+        return _unit.Quantity(openmm.Vec3(*v[:3]), _velocity), _unit.Quantity(openmm.Vec3(*v[3:]), _velocity)
+
+    def getWallShearStress(self):
+        """The tangential force per area (kJ/mol/nm^3) the fluid exerted on the walls over the last step, a numpy array
+        (2, 3): row 0 the lower wall (z = 0), row 1 the upper; the z column is 0. Its mean is f H/2 on each wall in
+        Poiseuille flow and +-mu (U_upper - U_lower)/H in Couette flow; zero before the first step."""
+        import numpy
+        return numpy.array(self._wallShearStress()).reshape(2, 3)
 
     def getStepAveragedVelocities(self):
         """(X^{n+1} - X^n)/dt of the last step for every particle (nm/ps), as a numpy array (N, 3), without the

@@ -18,7 +18,8 @@ void readRaw(std::istream& in, T& x) {
 }
 } // namespace
 
-void ChannelCheckpoint::write(std::ostream& stream, const ChannelGrid& grid, std::uint64_t seed, std::uint64_t steps, const FaceField& fluid) {
+void ChannelCheckpoint::write(std::ostream& stream, const ChannelGrid& grid, std::uint64_t seed, std::uint64_t steps, const FaceField& fluid,
+                              const ChannelFlow& flow) {
     std::ostringstream out;
     writeRaw(out, grid.nx);
     writeRaw(out, grid.ny);
@@ -28,11 +29,14 @@ void ChannelCheckpoint::write(std::ostream& stream, const ChannelGrid& grid, std
     writeRaw(out, steps);
     for (int c = 0; c < 3; c++)
         out.write(reinterpret_cast<const char*>(fluid[c].data()), sizeof(double) * fluid[c].size());
+    for (const auto* a : {&flow.bodyForce, &flow.lowerWall, &flow.upperWall})
+        out.write(reinterpret_cast<const char*>(a->data()), sizeof(double) * a->size());
     CheckpointFormat::write(stream, out.str());
 }
 
 ChannelCheckpoint ChannelCheckpoint::read(std::istream& stream, const ChannelGrid& grid) {
-    std::istringstream in(CheckpointFormat::read(stream));
+    std::uint32_t version;
+    std::istringstream in(CheckpointFormat::read(stream, version));
     ChannelGrid g;
     readRaw(in, g.nx);
     readRaw(in, g.ny);
@@ -48,8 +52,16 @@ ChannelCheckpoint ChannelCheckpoint::read(std::istream& stream, const ChannelGri
     checkpoint.fluid = FaceField(grid);
     for (int c = 0; c < 3; c++)
         in.read(reinterpret_cast<char*>(checkpoint.fluid[c].data()), sizeof(double) * checkpoint.fluid[c].size());
+    if (version >= 3)
+        for (auto* a : {&checkpoint.flow.bodyForce, &checkpoint.flow.lowerWall, &checkpoint.flow.upperWall})
+            in.read(reinterpret_cast<char*>(a->data()), sizeof(double) * a->size());
     if (!in || in.peek() != std::char_traits<char>::eof())
         throw Error("the checkpoint's integrator block does not match its grid's size");
+    try {
+        checkpoint.flow.validate();
+    } catch (const Error& e) {
+        throw Error(std::string("the checkpoint's flow: ") + e.what());
+    }
     return checkpoint;
 }
 

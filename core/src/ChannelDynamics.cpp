@@ -23,6 +23,7 @@ ChannelDynamics::ChannelDynamics(const ChannelParameters& parameters, const std:
 void ChannelDynamics::buildSchemes() {
     StabilityLimits::checkSchemes(params_, particles_, *backend_);
     backend_->configure(params_);
+    backend_->setFlow(params_);
     scheme_ = TimeStepScheme::create(params_, particles_);
 }
 
@@ -33,6 +34,14 @@ void ChannelDynamics::setParameters(const ChannelParameters& p) {
     if (p == params_)
         return;  // the kernel hands over the parameters every step; a running fluid step goes on
     finishFluidStep();
+    ChannelParameters sameFlow = p;
+    sameFlow.flow = params_.flow;
+    if (sameFlow == params_) {
+        // Only the flow: a forcing the schemes take as it is (no solver or stability limit depends on it).
+        params_.flow = p.flow;
+        backend_->setFlow(params_);
+        return;
+    }
     // The inertial fluid and particles need states of their own distributions (see ChannelDynamics.h).
     const bool redraw = showsQuasiSteadyFlow_ && p.fluidScheme != FluidSchemeType::SteadyStokes;
     const ChannelParameters previous = params_;
@@ -68,7 +77,18 @@ void ChannelDynamics::step() {
         throw;
     }
     showsQuasiSteadyFlow_ = (scheme_->shownFluid() == FieldRole::QuasiSteadyFlow);
+    stressParameters_ = params_;
+    stressShown_ = true;
     stepCount_++;
+}
+
+void ChannelDynamics::wallShearStress(Vec3& lower, Vec3& upper) const {
+    finishFluidStep();
+    if (!stressShown_) {
+        lower = upper = Vec3();
+        return;
+    }
+    WallShearStress::assemble(stressParameters_, backend_->wallMoments(), seed_, stepCount_ - 1, lower, upper);
 }
 
 void ChannelDynamics::steadyVelocities(const std::vector<Vec3>& forces, std::vector<Vec3>& velocities) {
@@ -131,7 +151,7 @@ void ChannelDynamics::writeCheckpoint(std::ostream& out) const {
     finishFluidStep();
     FaceField fluid(params_.grid);
     backend_->readField(FieldRole::Fluid, fluid);
-    ChannelCheckpoint::write(out, params_.grid, seed_, stepCount_, fluid);
+    ChannelCheckpoint::write(out, params_.grid, seed_, stepCount_, fluid, params_.flow);
 }
 
 void ChannelDynamics::readCheckpoint(std::istream& in) {
@@ -141,7 +161,10 @@ void ChannelDynamics::readCheckpoint(std::istream& in) {
     backend_->setSeed(seed_);
     stepCount_ = checkpoint.steps;
     backend_->writeFluid(checkpoint.fluid);
+    params_.flow = checkpoint.flow;
+    backend_->setFlow(params_);
     showsQuasiSteadyFlow_ = false;  // the fluid shown is the checkpoint's, not the last step's quasi-steady flow
+    stressShown_ = false;           // the last step was another process's
 }
 
 } // namespace SELM

@@ -114,6 +114,7 @@ void ChannelParameters::validate() const {
         m << "exchangeTolerance = " << exchangeTolerance << " is not allowed; it must lie in (0, 1)";
         throw Error(m.str());
     }
+    flow.validate();
     // Each parameter may be fine alone while a product that the solvers form is not a normal double (an overflow, an
     // underflow to zero or a denormal, which breaks the factorisations and the noise amplitudes).
     const double h = grid.h, cellMass = fluidDensity * h * h * h;

@@ -41,21 +41,22 @@ void write(std::ostream& out, const std::string& payload) {
     writeRaw(out, checksum(payload.data(), payload.size()));
 }
 
-std::string read(std::istream& in) {
+std::string read(std::istream& in, std::uint32_t& version) {
+    const std::string readable = (OldestVersion == Version ? "version " + std::to_string(Version)
+                                                           : "versions " + std::to_string(OldestVersion) + " to " + std::to_string(Version));
     char tag[sizeof(Tag)];
     if (!in.read(tag, sizeof(tag)))
         refuse("the checkpoint is truncated (it ends before the integrator's block)");
     if (std::memcmp(tag, TagOfVersion1, sizeof(tag)) == 0)
-        refuse("the checkpoint's integrator block has format version 1; this build reads version " + std::to_string(Version));
+        refuse("the checkpoint's integrator block has format version 1; this build reads " + readable);
     if (std::memcmp(tag, Tag, sizeof(tag)) != 0)
         refuse("the checkpoint does not hold SELM channel data (or is corrupted: its integrator block does not start with the tag)");
-    std::uint32_t version;
     std::uint64_t size;
     if (!readRaw(in, version))
         refuse("the checkpoint is truncated (in the integrator block's header)");
-    if (version != Version)
-        refuse("the checkpoint's integrator block has format version " + std::to_string(version) + "; this build reads version " +
-               std::to_string(Version) + " (or the checkpoint is corrupted)");
+    if (version < OldestVersion || version > Version)
+        refuse("the checkpoint's integrator block has format version " + std::to_string(version) + "; this build reads " + readable +
+               " (or the checkpoint is corrupted)");
     if (!readRaw(in, size))
         refuse("the checkpoint is truncated (in the integrator block's header)");
     // Read in pieces: a corrupted length must not make us allocate more than the stream holds.

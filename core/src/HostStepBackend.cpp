@@ -36,6 +36,7 @@ void HostStepBackend::renewCoupling(std::unique_ptr<KernelCoupling>& coupling) {
 
 void HostStepBackend::configure(const ChannelParameters& p) {
     params_ = p;
+    momentsStale_ = {{true, true}};
     const std::size_t n = particles_.size();
     // Every buffer a step of these schemes uses is sized here, not in a step: a step allocates nothing.
     renewCoupling(coupling_);
@@ -74,6 +75,34 @@ void HostStepBackend::configure(const ChannelParameters& p) {
         slipFluidNormals_.resize(grid_.numFaces());
         sized(whiteFluid_);
     }
+}
+
+void HostStepBackend::setFlow(const ChannelParameters& p) {
+    params_.flow = p.flow;
+    if (p.flow.atRest())
+        flowColumn_.clear();
+    else
+        flowColumn_ = p.flow.forcingColumn(grid_, p.fluidViscosity);
+}
+
+void HostStepBackend::targetWallMoments() {
+    momentsTarget_ = 1 - momentsCommitted_;
+    momentsTargeted_ = true;
+    if (momentsStale_[momentsTarget_]) {
+        wallMoments_[momentsTarget_] = {};
+        momentsStale_[momentsTarget_] = false;
+    }
+}
+
+WallMoments HostStepBackend::wallMoments() {
+    WallMoments sum;
+    for (const WallMoments& m : wallMoments_[momentsCommitted_])
+        sum += m;
+    return sum;
+}
+
+void HostStepBackend::recordWallMoments(FieldRole f, double scale) {
+    wallMoments_[momentsTarget_][0] = WallShearStress::fieldMoments(grid_, field(f), scale, parallel_);
 }
 
 FaceField& HostStepBackend::field(FieldRole role) {
@@ -201,6 +230,9 @@ StepEnd HostStepBackend::endStep(std::uint64_t step, FieldRole fluid) {
     if (quasiWritten_)
         quasiCommitted_ = 1 - quasiCommitted_;
     averaged_.swap(stepAveraged_);
+    if (momentsTargeted_)
+        momentsCommitted_ = momentsTarget_;
+    momentsTargeted_ = false;
     startSaved_ = false;
     inStep_ = false;
     background_.stepEnds();
@@ -231,6 +263,7 @@ void HostStepBackend::abandonStep() {
         }
     startSaved_ = false;
     current_ = committed_;
+    momentsTargeted_ = false;
     inStep_ = false;
 }
 
@@ -240,6 +273,7 @@ void HostStepBackend::runFluidStep(FluidStep& fluidStep, std::uint64_t step, Ste
         stepFluid() = fluid_[committed_];
         current_ = 1 - committed_;
     }
+    targetWallMoments();
     background_.run(fluidStep, step, profile, fluid_[current_]);
 }
 
@@ -361,8 +395,21 @@ void HostStepBackend::drawFluidForcing(std::uint64_t step, StepProfile& profile)
 
 void HostStepBackend::generateThermalForcing(FieldRole out, double scale) { forcing_->generate(forcingNormals_.data(), scale, field(out)); }
 
-void HostStepBackend::applyFaceLaplacian(FieldRole in, double b, FieldRole out, double a) {
-    StaggeredOperators::applyFaceLaplacian(grid_, field(in), b, field(out), a, parallel_);
+void HostStepBackend::applyFaceLaplacian(FieldRole in, double b, FieldRole out, double a, double flowScale) {
+    FaceField& result = field(out);
+    StaggeredOperators::applyFaceLaplacian(grid_, field(in), b, result, a, parallel_);
+    if (flowScale != 0.0 && !flowColumn_.empty()) {
+        const int nz = grid_.nz;
+        for (int c = 0; c < 2; c++) {
+            double* x = result[c].data();
+            const double* column = &flowColumn_[(std::size_t) c * nz];
+            parallel_.forRange(grid_.numColumns(), [&](std::size_t begin, std::size_t end, int) {
+                for (std::size_t col = begin; col < end; col++)
+                    for (int k = 0; k < nz; k++)
+                        x[col * nz + k] += flowScale * column[k];
+            });
+        }
+    }
 }
 
 void HostStepBackend::addScaled(FieldRole self, double a, FieldRole x) { SELM::addScaled(field(self), a, field(x)); }
@@ -376,16 +423,29 @@ void HostStepBackend::toModes(StokesSolve solve, FieldRole f) { solver(solve).to
 void HostStepBackend::solveInModes(StokesSolve solve, const ModeRightHandSide& rhs, FieldRole out) {
     ChannelStokesSolver& s = solver(solve);
     SpectralArray* modes = s.modes();
+    if (rhs.momentsBefore != 0.0)
+        wallMoments_[momentsTarget_][1] = WallShearStress::modeMoments(grid_, modes, rhs.momentsBefore);
     if (rhs.helmholtz)
         s.modeSolver().applyHelmholtz(rhs.a, rhs.b, modes[0], modes[1], modes[2]);
     if (rhs.forcingScale != 0.0)
         forcing_->addModes(forcingNormals_.data(), rhs.forcingScale, modes);
-    s.solveModesInto(field(out));
+    if (rhs.flowScale != 0.0 && !flowColumn_.empty()) {
+        // The mean mode of unnormalised spectra: Nx Ny times the column.
+        const double scale = rhs.flowScale * (double) grid_.numColumns();
+        for (int c = 0; c < 2; c++)
+            for (int k = 0; k < grid_.nz; k++)
+                modes[c][k] += scale * flowColumn_[(std::size_t) c * grid_.nz + k];
+    }
+    s.solveModes();
+    if (rhs.momentsAfter != 0.0)
+        wallMoments_[momentsTarget_][2] = WallShearStress::modeMoments(grid_, modes, rhs.momentsAfter);
+    s.modesInto(field(out));
 }
 
 // ---- the overdamped step --------------------------------------------------------------------------------------
 
 void HostStepBackend::locateAtStart(std::uint64_t step) {
+    targetWallMoments();
     const std::size_t n = particles_.size();
     located_.resize(n);
     startForces_.resize(n);

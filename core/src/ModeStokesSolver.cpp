@@ -171,8 +171,14 @@ void ChannelStokesSolver::toModes(const FaceField& f) {
 }
 
 void ChannelStokesSolver::solveModesInto(FaceField& u) {
+    solveModes();
+    modesInto(u);
+}
+
+void ChannelStokesSolver::solveModes() { modes_.solve(spectrum_[0], spectrum_[1], spectrum_[2]); }
+
+void ChannelStokesSolver::modesInto(FaceField& u) {
     const ChannelGrid& g = transforms_.grid();
-    modes_.solve(spectrum_[0], spectrum_[1], spectrum_[2]);
     const double norm = 1.0 / ((double) g.nx * g.ny);
     if (u[0].size() != g.numComponent(0) || u[2].size() != g.numComponent(2))
         u.resize(g);

@@ -29,19 +29,21 @@ void OverdampedStokesStep::step(StepBackend& b, std::uint64_t step, StepProfile&
 }
 
 void OverdampedStokesStep::solveSteadyWithForcing(StepBackend& b) {
+    // The flow's forcing c joins in the mean mode; the wall moments are those of the spread forces (no inertia).
+    StepBackend::ModeRightHandSide rhs;
+    rhs.flowScale = 1.0;
     if (forcingScale_ != 0.0 && b.forcingInModes()) {
         // The forcing straight into the solver's mode buffers: no real-space field, no extra xy transforms.
-        b.toModes(StokesSolve::Steady, FieldRole::ForceDensity);
-        StepBackend::ModeRightHandSide rhs;
         rhs.forcingScale = forcingScale_;
-        b.solveInModes(StokesSolve::Steady, rhs, FieldRole::QuasiSteadyFlow);
-        return;
-    }
-    if (forcingScale_ != 0.0) {
+    } else if (forcingScale_ != 0.0) {
+        b.recordWallMoments(FieldRole::ForceDensity, 1.0);
         b.generateThermalForcing(FieldRole::ThermalForcing, forcingScale_);
         b.addScaled(FieldRole::ForceDensity, 1.0, FieldRole::ThermalForcing);
     }
-    b.solveStokes(StokesSolve::Steady, FieldRole::ForceDensity, FieldRole::QuasiSteadyFlow);
+    if (rhs.forcingScale != 0.0 || forcingScale_ == 0.0)
+        rhs.momentsBefore = 1.0;
+    b.toModes(StokesSolve::Steady, FieldRole::ForceDensity);
+    b.solveInModes(StokesSolve::Steady, rhs, FieldRole::QuasiSteadyFlow);
 }
 
 } // namespace SELM

@@ -3,6 +3,7 @@
 
 #include "openmm/Integrator.h"
 #include "openmm/Kernel.h"
+#include "openmm/Vec3.h"
 #include <map>
 #include <string>
 #include <vector>
@@ -101,6 +102,33 @@ public:
      */
     static std::vector<std::string> getSchemeNames(const std::string& setting);
     static std::string getSchemeDescription(const std::string& setting, const std::string& name);
+    /**
+     * A uniform force per volume on the fluid (kJ/mol/nm^4), a mean pressure gradient -grad p, along x and y (default 0):
+     * it drives a pressure-driven (Poiseuille) flow, whose steady profile is the discrete parabola f z (H - z)/(2 mu)
+     * + f h^2/(8 mu). It acts on the fluid only. A z component is refused (the walls take it up as pressure). May change
+     * between steps; serialized and checkpointed.
+     */
+    OpenMM::Vec3 getFluidBodyForce() const { return fluidBodyForce; }
+    void setFluidBodyForce(const OpenMM::Vec3& force);
+    /**
+     * The tangential velocities (nm/ps) of the walls at z = 0 and z = Nz h (default at rest): unequal, they drive a
+     * wall-driven (Couette) flow, whose steady profile is linear. A z component is refused. May change between steps;
+     * serialized and checkpointed.
+     */
+    void getWallVelocities(OpenMM::Vec3& lower, OpenMM::Vec3& upper) const {
+        lower = lowerWallVelocity;
+        upper = upperWallVelocity;
+    }
+    void setWallVelocities(const OpenMM::Vec3& lower, const OpenMM::Vec3& upper);
+    /**
+     * The tangential force per area (kJ/mol/nm^3) the fluid exerted on the lower (z = 0) and the upper wall over the last
+     * step (z components 0): the discrete momentum flux through the wall faces, viscous and thermal. Its mean is
+     * f H/2 on each wall in Poiseuille flow and +-mu (U_upper - U_lower)/H in Couette flow; the body force on the fluid,
+     * the System's forces on the particles and these forces on the walls balance the total momentum to round-off at
+     * every step (docs/validation.md). Zero before the first step (and after loadCheckpoint until a step). Requires a
+     * Context.
+     */
+    void getWallShearStress(OpenMM::Vec3& lower, OpenMM::Vec3& upper) const;
     /** Random number seed; 0 (the default) picks a new seed for every Context. */
     int getRandomNumberSeed() const { return randomNumberSeed; }
     void setRandomNumberSeed(int seed) { randomNumberSeed = seed; }
@@ -169,6 +197,7 @@ private:
     double temperature, gridSpacing = 0.0, fluidDensity, fluidViscosity, drag, exchangeTolerance;
     std::vector<int> gridSize;
     std::string fluidScheme, exchangeScheme, kernelName, thermalForcing, fluidStepOverlap;
+    OpenMM::Vec3 fluidBodyForce, lowerWallVelocity, upperWallVelocity;
     bool deterministicTransforms;
     int randomNumberSeed;
     double forceSeconds = 0.0;

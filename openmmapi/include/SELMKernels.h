@@ -36,6 +36,10 @@ public:
     /** The steady velocities for the given forces at the current positions (see SELMChannelIntegrator). */
     virtual void computeSteadyVelocities(OpenMM::ContextImpl& context, const std::vector<OpenMM::Vec3>& forces,
                                          std::vector<OpenMM::Vec3>& velocities) const = 0;
+    /** The wall shear stress of the last step (see SELMChannelIntegrator). */
+    virtual void getWallShearStress(OpenMM::Vec3& lower, OpenMM::Vec3& upper) const = 0;
+    /** The flow the dynamics runs with (after loadCheckpoint: the checkpoint's), as the integrator's settings. */
+    virtual void getFlow(OpenMM::Vec3& bodyForce, OpenMM::Vec3& lowerWall, OpenMM::Vec3& upperWall) const = 0;
     virtual void createCheckpoint(OpenMM::ContextImpl& context, std::ostream& stream) const = 0;
     virtual void loadCheckpoint(OpenMM::ContextImpl& context, std::istream& stream) = 0;
 };

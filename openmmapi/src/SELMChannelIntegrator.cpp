@@ -7,6 +7,7 @@
 #include "selm/ChannelParameters.h"
 #include "selm/SchemeNames.h"
 #include "selm/StepProfile.h"
+#include <cmath>
 #include <sstream>
 
 using namespace SELM;
@@ -121,6 +122,39 @@ std::string SELMChannelIntegrator::getSchemeDescription(const std::string& setti
     throw OpenMMException("SELMChannelIntegrator: " + setting + " has no option '" + name + "'");
 }
 
+namespace {
+// A tangential vector of the flow's settings: finite, with z = 0.
+void checkTangential(const std::string& name, const OpenMM::Vec3& value, const std::string& unit, const std::string& why) {
+    for (int c = 0; c < 3; c++)
+        if (!std::isfinite(value[c]) || (c == 2 && value[c] != 0.0)) {
+            std::ostringstream m;
+            m << "SELMChannelIntegrator: " << name << " = (" << value[0] << ", " << value[1] << ", " << value[2] << ") " << unit << " is not allowed; ";
+            if (c == 2 && std::isfinite(value[c]))
+                m << "its z component must be 0 (" << why << ")";
+            else
+                m << "its components must be finite numbers";
+            throw OpenMMException(m.str());
+        }
+}
+} // namespace
+
+void SELMChannelIntegrator::setFluidBodyForce(const OpenMM::Vec3& force) {
+    checkTangential("fluidBodyForce", force, "kJ/mol/nm^4", "the walls take a force across the channel up as pressure");
+    fluidBodyForce = force;
+}
+
+void SELMChannelIntegrator::setWallVelocities(const OpenMM::Vec3& lower, const OpenMM::Vec3& upper) {
+    checkTangential("lowerWallVelocity", lower, "nm/ps", "a wall moves in its own plane");
+    checkTangential("upperWallVelocity", upper, "nm/ps", "a wall moves in its own plane");
+    lowerWallVelocity = lower;
+    upperWallVelocity = upper;
+}
+
+void SELMChannelIntegrator::getWallShearStress(OpenMM::Vec3& lower, OpenMM::Vec3& upper) const {
+    requireContext("getWallShearStress");
+    callCore([&] { kernel.getAs<const IntegrateSELMChannelStepKernel>().getWallShearStress(lower, upper); });
+}
+
 void SELMChannelIntegrator::setExchangeTolerance(double tolerance) {
     if (!(tolerance > 0.0 && tolerance < 1.0)) {
         std::ostringstream m;
@@ -229,4 +263,6 @@ void SELMChannelIntegrator::createCheckpoint(std::ostream& stream) const {
 
 void SELMChannelIntegrator::loadCheckpoint(std::istream& stream) {
     callCore([&] { kernel.getAs<IntegrateSELMChannelStepKernel>().loadCheckpoint(*context, stream); });
+    // The checkpoint's flow is the state's: the integrator adopts it, as the steps hand the integrator's settings over.
+    kernel.getAs<const IntegrateSELMChannelStepKernel>().getFlow(fluidBodyForce, lowerWallVelocity, upperWallVelocity);
 }

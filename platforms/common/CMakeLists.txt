@@ -9,6 +9,7 @@ set(SELM_DEVICE_SOURCES
     "exchangeRule=${_selm_core_portable}/ExchangeRule.h"
     "peskinWeights=${_selm_core_portable}/PeskinWeights.h"
     "stencilRule=${_selm_core_portable}/StencilRule.h"
+    "wallLevers=${_selm_core_portable}/WallLevers.h"
     "reduction=${_selm_kernels}/reduction.cc"
     "layout=${_selm_kernels}/layout.cc"
     "stencils=${_selm_kernels}/stencils.cc"

@@ -16,8 +16,12 @@ using namespace SELM;
 using OpenMM::SerializationNode;
 
 namespace {
-// 2: fluidStepOverlap and deterministicTransforms (version 1 is read with their defaults).
-const int ProxyVersion = 2;
+// 2: fluidStepOverlap and deterministicTransforms; 3: the flow (fluidBodyForce, lower- and upperWallVelocity, x and y).
+// Older versions are read with the defaults of what they lack.
+const int ProxyVersion = 3;
+
+// The flow's vectors, each written as its x and y attributes (name + "X", name + "Y"; z is 0 by definition).
+const char* const FlowVectors[] = {"fluidBodyForce", "lowerWallVelocity", "upperWallVelocity"};
 
 // SerializationNode's getDoubleProperty and getIntProperty read numbers leniently (atof: "abc" is 0, "1.5x" is 1.5), so
 // a typing error would silently become another parameter (temperature 0, no force groups). The proxy reads each of
@@ -122,6 +126,13 @@ void SELMChannelIntegratorProxy::serialize(const void* object, SerializationNode
     node.setIntProperty("randomSeed", integrator.getRandomNumberSeed());
     node.setStringProperty("fluidStepOverlap", integrator.getFluidStepOverlap());
     node.setBoolProperty("deterministicTransforms", integrator.getDeterministicTransforms());
+    OpenMM::Vec3 vectors[3];
+    vectors[0] = integrator.getFluidBodyForce();
+    integrator.getWallVelocities(vectors[1], vectors[2]);
+    for (int v = 0; v < 3; v++) {
+        node.setDoubleProperty(std::string(FlowVectors[v]) + "X", vectors[v][0]);
+        node.setDoubleProperty(std::string(FlowVectors[v]) + "Y", vectors[v][1]);
+    }
 }
 
 void* SELMChannelIntegratorProxy::deserialize(const SerializationNode& node) const {
@@ -145,6 +156,13 @@ void* SELMChannelIntegratorProxy::deserialize(const SerializationNode& node) con
         if (version >= 2) {
             integrator->setFluidStepOverlap(node.getStringProperty("fluidStepOverlap"));
             integrator->setDeterministicTransforms(readBool(node, "deterministicTransforms"));
+        }
+        if (version >= 3) {
+            OpenMM::Vec3 vectors[3];
+            for (int v = 0; v < 3; v++)
+                vectors[v] = OpenMM::Vec3(readDouble(node, std::string(FlowVectors[v]) + "X"), readDouble(node, std::string(FlowVectors[v]) + "Y"), 0.0);
+            integrator->setFluidBodyForce(vectors[0]);
+            integrator->setWallVelocities(vectors[1], vectors[2]);
         }
     } catch (...) {
         delete integrator;

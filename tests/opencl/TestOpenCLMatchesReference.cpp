@@ -187,6 +187,51 @@ TEST_P(EveryScheme, RunsInMixedAndSinglePrecision) {
     }
 }
 
+namespace {
+// Both flows, set on the bound integrator; the trajectory and the last step's wall stress.
+struct FlowRun {
+    ChannelRun run;
+    FlowRun(const std::string& platform, double temperature, const Scheme& scheme, const std::string& precision = "double")
+        : run(platform, temperature, scheme, 1e-12, true, precision) {
+        run.integrator->setFluidBodyForce(Vec3(3.0, -1.5, 0.0));
+        run.integrator->setWallVelocities(Vec3(0.05, 0.0, 0.0), Vec3(-0.02, 0.04, 0.0));
+    }
+    std::vector<double> stress() const {
+        Vec3 lower, upper;
+        run.integrator->getWallShearStress(lower, upper);
+        return flat({lower, upper});
+    }
+};
+} // namespace
+
+TEST_P(EveryScheme, FlowsAndTheirWallStressFollowReference) {
+    // The flow's forcing in the Laplacian pass or the mean mode of the mode solve, the wall moments in the mode solve or
+    // the reduction: the trajectory and the stress follow Reference in double with noise (30 steps).
+    REQUIRE_OPENCL();
+    const Scheme& scheme = GetParam();
+    FlowRun reference("Reference", 298.15, scheme), opencl("OpenCL", 298.15, scheme);
+    reference.run.integrator->step(30);
+    opencl.run.integrator->step(30);
+    expectAgreement(opencl.run.state(), reference.run.state(), 1e-9, scheme.name + " with flows");
+    EXPECT_LT(relativeDifference(opencl.stress(), reference.stress()), 1e-7) << scheme.name;
+}
+
+TEST(OpenCLMatchesReference, FlowsAndTheirWallStressInMixedAndSinglePrecision) {
+    // The wall moments and the flow's forcing are the step's (double in every Precision): at 0 K the stress follows
+    // Reference to single precision's round-off of OpenMM's particle arrays.
+    REQUIRE_OPENCL();
+    for (const Scheme& scheme : {schemes()[0], schemes()[6]}) {
+        FlowRun reference("Reference", 0.0, scheme);
+        reference.run.integrator->step(20);
+        for (const std::string precision : {"mixed", "single"}) {
+            FlowRun opencl("OpenCL", 0.0, scheme, precision);
+            opencl.run.integrator->step(20);
+            expectAgreement(opencl.run.state(), reference.run.state(), 1e-4, scheme.name + " with flows in " + precision);
+            EXPECT_LT(relativeDifference(opencl.stress(), reference.stress()), 1e-4) << scheme.name << " in " << precision;
+        }
+    }
+}
+
 INSTANTIATE_TEST_SUITE_P(Schemes, EveryScheme, ::testing::ValuesIn(schemes()), [](const ::testing::TestParamInfo<Scheme>& info) { return info.param.name; });
 
 TEST(OpenCLMatchesReference, TheMixedPrecisionCorrectionKeepsPositionsCloserThanSingle) {

@@ -102,11 +102,72 @@ TEST_P(CheckpointIntegrity, AnotherFormatVersionIsRefusedNamingBothVersions) {
     const std::uint32_t version = 7;
     std::memcpy(&c[tag + 8], &version, sizeof(version));
     const std::string message = load(c);
-    EXPECT_NE(message.find("format version 7; this build reads version 2"), std::string::npos) << message;
+    EXPECT_NE(message.find("format version 7; this build reads versions 2 to 3"), std::string::npos) << message;
     // A block of the first format (no version field, no checksum) is named as version 1.
     std::string old = checkpoint;
     old.replace(tag, 8, "SELMCKP1");
-    EXPECT_NE(load(old).find("format version 1; this build reads version 2"), std::string::npos) << load(old);
+    EXPECT_NE(load(old).find("format version 1; this build reads versions 2 to 3"), std::string::npos) << load(old);
+}
+
+// FNV-1a, 64 bits: the frame's checksum, written out here so that the test builds a block of its own.
+std::uint64_t fnv1a(const std::string& data) {
+    std::uint64_t hash = 0xcbf29ce484222325ULL;
+    for (unsigned char c : data) {
+        hash ^= c;
+        hash *= 0x100000001b3ULL;
+    }
+    return hash;
+}
+
+TEST_P(CheckpointIntegrity, AVersion2BlockLoadsWithTheFlowAtRestAndVersion3CarriesTheFlow) {
+    // A version 3 block of a run with a flow: its payload ends with the body force and the walls' velocities (x, y).
+    Simulation s(GetParam(), Seed);
+    s.integrator->setFluidBodyForce(Vec3(1.5, -0.25, 0.0));
+    s.integrator->setWallVelocities(Vec3(0.125, 0.0, 0.0), Vec3(-0.5, 0.75, 0.0));
+    s.integrator->step(Steps);
+    std::stringstream out;
+    s.context->createCheckpoint(out);
+    const std::string full = out.str();
+    const std::size_t tag = full.find("SELMCKPT");
+    ASSERT_NE(tag, std::string::npos);
+    std::uint32_t version;
+    std::uint64_t size;
+    std::memcpy(&version, &full[tag + 8], sizeof(version));
+    std::memcpy(&size, &full[tag + 12], sizeof(size));
+    EXPECT_EQ(version, 3u);
+    const std::string payload = full.substr(tag + 20, size);
+    const double flow[6] = {1.5, -0.25, 0.125, 0.0, -0.5, 0.75};
+    EXPECT_EQ(payload.substr(payload.size() - sizeof(flow)), std::string(reinterpret_cast<const char*>(flow), sizeof(flow)));
+
+    // Loaded into an integrator with another flow, the checkpoint's becomes the integrator's.
+    Simulation target(GetParam(), 1);
+    target.integrator->setFluidBodyForce(Vec3(9.0, 9.0, 0.0));
+    std::stringstream in(full);
+    target.context->loadCheckpoint(in);
+    Vec3 lower, upper;
+    target.integrator->getWallVelocities(lower, upper);
+    EXPECT_EQ(target.integrator->getFluidBodyForce(), Vec3(1.5, -0.25, 0.0));
+    EXPECT_EQ(lower, Vec3(0.125, 0.0, 0.0));
+    EXPECT_EQ(upper, Vec3(-0.5, 0.75, 0.0));
+
+    // The same block in version 2 (no flow after the fluid) loads with the flow at rest and the same fluid.
+    const std::string old = payload.substr(0, payload.size() - sizeof(flow));
+    std::string block = full.substr(0, tag) + "SELMCKPT";
+    const std::uint32_t two = 2;
+    const std::uint64_t oldSize = old.size(), sum = fnv1a(old);
+    block += std::string(reinterpret_cast<const char*>(&two), sizeof(two)) + std::string(reinterpret_cast<const char*>(&oldSize), sizeof(oldSize)) + old +
+             std::string(reinterpret_cast<const char*>(&sum), sizeof(sum)) + full.substr(tag + 20 + size + sizeof(std::uint64_t));
+    std::stringstream oldIn(block);
+    target.context->loadCheckpoint(oldIn);
+    target.integrator->getWallVelocities(lower, upper);
+    EXPECT_EQ(target.integrator->getFluidBodyForce(), Vec3());
+    EXPECT_EQ(lower, Vec3());
+    EXPECT_EQ(upper, Vec3());
+    std::vector<double> u, v, w, u0, v0, w0;
+    target.integrator->getFluidVelocity(u, v, w);
+    s.integrator->getFluidVelocity(u0, v0, w0);
+    EXPECT_EQ(u, u0);
+    EXPECT_EQ(w, w0);
 }
 
 TEST_P(CheckpointIntegrity, ATruncatedBlockIsRefused) {

@@ -18,6 +18,8 @@ TEST(SerializeSELMChannelIntegrator, RoundTripKeepsEveryParameter) {
     integrator.setIntegrationForceGroups(5);
     integrator.setFluidStepOverlap("never");
     integrator.setDeterministicTransforms(true);
+    integrator.setFluidBodyForce(OpenMM::Vec3(1.25, -3e-7, 0.0));
+    integrator.setWallVelocities(OpenMM::Vec3(0.1, 0.2, 0.0), OpenMM::Vec3(-1.0 / 3.0, 0.0, 0.0));
     std::stringstream xml;
     OpenMM::XmlSerializer::serialize<OpenMM::Integrator>(&integrator, "Integrator", xml);
     OpenMM::Integrator* copy = OpenMM::XmlSerializer::deserialize<OpenMM::Integrator>(xml);
@@ -39,6 +41,11 @@ TEST(SerializeSELMChannelIntegrator, RoundTripKeepsEveryParameter) {
     EXPECT_EQ(c->getIntegrationForceGroups(), 5);
     EXPECT_EQ(c->getFluidStepOverlap(), "never");
     EXPECT_TRUE(c->getDeterministicTransforms());
+    OpenMM::Vec3 lower, upper;
+    c->getWallVelocities(lower, upper);
+    EXPECT_EQ(c->getFluidBodyForce(), OpenMM::Vec3(1.25, -3e-7, 0.0));
+    EXPECT_EQ(lower, OpenMM::Vec3(0.1, 0.2, 0.0));
+    EXPECT_EQ(upper, OpenMM::Vec3(-1.0 / 3.0, 0.0, 0.0));
     delete copy;
 }
 
@@ -54,7 +61,7 @@ TEST(SerializeSELMChannelIntegrator, VersionOneReadsWithTheDefaultsOfLaterSettin
         ASSERT_NE(at, std::string::npos) << attribute << " in " << text;
         text.erase(at, attribute.size());
     }
-    const std::size_t version = text.find("version=\"2\"");
+    const std::size_t version = text.find("version=\"3\"");
     ASSERT_NE(version, std::string::npos);
     text.replace(version, 11, "version=\"1\"");
     std::stringstream old(text);
@@ -101,7 +108,8 @@ TEST(SerializeSELMChannelIntegrator, ANumberThatDoesNotParseWholeIsRefusedNaming
         {"temperature", "abc"},       {"integrationForceGroups", "abc"}, {"stepSize", "1.5x"},   {"drag", ""},
         {"gridSpacing", " 1"},        {"fluidDensity", "7e2 "},          {"nx", "12.5"},         {"ny", "0x10"},
         {"nz", "99999999999"},        {"randomSeed", "3000000000"},      {"temperature", "1e999"}, {"exchangeTolerance", "1e-6,"},
-        {"fluidViscosity", "--650"},  {"constraintTolerance", "1e-5e"},  {"version", "1a"}};
+        {"fluidViscosity", "--650"},  {"constraintTolerance", "1e-5e"},  {"version", "1a"},      {"fluidBodyForceX", "1,5"},
+        {"upperWallVelocityY", "nan"}};
     for (const auto& [name, text] : bad) {
         const std::string message = deserializeError(xmlWith(name, text));
         EXPECT_NE(message.find("attribute " + name + "=\"" + text + "\" is not "), std::string::npos) << name << "=\"" << text << "\": " << message;
@@ -109,7 +117,7 @@ TEST(SerializeSELMChannelIntegrator, ANumberThatDoesNotParseWholeIsRefusedNaming
 }
 
 TEST(SerializeSELMChannelIntegrator, ADeletedAttributeIsRefused) {
-    for (const char* name : {"temperature", "nx", "drag", "integrationForceGroups", "kernel"})
+    for (const char* name : {"temperature", "nx", "drag", "integrationForceGroups", "kernel", "lowerWallVelocityX"})
         EXPECT_NE(deserializeError(xmlWith(name, nullptr)), "") << name;
 }
 

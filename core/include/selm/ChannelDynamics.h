@@ -78,10 +78,16 @@ public:
     std::uint64_t seed() const { return seed_; }
     int lastExchangeIterations() const { return scheme_->lastExchangeIterations(*backend_); }
 
+    /**
+     * The tangential force per area (kJ/mol/nm^3) the fluid exerted on the lower and the upper wall over the last step
+     * (WallShearStress.h; z = 0); zero before the first step and after readCheckpoint until a step is taken.
+     */
+    void wallShearStress(OpenMM::Vec3& lower, OpenMM::Vec3& upper) const;
+
     /** The steady velocities for forces at the current positions (SteadyVelocityProbe); the fluid state is not touched. */
     void steadyVelocities(const std::vector<OpenMM::Vec3>& forces, std::vector<OpenMM::Vec3>& velocities);
 
-    /** The state in the ChannelCheckpoint format. */
+    /** The state in the ChannelCheckpoint format, with the flow's settings (ChannelFlow), which reading adopts. */
     void writeCheckpoint(std::ostream& out) const;
     void readCheckpoint(std::istream& in);
 
@@ -101,6 +107,9 @@ private:
     bool showsQuasiSteadyFlow_ = false;  // fluidVelocity() shows QuasiSteadyFlow (set by a quasi-steady step)
     std::uint64_t stepCount_ = 0;
     StepProfile profile_;
+    // The parameters of the last step taken, for its wall shear stress (none since construction or a checkpoint: unset).
+    ChannelParameters stressParameters_;
+    bool stressShown_ = false;
 };
 
 } // namespace SELM

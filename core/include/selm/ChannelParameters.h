@@ -1,6 +1,7 @@
 #ifndef SELM_CHANNEL_PARAMETERS_H_
 #define SELM_CHANNEL_PARAMETERS_H_
 
+#include "selm/ChannelFlow.h"
 #include "selm/ChannelGrid.h"
 #include "selm/PeskinKernel.h"
 #include "selm/ThermalForcing.h"
@@ -39,11 +40,12 @@ struct ChannelParameters {
     double exchangeTolerance = 1e-6;                            ///< relative residual of the implicit exchange solve (|dp - dp*| <= tol |b|)
     PeskinKernel::Type kernel = PeskinKernel::Type::FourPoint;
     ThermalForcingType thermalForcing = ThermalForcingType::Spectral;
+    ChannelFlow flow;                                           ///< the body force and the walls' velocities (none: at rest)
 
     bool operator==(const ChannelParameters& o) const {
         return grid == o.grid && timeStep == o.timeStep && temperature == o.temperature && fluidDensity == o.fluidDensity &&
                fluidViscosity == o.fluidViscosity && drag == o.drag && fluidScheme == o.fluidScheme && exchangeScheme == o.exchangeScheme &&
-               exchangeTolerance == o.exchangeTolerance && kernel == o.kernel && thermalForcing == o.thermalForcing;
+               exchangeTolerance == o.exchangeTolerance && kernel == o.kernel && thermalForcing == o.thermalForcing && flow == o.flow;
     }
     /** kT in kJ/mol (= Da nm^2/ps^2). */
     double kT() const;

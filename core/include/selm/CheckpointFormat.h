@@ -16,8 +16,12 @@ namespace SELM {
  */
 namespace CheckpointFormat {
 
-/** The format version this build writes and reads. Version 1 (tag "SELMCKP1") had no version field and no checksum. */
-constexpr std::uint32_t Version = 2;
+/**
+ * The format version this build writes; it reads OldestVersion to Version. Version 1 (tag "SELMCKP1") had no version
+ * field and no checksum; version 2's payload ends with the fluid, version 3's carries the flow's settings after it.
+ */
+constexpr std::uint32_t Version = 3;
+constexpr std::uint32_t OldestVersion = 2;
 
 /** FNV-1a, 64 bits: one pass, no table; any single flipped byte changes it. */
 std::uint64_t checksum(const char* data, std::size_t size);
@@ -25,8 +29,8 @@ std::uint64_t checksum(const char* data, std::size_t size);
 /** Writes payload framed as above. */
 void write(std::ostream& out, const std::string& payload);
 
-/** Reads one framed block and returns its payload; throws Error on a bad frame. */
-std::string read(std::istream& in);
+/** Reads one framed block and returns its payload (its format version into version); throws Error on a bad frame. */
+std::string read(std::istream& in, std::uint32_t& version);
 
 } // namespace CheckpointFormat
 } // namespace SELM

@@ -48,6 +48,7 @@ public:
     }
 
     void configure(const ChannelParameters& parameters) override;
+    void setFlow(const ChannelParameters& parameters) override;
     void setSeed(std::uint64_t seed) override { random_.setSeed(seed); }
     void readField(FieldRole field, FaceField& out) override;
     void writeFluid(const FaceField& u) override;
@@ -82,13 +83,16 @@ public:
 
     void drawFluidForcing(std::uint64_t step, StepProfile& profile) override;
     void generateThermalForcing(FieldRole out, double scale) override;
-    void applyFaceLaplacian(FieldRole in, double b, FieldRole out, double a) override;
+    void applyFaceLaplacian(FieldRole in, double b, FieldRole out, double a, double flowScale) override;
     void addScaled(FieldRole self, double a, FieldRole x) override;
     void project(FieldRole f) override;
     void solveStokes(StokesSolve solve, FieldRole in, FieldRole out) override;
     void toModes(StokesSolve solve, FieldRole f) override;
     void solveInModes(StokesSolve solve, const ModeRightHandSide& rhs, FieldRole out) override;
     bool forcingInModes() const override { return forcing_->generatesModes(); }
+
+    void recordWallMoments(FieldRole f, double scale) override;
+    WallMoments wallMoments() override;
 
     void locateAtStart(std::uint64_t step) override;
     void spreadForces() override;
@@ -108,6 +112,8 @@ private:
     ChannelStokesSolver& solver(StokesSolve solve);
     /** Keeps the coupled particles' positions and velocities of the step's start, which abandonStep restores. */
     void saveStart();
+    /** The wall moments' records of the step being taken: the buffer that endStep commits, cleared first after configure(). */
+    void targetWallMoments();
     /** A coupling of the kernel, made anew when the kernel changes (its time so far kept for the profile). */
     void renewCoupling(std::unique_ptr<KernelCoupling>& coupling);
 
@@ -152,6 +158,15 @@ private:
         steadyVelocities_;
     std::vector<double> impulseNormals_, slipParticleNormals_, slipFluidNormals_, driftNormals_;
     FaceField fluidShare_, whiteFluid_;
+    // The flow's forcing column (ChannelFlow::forcingColumn; empty while at rest).
+    std::vector<double> flowColumn_;
+    // The wall moments' records (WallShearStress.h), real space, before and after in mode space: the committed step's
+    // and the one a step writes (chosen when its fluid step or its quasi-steady solve starts, so that a fluid step left
+    // running writes its own step's); stale: to be cleared before the next write (configure() came between).
+    std::array<std::array<WallMoments, 3>, 2> wallMoments_{};
+    int momentsCommitted_ = 0, momentsTarget_ = 1;
+    bool momentsTargeted_ = false;
+    std::array<bool, 2> momentsStale_{{false, false}};
     // Last, so destroyed first: it waits for a fluid step still running, which uses the members above.
     BackgroundFluidStep background_;
 };

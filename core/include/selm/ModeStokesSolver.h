@@ -75,8 +75,11 @@ public:
     void toModes(const FaceField& f);
     SpectralArray* modes() { return spectrum_; }
     const ModeStokesSolver& modeSolver() const { return modes_; }
-    /** Solves mode by mode in the buffers, then transforms back (normalised) into u. */
+    /** Solves mode by mode in the buffers, then transforms back (normalised) into u: solveModes(), then modesInto(u). */
     void solveModesInto(FaceField& u);
+    void solveModes();
+    /** The buffers' spectra transformed back (normalised) into u; the buffers are overwritten. */
+    void modesInto(FaceField& u);
 
 private:
     const ChannelTransforms& transforms_;

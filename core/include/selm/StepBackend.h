@@ -6,6 +6,7 @@
 #include "selm/CoupledParticles.h"
 #include "selm/GridFields.h"
 #include "selm/StepProfile.h"
+#include "selm/WallShearStress.h"
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -65,6 +66,11 @@ public:
 
     /** Adopts parameters (factors, amplitudes); called at construction and when they change; the grid is fixed. */
     virtual void configure(const ChannelParameters& parameters) = 0;
+    /**
+     * Adopts the parameters' flow (ChannelFlow): the constant forcing c that the passes below add where their
+     * flowScale is not 0 (nothing while the flow is at rest). Called after configure() and when only the flow changes.
+     */
+    virtual void setFlow(const ChannelParameters& parameters) = 0;
     /** The seed of the random streams (the fluid's initial draw and every step's numbers). */
     virtual void setSeed(std::uint64_t seed) = 0;
     /** A copy of a field (Fluid or QuasiSteadyFlow) on the host, in the grid's storage order. */
@@ -161,8 +167,8 @@ public:
     virtual void drawFluidForcing(std::uint64_t step, StepProfile& profile) = 0;
     /** out = scale H xi (the thermal forcing of ThermalForcing.h; xi: FluidForcing) in real space. */
     virtual void generateThermalForcing(FieldRole out, double scale) = 0;
-    /** out = a out + b Lf in. */
-    virtual void applyFaceLaplacian(FieldRole in, double b, FieldRole out, double a) = 0;
+    /** out = a out + b Lf in + flowScale c (c: the flow's forcing, setFlow). */
+    virtual void applyFaceLaplacian(FieldRole in, double b, FieldRole out, double a, double flowScale) = 0;
     /** self += a x. */
     virtual void addScaled(FieldRole self, double a, FieldRole x) = 0;
     /** f <- P f. */
@@ -173,16 +179,33 @@ public:
     virtual void toModes(StokesSolve solve, FieldRole f) = 0;
     /**
      * In the solve's mode buffers: s <- (a + b Lf) s when helmholtz, then s += the thermal forcing's spectra times
-     * forcingScale when it is not 0 (xi: FluidForcing); then the solve, transformed back into out.
+     * forcingScale when it is not 0 (xi: FluidForcing), then s += flowScale c (the flow's forcing, in the mean mode);
+     * then the solve, transformed back into out. Where momentsBefore (momentsAfter) is not 0, the step's wall
+     * moments (recordWallMoments) of the mean mode as it came in (as solved) are recorded, times that scale.
      */
     struct ModeRightHandSide {
         bool helmholtz = false;
         double a = 0.0, b = 0.0;
         double forcingScale = 0.0;
+        double flowScale = 0.0;
+        double momentsBefore = 0.0, momentsAfter = 0.0;
     };
     virtual void solveInModes(StokesSolve solve, const ModeRightHandSide& rhs, FieldRole out) = 0;
     /** Whether the thermal forcing of the parameters can be added in mode space (solveInModes' forcingScale). */
     virtual bool forcingInModes() const = 0;
+
+    // ---- the wall shear stress (WallShearStress.h) ---------------------------------------------------------------
+
+    /**
+     * The step's wall moments of field f (WallShearStress::fieldMoments), times scale, recorded in real space; a step
+     * records at most once so, and at most once before and once after in solveInModes, the same records at every step
+     * of the same parameters. A backend keeps the records of the step being taken apart from those of the last
+     * committed step, as it keeps the fluid, and clears a step's records before it writes them when configure() has
+     * come between (other parameters may record elsewhere).
+     */
+    virtual void recordWallMoments(FieldRole f, double scale) = 0;
+    /** The sum of the last committed step's records. */
+    virtual WallMoments wallMoments() = 0;
 
     // ---- the overdamped step (steady-stokes) --------------------------------------------------------------------
 

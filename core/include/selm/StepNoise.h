@@ -16,7 +16,8 @@ namespace SELM {
 class StepNoise {
 public:
     /** The streams; their numbers are part of what a seed means (trajectories are pinned bit for bit). */
-    enum Stream : std::uint32_t { FluidForcing = 0, ParticleImpulse = 1, SlipParticle = 2, SlipFluid = 3, InitialFluid = 10, DriftDirection = 11, InitialVelocities = 12 };
+    enum Stream : std::uint32_t { FluidForcing = 0, ParticleImpulse = 1, SlipParticle = 2, SlipFluid = 3, InitialFluid = 10, DriftDirection = 11, InitialVelocities = 12,
+                               WallStress = 13 };
     StepNoise(const RandomStream& random, const Parallel& parallel) : random_(random), parallel_(parallel) {}
     /** out <- the normals of the stream at this step, their time added to seconds. */
     void fill(std::uint64_t step, Stream stream, std::vector<double>& out, double& seconds) const;

@@ -22,7 +22,20 @@ inline ChannelParameters channelParameters(const SELMChannelIntegrator& integrat
     p.exchangeTolerance = integrator.getExchangeTolerance();
     p.kernel = kernels().parse(integrator.getKernel());
     p.thermalForcing = thermalForcings().parse(integrator.getThermalForcing());
+    OpenMM::Vec3 lower, upper;
+    integrator.getWallVelocities(lower, upper);
+    const OpenMM::Vec3 force = integrator.getFluidBodyForce();
+    p.flow.bodyForce = {{force[0], force[1]}};
+    p.flow.lowerWall = {{lower[0], lower[1]}};
+    p.flow.upperWall = {{upper[0], upper[1]}};
     return p;
+}
+
+/** The dynamics' flow as the integrator's settings (z = 0). */
+inline void flowSettings(const ChannelFlow& flow, OpenMM::Vec3& bodyForce, OpenMM::Vec3& lowerWall, OpenMM::Vec3& upperWall) {
+    bodyForce = OpenMM::Vec3(flow.bodyForce[0], flow.bodyForce[1], 0.0);
+    lowerWall = OpenMM::Vec3(flow.lowerWall[0], flow.lowerWall[1], 0.0);
+    upperWall = OpenMM::Vec3(flow.upperWall[0], flow.upperWall[1], 0.0);
 }
 
 } // namespace SELM

@@ -33,6 +33,8 @@ public:
     /** steps; step: wall-clock seconds per step (the device runs OpenMM's forces and the step without a pause between them); synchronisations: the step's waits for the device per step. */
     std::map<std::string, double> getStepProfile() const override;
     void computeSteadyVelocities(OpenMM::ContextImpl& context, const std::vector<OpenMM::Vec3>& forces, std::vector<OpenMM::Vec3>& velocities) const override;
+    void getWallShearStress(OpenMM::Vec3& lower, OpenMM::Vec3& upper) const override;
+    void getFlow(OpenMM::Vec3& bodyForce, OpenMM::Vec3& lowerWall, OpenMM::Vec3& upperWall) const override;
     void createCheckpoint(OpenMM::ContextImpl& context, std::ostream& stream) const override;
     void loadCheckpoint(OpenMM::ContextImpl& context, std::istream& stream) override;
 

@@ -46,6 +46,7 @@ public:
     std::uint64_t synchronisations() const { return synchronisations_; }
 
     void configure(const ChannelParameters& parameters) override;
+    void setFlow(const ChannelParameters& parameters) override;
     void setSeed(std::uint64_t seed) override { seed_ = seed; }
     void readField(FieldRole field, FaceField& out) override;
     void writeFluid(const FaceField& u) override;
@@ -80,13 +81,16 @@ public:
 
     void drawFluidForcing(std::uint64_t step, StepProfile& profile) override {}
     void generateThermalForcing(FieldRole out, double scale) override;
-    void applyFaceLaplacian(FieldRole in, double b, FieldRole out, double a) override;
+    void applyFaceLaplacian(FieldRole in, double b, FieldRole out, double a, double flowScale) override;
     void addScaled(FieldRole self, double a, FieldRole x) override;
     void project(FieldRole f) override;
     void solveStokes(StokesSolve solve, FieldRole in, FieldRole out) override;
     void toModes(StokesSolve solve, FieldRole f) override;
     void solveInModes(StokesSolve solve, const ModeRightHandSide& rhs, FieldRole out) override;
     bool forcingInModes() const override { return params_.thermalForcing == ThermalForcingType::Spectral; }
+
+    void recordWallMoments(FieldRole f, double scale) override;
+    WallMoments wallMoments() override;
 
     void locateAtStart(std::uint64_t step) override;
     void spreadForces() override;
@@ -192,6 +196,14 @@ private:
     OpenMM::ComputeArray accumulator_, directionShare_[2], shareFaces_, sharePressure_, spreadScales_;
     OpenMM::ComputeArray rhsPartials_, advancePartials_, productPartials_, maxPartials_, normPartials_, solveState_, solveNorms_, scalars_, report_;
     OpenMM::ComputeArray slipWhite_;
+    // The flow's forcing column (ChannelFlow::forcingColumn); the wall moments' records of the committed step and of the
+    // step being taken (momentGroups_ slots of a real-space reduction's groups, then the mode kernel's before and after,
+    // 4 values each); stale: to be cleared before the next step writes them (configure() came between).
+    OpenMM::ComputeArray flowColumn_, wallMoments_[2];
+    bool flowActive_ = false;
+    int momentGroups_ = 1, momentsCommitted_ = 0;
+    std::array<bool, 2> momentsStale_{{false, false}};
+    OpenMM::ComputeArray& stepMoments() { return wallMoments_[1 - momentsCommitted_]; }
     bool solving_ = false, solved_ = false;
     int nextIteration_ = 1, lastIterations_ = 0, current_ = 0;
     double solveC_ = 0.0, solveTolerance_ = 0.0;

@@ -16,6 +16,7 @@ extern const char* conjugateGradientRule;
 extern const char* exchangeRule;
 extern const char* peskinWeights;
 extern const char* stencilRule;
+extern const char* wallLevers;
 // Libraries of device functions.
 extern const char* reduction;
 extern const char* layout;

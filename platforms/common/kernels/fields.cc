@@ -24,8 +24,10 @@ KERNEL void addGradient(GLOBAL const double* RESTRICT p, GLOBAL const double* in
     }
 }
 
-// out = a outIn + b Lf in, with the no-slip wall rows (u, v odd about the walls; w = 0 on the wall faces).
-KERNEL void applyFaceLaplacian(GLOBAL const double* RESTRICT in, double b, GLOBAL const double* outIn, double a, GLOBAL double* out) {
+// out = a outIn + b Lf in + flowScale flow, with the no-slip wall rows (u, v odd about the walls; w = 0 on the wall
+// faces); flow: the flow's forcing column of u and v (c NZ + k), the same in every column.
+KERNEL void applyFaceLaplacian(GLOBAL const double* RESTRICT in, double b, GLOBAL const double* outIn, double a, double flowScale,
+                               GLOBAL const double* RESTRICT flow, GLOBAL double* out) {
     const double bh2 = b * INV_H * INV_H;
     for (int f = GLOBAL_ID; f < FACES; f += GLOBAL_SIZE) {
         const int c = (f < V_OFFSET ? 0 : f < W_OFFSET ? 1 : 2), inComponent = f - fieldOffset(c), len = columnLength(c);
@@ -37,7 +39,8 @@ KERNEL void applyFaceLaplacian(GLOBAL const double* RESTRICT in, double b, GLOBA
         const double ghost = (c == 2 ? 0.0 : -here);
         const double up = (k + 1 < len ? x[inComponent + PLANE] : ghost), down = (k > 0 ? x[inComponent - PLANE] : ghost);
         const double laplacian = east + west + north + south + down + up - 6.0 * here;
-        out[f] = (a == 0.0 ? 0.0 : a * outIn[f]) + bh2 * laplacian;
+        const double result = (a == 0.0 ? 0.0 : a * outIn[f]) + bh2 * laplacian;
+        out[f] = (flowScale != 0.0 && c < 2 ? result + flowScale * flow[c * NZ + k] : result);
     }
 }
 
@@ -56,6 +59,23 @@ KERNEL void squaredNormPartials(GLOBAL const double* RESTRICT u, GLOBAL double* 
     sum = groupSum(sum, scratch);
     if (LOCAL_ID == 0)
         partials[GROUP_ID] = sum;
+}
+
+// The wall moments of u and v (the core's WallShearStress::fieldMoments): each group's sums of lever(k) f over its
+// faces, times scale, into its slot of moments (4 values: lower x, lower y, upper x, upper y); the host adds the slots.
+KERNEL void wallMomentPartials(GLOBAL const double* RESTRICT f, double scale, GLOBAL double* RESTRICT moments) {
+    LOCAL double scratch[BLOCK];
+    double sums[4] = {0.0, 0.0, 0.0, 0.0};
+    for (int face = GLOBAL_ID; face < W_OFFSET; face += GLOBAL_SIZE) {
+        const int c = (face < V_OFFSET ? 0 : 1), k = (face - fieldOffset(c)) / PLANE;
+        sums[c] += selmLowerWallLever(k, NZ) * f[face];
+        sums[2 + c] += selmUpperWallLever(k, NZ) * f[face];
+    }
+    for (int q = 0; q < 4; q++) {
+        const double total = groupSum(sums[q], scratch);
+        if (LOCAL_ID == 0)
+            moments[4 * GROUP_ID + q] = scale * total;
+    }
 }
 
 // out = field * amplitude, out of the normals of `stream` drawn in the host's storage order of faces ([(i NY + j) len + k]

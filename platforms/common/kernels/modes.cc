@@ -92,25 +92,50 @@ DEVICE void stokesMode(double2* ru, double2* rv, double2* rw, int m, GLOBAL cons
     }
 }
 
+// The wall moments of the mean mode's u and v columns (unnormalised spectra), times scale, into a slot of moments (the
+// core's WallShearStress::modeMoments).
+DEVICE void meanModeMoments(double2 r[3][NZ], double scale, GLOBAL double* RESTRICT slot) {
+    for (int c = 0; c < 2; c++) {
+        double lower = 0.0, upper = 0.0;
+        for (int k = 0; k < NZ; k++) {
+            lower += selmLowerWallLever(k, NZ) * r[c][k].x;
+            upper += selmUpperWallLever(k, NZ) * r[c][k].x;
+        }
+        slot[c] = scale * lower;
+        slot[2 + c] = scale * upper;
+    }
+}
+
 // Every mode of a field's spectra: s <- (a + b Lf) s when helmholtz, += the thermal forcing times forcingScale when it
-// is not 0, then the Stokes solve, times normalisation (the inverse xy transform's 1/(Nx Ny)).
+// is not 0, += flowScale times the flow's forcing column in the mean mode, then the Stokes solve, times normalisation
+// (the inverse xy transform's 1/(Nx Ny)). The mean mode's wall moments as it came in and as solved go to the records'
+// last two slots where momentsBefore and momentsAfter are not 0.
 KERNEL void solveStokesModes(GLOBAL double2* RESTRICT spectrum, GLOBAL const double* RESTRICT kappa2, GLOBAL const double2* RESTRICT symbolA,
                              GLOBAL const double2* RESTRICT symbolB, GLOBAL const double* RESTRICT horizontal, GLOBAL const double* RESTRICT vertical,
                              int helmholtz, double a, double b, double forcingScale, GLOBAL const int* RESTRICT layout, GLOBAL const double* RESTRICT amplitude,
                              GLOBAL const double* RESTRICT synthesis, unsigned int s0, unsigned int s1, unsigned int k0, unsigned int k1,
-                             GLOBAL const double* RESTRICT zx, GLOBAL const double* RESTRICT ratio, double normalisation) {
+                             GLOBAL const double* RESTRICT zx, GLOBAL const double* RESTRICT ratio, double flowScale, GLOBAL const double* RESTRICT flow,
+                             double momentsBefore, double momentsAfter, GLOBAL double* RESTRICT moments, double normalisation) {
     for (int m = GLOBAL_ID; m < MODES; m += GLOBAL_SIZE) {
         double2 r[3][NZ];
         for (int c = 0; c < 3; c++)
             for (int k = 0; k < columnLength(c); k++)
                 r[c][k] = spectrum[spectrumOffset(c) + k * MODES + m];
+        if (m == 0 && momentsBefore != 0.0)
+            meanModeMoments(r, momentsBefore, moments + 4 * MOMENT_GROUPS);
         for (int c = 0; c < 3; c++) {
             if (helmholtz)
                 helmholtzColumn(r[c], columnLength(c), c, kappa2[m], a, b);
             if (forcingScale != 0.0)
                 addForcingColumn(r[c], columnLength(c), c, m, forcingScale, layout, amplitude, synthesis, s0, s1, k0, k1, zx, ratio);
         }
+        if (m == 0 && flowScale != 0.0)
+            for (int c = 0; c < 2; c++)
+                for (int k = 0; k < NZ; k++)
+                    r[c][k].x += flowScale * flow[c * NZ + k];
         stokesMode(r[0], r[1], r[2], m, kappa2, symbolA, symbolB, horizontal, vertical);
+        if (m == 0 && momentsAfter != 0.0)
+            meanModeMoments(r, momentsAfter, moments + 4 * (MOMENT_GROUPS + 1));
         for (int c = 0; c < 3; c++)
             for (int k = 0; k < columnLength(c); k++)
                 spectrum[spectrumOffset(c) + k * MODES + m] = scaled(normalisation, r[c][k]);

@@ -113,6 +113,12 @@ void CommonIntegrateSELMChannelStepKernel::computeSteadyVelocities(OpenMM::Conte
     dynamics_->steadyVelocities(forces, velocities);
 }
 
+void CommonIntegrateSELMChannelStepKernel::getWallShearStress(Vec3& lower, Vec3& upper) const { dynamics_->wallShearStress(lower, upper); }
+
+void CommonIntegrateSELMChannelStepKernel::getFlow(Vec3& bodyForce, Vec3& lowerWall, Vec3& upperWall) const {
+    flowSettings(dynamics_->parameters().flow, bodyForce, lowerWall, upperWall);
+}
+
 void CommonIntegrateSELMChannelStepKernel::createCheckpoint(OpenMM::ContextImpl& context, std::ostream& stream) const {
     dynamics_->writeCheckpoint(stream);
 }

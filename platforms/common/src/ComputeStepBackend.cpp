@@ -43,7 +43,7 @@ struct Program {
 
 std::vector<Program> programs() {
     using namespace DeviceSources;
-    const std::vector<const char*> base = {portable, philoxNormal, conjugateGradientRule, reduction, layout};
+    const std::vector<const char*> base = {portable, philoxNormal, conjugateGradientRule, wallLevers, reduction, layout};
     auto with = [&](std::vector<const char*> extra) {
         std::vector<const char*> all = base;
         all.insert(all.end(), extra.begin(), extra.end());
@@ -55,7 +55,8 @@ std::vector<Program> programs() {
     exchangeSources.push_back(exchange);
     couplingSources.push_back(couplingKernels);
     return {
-        {with({fields}), {"divergence", "addGradient", "applyFaceLaplacian", "addScaled", "squaredNormPartials", "fieldNormals", "scaleField"}},
+        {with({fields}),
+         {"divergence", "addGradient", "applyFaceLaplacian", "addScaled", "squaredNormPartials", "wallMomentPartials", "fieldNormals", "scaleField"}},
         {with({modes}), {"solveStokesModes", "forcingModes", "solvePressureModes"}},
         {with({forcing}), {"stochasticStressForcing"}},
         {with(couplingSources), {"slotVectorMax", "spreadSlotVector", "takeSpread", "interpolateSlots"}},
@@ -179,6 +180,13 @@ ComputeStepBackend::ComputeStepBackend(OpenMM::ComputeContext& context, const De
     solveNorms_.initialize<double>(cc_, 2, "selmSolveNorms");
     scalars_.initialize<double>(cc_, 5 * (ImpulseSolver::MaxIterations + 2), "selmSolveScalars");
     cc_.clearBuffer(scalars_);
+    momentGroups_ = normPartials_.getSize();
+    flowColumn_.initialize<double>(cc_, 2 * g.nz, "selmFlowColumn");
+    cc_.clearBuffer(flowColumn_);
+    for (ComputeArray& m : wallMoments_) {
+        m.initialize<double>(cc_, 4 * (momentGroups_ + 2), "selmWallMoments");
+        cc_.clearBuffer(m);
+    }
     report_.initialize<int>(cc_, NumFlags, "selmStepReport");
     cc_.clearBuffer(report_);
     reportHost_.assign(NumFlags, 0);
@@ -244,6 +252,7 @@ void ComputeStepBackend::compilePrograms() {
         {"KERNEL_TYPE", std::to_string((int) compiledKernel_)},
         {"BLOCK", std::to_string(block_)},
         {"NUM_PARTIALS", std::to_string(numPartials_)},
+        {"MOMENT_GROUPS", std::to_string(momentGroups_)},
         {"STREAM_FLUID_FORCING", std::to_string((unsigned) StepNoise::FluidForcing) + "u"},
         {"STREAM_PARTICLE_IMPULSE", std::to_string((unsigned) StepNoise::ParticleImpulse) + "u"},
         {"STREAM_SLIP_PARTICLE", std::to_string((unsigned) StepNoise::SlipParticle) + "u"},
@@ -286,11 +295,38 @@ ComputeStepBackend::Kernel& ComputeStepBackend::kernel(const std::string& name) 
 void ComputeStepBackend::configure(const ChannelParameters& p) {
     OpenMM::ContextSelector selector(cc_);
     params_ = p;
+    momentsStale_ = {{true, true}};
     if (p.kernel != compiledKernel_) {
         compiledKernel_ = p.kernel;
         compilePrograms();
     }
     uploadFactors();
+}
+
+void ComputeStepBackend::setFlow(const ChannelParameters& p) {
+    OpenMM::ContextSelector selector(cc_);
+    params_.flow = p.flow;
+    flowActive_ = !p.flow.atRest();
+    if (flowActive_)
+        flowColumn_.upload(p.flow.forcingColumn(grid_, p.fluidViscosity));
+}
+
+void ComputeStepBackend::recordWallMoments(FieldRole f, double scale) {
+    kernel("wallMomentPartials").begin().arg(fieldRead(f)).value(scale * grid_.h / (double) grid_.numColumns()).arg(stepMoments()).run(momentGroups_ * block_, block_);
+}
+
+WallMoments ComputeStepBackend::wallMoments() {
+    OpenMM::ContextSelector selector(cc_);
+    std::vector<double> slots;
+    wallMoments_[momentsCommitted_].download(slots);
+    WallMoments sum;
+    for (int s = 0; s < momentGroups_ + 2; s++) {
+        WallMoments m;
+        m.lower = {{slots[4 * s], slots[4 * s + 1]}};
+        m.upper = {{slots[4 * s + 2], slots[4 * s + 3]}};
+        sum += m;
+    }
+    return sum;
 }
 
 void ComputeStepBackend::uploadFactors() {
@@ -471,6 +507,11 @@ void ComputeStepBackend::drawEquilibriumVelocities(std::uint64_t step, double kT
 // ---- a step's frame -------------------------------------------------------------------------------------------
 
 void ComputeStepBackend::beginStep(std::uint64_t step) {
+    OpenMM::ContextSelector selector(cc_);
+    if (momentsStale_[1 - momentsCommitted_]) {
+        cc_.clearBuffer(stepMoments());
+        momentsStale_[1 - momentsCommitted_] = false;
+    }
     step_ = step;
     inStep_ = true;
     fluidWritten_ = false;
@@ -516,6 +557,7 @@ StepEnd ComputeStepBackend::endStep(std::uint64_t step, FieldRole fluid) {
     if (quasiWritten_)
         quasiCommitted_ = 1 - quasiCommitted_;
     averagedCommitted_ = 1 - averagedCommitted_;
+    momentsCommitted_ = 1 - momentsCommitted_;
     fluidWritten_ = false;
     solving_ = false;
     inStep_ = false;
@@ -1071,11 +1113,20 @@ void ComputeStepBackend::generateThermalForcing(FieldRole out, double scale) {
     transforms_->inverse(3 * grid_.nz - 1, faceSpectrum_, fieldWrite(out));
 }
 
-void ComputeStepBackend::applyFaceLaplacian(FieldRole in, double b, FieldRole out, double a) {
+void ComputeStepBackend::applyFaceLaplacian(FieldRole in, double b, FieldRole out, double a, double flowScale) {
     ComputeArray& x = fieldRead(in);
     ComputeArray& previous = fieldRead(out);
     ComputeArray& result = fieldWrite(out);
-    kernel("applyFaceLaplacian").begin().arg(x).value(b).arg(previous).value(a).arg(result).run((int) grid_.numFaces(), block_);
+    kernel("applyFaceLaplacian")
+        .begin()
+        .arg(x)
+        .value(b)
+        .arg(previous)
+        .value(a)
+        .value(flowActive_ ? flowScale : 0.0)
+        .arg(flowColumn_)
+        .arg(result)
+        .run((int) grid_.numFaces(), block_);
 }
 
 void ComputeStepBackend::addScaled(FieldRole self, double a, FieldRole x) {
@@ -1113,7 +1164,14 @@ void ComputeStepBackend::solveInModes(StokesSolve solve, const ModeRightHandSide
                     .arg(forcingAmplitude_)
                     .arg(synthesis_);
     randomArgs(k, step_);
-    k.value(1.0 / xy).run((int) grid_.numModes(), block_);
+    const double momentScale = grid_.h / xy;
+    k.value(flowActive_ ? rhs.flowScale * xy : 0.0)
+        .arg(flowColumn_)
+        .value(rhs.momentsBefore * momentScale)
+        .value(rhs.momentsAfter * momentScale)
+        .arg(stepMoments())
+        .value(1.0 / xy)
+        .run((int) grid_.numModes(), block_);
     transforms_->inverse(3 * grid_.nz - 1, faceSpectrum_, fieldWrite(out));
 }
 

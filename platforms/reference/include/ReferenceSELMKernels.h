@@ -27,6 +27,8 @@ public:
     void getStepAveragedVelocities(std::vector<OpenMM::Vec3>& velocities) const override;
     std::map<std::string, double> getStepProfile() const override;
     void computeSteadyVelocities(OpenMM::ContextImpl& context, const std::vector<OpenMM::Vec3>& forces, std::vector<OpenMM::Vec3>& velocities) const override;
+    void getWallShearStress(OpenMM::Vec3& lower, OpenMM::Vec3& upper) const override;
+    void getFlow(OpenMM::Vec3& bodyForce, OpenMM::Vec3& lowerWall, OpenMM::Vec3& upperWall) const override;
     void createCheckpoint(OpenMM::ContextImpl& context, std::ostream& stream) const override;
     void loadCheckpoint(OpenMM::ContextImpl& context, std::istream& stream) override;
 

@@ -129,6 +129,12 @@ void ReferenceIntegrateSELMChannelStepKernel::computeSteadyVelocities(ContextImp
     dynamics->steadyVelocities(forces, velocities);
 }
 
+void ReferenceIntegrateSELMChannelStepKernel::getWallShearStress(Vec3& lower, Vec3& upper) const { dynamics->wallShearStress(lower, upper); }
+
+void ReferenceIntegrateSELMChannelStepKernel::getFlow(Vec3& bodyForce, Vec3& lowerWall, Vec3& upperWall) const {
+    flowSettings(dynamics->parameters().flow, bodyForce, lowerWall, upperWall);
+}
+
 void ReferenceIntegrateSELMChannelStepKernel::createCheckpoint(ContextImpl& context, std::ostream& stream) const { dynamics->writeCheckpoint(stream); }
 
 void ReferenceIntegrateSELMChannelStepKernel::loadCheckpoint(ContextImpl& context, std::istream& stream) {

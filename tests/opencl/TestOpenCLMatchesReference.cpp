@@ -204,16 +204,21 @@ struct FlowRun {
 };
 } // namespace
 
-TEST_P(EveryScheme, FlowsAndTheirWallStressFollowReference) {
-    // The flow's forcing in the Laplacian pass or the mean mode of the mode solve, the wall moments in the mode solve or
-    // the reduction: the trajectory and the stress follow Reference in double with noise (30 steps).
+TEST(OpenCLMatchesReference, FlowsAndTheirWallStressFollowReferenceInEveryFluidPath) {
+    // The flow's forcing in the Laplacian pass (Euler-Maruyama) or the mean mode of the mode solve, the wall moments in
+    // the mode solve or the reduction (Euler-Maruyama; a real-space stochastic-stress forcing), in each fluid scheme
+    // (the exchanges do not touch the flow): the trajectory and the stress follow Reference in double with noise.
     REQUIRE_OPENCL();
-    const Scheme& scheme = GetParam();
-    FlowRun reference("Reference", 298.15, scheme), opencl("OpenCL", 298.15, scheme);
-    reference.run.integrator->step(30);
-    opencl.run.integrator->step(30);
-    expectAgreement(opencl.run.state(), reference.run.state(), 1e-9, scheme.name + " with flows");
-    EXPECT_LT(relativeDifference(opencl.stress(), reference.stress()), 1e-7) << scheme.name;
+    for (int s : {0, 3, 4, 5, 6}) {
+        const Scheme& scheme = schemes()[s];
+        FlowRun reference("Reference", 298.15, scheme), opencl("OpenCL", 298.15, scheme);
+        reference.run.integrator->step(30);
+        opencl.run.integrator->step(30);
+        expectAgreement(opencl.run.state(), reference.run.state(), 1e-9, scheme.name + " with flows");
+        const double stress = relativeDifference(opencl.stress(), reference.stress());
+        std::cout << scheme.name << " with flows: wall stress relative difference " << stress << std::endl;
+        EXPECT_LT(stress, 1e-7) << scheme.name;
+    }
 }
 
 TEST(OpenCLMatchesReference, FlowsAndTheirWallStressInMixedAndSinglePrecision) {

@@ -222,3 +222,54 @@ def test_convergence_quick_effective_radius_shrinks_with_h(tmp_path):
     assert 0.4 < delta[1.0] < 0.8
     assert delta[0.75] < 0.8 * delta[1.0]
     assert delta[0.5] < 0.8 * delta[0.75]
+
+
+# --- Flows (setFluidBodyForce, setWallVelocities, getWallShearStress; not in the paper) -----------------------------
+
+def test_colloid_poiseuille_quick_drift_spin_and_cross_stream_diffusion(tmp_path):
+    """--quick: the level-3 shell (a = 5.557 nm) in a 24 nm Poiseuille channel of period 32 nm. The rigid shell's
+    steady motion is deterministic: (i) it drifts along the flow only (Stokes flow is reversible and the scene
+    mirror-symmetric in x: |drift_z| < 1e-9 drift_x at every height, found 2e-12 of it), and does not spin at
+    mid-channel; (ii) at mid-channel (gap 6.4 nm) its drift is Faxen's u + (a^2/6) u'' within 2% (found 0.991: the
+    walls' and the images' lag); (iii) the lag grows as the gap closes, the ratio falling to below 0.93 at a 1.9 nm
+    gap (found 0.905; Goldman, Cox & Brenner's far field in shear near one wall, 1 - (5/16)(a/z)^3, gives 0.87
+    there), and the walls slow the spin below half the local vorticity (found 0.93 and 0.88 of it). (iv) With the
+    flow on, the cross-stream D_zz at mid-channel (100 Brownian windows of 0.5 ps) is kT M_zz of the rigid shell and
+    of the node cloud within 4 standard errors (SE 14%)."""
+    out = run('colloid_poiseuille.py', '--quick', '--output', str(tmp_path))
+    assert 'run time' in out
+    rows = sorted(readCsv(tmp_path / 'colloid_poiseuille.csv'), key=lambda r: -r['gap'])
+    assert [r['height'] for r in rows] == [12.0, 9.0, 7.5]
+    for r in rows:
+        assert abs(r['drift_z']) < 1e-9 * r['drift_x']
+    mid = rows[0]
+    assert abs(mid['spin_y']) < 1e-9 * mid['drift_x'] / 5.557
+    assert abs(mid['ratio'] - 1) < 0.02
+    assert rows[0]['ratio'] > rows[1]['ratio'] > rows[2]['ratio'] and rows[2]['ratio'] < 0.93
+    for r in rows[1:]:
+        assert 0.8 < r['spin_ratio'] < 1.0
+    for key in ('kT_Mzz_rigid', 'kT_Mzz_cloud'):
+        assert abs(mid['D_zz'] - mid[key]) < 4 * mid['D_zz_se'], key
+    assert mid['D_zz_se'] < 0.2 * mid['kT_Mzz_rigid']
+
+
+def test_sheared_suspension_quick_effective_viscosities_from_the_wall_stress(tmp_path):
+    """--quick: the Sec. 5.5 rods in a 24 x 24 x 12 nm channel, shear rate 0.03/ps, 1000 steps after 200. The fluid alone
+    gives eta = mu within 4 standard errors (SE 0.6%, batch means: the estimator's noise, mostly the walls' uniform
+    stress), and its mean profile is the walls' line within 0.005 nm/ps (1.4% of the wall speed; the slab means' noise
+    is about 1e-3); the rods raise eta, the dilute (40) by more than 4 SE (found 1.052 +- 0.007) and the dense (200) by
+    more than 4 SE beyond the dilute (found 1.231 +- 0.008; Fig. 12's driven Poiseuille flow of the full dense scene
+    gives 1.19 mu); at every density the two walls' stresses sum to 0 within 4 SE (no body force)."""
+    out = run('sheared_suspension.py', '--quick', '--platform', 'CPU', '--output', str(tmp_path))
+    assert 'run time' in out
+    rows = {r['density']: r for r in readCsv(tmp_path / 'sheared_suspension.csv')}
+    fluid, dilute, dense = rows['fluid'], rows['dilute'], rows['dense']
+    assert abs(fluid['eta_over_mu'] - 1) < 4 * fluid['eta_over_mu_se'] and fluid['eta_over_mu_se'] < 0.01
+    assert dilute['eta_over_mu'] - 1 > 4 * dilute['eta_over_mu_se']
+    assert dense['eta_over_mu'] - dilute['eta_over_mu'] > 4 * np.hypot(dense['eta_over_mu_se'], dilute['eta_over_mu_se'])
+    for r in rows.values():
+        assert abs(r['stress_sum']) < 4 * r['stress_sum_se']
+    profile = readCsv(tmp_path / 'sheared_suspension_profile.csv')
+    wallSpeed, H = 0.36, 12.0
+    for level in profile:
+        assert abs(level['fluid_fluid'] - wallSpeed * (level['z'] / H - 0.5)) < 0.005

@@ -315,12 +315,35 @@ def batchStandardError(samples, batches=40):
     return samples[:n].mean(axis=0), means.std(axis=0, ddof=1) / np.sqrt(batches)
 
 
+@pytest.mark.parametrize('scheme,forcing', [('crank-nicolson', 'spectral'), ('crank-nicolson', 'stochastic-stress'),
+                                            ('euler-maruyama', 'spectral'), ('steady-stokes', 'stochastic-stress')])
+def test_with_noise_the_flow_is_the_run_at_rest_plus_the_start_up(scheme, forcing):
+    """The dynamics of the fluid is linear: the same seed with and without both flows at 298 K gives fields that
+    differ by the deterministic start-up from rest (the mode sum), to round-off of the flow, at every step: the
+    fluctuations about the flow are those at rest, sample by sample."""
+    grid, h = (4, 4, 8), 1.0
+    dt = stepDt(scheme)
+    runs = []
+    for flow in (dict(), dict(f=30.0, lower=0.2, upper=-0.1)):
+        integrator, context = channel(mm.Platform.getPlatformByName('Reference'), scheme, grid=grid, h=h, dt=dt, temperature=298.15,
+                                      forcing=forcing, seed=21)
+        setFlow(integrator, along=0, **flow)
+        integrator.step(9)
+        runs.append(fluid(integrator))
+    startup = startUp(scheme, 9, grid[2], h, dt, f=30.0, lower=0.2, upper=-0.1)
+    scale = np.max(np.abs(startup))
+    assert np.max(np.abs(runs[1][0] - runs[0][0] - startup)) < 1e-11 * scale
+    for c in (1, 2):
+        assert np.max(np.abs(runs[1][c] - runs[0][c])) < 1e-11 * scale
+    assert np.max(np.abs(runs[0][0])) > 0.1 * scale  # the noise is not small beside the flow
+
+
 def test_fluctuations_about_the_mean_flow_keep_the_equilibrium_covariance():
     """Crank-Nicolson at 298 K with both flows (Reference; the linear dynamics makes the flow a shift): the fluid's
-    kinetic energy less the mean profile's, per divergence-free mode, is kT/2 within 4 standard errors (SE 0.2%),
-    and the slab means of u - u_s and v - v_s have the variance kT/(rho h^3 Nx Ny) at rest at every level (SE 3%).
-    nu dt/h^2 = 0.25 leaves the slow modes correlated over ~15 steps: 40 batch means of 100 steps."""
-    grid, h, steps = (4, 4, 8), 1.0, 4000
+    kinetic energy less the mean profile's, per divergence-free mode, is kT/2 within 4 standard errors (SE 0.1%),
+    and the slab means of u - u_s and v - v_s have the variance kT/(rho h^3 Nx Ny) at rest at every level (SE 2.5%).
+    nu dt/h^2 = 0.25 leaves the slow modes correlated over ~15 steps: 40 batch means of 250 steps."""
+    grid, h, steps = (4, 4, 8), 1.0, 10000
     integrator, context = channel(mm.Platform.getPlatformByName('Reference'), 'crank-nicolson', grid=grid, h=h, dt=0.25, temperature=298.15, seed=11)
     f, lower, upper = 200.0, 3.0, -2.0
     integrator.setFluidBodyForce((f, 0, 0))
@@ -336,12 +359,12 @@ def test_fluctuations_about_the_mean_flow_keep_the_equilibrium_covariance():
         energy.append(0.5 * RHO * h**3 * (np.sum(du**2) + np.sum(dv**2) + np.sum(w**2)) / dof)
         slabs.append(np.concatenate([du.mean(axis=(0, 1)), dv.mean(axis=(0, 1))])**2)
     mean, se = batchStandardError(energy)
-    assert abs(mean - KT / 2) < 4 * se and se < 0.005 * KT / 2
+    assert abs(mean - KT / 2) < 4 * se and se < 0.002 * KT / 2
     # The mean flow's energy is some 800 times the fluctuations': a mean off by 0.3% would shift the first by 4 SE.
     assert 0.5 * RHO * h**3 * np.sum(us**2 + vs**2) * grid[0] * grid[1] > 500 * KT / 2 * dof
     variance, seVariance = batchStandardError(slabs)
     expected = KT / (RHO * h**3 * grid[0] * grid[1])
-    assert np.all(np.abs(variance - expected) < 4 * seVariance) and np.all(seVariance < 0.05 * expected)
+    assert np.all(np.abs(variance - expected) < 4 * seVariance) and np.all(seVariance < 0.035 * expected)
 
 
 @pytest.mark.parametrize('forcing', ['spectral', 'stochastic-stress'])

@@ -452,21 +452,23 @@ def test_every_number_of_every_standard_force_and_integrator_is_read_strictly_an
                     assert re.fullmatch(r'%s: \S+: %s="%s" is .*' % (re.escape(str(path)), m.group(1), bad), message), message
         counts[type(obj).__name__] = len(numbers)
     print(counts)
-    assert counts['System'] > 250 and counts['SELMChannelIntegrator'] == 14 and counts['CustomIntegrator'] == 10
+    assert counts['System'] > 250 and counts['SELMChannelIntegrator'] == 20 and counts['CustomIntegrator'] == 10
     # Only the integrator's own proxy refuses before the runner's check, in words that name the attribute (the numbers
     # other proxies check as they read them are read strictly first: xmlinput.KNOWN); stepSize, temperature and
     # constraintTolerance are read first too.
     assert {(kind, name) for kind, name, _ in refusedByOpenMM} == {('SELMChannelIntegrator', name) for name in (
         'deterministicTransforms', 'drag', 'exchangeTolerance', 'fluidDensity', 'fluidViscosity', 'gridSpacing', 'integrationForceGroups',
-        'nx', 'ny', 'nz', 'randomSeed')}
+        'nx', 'ny', 'nz', 'randomSeed', 'fluidBodyForceX', 'fluidBodyForceY', 'lowerWallVelocityX', 'lowerWallVelocityY', 'upperWallVelocityX',
+        'upperWallVelocityY')}
     for (_, name, bad), message in refusedByOpenMM.items():
         assert message.startswith('SELMChannelIntegrator: the XML attribute %s="%s" is not ' % (name, bad)), message
 
 
 def test_a_version_one_integrator_file_is_read(tmp_path):
-    # version is the proxy's own: OpenMM writes back version 2 for a version-1 file.
+    # version is the proxy's own: OpenMM writes back version 3 for a version-1 file.
     text = mm.XmlSerializer.serialize(waterIntegrator())
-    text = text.replace(' fluidStepOverlap="auto"', '').replace(' deterministicTransforms="0"', '').replace('version="2"', 'version="1"')
+    text = re.sub(r' (fluidBodyForce|lowerWallVelocity|upperWallVelocity)[XY]="0"', '', text)
+    text = text.replace(' fluidStepOverlap="auto"', '').replace(' deterministicTransforms="0"', '').replace('version="3"', 'version="1"')
     path = tmp_path / 'old.xml'
     path.write_text(text)
     assert readXml(str(path), 'Integrator').getFluidStepOverlap() == 'auto'

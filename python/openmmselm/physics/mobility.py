@@ -348,7 +348,7 @@ class RigidResponse(NamedTuple):
     residual: float
 
 
-def rigidBodyResponse(probe, bodies, loads, tolerance=1e-8, maxIterations=5000):
+def rigidBodyResponse(probe, bodies, loads, tolerance=1e-8, maxIterations=5000, ambient=None):
     """The rigid-body motion of one or more bodies under given total forces and torques, from the probe.
 
     probe:  a SteadyProbe
@@ -356,6 +356,9 @@ def rigidBodyResponse(probe, bodies, loads, tolerance=1e-8, maxIterations=5000):
     loads:  (B, 6): total force (kJ/mol/nm) and torque about the body's node centroid (kJ/mol) per body
     tolerance: stop when the non-rigid part of the node velocities is below tolerance times their norm; the
                mobility (load . velocity) then has a relative error of about tolerance^2
+    ambient: (N, 3) node velocities (nm/ps) of a flow the bodies sit in, in the order of the bodies' nodes (the
+             imposed flow interpolated at the nodes, without the bodies); the node velocities are then
+             ambient + M f, and with zero loads the result is the bodies' motion in that flow (Faxen's laws)
     Returns a RigidResponse. Raises RuntimeError if CG does not converge in maxIterations.
     """
     bodies = [np.asarray(b, dtype=int).ravel() for b in bodies]
@@ -384,7 +387,8 @@ def rigidBodyResponse(probe, bodies, loads, tolerance=1e-8, maxIterations=5000):
     if not np.allclose(exerted, loads, rtol=1e-9, atol=1e-12 * np.abs(loads).max()):
         raise ValueError('rigidBodyResponse: the nodes cannot exert the loads %s (a torque about the axis of '
                          'collinear nodes, or any torque on one node)' % (loads,))
-    velocities = apply(forces)
+    background = 0.0 if ambient is None else np.asarray(ambient, dtype=float).ravel()
+    velocities = apply(forces) + background
     residual = -project(velocities)
     direction = residual.copy()
     rr = residual @ residual
@@ -403,7 +407,7 @@ def rigidBodyResponse(probe, bodies, loads, tolerance=1e-8, maxIterations=5000):
         direction = residual + (rrNew / rr) * direction
         rr = rrNew
     # One more probe: the recurrence drifts from the true velocities by round-off.
-    velocities = apply(forces)
+    velocities = apply(forces) + background
     rigid = rigidPart(velocities)
     nonRigid = np.linalg.norm(velocities - expand(rigid)) / np.linalg.norm(velocities)
     return RigidResponse(rigid, forces.reshape(-1, 3), iteration, float(nonRigid))

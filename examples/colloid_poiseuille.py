@@ -19,7 +19,7 @@ standard errors, against kT M_zz of the rigid shell at that height (the flow doe
 linear and the cross-stream velocity of the profile is 0) and of the node cloud under a uniform force (the
 quasi-steady scheme's M, unrelaxed).
 
-    PYTHONPATH=build/python /usr/bin/python3 examples/colloid_poiseuille.py --platform CPU --output out/colloid  # level 4, ~40 min
+    PYTHONPATH=build/python /usr/bin/python3 examples/colloid_poiseuille.py --platform CPU --output out/colloid  # level 4, ~10 min
     PYTHONPATH=build/python /usr/bin/python3 examples/colloid_poiseuille.py --quick --output out/colloid         # level 3, seconds
     python3 -m openmmselm.sweep examples/sweeps/colloid_poiseuille_quick.toml                          # the same as a sweep
 
@@ -40,7 +40,7 @@ RADIUS = 5.0
 EFFECTIVE_RADIUS = 5.557
 CENTRE_SPEED = 0.05  # nm/ps
 TEMPERATURE = 298.15
-FULL = dict(level=4, period=64, width=40, heights=[20.0, 12.0, 8.0], diffusionHeights=[20.0, 12.0], steps=16000, lag=20, dt=0.05)
+FULL = dict(level=4, period=48, width=32, heights=[16.0, 10.0, 7.5], diffusionHeights=[16.0, 10.0], steps=6000, lag=10, dt=0.05)
 QUICK = dict(level=3, period=32, width=24, heights=[12.0, 9.0, 7.5], diffusionHeights=[12.0], steps=1000, lag=10, dt=0.05)
 
 
@@ -110,7 +110,7 @@ def diffusionPoint(height, level, period, width, steps, lag, dt, seed=2018, plat
     windows, start = steps // lag, centroid()
     displacements = []
     for window in range(windows):
-        if steps >= 10000 and window % (windows // 10) == 0:
+        if steps >= 5000 and window % (windows // 10) == 0:
             print('  z0 = %g nm: step %d of %d' % (height, window * lag, steps), flush=True)
         integrator.step(lag)
         end = centroid()

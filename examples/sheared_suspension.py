@@ -12,7 +12,7 @@ rotational diffusion time of 1e4 ps, is still forming in the quick runs). The
 stresses' sum has mean 0 (no body force, and the walls' WCA pushes along z only). The profile is the fluid's mean
 velocity by level and the beads' step-averaged velocity by 1 nm slab.
 
-    PYTHONPATH=build/python /usr/bin/python3 examples/sheared_suspension.py --platform CPU --output out/shear   # 60 x 30 x 20 nm, ~20 min
+    PYTHONPATH=build/python /usr/bin/python3 examples/sheared_suspension.py --platform CPU --output out/shear   # 60 x 30 x 20 nm, ~12 min
     PYTHONPATH=build/python /usr/bin/python3 examples/sheared_suspension.py --quick --output out/shear          # 24 x 24 x 12 nm, seconds
     python3 -m openmmselm.sweep examples/sweeps/sheared_suspension_quick.toml                                 # the same as a sweep
 
@@ -30,8 +30,8 @@ from openmmselm.physics.mobility import batchMean
 from figure_common import ExampleOutput, optionParser, plt
 
 DENSITIES = ('fluid', 'dilute', 'dense')
-FULL = dict(gridSize=(60, 30, 20), trimers={'fluid': 0, 'dilute': 100, 'dense': 1050}, wallSpeed=0.6, equilibrate=5000, steps=50000,
-            profileInterval=100)
+FULL = dict(gridSize=(60, 30, 20), trimers={'fluid': 0, 'dilute': 100, 'dense': 1050}, wallSpeed=0.6, equilibrate=1000, steps=5000,
+            profileInterval=50)
 # The quick size of rods_channel.py: the two number densities in a 24 x 24 x 12 nm channel (dilute doubled, so that 40 rods are there).
 QUICK = dict(gridSize=(24, 24, 12), trimers={'fluid': 0, 'dilute': 40, 'dense': 200}, wallSpeed=0.36, equilibrate=200, steps=1000,
              profileInterval=20)
@@ -80,7 +80,7 @@ def shearPoint(density, gridSize, trimers, wallSpeed, equilibrate, steps, profil
     fluidProfile, beadSums, beadCounts = np.zeros(nz), np.zeros(nz), np.zeros(nz)
     profiles = 0
     for n in range(steps):
-        if steps >= 10000 and n % (steps // 10) == 0:
+        if steps >= 5000 and n % (steps // 10) == 0:
             print('  %s: step %d of %d' % (density, n, steps), flush=True)
         integrator.step(1)
         tau = integrator.getWallShearStress()

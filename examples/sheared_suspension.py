@@ -8,7 +8,8 @@ along x, a shear rate U/H (0.03/ps in both sizes). The fluid alone has the stres
 the rods add theirs. The effective viscosity is eta = <(tau_lower - tau_upper)/2> H/U over the production steps,
 its standard error from batch means; the same run with no rods shows the estimator's noise about mu. Fluid and
 beads start on the Couette line, the rods from their random placement (their alignment by the shear, over the
-rotational diffusion time of 1e4 ps, is still forming in the quick runs). The
+rotational diffusion time of 1e4 ps, is still forming in both sizes' runs: 100 ps quick, 1 ns full; the figure
+shows eta over ten blocks of the run, and the table over its second half). The
 stresses' sum has mean 0 (no body force, and the walls' WCA pushes along z only). The profile is the fluid's mean
 velocity by level and the beads' step-averaged velocity by 1 nm slab.
 
@@ -30,7 +31,7 @@ from openmmselm.physics.mobility import batchMean
 from figure_common import ExampleOutput, optionParser, plt
 
 DENSITIES = ('fluid', 'dilute', 'dense')
-FULL = dict(gridSize=(60, 30, 20), trimers={'fluid': 0, 'dilute': 100, 'dense': 1050}, wallSpeed=0.6, equilibrate=1000, steps=5000,
+FULL = dict(gridSize=(60, 30, 20), trimers={'fluid': 0, 'dilute': 100, 'dense': 1050}, wallSpeed=0.6, equilibrate=1000, steps=10000,
             profileInterval=50)
 # The quick size of rods_channel.py: the two number densities in a 24 x 24 x 12 nm channel (dilute doubled, so that 40 rods are there).
 QUICK = dict(gridSize=(24, 24, 12), trimers={'fluid': 0, 'dilute': 40, 'dense': 200}, wallSpeed=0.36, equilibrate=200, steps=1000,
@@ -97,12 +98,17 @@ def shearPoint(density, gridSize, trimers, wallSpeed, equilibrate, steps, profil
                 beadCounts += np.bincount(index, minlength=nz)
     stress, balance = batchMean(np.array(shear)), batchMean(np.array(total))
     viscosity = stress.value * H / (wallSpeed * mu)
+    # The rods' stress relaxes from their random placement: the viscosity over ten successive blocks and over the
+    # second half alone show how far the production steps are from it.
+    blocks = np.array(shear[:steps - steps % 10]).reshape(10, -1).mean(axis=1) * H / (wallSpeed * mu)
+    late = batchMean(np.array(shear[steps // 2:]))
     with np.errstate(invalid='ignore'):
         beads = beadSums / beadCounts
     return dict(density=density, trimers=params.numTrimers, volume_fraction_beads=3 * params.numTrimers * np.pi / 6 / np.prod(params.channelSize),
                 shear_rate=wallSpeed / H, stress=stress.value, stress_se=stress.standardError, eta_over_mu=viscosity,
-                eta_over_mu_se=stress.standardError * H / (wallSpeed * mu), stress_sum=balance.value, stress_sum_se=balance.standardError,
-                steps=steps, levels=list((np.arange(nz) + 0.5) * h), fluid_profile=list(fluidProfile / profiles),
+                eta_over_mu_se=stress.standardError * H / (wallSpeed * mu), eta_over_mu_second_half=late.value * H / (wallSpeed * mu),
+                eta_over_mu_second_half_se=late.standardError * H / (wallSpeed * mu), stress_sum=balance.value, stress_sum_se=balance.standardError,
+                steps=steps, block_ps=steps // 10 * params.trimer.stepSize, eta_blocks=[float(b) for b in blocks], levels=list((np.arange(nz) + 0.5) * h), fluid_profile=list(fluidProfile / profiles),
                 bead_profile=[float(b) for b in beads], bead_counts=[float(c) / profiles for c in beadCounts])
 
 
@@ -111,12 +117,13 @@ def report(output, points, wallSpeed, gridSize):
     rows = []
     print('\nSheared suspension: %s nm channel, walls at -+%.3g nm/ps, shear rate %.4g /ps'
           % (' x '.join(str(n) for n in gridSize), wallSpeed / 2, points[DENSITIES[0]]['shear_rate']))
-    print('%8s %7s | %10s %9s | %8s %8s %6s | %10s %9s' % ('density', 'trimers', 'stress', 'SE', 'eta/mu', 'SE', 'z(1)', 'sum', 'SE'))
+    print('%8s %7s | %10s %9s | %8s %8s %6s | %13s | %10s %9s' % ('density', 'trimers', 'stress', 'SE', 'eta/mu', 'SE', 'z(1)', '2nd half', 'sum', 'SE'))
     for density in DENSITIES:
         p = points[density]
         z = (p['eta_over_mu'] - 1) / p['eta_over_mu_se']
-        print('%8s %7d | %10.5f %9.2e | %8.4f %8.4f %6.1f | %10.2e %9.2e' % (density, p['trimers'], p['stress'], p['stress_se'], p['eta_over_mu'],
-                                                                           p['eta_over_mu_se'], z, p['stress_sum'], p['stress_sum_se']))
+        print('%8s %7d | %10.5f %9.2e | %8.4f %8.4f %6.1f | %6.4f %6.4f | %10.2e %9.2e' % (
+            density, p['trimers'], p['stress'], p['stress_se'], p['eta_over_mu'], p['eta_over_mu_se'], z, p['eta_over_mu_second_half'],
+            p['eta_over_mu_second_half_se'], p['stress_sum'], p['stress_sum_se']))
         rows.append({k: v for k, v in p.items() if not isinstance(v, list)} | dict(z_eta_vs_mu=z))
     csvPath = output.writeCsv('sheared_suspension.csv', rows)
     levels = points[DENSITIES[0]]['levels']
@@ -129,7 +136,7 @@ def report(output, points, wallSpeed, gridSize):
 
 
 def plot(points, wallSpeed, output):
-    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.2))
+    fig, (left, right, blocks) = plt.subplots(1, 3, figsize=(15, 4.2))
     fluid = points['fluid']
     H = fluid['levels'][-1] + fluid['levels'][0]
 
@@ -155,6 +162,15 @@ def plot(points, wallSpeed, output):
     right.set_xticklabels(['%s\n(%d rods)' % (d, points[d]['trimers']) for d in DENSITIES])
     right.set_ylabel('effective viscosity / mu (wall stress)')
     right.set_title('shear rate %.3g /ps' % fluid['shear_rate'])
+    for density, colour in zip(DENSITIES, ('k', 'C0', 'C3')):
+        p = points[density]
+        t = (np.arange(len(p['eta_blocks'])) + 0.5) * p['block_ps']
+        blocks.plot(t, p['eta_blocks'], 'o-', color=colour, ms=3, label=density)
+    blocks.axhline(1, color='k', lw=0.8)
+    blocks.set_xlabel('production time (ps)')
+    blocks.set_ylabel('eta / mu over blocks of %g ps' % fluid['block_ps'])
+    blocks.legend(fontsize=7)
+    blocks.set_title('the viscosity over the run')
     output.savePlot(fig, 'sheared_suspension.png')
 
 

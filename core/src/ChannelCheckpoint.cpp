@@ -20,7 +20,7 @@ void readRaw(std::istream& in, T& x) {
 } // namespace
 
 void ChannelCheckpoint::write(std::ostream& stream, const ChannelGrid& grid, std::uint64_t seed, std::uint64_t steps, const FaceField& fluid,
-                              const std::vector<double>& particleDrags) {
+                              const ChannelFlow& flow, const std::vector<double>& particleDrags) {
     std::ostringstream out;
     writeRaw(out, grid.nx);
     writeRaw(out, grid.ny);
@@ -30,6 +30,8 @@ void ChannelCheckpoint::write(std::ostream& stream, const ChannelGrid& grid, std
     writeRaw(out, steps);
     for (int c = 0; c < 3; c++)
         out.write(reinterpret_cast<const char*>(fluid[c].data()), sizeof(double) * fluid[c].size());
+    for (const auto* a : {&flow.bodyForce, &flow.lowerWall, &flow.upperWall})
+        out.write(reinterpret_cast<const char*>(a->data()), sizeof(double) * a->size());
     writeRaw(out, (std::uint64_t) particleDrags.size());
     out.write(reinterpret_cast<const char*>(particleDrags.data()), sizeof(double) * particleDrags.size());
     CheckpointFormat::write(stream, out.str());
@@ -55,6 +57,8 @@ ChannelCheckpoint ChannelCheckpoint::read(std::istream& stream, const ChannelGri
     for (int c = 0; c < 3; c++)
         in.read(reinterpret_cast<char*>(checkpoint.fluid[c].data()), sizeof(double) * checkpoint.fluid[c].size());
     if (version >= 3) {
+        for (auto* a : {&checkpoint.flow.bodyForce, &checkpoint.flow.lowerWall, &checkpoint.flow.upperWall})
+            in.read(reinterpret_cast<char*>(a->data()), sizeof(double) * a->size());
         std::uint64_t count = 0;
         readRaw(in, count);
         // The count is checked against what the block holds before anything is allocated for it.
@@ -73,6 +77,11 @@ ChannelCheckpoint ChannelCheckpoint::read(std::istream& stream, const ChannelGri
     }
     if (!in || in.peek() != std::char_traits<char>::eof())
         throw Error("the checkpoint's integrator block does not match its grid's size");
+    try {
+        checkpoint.flow.validate();
+    } catch (const Error& e) {
+        throw Error(std::string("the checkpoint's flow: ") + e.what());
+    }
     return checkpoint;
 }
 

@@ -160,8 +160,8 @@ TEST_P(ParticleDrags, AChangeOnABoundIntegratorIsTheNextStepsAndCheckpointsCarry
 }
 
 TEST_P(ParticleDrags, AVersionTwoCheckpointLoadsWithNoParticleDrags) {
-    // A block of format version 2 (no drag record) made from this build's block without particle drags: its payload
-    // less the empty record's count, reframed.
+    // A block of format version 2 (no flow, no drag record) made from this build's block of a channel at rest without
+    // particle drags: its payload less the flow at rest and the empty record's count, reframed.
     Simulation source(GetParam(), schemes[0], 3e4);
     source.integrator->step(3);
     std::stringstream out;
@@ -175,8 +175,9 @@ TEST_P(ParticleDrags, AVersionTwoCheckpointLoadsWithNoParticleDrags) {
     std::memcpy(&length, &checkpoint[tag + 12], sizeof length);
     ASSERT_EQ(version, CheckpointFormat::Version);
     const std::string payload = checkpoint.substr(tag + 20, length);
-    ASSERT_EQ(payload.substr(payload.size() - 8), std::string(8, '\0'));  // the count of no drags
-    const std::string old = payload.substr(0, payload.size() - 8);
+    const std::size_t flowAndCount = 6 * sizeof(double) + sizeof(std::uint64_t);
+    ASSERT_EQ(payload.substr(payload.size() - flowAndCount), std::string(flowAndCount, '\0'));  // at rest, no drags
+    const std::string old = payload.substr(0, payload.size() - flowAndCount);
     std::string block = "SELMCKPT";
     const std::uint32_t two = 2;
     const std::uint64_t oldLength = old.size(), sum = CheckpointFormat::checksum(old.data(), old.size());

@@ -17,11 +17,13 @@ namespace SELM {
 namespace CheckpointFormat {
 
 /**
- * The format version this build writes; it reads it and the versions from OldestVersion (whose payloads lack later
+ * The format version this build writes; it reads OldestVersion to Version (a payload of an older version lacks later
  * fields: ChannelCheckpoint reads them with their defaults). Version 1 (tag "SELMCKP1") had no version field and no
- * checksum.
+ * checksum; version 2's payload ends with the fluid, version 3's carries the flow's settings and the particles' own
+ * drags after it.
  */
-constexpr std::uint32_t Version = 3, OldestVersion = 2;
+constexpr std::uint32_t Version = 3;
+constexpr std::uint32_t OldestVersion = 2;
 
 /** FNV-1a, 64 bits: one pass, no table; any single flipped byte changes it. */
 std::uint64_t checksum(const char* data, std::size_t size);
@@ -29,7 +31,7 @@ std::uint64_t checksum(const char* data, std::size_t size);
 /** Writes payload framed as above. */
 void write(std::ostream& out, const std::string& payload);
 
-/** Reads one framed block and returns its payload and its format version; throws Error on a bad frame. */
+/** Reads one framed block and returns its payload (its format version into version); throws Error on a bad frame. */
 std::string read(std::istream& in, std::uint32_t& version);
 
 } // namespace CheckpointFormat

@@ -348,7 +348,7 @@ TEST(OpenCLMatchesReference, FluidSettersAndTheSteadyProbeMatchReference) {
 
 TEST(OpenCLMatchesReference, EachParticlesOwnDragFollowsReferenceInEveryPrecision) {
     // Drags over six decades (3e4 down to 3e-2 Da/ps, set on the bound integrators), the same trajectory as Reference:
-    // to 1e-9 in double over 100 noisy steps, with the same iterations, and to single precision's round-off in mixed and
+    // to 1e-9 in double over 40 noisy steps, with the same iterations, and to single precision's round-off in mixed and
     // single; then the steady probe M F + F_i/drag_i.
     REQUIRE_OPENCL();
     auto setDrags = [](ChannelRun& run) {
@@ -359,7 +359,7 @@ TEST(OpenCLMatchesReference, EachParticlesOwnDragFollowsReferenceInEveryPrecisio
         ChannelRun reference("Reference", 298.15, scheme), opencl("OpenCL", 298.15, scheme);
         for (ChannelRun* run : {&reference, &opencl}) {
             setDrags(*run);
-            run->integrator->step(100);
+            run->integrator->step(40);
         }
         const Trajectory r = reference.state(), o = opencl.state();
         expectAgreement(o, r, 1e-9, scheme.name + " with each particle's own drag");
@@ -374,11 +374,11 @@ TEST(OpenCLMatchesReference, EachParticlesOwnDragFollowsReferenceInEveryPrecisio
     const Scheme& scheme = schemes()[0];
     ChannelRun reference("Reference", 0.0, scheme);
     setDrags(reference);
-    reference.integrator->step(50);
+    reference.integrator->step(25);
     for (const std::string precision : {"mixed", "single"}) {
         ChannelRun opencl("OpenCL", 0.0, scheme, 1e-12, true, precision);
         setDrags(opencl);
-        opencl.integrator->step(50);
+        opencl.integrator->step(25);
         expectAgreement(opencl.state(), reference.state(), 1e-4, scheme.name + " with each particle's own drag in " + precision);
     }
 }

@@ -258,8 +258,9 @@ def test_sheared_suspension_quick_effective_viscosities_from_the_wall_stress(tmp
     gives eta = mu within 4 standard errors (SE 0.6%, batch means: the estimator's noise, mostly the walls' uniform
     stress), and its mean profile is the walls' line within 0.005 nm/ps (1.4% of the wall speed; the slab means' noise
     is about 1e-3); the rods raise eta, the dilute (40) by more than 4 SE (found 1.052 +- 0.007) and the dense (200) by
-    more than 4 SE beyond the dilute (found 1.231 +- 0.008; Fig. 12's driven Poiseuille flow of the full dense scene
-    gives 1.19 mu); at every density the two walls' stresses sum to 0 within 4 SE (no body force)."""
+    more than 4 SE beyond the dilute (found 1.231 +- 0.008); at every density the two walls' stresses sum to 0 within
+    4 SE (no body force). These 100 ps follow the rods' random placement by 20 ps, and their stress is still
+    relaxing: after 1000 and 3000 steps instead of 200 the dense scene gives 1.15 and 1.07 (docs/validation.md)."""
     out = run('sheared_suspension.py', '--quick', '--platform', 'CPU', '--output', str(tmp_path))
     assert 'run time' in out
     rows = {r['density']: r for r in readCsv(tmp_path / 'sheared_suspension.csv')}

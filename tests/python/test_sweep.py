@@ -855,6 +855,36 @@ def test_scan_specs_load_and_name_their_functions():
             assert callable(loadFunction(target)), target
 
 
+@pytest.mark.parametrize('quick', [False, True])
+def test_flow_example_specs_are_the_scripts_protocols(quick):
+    """examples/sweeps/{colloid_poiseuille,sheared_suspension}_{quick,full}.toml run the points the scripts run with
+    (--quick) and without, and report with the same sizes."""
+    from openmmselm.sweep import loadFunction
+    suffix = 'quick' if quick else 'full'
+    colloid = loadFunction(os.path.join(SPECS, '..', 'colloid_poiseuille.py') + ':driftPoint').__globals__
+    p = colloid['QUICK' if quick else 'FULL']
+    sweep = loadSpec(os.path.join(SPECS, 'colloid_poiseuille_%s.toml' % suffix), output='/nonexistent')
+    size = dict(level=p['level'], period=p['period'], width=p['width'])
+    drifts = [r for r in sweep.runs if r.params['what'] == 'drift']
+    diffusions = [r for r in sweep.runs if r.params['what'] == 'diffusion']
+    assert [r.args['height'] for r in drifts] == p['heights'] and [r.args['height'] for r in diffusions] == p['diffusionHeights']
+    for r in drifts:
+        assert r.function.endswith('colloid_poiseuille.py:driftPoint') and {k: r.args[k] for k in size} == size
+    for r in diffusions:
+        assert r.function.endswith('colloid_poiseuille.py:diffusionPoint')
+        assert {k: r.args[k] for k in ('level', 'period', 'width', 'steps', 'lag', 'dt')} == dict(size, steps=p['steps'], lag=p['lag'], dt=p['dt'])
+    assert sweep.report['args'] == {'width': p['width']}
+    shear = loadFunction(os.path.join(SPECS, '..', 'sheared_suspension.py') + ':shearPoint').__globals__
+    p = shear['QUICK' if quick else 'FULL']
+    sweep = loadSpec(os.path.join(SPECS, 'sheared_suspension_%s.toml' % suffix), output='/nonexistent')
+    assert [r.args['density'] for r in sweep.runs] == list(shear['DENSITIES'])
+    for r in sweep.runs:
+        assert r.function.endswith('sheared_suspension.py:shearPoint') and r.args['trimers'] == p['trimers'][r.args['density']]
+        assert {k: r.args[k] for k in ('wallSpeed', 'equilibrate', 'steps', 'profileInterval')} == {k: p[k] for k in ('wallSpeed', 'equilibrate', 'steps', 'profileInterval')}
+        assert tuple(r.args['gridSize']) == tuple(p['gridSize'])
+    assert sweep.report['args']['wallSpeed'] == p['wallSpeed'] and tuple(sweep.report['args']['gridSize']) == tuple(p['gridSize'])
+
+
 def test_cpu_run_with_deterministic_transforms_continues_bit_for_bit_in_another_process(scene, tmp_path):
     """On the CPU platform the SELM kernel times its FFTW plans in each process; with deterministicTransforms (in
     the integrator XML) it uses the Reference kernel's plans, so a run stopped in one process and resumed in another

@@ -341,7 +341,7 @@ def test_with_noise_the_flow_is_the_run_at_rest_plus_the_start_up(scheme, forcin
 def test_fluctuations_about_the_mean_flow_keep_the_equilibrium_covariance():
     """Crank-Nicolson at 298 K with both flows (Reference; the linear dynamics makes the flow a shift): the fluid's
     kinetic energy less the mean profile's, per divergence-free mode, is kT/2 within 4 standard errors (SE 0.1%),
-    and the slab means of u - u_s and v - v_s have the variance kT/(rho h^3 Nx Ny) at rest at every level (SE 2.5%).
+    and the slab means of u - u_s and v - v_s have the variance kT/(rho h^3 Nx Ny) at rest at every level (SE 1.7% to 3.4%).
     nu dt/h^2 = 0.25 leaves the slow modes correlated over ~15 steps: 40 batch means of 250 steps."""
     grid, h, steps = (4, 4, 8), 1.0, 10000
     integrator, context = channel(mm.Platform.getPlatformByName('Reference'), 'crank-nicolson', grid=grid, h=h, dt=0.25, temperature=298.15, seed=11)

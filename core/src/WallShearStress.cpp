@@ -43,7 +43,11 @@ WallMoments fieldMoments(const ChannelGrid& g, const FaceField& f, double scale,
     constexpr std::size_t Block = 64;  // columns
     const std::size_t columns = g.numColumns(), blocks = (columns + Block - 1) / Block;
     const int nz = g.nz;
-    std::vector<WallMoments> partial(blocks);
+    // The blocks' sums in storage kept by the calling thread, so that a step allocates nothing once it has the grid's
+    // size; the workers reach it through this reference (a thread_local named in the lambda would be each worker's own).
+    static thread_local std::vector<WallMoments> storage;
+    std::vector<WallMoments>& partial = storage;
+    partial.assign(blocks, WallMoments());
     parallel.forRange(blocks, [&](std::size_t begin, std::size_t end, int) {
         for (std::size_t b = begin; b < end; b++) {
             WallMoments& m = partial[b];

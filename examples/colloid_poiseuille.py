@@ -19,7 +19,7 @@ standard errors, against kT M_zz of the rigid shell at that height (the flow doe
 linear and the cross-stream velocity of the profile is 0) and of the node cloud under a uniform force (the
 quasi-steady scheme's M, unrelaxed).
 
-    PYTHONPATH=build/python /usr/bin/python3 examples/colloid_poiseuille.py --platform CPU --output out/colloid  # level 4, ~10 min
+    PYTHONPATH=build/python /usr/bin/python3 examples/colloid_poiseuille.py --platform CPU --output out/colloid  # level 4, ~6 min
     PYTHONPATH=build/python /usr/bin/python3 examples/colloid_poiseuille.py --quick --output out/colloid         # level 3, seconds
     python3 -m openmmselm.sweep examples/sweeps/colloid_poiseuille_quick.toml                          # the same as a sweep
 

@@ -14,7 +14,8 @@ using OpenMM::Vec3;
 
 ChannelDynamics::ChannelDynamics(const ChannelParameters& parameters, const std::vector<double>& masses, std::uint64_t seed,
                                  const StepBackendFactory& makeBackend)
-    : params_((parameters.validate(), parameters)), particles_(masses), seed_(seed), backend_(makeBackend(params_, particles_)) {
+    : params_((parameters.validate(), ParameterChecks::particleDragIndices(parameters.particleDrags, masses.size()), parameters)), particles_(masses),
+      numParticles_(masses.size()), seed_(seed), backend_(makeBackend(params_, particles_)) {
     backend_->setSeed(seed_);
     buildSchemes();
     sampleFluidEquilibrium();
@@ -23,16 +24,26 @@ ChannelDynamics::ChannelDynamics(const ChannelParameters& parameters, const std:
 void ChannelDynamics::buildSchemes() {
     StabilityLimits::checkSchemes(params_, particles_, *backend_);
     backend_->configure(params_);
+    backend_->setFlow(params_);
     scheme_ = TimeStepScheme::create(params_, particles_);
 }
 
 void ChannelDynamics::setParameters(const ChannelParameters& p) {
     p.validate();
+    ParameterChecks::particleDragIndices(p.particleDrags, numParticles_);
     if (p.grid != params_.grid)
         throw Error("gridSize and gridSpacing cannot change once a Context exists; create a new Context");
     if (p == params_)
         return;  // the kernel hands over the parameters every step; a running fluid step goes on
     finishFluidStep();
+    ChannelParameters sameFlow = p;
+    sameFlow.flow = params_.flow;
+    if (sameFlow == params_) {
+        // Only the flow: a forcing the schemes take as it is (no solver or stability limit depends on it).
+        params_.flow = p.flow;
+        backend_->setFlow(params_);
+        return;
+    }
     // The inertial fluid and particles need states of their own distributions (see ChannelDynamics.h).
     const bool redraw = showsQuasiSteadyFlow_ && p.fluidScheme != FluidSchemeType::SteadyStokes;
     const ChannelParameters previous = params_;
@@ -68,7 +79,18 @@ void ChannelDynamics::step() {
         throw;
     }
     showsQuasiSteadyFlow_ = (scheme_->shownFluid() == FieldRole::QuasiSteadyFlow);
+    stressParameters_ = params_;
+    stressShown_ = true;
     stepCount_++;
+}
+
+void ChannelDynamics::wallShearStress(Vec3& lower, Vec3& upper) const {
+    finishFluidStep();
+    if (!stressShown_) {
+        lower = upper = Vec3();
+        return;
+    }
+    WallShearStress::assemble(stressParameters_, backend_->wallMoments(), seed_, stepCount_ - 1, lower, upper);
 }
 
 void ChannelDynamics::steadyVelocities(const std::vector<Vec3>& forces, std::vector<Vec3>& velocities) {
@@ -131,17 +153,24 @@ void ChannelDynamics::writeCheckpoint(std::ostream& out) const {
     finishFluidStep();
     FaceField fluid(params_.grid);
     backend_->readField(FieldRole::Fluid, fluid);
-    ChannelCheckpoint::write(out, params_.grid, seed_, stepCount_, fluid);
+    ChannelCheckpoint::write(out, params_.grid, seed_, stepCount_, fluid, params_.flow, params_.particleDrags);
 }
 
 void ChannelDynamics::readCheckpoint(std::istream& in) {
     finishFluidStep();
     const ChannelCheckpoint checkpoint = ChannelCheckpoint::read(in, params_.grid);
+    // The particles' drags are the checkpoint's (adopted first: a refusal, such as the explicit exchange's limit, leaves the state as it was).
+    ChannelParameters p = params_;
+    p.particleDrags = checkpoint.particleDrags;
+    setParameters(p);
     seed_ = checkpoint.seed;
     backend_->setSeed(seed_);
     stepCount_ = checkpoint.steps;
     backend_->writeFluid(checkpoint.fluid);
+    params_.flow = checkpoint.flow;
+    backend_->setFlow(params_);
     showsQuasiSteadyFlow_ = false;  // the fluid shown is the checkpoint's, not the last step's quasi-steady flow
+    stressShown_ = false;           // the last step was another process's
 }
 
 } // namespace SELM

@@ -3,6 +3,7 @@
 
 #include "openmm/Integrator.h"
 #include "openmm/Kernel.h"
+#include "openmm/Vec3.h"
 #include <map>
 #include <string>
 #include <vector>
@@ -55,9 +56,21 @@ public:
     /** Fluid (dynamic) viscosity mu (Da/(nm ps)). */
     double getFluidViscosity() const { return fluidViscosity; }
     void setFluidViscosity(double viscosity);
-    /** Stokes drag Upsilon between each coupled particle and the fluid (Da/ps). */
+    /** Stokes drag Upsilon between each coupled particle and the fluid (Da/ps): the default of getParticleDrag. */
     double getDrag() const { return drag; }
     void setDrag(double drag);
+    /**
+     * A particle's own Stokes drag Upsilon_i (Da/ps), in place of getDrag() for it: a mixture of bead sizes. Every use
+     * of the drag takes each particle's own: the exchange (X = diag(Upsilon_i dt)) and its noise, its stability
+     * limit, and the steady probe (M F + F_i/Upsilon_i); "steady-stokes" has no drag (it is infinite for every
+     * particle). index is the particle's index in the System (refused beyond it when bound to a Context, and at
+     * Context creation); it may change between steps. Serialized and checkpointed (loading a checkpoint sets them).
+     */
+    void setParticleDrag(int index, double drag);
+    /** Particle index's drag (Da/ps): its own (setParticleDrag), or getDrag(). */
+    double getParticleDrag(int index) const;
+    /** The particles that have a drag of their own, by index, and their drags (Da/ps). */
+    const std::map<int, double>& getParticleDrags() const { return particleDrags; }
     /**
      * The fluid scheme: "crank-nicolson" (default), "euler-maruyama" (the paper's), or "steady-stokes" (quasi-steady:
      * no fluid or particle inertia, infinite drag; particles move with the steady Stokes flow, Brownian dynamics).
@@ -76,7 +89,8 @@ public:
     /**
      * Relative residual at which the implicit exchange's conjugate-gradient solve stops (default 1e-6). The matrix is
      * I + c W with W positive definite, so the impulse's error is at most this fraction of the step's drag-and-noise
-     * impulse, however ill-conditioned the solve.
+     * impulse, however ill-conditioned the solve. With particles' own drags the same holds for S^-1 dp, S the diagonal
+     * of sqrt(drag_i / largest drag_i), the symmetric form I + c S W S of the solve.
      */
     double getExchangeTolerance() const { return exchangeTolerance; }
     void setExchangeTolerance(double tolerance);
@@ -101,6 +115,33 @@ public:
      */
     static std::vector<std::string> getSchemeNames(const std::string& setting);
     static std::string getSchemeDescription(const std::string& setting, const std::string& name);
+    /**
+     * A uniform force per volume on the fluid (kJ/mol/nm^4), a mean pressure gradient -grad p, along x and y (default 0):
+     * it drives a pressure-driven (Poiseuille) flow, whose steady profile is the discrete parabola f z (H - z)/(2 mu)
+     * + f h^2/(8 mu). It acts on the fluid only. A z component is refused (the walls take it up as pressure). May change
+     * between steps; serialized and checkpointed.
+     */
+    OpenMM::Vec3 getFluidBodyForce() const { return fluidBodyForce; }
+    void setFluidBodyForce(const OpenMM::Vec3& force);
+    /**
+     * The tangential velocities (nm/ps) of the walls at z = 0 and z = Nz h (default at rest): unequal, they drive a
+     * wall-driven (Couette) flow, whose steady profile is linear. A z component is refused. May change between steps;
+     * serialized and checkpointed.
+     */
+    void getWallVelocities(OpenMM::Vec3& lower, OpenMM::Vec3& upper) const {
+        lower = lowerWallVelocity;
+        upper = upperWallVelocity;
+    }
+    void setWallVelocities(const OpenMM::Vec3& lower, const OpenMM::Vec3& upper);
+    /**
+     * The tangential force per area (kJ/mol/nm^3) the fluid exerted on the lower (z = 0) and the upper wall over the last
+     * step (z components 0): the discrete momentum flux through the wall faces, viscous and thermal. Its mean is
+     * f H/2 on each wall in Poiseuille flow and +-mu (U_upper - U_lower)/H in Couette flow; the body force on the fluid,
+     * the System's forces on the particles and these forces on the walls balance the total momentum to round-off at
+     * every step (docs/validation.md). Zero before the first step (and after loadCheckpoint until a step). Requires a
+     * Context.
+     */
+    void getWallShearStress(OpenMM::Vec3& lower, OpenMM::Vec3& upper) const;
     /** Random number seed; 0 (the default) picks a new seed for every Context. */
     int getRandomNumberSeed() const { return randomNumberSeed; }
     void setRandomNumberSeed(int seed) { randomNumberSeed = seed; }
@@ -152,8 +193,10 @@ public:
     /**
      * The direct deterministic mobility probe: for forces on every particle (kJ/mol/nm) at the Context's current
      * positions, the velocities (nm/ps) the particles reach at steady state, from one steady Stokes solve:
-     * the grand mobility times the forces, M F + F/drag (M F alone for "steady-stokes"). Fixed particles get 0.
-     * The simulation state is not changed. A non-finite force on a coupled particle is refused, naming it.
+     * the grand mobility times the forces, M F + F_i/drag_i with each particle's own drag (getParticleDrag; M F alone for
+     * "steady-stokes"). Fixed particles get 0. It takes the parameters of the last step (a change, such as setDrag or
+     * setParticleDrag, takes effect at the next step). The simulation state is not changed. A non-finite force on a
+     * coupled particle is refused, naming it.
      */
     void computeSteadyVelocities(const std::vector<OpenMM::Vec3>& forces, std::vector<OpenMM::Vec3>& velocities) const;
 
@@ -171,9 +214,13 @@ protected:
 private:
     void requireContext(const char* method) const;
     [[noreturn]] void refuseGridChangeWhenBound(const std::string& what) const;
+    /** Throws for an index that cannot be a particle's (negative, or past the bound System's); method names the caller. */
+    void checkParticleIndex(const char* method, int index) const;
     double temperature, gridSpacing = 0.0, fluidDensity, fluidViscosity, drag, exchangeTolerance;
+    std::map<int, double> particleDrags;
     std::vector<int> gridSize;
     std::string fluidScheme, exchangeScheme, kernelName, thermalForcing, fluidStepOverlap;
+    OpenMM::Vec3 fluidBodyForce, lowerWallVelocity, upperWallVelocity;
     bool deterministicTransforms;
     int randomNumberSeed;
     double forceSeconds = 0.0;

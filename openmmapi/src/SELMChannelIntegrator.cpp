@@ -7,6 +7,7 @@
 #include "selm/ChannelParameters.h"
 #include "selm/SchemeNames.h"
 #include "selm/StepProfile.h"
+#include <cmath>
 #include <sstream>
 
 using namespace SELM;
@@ -82,6 +83,31 @@ void SELMChannelIntegrator::setDrag(double upsilon) {
     drag = upsilon;
 }
 
+void SELMChannelIntegrator::checkParticleIndex(const char* method, int index) const {
+    const int numParticles = (context != nullptr ? context->getSystem().getNumParticles() : -1);
+    if (index >= 0 && (numParticles < 0 || index < numParticles))
+        return;
+    std::ostringstream m;
+    m << "SELMChannelIntegrator." << method << ": particle index " << index << " is out of range; ";
+    if (numParticles < 0)
+        m << "it must be >= 0 (a particle's index in the System)";
+    else
+        m << "the System has " << numParticles << " particles (indices 0 to " << numParticles - 1 << ")";
+    throw OpenMMException(m.str());
+}
+
+void SELMChannelIntegrator::setParticleDrag(int index, double upsilon) {
+    checkParticleIndex("setParticleDrag", index);
+    callCore([&] { ParameterChecks::positive("particleDrag(" + std::to_string(index) + ")", upsilon, "Da/ps"); });
+    particleDrags[index] = upsilon;
+}
+
+double SELMChannelIntegrator::getParticleDrag(int index) const {
+    checkParticleIndex("getParticleDrag", index);
+    const auto own = particleDrags.find(index);
+    return own != particleDrags.end() ? own->second : drag;
+}
+
 void SELMChannelIntegrator::setFluidScheme(const std::string& scheme) {
     callCore([&] { fluidSchemes().parse(scheme); });
     fluidScheme = scheme;
@@ -119,6 +145,39 @@ std::string SELMChannelIntegrator::getSchemeDescription(const std::string& setti
         if (option.first == name)
             return option.second;
     throw OpenMMException("SELMChannelIntegrator: " + setting + " has no option '" + name + "'");
+}
+
+namespace {
+// A tangential vector of the flow's settings: finite, with z = 0.
+void checkTangential(const std::string& name, const OpenMM::Vec3& value, const std::string& unit, const std::string& why) {
+    for (int c = 0; c < 3; c++)
+        if (!std::isfinite(value[c]) || (c == 2 && value[c] != 0.0)) {
+            std::ostringstream m;
+            m << "SELMChannelIntegrator: " << name << " = (" << value[0] << ", " << value[1] << ", " << value[2] << ") " << unit << " is not allowed; ";
+            if (c == 2 && std::isfinite(value[c]))
+                m << "its z component must be 0 (" << why << ")";
+            else
+                m << "its components must be finite numbers";
+            throw OpenMMException(m.str());
+        }
+}
+} // namespace
+
+void SELMChannelIntegrator::setFluidBodyForce(const OpenMM::Vec3& force) {
+    checkTangential("fluidBodyForce", force, "kJ/mol/nm^4", "the walls take a force across the channel up as pressure");
+    fluidBodyForce = force;
+}
+
+void SELMChannelIntegrator::setWallVelocities(const OpenMM::Vec3& lower, const OpenMM::Vec3& upper) {
+    checkTangential("lowerWallVelocity", lower, "nm/ps", "a wall moves in its own plane");
+    checkTangential("upperWallVelocity", upper, "nm/ps", "a wall moves in its own plane");
+    lowerWallVelocity = lower;
+    upperWallVelocity = upper;
+}
+
+void SELMChannelIntegrator::getWallShearStress(OpenMM::Vec3& lower, OpenMM::Vec3& upper) const {
+    requireContext("getWallShearStress");
+    callCore([&] { kernel.getAs<const IntegrateSELMChannelStepKernel>().getWallShearStress(lower, upper); });
 }
 
 void SELMChannelIntegrator::setExchangeTolerance(double tolerance) {
@@ -228,5 +287,16 @@ void SELMChannelIntegrator::createCheckpoint(std::ostream& stream) const {
 }
 
 void SELMChannelIntegrator::loadCheckpoint(std::istream& stream) {
-    callCore([&] { kernel.getAs<IntegrateSELMChannelStepKernel>().loadCheckpoint(*context, stream); });
+    callCore([&] {
+        IntegrateSELMChannelStepKernel& stepKernel = kernel.getAs<IntegrateSELMChannelStepKernel>();
+        stepKernel.loadCheckpoint(*context, stream);
+        // The checkpoint's flow and particle drags (none from an older format) are the state's: the integrator adopts
+        // them, as the steps hand the integrator's settings over.
+        stepKernel.getFlow(fluidBodyForce, lowerWallVelocity, upperWallVelocity);
+        particleDrags.clear();
+        const std::vector<double> drags = stepKernel.getParticleDrags();
+        for (std::size_t i = 0; i < drags.size(); i++)
+            if (drags[i] != 0.0)
+                particleDrags[(int) i] = drags[i];
+    });
 }

@@ -167,6 +167,56 @@ TEST_P(EveryScheme, RunsInMixedAndSinglePrecision) {
     }
 }
 
+namespace {
+// Both flows, set on the bound integrator; the trajectory and the last step's wall stress.
+struct FlowRun {
+    ChannelRun run;
+    FlowRun(const std::string& platform, double temperature, const Scheme& scheme, const std::string& precision = "double")
+        : run(platform, temperature, scheme, 1e-12, true, precision) {
+        run.integrator->setFluidBodyForce(Vec3(3.0, -1.5, 0.0));
+        run.integrator->setWallVelocities(Vec3(0.05, 0.0, 0.0), Vec3(-0.02, 0.04, 0.0));
+    }
+    std::vector<double> stress() const {
+        Vec3 lower, upper;
+        run.integrator->getWallShearStress(lower, upper);
+        return flat({lower, upper});
+    }
+};
+} // namespace
+
+TEST(OpenCLMatchesReference, FlowsAndTheirWallStressFollowReferenceInEveryFluidPath) {
+    // The flow's forcing in the Laplacian pass (Euler-Maruyama) or the mean mode of the mode solve, the wall moments in
+    // the mode solve or the reduction (Euler-Maruyama; a real-space stochastic-stress forcing), in each fluid scheme
+    // (the exchanges do not touch the flow): the trajectory and the stress follow Reference in double with noise.
+    REQUIRE_OPENCL();
+    for (int s : {0, 3, 4, 5, 6}) {
+        const Scheme& scheme = schemes()[s];
+        FlowRun reference("Reference", 298.15, scheme), opencl("OpenCL", 298.15, scheme);
+        reference.run.integrator->step(30);
+        opencl.run.integrator->step(30);
+        expectAgreement(opencl.run.state(), reference.run.state(), 1e-9, scheme.name + " with flows");
+        const double stress = relativeDifference(opencl.stress(), reference.stress());
+        std::cout << scheme.name << " with flows: wall stress relative difference " << stress << std::endl;
+        EXPECT_LT(stress, 1e-7) << scheme.name;
+    }
+}
+
+TEST(OpenCLMatchesReference, FlowsAndTheirWallStressInMixedAndSinglePrecision) {
+    // The wall moments and the flow's forcing are the step's (double in every Precision): at 0 K the stress follows
+    // Reference to single precision's round-off of OpenMM's particle arrays.
+    REQUIRE_OPENCL();
+    for (const Scheme& scheme : {schemes()[0], schemes()[6]}) {
+        FlowRun reference("Reference", 0.0, scheme);
+        reference.run.integrator->step(20);
+        for (const std::string precision : {"mixed", "single"}) {
+            FlowRun opencl("OpenCL", 0.0, scheme, precision);
+            opencl.run.integrator->step(20);
+            expectAgreement(opencl.run.state(), reference.run.state(), 1e-4, scheme.name + " with flows in " + precision);
+            EXPECT_LT(relativeDifference(opencl.stress(), reference.stress()), 1e-4) << scheme.name << " in " << precision;
+        }
+    }
+}
+
 INSTANTIATE_TEST_SUITE_P(Schemes, EveryScheme, ::testing::ValuesIn(schemes()), [](const ::testing::TestParamInfo<Scheme>& info) { return info.param.name; });
 
 TEST(OpenCLMatchesReference, TheMixedPrecisionCorrectionKeepsPositionsCloserThanSingle) {
@@ -294,6 +344,43 @@ TEST(OpenCLMatchesReference, FluidSettersAndTheSteadyProbeMatchReference) {
         opencl.integrator->computeSteadyVelocities(forces, steadyO);
         EXPECT_LT(relativeDifference(flat(steadyO), flat(steadyR)), 1e-11) << scheme.name;
         EXPECT_EQ(steadyO[5], Vec3()) << "the fixed particle";
+    }
+}
+
+TEST(OpenCLMatchesReference, EachParticlesOwnDragFollowsReferenceInEveryPrecision) {
+    // Drags over six decades (3e4 down to 3e-2 Da/ps, set on the bound integrators), the same trajectory as Reference:
+    // to 1e-9 in double over 40 noisy steps, with the same iterations, and to single precision's round-off in mixed and
+    // single; then the steady probe M F + F_i/drag_i.
+    REQUIRE_OPENCL();
+    auto setDrags = [](ChannelRun& run) {
+        for (int i = 0; i < 12; i++)
+            run.integrator->setParticleDrag(i, 3e4 * std::pow(10.0, -(i % 7)));
+    };
+    for (const Scheme& scheme : {schemes()[0], schemes()[1], schemes()[2]}) {
+        ChannelRun reference("Reference", 298.15, scheme), opencl("OpenCL", 298.15, scheme);
+        for (ChannelRun* run : {&reference, &opencl}) {
+            setDrags(*run);
+            run->integrator->step(40);
+        }
+        const Trajectory r = reference.state(), o = opencl.state();
+        expectAgreement(o, r, 1e-9, scheme.name + " with each particle's own drag");
+        EXPECT_EQ(o.iterations, r.iterations) << scheme.name;
+        std::vector<Vec3> forces(12), steadyR, steadyO;
+        for (int i = 0; i < 12; i++)
+            forces[i] = Vec3(std::sin(i), 1.0, std::cos(i));
+        reference.integrator->computeSteadyVelocities(forces, steadyR);
+        opencl.integrator->computeSteadyVelocities(forces, steadyO);
+        EXPECT_LT(relativeDifference(flat(steadyO), flat(steadyR)), 1e-11) << scheme.name;
+    }
+    const Scheme& scheme = schemes()[0];
+    ChannelRun reference("Reference", 0.0, scheme);
+    setDrags(reference);
+    reference.integrator->step(25);
+    for (const std::string precision : {"mixed", "single"}) {
+        ChannelRun opencl("OpenCL", 0.0, scheme, 1e-12, true, precision);
+        setDrags(opencl);
+        opencl.integrator->step(25);
+        expectAgreement(opencl.state(), reference.state(), 1e-4, scheme.name + " with each particle's own drag in " + precision);
     }
 }
 

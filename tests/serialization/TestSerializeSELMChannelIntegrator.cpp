@@ -3,7 +3,9 @@
 #include "openmm/serialization/XmlSerializer.h"
 #include <cstdlib>
 #include <gtest/gtest.h>
+#include <cstring>
 #include <sstream>
+#include <tuple>
 
 using namespace SELM;
 
@@ -18,11 +20,18 @@ TEST(SerializeSELMChannelIntegrator, RoundTripKeepsEveryParameter) {
     integrator.setIntegrationForceGroups(5);
     integrator.setFluidStepOverlap("never");
     integrator.setDeterministicTransforms(true);
+    integrator.setParticleDrag(7, 1.0 / 3.0);
+    integrator.setParticleDrag(0, 5.676e10);
+    integrator.setFluidBodyForce(OpenMM::Vec3(1.25, -3e-7, 0.0));
+    integrator.setWallVelocities(OpenMM::Vec3(0.1, 0.2, 0.0), OpenMM::Vec3(-1.0 / 3.0, 0.0, 0.0));
     std::stringstream xml;
     OpenMM::XmlSerializer::serialize<OpenMM::Integrator>(&integrator, "Integrator", xml);
     OpenMM::Integrator* copy = OpenMM::XmlSerializer::deserialize<OpenMM::Integrator>(xml);
     SELMChannelIntegrator* c = dynamic_cast<SELMChannelIntegrator*>(copy);
     ASSERT_NE(c, nullptr);
+    EXPECT_EQ(c->getParticleDrags(), integrator.getParticleDrags());
+    EXPECT_EQ(c->getParticleDrag(7), 1.0 / 3.0);
+    EXPECT_EQ(c->getParticleDrag(3), 5.676e4);
     EXPECT_EQ(c->getStepSize(), 0.035);
     EXPECT_EQ(c->getTemperature(), 310.0);
     EXPECT_EQ(c->getGridSize(), (std::vector<int>{12, 10, 7}));
@@ -39,6 +48,11 @@ TEST(SerializeSELMChannelIntegrator, RoundTripKeepsEveryParameter) {
     EXPECT_EQ(c->getIntegrationForceGroups(), 5);
     EXPECT_EQ(c->getFluidStepOverlap(), "never");
     EXPECT_TRUE(c->getDeterministicTransforms());
+    OpenMM::Vec3 lower, upper;
+    c->getWallVelocities(lower, upper);
+    EXPECT_EQ(c->getFluidBodyForce(), OpenMM::Vec3(1.25, -3e-7, 0.0));
+    EXPECT_EQ(lower, OpenMM::Vec3(0.1, 0.2, 0.0));
+    EXPECT_EQ(upper, OpenMM::Vec3(-1.0 / 3.0, 0.0, 0.0));
     delete copy;
 }
 
@@ -54,7 +68,7 @@ TEST(SerializeSELMChannelIntegrator, VersionOneReadsWithTheDefaultsOfLaterSettin
         ASSERT_NE(at, std::string::npos) << attribute << " in " << text;
         text.erase(at, attribute.size());
     }
-    const std::size_t version = text.find("version=\"2\"");
+    const std::size_t version = text.find("version=\"3\"");
     ASSERT_NE(version, std::string::npos);
     text.replace(version, 11, "version=\"1\"");
     std::stringstream old(text);
@@ -65,6 +79,40 @@ TEST(SerializeSELMChannelIntegrator, VersionOneReadsWithTheDefaultsOfLaterSettin
     EXPECT_EQ(c->getFluidStepOverlap(), "auto");
     EXPECT_FALSE(c->getDeterministicTransforms());
     delete copy;
+}
+
+TEST(SerializeSELMChannelIntegrator, VersionTwoReadsWithNoParticleDragsAndABadDragIsRefused) {
+    SELMChannelIntegrator integrator(0.035, 310.0, {12, 10, 7}, 0.9, 700.0, 650.0, 5.676e4);
+    integrator.setParticleDrag(2, 1e3);
+    std::stringstream xml;
+    OpenMM::XmlSerializer::serialize<OpenMM::Integrator>(&integrator, "Integrator", xml);
+    const std::string text = xml.str();
+    ASSERT_NE(text.find("<Particle drag=\"1000\" index=\"2\""), std::string::npos) << text;
+    // Version 2 had no particle drags: a version 2 file (with no such child) reads with none set.
+    std::string old = text;
+    const std::size_t open = old.find("<ParticleDrags>"), close = old.find("</ParticleDrags>");
+    ASSERT_NE(open, std::string::npos);
+    old.erase(open, close + std::strlen("</ParticleDrags>") - open);
+    old.replace(old.find("version=\"3\""), 11, "version=\"2\"");
+    std::stringstream in(old);
+    OpenMM::Integrator* copy = OpenMM::XmlSerializer::deserialize<OpenMM::Integrator>(in);
+    EXPECT_TRUE(dynamic_cast<SELMChannelIntegrator&>(*copy).getParticleDrags().empty());
+    delete copy;
+    // A drag or an index that the setter refuses is refused, naming it.
+    for (const auto& [from, to, fragment] : std::vector<std::tuple<std::string, std::string, std::string>>{
+             {"drag=\"1000\"", "drag=\"-1\"", "particleDrag(2) = -1 Da/ps is not allowed"},
+             {"drag=\"1000\"", "drag=\"1e3x\"", "attribute drag=\"1e3x\" is not a decimal number"},
+             {"index=\"2\"", "index=\"-4\"", "particle index -4 is out of range"}}) {
+        std::string bad = text;
+        bad.replace(bad.find(from), from.size(), to);
+        std::stringstream badIn(bad);
+        try {
+            delete OpenMM::XmlSerializer::deserialize<OpenMM::Integrator>(badIn);
+            ADD_FAILURE() << to << " was read";
+        } catch (const std::exception& e) {
+            EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+        }
+    }
 }
 
 namespace {
@@ -101,7 +149,8 @@ TEST(SerializeSELMChannelIntegrator, ANumberThatDoesNotParseWholeIsRefusedNaming
         {"temperature", "abc"},       {"integrationForceGroups", "abc"}, {"stepSize", "1.5x"},   {"drag", ""},
         {"gridSpacing", " 1"},        {"fluidDensity", "7e2 "},          {"nx", "12.5"},         {"ny", "0x10"},
         {"nz", "99999999999"},        {"randomSeed", "3000000000"},      {"temperature", "1e999"}, {"exchangeTolerance", "1e-6,"},
-        {"fluidViscosity", "--650"},  {"constraintTolerance", "1e-5e"},  {"version", "1a"}};
+        {"fluidViscosity", "--650"},  {"constraintTolerance", "1e-5e"},  {"version", "1a"},      {"fluidBodyForceX", "1,5"},
+        {"upperWallVelocityY", "nan"}};
     for (const auto& [name, text] : bad) {
         const std::string message = deserializeError(xmlWith(name, text));
         EXPECT_NE(message.find("attribute " + name + "=\"" + text + "\" is not "), std::string::npos) << name << "=\"" << text << "\": " << message;
@@ -109,7 +158,7 @@ TEST(SerializeSELMChannelIntegrator, ANumberThatDoesNotParseWholeIsRefusedNaming
 }
 
 TEST(SerializeSELMChannelIntegrator, ADeletedAttributeIsRefused) {
-    for (const char* name : {"temperature", "nx", "drag", "integrationForceGroups", "kernel"})
+    for (const char* name : {"temperature", "nx", "drag", "integrationForceGroups", "kernel", "lowerWallVelocityX"})
         EXPECT_NE(deserializeError(xmlWith(name, nullptr)), "") << name;
 }
 

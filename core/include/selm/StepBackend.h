@@ -6,6 +6,7 @@
 #include "selm/CoupledParticles.h"
 #include "selm/GridFields.h"
 #include "selm/StepProfile.h"
+#include "selm/WallShearStress.h"
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -63,8 +64,16 @@ public:
 
     // ---- configuration and state -------------------------------------------------------------------------------
 
-    /** Adopts parameters (factors, amplitudes); called at construction and when they change; the grid is fixed. */
+    /**
+     * Adopts parameters (factors, amplitudes, the particles' drag scales s_i of ParticleDrags.h); called at construction
+     * and when they change; the grid is fixed.
+     */
     virtual void configure(const ChannelParameters& parameters) = 0;
+    /**
+     * Adopts the parameters' flow (ChannelFlow): the constant forcing c that the passes below add where their
+     * flowScale is not 0 (nothing while the flow is at rest). Called after configure() and when only the flow changes.
+     */
+    virtual void setFlow(const ChannelParameters& parameters) = 0;
     /** The seed of the random streams (the fluid's initial draw and every step's numbers). */
     virtual void setSeed(std::uint64_t seed) = 0;
     /** A copy of a field (Fluid or QuasiSteadyFlow) on the host, in the grid's storage order. */
@@ -134,20 +143,24 @@ public:
      * that draws them where they are used does nothing here.
      */
     virtual void drawExchangeNoise(std::uint64_t step, bool slipSample, StepProfile& profile) = 0;
-    /** b = -x (v' - Gamma u) + amplitude xi (xi: ParticleImpulse; amplitude 0: none): the Euler-Maruyama impulse. */
+    /**
+     * b = -x s_i (v' - Gamma u) + amplitude xi (xi: ParticleImpulse; amplitude 0: none): the Euler-Maruyama impulse in
+     * the exchange's symmetric form, S^-1 (-X r + sqrt(2 kT X) xi) with X = x S^2 (DragExchange.h).
+     */
     virtual void exchangeRightHandSide(double x, double amplitude) = 0;
     /**
-     * b += x s with s = sqrt(kT/m) xi_p + fluidAmplitude Gamma P xi_f (SlipParticle, SlipFluid): an exact sample of
-     * N(0, kT W), the backward-Euler exchange's.
+     * b += x s_i s with s = sqrt(kT/m) xi_p + fluidAmplitude Gamma P xi_f (SlipParticle, SlipFluid): an exact sample of
+     * N(0, kT W), the backward-Euler exchange's (S^-1 X s).
      */
     virtual void addEquilibriumSlipSample(double x, double kT, double fluidAmplitude) = 0;
-    /** The explicit exchange: dp = b, and its fluid share P Lambda dp. */
+    /** The explicit exchange: dp = S b, and its fluid share P Lambda dp. */
     virtual void takeRightHandSideAsImpulse() = 0;
     /**
-     * The implicit exchanges: dp with (I + c W) dp = b by preconditioned conjugate gradients (ConjugateGradients.h,
-     * the Jacobi diagonal 1 + c (1/m + (2/3) sum w^2/(rho h^3))), and its fluid share P Lambda dp. A backend may run
-     * the iteration to its end (the result is returned) or enqueue a budget of iterations (Status::Pending; endStep
-     * then reports the outcome, and after ExchangeUnfinished a second call continues the same solve).
+     * The implicit exchanges: y with (I + c S W S) y = b by preconditioned conjugate gradients (ConjugateGradients.h,
+     * the Jacobi diagonal 1 + c s_i^2 (1/m + (2/3) sum w^2/(rho h^3)), portable/ExchangeRule.h), dp = S y, and its
+     * fluid share P Lambda dp. A backend may run the iteration to its end (the result is returned) or enqueue a budget
+     * of iterations (Status::Pending; endStep then reports the outcome, and after ExchangeUnfinished a second call
+     * continues the same solve).
      */
     virtual ConjugateGradientResult solveImpulse(double c, double tolerance, int maxIterations) = 0;
     /** Conjugate-gradient iterations of the last exchange solve (0 for a direct update or none). */
@@ -161,8 +174,8 @@ public:
     virtual void drawFluidForcing(std::uint64_t step, StepProfile& profile) = 0;
     /** out = scale H xi (the thermal forcing of ThermalForcing.h; xi: FluidForcing) in real space. */
     virtual void generateThermalForcing(FieldRole out, double scale) = 0;
-    /** out = a out + b Lf in. */
-    virtual void applyFaceLaplacian(FieldRole in, double b, FieldRole out, double a) = 0;
+    /** out = a out + b Lf in + flowScale c (c: the flow's forcing, setFlow). */
+    virtual void applyFaceLaplacian(FieldRole in, double b, FieldRole out, double a, double flowScale) = 0;
     /** self += a x. */
     virtual void addScaled(FieldRole self, double a, FieldRole x) = 0;
     /** f <- P f. */
@@ -173,16 +186,33 @@ public:
     virtual void toModes(StokesSolve solve, FieldRole f) = 0;
     /**
      * In the solve's mode buffers: s <- (a + b Lf) s when helmholtz, then s += the thermal forcing's spectra times
-     * forcingScale when it is not 0 (xi: FluidForcing); then the solve, transformed back into out.
+     * forcingScale when it is not 0 (xi: FluidForcing), then s += flowScale c (the flow's forcing, in the mean mode);
+     * then the solve, transformed back into out. Where momentsBefore (momentsAfter) is not 0, the step's wall
+     * moments (recordWallMoments) of the mean mode as it came in (as solved) are recorded, times that scale.
      */
     struct ModeRightHandSide {
         bool helmholtz = false;
         double a = 0.0, b = 0.0;
         double forcingScale = 0.0;
+        double flowScale = 0.0;
+        double momentsBefore = 0.0, momentsAfter = 0.0;
     };
     virtual void solveInModes(StokesSolve solve, const ModeRightHandSide& rhs, FieldRole out) = 0;
     /** Whether the thermal forcing of the parameters can be added in mode space (solveInModes' forcingScale). */
     virtual bool forcingInModes() const = 0;
+
+    // ---- the wall shear stress (WallShearStress.h) ---------------------------------------------------------------
+
+    /**
+     * The step's wall moments of field f (WallShearStress::fieldMoments), times scale, recorded in real space; a step
+     * records at most once so, and at most once before and once after in solveInModes, the same records at every step
+     * of the same parameters. A backend keeps the records of the step being taken apart from those of the last
+     * committed step, as it keeps the fluid, and clears a step's records before it writes them when configure() has
+     * come between (other parameters may record elsewhere).
+     */
+    virtual void recordWallMoments(FieldRole f, double scale) = 0;
+    /** The sum of the last committed step's records. */
+    virtual WallMoments wallMoments() = 0;
 
     // ---- the overdamped step (steady-stokes) --------------------------------------------------------------------
 
@@ -208,7 +238,7 @@ public:
 
     /** ProbeFlow = Lambda F for forces on every particle of the System (fixed ones ignored), at the located kernels. */
     virtual void spreadForces(const std::vector<OpenMM::Vec3>& forces) = 0;
-    /** out_i = Gamma ProbeFlow + slip F_i for the coupled particles, 0 for fixed ones. */
+    /** out_i = Gamma ProbeFlow + slip F_i / Upsilon_i (each particle's own drag) for the coupled particles, 0 for fixed ones. */
     virtual void interpolateProbe(const std::vector<OpenMM::Vec3>& forces, double slip, std::vector<OpenMM::Vec3>& out) = 0;
 };
 

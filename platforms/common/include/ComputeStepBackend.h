@@ -43,6 +43,7 @@ public:
     std::uint64_t synchronisations() const { return synchronisations_; }
 
     void configure(const ChannelParameters& parameters) override;
+    void setFlow(const ChannelParameters& parameters) override;
     void setSeed(std::uint64_t seed) override { seed_ = seed; }
     void readField(FieldRole field, FaceField& out) override;
     void writeFluid(const FaceField& u) override;
@@ -77,13 +78,16 @@ public:
 
     void drawFluidForcing(std::uint64_t step, StepProfile& profile) override {}
     void generateThermalForcing(FieldRole out, double scale) override;
-    void applyFaceLaplacian(FieldRole in, double b, FieldRole out, double a) override;
+    void applyFaceLaplacian(FieldRole in, double b, FieldRole out, double a, double flowScale) override;
     void addScaled(FieldRole self, double a, FieldRole x) override;
     void project(FieldRole f) override;
     void solveStokes(StokesSolve solve, FieldRole in, FieldRole out) override;
     void toModes(StokesSolve solve, FieldRole f) override;
     void solveInModes(StokesSolve solve, const ModeRightHandSide& rhs, FieldRole out) override;
     bool forcingInModes() const override { return params_.thermalForcing == ThermalForcingType::Spectral; }
+
+    void recordWallMoments(FieldRole f, double scale) override;
+    WallMoments wallMoments() override;
 
     void locateAtStart(std::uint64_t step) override;
     void spreadForces() override;
@@ -118,6 +122,8 @@ private:
     void compilePrograms(PeskinKernel::Type kernelType);
     Kernel& kernel(const std::string& name);
     void uploadFactors();
+    /** The particles' drag scales and inverse drags by atom, uploaded when they change. */
+    void uploadDrags();
     OpenMM::ComputeArray& field(FieldRole role);
     /** The fluid the step reads: this step's copy once a pass has written it, the committed one before. */
     OpenMM::ComputeArray& fluidRead();
@@ -177,6 +183,9 @@ private:
 
     // The particles: by atom (OpenMM's original order), by slot (OpenMM's current order), and the step's start.
     OpenMM::ComputeArray inverseMass_, coupledRank_, probeVelocities_, savedPosq_, savedCorrection_, savedVelm_;
+    // By atom: the drag scales s_i and 1/Upsilon_i (ParticleDrags.h; 1 and 0 for fixed particles), and what was uploaded.
+    OpenMM::ComputeArray dragScale_, inverseDrag_;
+    std::vector<double> dragScaleHost_, inverseDragHost_;
     OpenMM::ComputeArray kicked_, located_, startForces_, driftDirection_, steadyVelocities_, slotValues_, slotResults_, atomValues_;
     Stencils stencils_, plus_, minus_;
     // The step-averaged velocities by atom: the last step's (averaged_[averagedCommitted_]) and the step's being taken.
@@ -190,6 +199,14 @@ private:
     OpenMM::ComputeArray accumulator_, directionShare_[2], shareFaces_, sharePressure_, spreadScales_;
     OpenMM::ComputeArray rhsPartials_, advancePartials_, productPartials_, maxPartials_, normPartials_, solveState_, solveNorms_, scalars_, report_;
     OpenMM::ComputeArray slipWhite_;
+    // The flow's forcing column (ChannelFlow::forcingColumn); the wall moments' records of the committed step and of the
+    // step being taken (momentGroups_ slots of a real-space reduction's groups, then the mode kernel's before and after,
+    // 4 values each); stale: to be cleared before the next step writes them (configure() came between).
+    OpenMM::ComputeArray flowColumn_, wallMoments_[2];
+    bool flowActive_ = false;
+    int momentGroups_ = 1, momentsCommitted_ = 0;
+    std::array<bool, 2> momentsStale_{{false, false}};
+    OpenMM::ComputeArray& stepMoments() { return wallMoments_[1 - momentsCommitted_]; }
     bool solving_ = false, solved_ = false;
     int nextIteration_ = 1, lastIterations_ = 0;
     double solveTolerance_ = 0.0;

@@ -519,7 +519,9 @@ void Parallel::finishBackground() const {
         team_->finishBackground();
 }
 
-bool Parallel::contended() const { return team_ && team_->serialNow(); }
+bool Parallel::contended() const { return team_ && !insideTask && !backgroundTopLevel && team_->serialNow(); }
+
+bool Parallel::regionsRunOnTeamNow() const { return team_ && regionsRunOnTeam() && !team_->serialNow(); }
 
 bool Parallel::regionsRunOnTeam() const { return !insideTask && !backgroundTopLevel && !team_->backgroundActive(); }
 

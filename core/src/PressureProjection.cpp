@@ -81,7 +81,8 @@ void PressureProjection::solvePoisson(CellField& p) {
 }
 
 void PressureProjection::project(FaceField& u) {
-    if (runsOnMembers() && !parallel_.contended()) {
+    // A region only where it runs on the team: in the background task the loops below let the caller help.
+    if (runsOnMembers() && parallel_.regionsRunOnTeamNow()) {
         parallel_.forMembers([&](const Parallel::Member& member) { project(u, member); });
         return;
     }

@@ -24,7 +24,7 @@ void SlipResponse::product(const std::vector<double>& inverseMass, const std::ve
     const auto overwrite = KernelCoupling::Accumulate::Overwrite;
     // While the team is contended its loops run on the caller alone: the product's usual loops then cost what they
     // cost on one thread, without the slabs' extra passes.
-    if (inColumnOrder && coupling_.numSlabs() > 1 && projection_.runsOnMembers() && !coupling_.parallel().contended()) {
+    if (inColumnOrder && coupling_.numSlabs() > 1 && projection_.runsOnMembers() && coupling_.parallel().regionsRunOnTeamNow()) {
         productOnMembers(inverseMass, q, out, fluidShare);
         return;
     }

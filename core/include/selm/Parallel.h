@@ -117,9 +117,12 @@ public:
      * Whether the team runs its loops on the calling thread alone for now, because its members lost their cores
      * in the middle of chunks (another process competes for the cores) and the caller's waits for them took a
      * large share of its time. It tries the team again after a while, waiting longer each time the contention
-     * persists.
+     * persists. Read on the calling thread only (the state is the caller's): elsewhere (a loop's chunk, the
+     * background task) false.
      */
     bool contended() const;
+    /** Whether forMembers would run its region on the whole team now: not nested, not in the background task, not contended. */
+    bool regionsRunOnTeamNow() const;
 
     /** One loop of the team: chunk(c, thread) for each chunk c, on whichever member takes it. */
     struct Loop {

@@ -183,7 +183,7 @@ def main():
     except mm.OpenMMException as error:
         print('  - the paper\'s explicit exchange is refused:\n      %s' % str(error).split(': ', 1)[1])
 
-    lags = (1, 2, 3, 4)
+    lags = tuple(s for s in (1, 2, 3, 4) if s < len(x) // args.batches)  # a lag within a batch (short runs: fewer)
     measuredC, errorC = positionAutocorrelation(x, lags, args.batches)
     noFluid = np.exp(-K * args.step * np.array(lags) / drag)
     print('\nPosition autocorrelation C(s dt)/C(0) (x, y, z pooled; batch means), and what the bead\'s drag alone would '

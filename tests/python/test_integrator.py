@@ -314,6 +314,9 @@ def test_steps_run_without_the_gil_so_python_threads_beside_them_go_on():
     context = mm.Context(system, integrator, mm.Platform.getPlatformByName('Reference'))
     context.setPositions(positions)
     integrator.step(1)
+    start = time.perf_counter()
+    integrator.step(2)
+    steps = max(2, int(np.ceil(0.3 / ((time.perf_counter() - start) / 2))))  # a block of about 0.3 s
     ticks, done = [], threading.Event()
 
     def tick():
@@ -324,7 +327,7 @@ def test_steps_run_without_the_gil_so_python_threads_beside_them_go_on():
     thread.start()
     time.sleep(0.05)
     start = time.perf_counter()
-    integrator.step(20)
+    integrator.step(steps)
     end = time.perf_counter()
     done.set()
     thread.join()

@@ -524,7 +524,8 @@ def test_resume_points_come_with_wall_time_and_seconds_add_up_over_sittings(scen
     """chunk 1000 x interval 100 would put the first resume point at step 100 000; resumeEvery 0.2 s puts them every
     few hundred steps. The run's process is killed; retries = 1 starts it again, from its last resume point."""
     spec, out = tmp_path / 'spec.toml', tmp_path / 'out'
-    spec.write_text(simulationSpec(scene, out, steps=8000, runs='seeds = [11]', head='retries = 1',
+    steps = 40000  # seconds on a quiet host: the kill must come before the run's end
+    spec.write_text(simulationSpec(scene, out, steps=steps, runs='seeds = [11]', head='retries = 1',
                                    record='{interval = 100, chunk = 1000, resumeEvery = 0.2}'))
     folder = out / 'runs' / 'seed=11'
     sweep = startSweep(spec, '--in-process')
@@ -542,9 +543,11 @@ def test_resume_points_come_with_wall_time_and_seconds_add_up_over_sittings(scen
     assert sweep.returncode == 0, stdout + stderr
     row = readTable(out)[0]
     resumedAt = readJson(folder / 'recording_meta.json')['resumedAtSteps']
-    assert row['status'] == 'done' and row['sittings'] == 2 and len(resumedAt) == 1 and 3 < resumedAt[0] < 8003
-    # seconds: both sittings (the first one's as counted before the kill, the second's at least its own steps' time)
-    assert firstSitting >= 0.5 and row['seconds'] >= firstSitting + 0.9 * (8003 - resumedAt[0]) * row['secondsPerStep']
+    assert row['status'] == 'done' and row['sittings'] == 2 and len(resumedAt) == 1 and 3 < resumedAt[0] < steps + 3
+    # seconds: both sittings (the first one's as counted before the kill, the second's at least half its own steps'
+    # time at the run's mean rate: a sitting's rate differs from the mean, the first one's start-up included). Only
+    # the last sitting counted would fall short of the first alone.
+    assert firstSitting >= 0.5 and row['seconds'] >= firstSitting + 0.5 * (steps + 3 - resumedAt[0]) * row['secondsPerStep']
     assertSameRecording(loadTrajectory(row['recording']), aloneRecording(loadSpec(str(spec)).runs[0], tmp_path / 'alone'))
 
 

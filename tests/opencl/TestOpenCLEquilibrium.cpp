@@ -15,6 +15,7 @@
 //   - steady-stokes: free particles between soft walls keep the Boltzmann distribution of their heights only with the
 //     thermal drift kT div M (the random finite difference).
 #include "../core/LinearMaps.h"
+#include "../reference/BatchMean.h"
 #include "OpenCLTestSupport.h"
 #include "selm/ChannelGrid.h"
 #include "selm/ChannelTransforms.h"
@@ -33,34 +34,6 @@ using OpenMM::Vec3;
 
 namespace {
 
-
-struct BatchMean {
-    std::vector<double> samples;
-    void add(double x) { samples.push_back(x); }
-    double mean() const {
-        double s = 0;
-        for (double x : samples)
-            s += x;
-        return s / samples.size();
-    }
-    /** Standard error from 20 batch means (the samples are correlated in time). */
-    double standardError() const {
-        const int batches = 20;
-        const std::size_t perBatch = samples.size() / batches;
-        std::vector<double> means(batches, 0.0);
-        for (int b = 0; b < batches; b++) {
-            for (std::size_t i = 0; i < perBatch; i++)
-                means[b] += samples[b * perBatch + i];
-            means[b] /= perBatch;
-        }
-        double m = 0, v = 0;
-        for (double x : means)
-            m += x / batches;
-        for (double x : means)
-            v += (x - m) * (x - m) / (batches - 1);
-        return std::sqrt(v / batches);
-    }
-};
 
 void expectWithinFourStandardErrors(const std::string& what, const BatchMean& b, double largestStandardError, double theory = 1.0) {
     const double mean = b.mean(), se = b.standardError();

@@ -3,6 +3,7 @@
 // every platform. The post-exchange velocity the integrator keeps is exact for a harmonic trap at any
 // stable step, and so is the position (TIME-STEPPING.md; TimeStepScheme.h).
 #include "SELMTestSystems.h"
+#include "BatchMean.h"
 #include "selm/GridFields.h"
 #include "selm/StaggeredOperators.h"
 #include <SimTKOpenMMRealType.h>
@@ -14,34 +15,6 @@ using namespace SELM::Test;
 using OpenMM::Vec3;
 
 namespace {
-
-struct BatchMean {
-    std::vector<double> samples;
-    void add(double x) { samples.push_back(x); }
-    double mean() const {
-        double s = 0;
-        for (double x : samples)
-            s += x;
-        return s / samples.size();
-    }
-    /** Standard error from 20 batch means (the samples are correlated in time). */
-    double standardError() const {
-        const int batches = 20;
-        const std::size_t perBatch = samples.size() / batches;
-        std::vector<double> means(batches, 0.0);
-        for (int b = 0; b < batches; b++) {
-            for (std::size_t i = 0; i < perBatch; i++)
-                means[b] += samples[b * perBatch + i];
-            means[b] /= perBatch;
-        }
-        double m = 0, v = 0;
-        for (double x : means)
-            m += x / batches;
-        for (double x : means)
-            v += (x - m) * (x - m) / (batches - 1);
-        return std::sqrt(v / batches);
-    }
-};
 
 class TrappedParticles : public ::testing::TestWithParam<std::string> {};
 

@@ -2,6 +2,7 @@
 // set per particle giving the integrator's drag bit for bit, a change on a bound integrator, checkpoints, the steady
 // probe M F + F_i/drag_i, and a three-species mixture with drags over six decades at equilibrium.
 #include "SELMTestSystems.h"
+#include "BatchMean.h"
 #include "selm/CheckpointFormat.h"
 #include <SimTKOpenMMRealType.h>
 #include <cmath>
@@ -212,38 +213,6 @@ TEST_P(ParticleDrags, TheSteadyProbeIsTheGrandMobilityPlusEachParticlesOwnSlip) 
 }
 
 INSTANTIATE_TEST_SUITE_P(Platforms, ParticleDrags, ::testing::ValuesIn(platformNames()));
-
-namespace {
-
-struct BatchMean {
-    std::vector<double> samples;
-    void add(double x) { samples.push_back(x); }
-    double mean() const {
-        double s = 0;
-        for (double x : samples)
-            s += x;
-        return s / samples.size();
-    }
-    /** Standard error from 20 batch means (the samples are correlated in time). */
-    double standardError() const {
-        const int batches = 20;
-        const std::size_t perBatch = samples.size() / batches;
-        std::vector<double> means(batches, 0.0);
-        for (int b = 0; b < batches; b++) {
-            for (std::size_t i = 0; i < perBatch; i++)
-                means[b] += samples[b * perBatch + i];
-            means[b] /= perBatch;
-        }
-        double m = 0, v = 0;
-        for (double x : means)
-            m += x / batches;
-        for (double x : means)
-            v += (x - m) * (x - m) / (batches - 1);
-        return std::sqrt(v / batches);
-    }
-};
-
-} // namespace
 
 TEST(ParticleDragMixture, ThreeSpeciesWithDragsOverSixDecadesSampleGibbsBoltzmann) {
     // Beads of three masses in harmonic traps, with drags 6e2, 6e5 and 6e8 Da/ps (drag dt/m 0.3, 100 and 3e4, from

@@ -248,7 +248,8 @@ TEST(OpenCLEquilibrium, SteadyStokesKeepsTheHeightDistributionOfFreeParticlesWit
     for (int s = 0; s < 30000; s++) {
         integrator->step(1);
         double fraction = 0;
-        for (const Vec3& r : context.getState(OpenMM::State::Positions).getPositions())
+        const OpenMM::State state = context.getState(OpenMM::State::Positions);  // the positions live in it
+        for (const Vec3& r : state.getPositions())
             fraction += (r[2] < 2.5 || r[2] > lz - 2.5) / 48.0;
         nearWall.add(fraction);
     }

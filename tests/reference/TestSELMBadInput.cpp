@@ -1,4 +1,5 @@
 // Every bad input raises an OpenMMException that names the parameter (or particle), the value and what is allowed.
+#include "ExpectError.h"
 #include "SELMTestSystems.h"
 #include <cmath>
 #include <gtest/gtest.h>
@@ -13,19 +14,6 @@ using OpenMM::Vec3;
 namespace {
 
 const Channel channel{8, 8, 6, 1.0};
-
-// Runs f and checks that it throws an OpenMMException whose message contains every fragment.
-template <class F>
-void expectError(F f, const std::vector<std::string>& fragments) {
-    try {
-        f();
-        ADD_FAILURE() << "no exception; expected one mentioning '" << fragments[0] << "'";
-    } catch (const OpenMM::OpenMMException& e) {
-        const std::string message = e.what();
-        for (const std::string& s : fragments)
-            EXPECT_NE(message.find(s), std::string::npos) << "'" << s << "' not in: " << message;
-    }
-}
 
 class BadInput : public ::testing::TestWithParam<std::string> {
 protected:

@@ -1,6 +1,7 @@
 // Each particle's own drag (setParticleDrag) through OpenMM, on every platform: its checks, the default, equal drags
 // set per particle giving the integrator's drag bit for bit, a change on a bound integrator, checkpoints, the steady
 // probe M F + F_i/drag_i, and a three-species mixture with drags over six decades at equilibrium.
+#include "ExpectError.h"
 #include "SELMTestSystems.h"
 #include "BatchMean.h"
 #include "selm/CheckpointFormat.h"
@@ -21,18 +22,6 @@ namespace {
 
 const Channel channel{8, 8, 6, 1.0};
 const std::vector<Vec3> centres = {Vec3(2.1, 3.2, 2.5), Vec3(2.8, 3.6, 3.1), Vec3(6.0, 6.1, 1.2), Vec3(5.2, 1.9, 4.4)};
-
-template <class F>
-void expectError(F f, const std::vector<std::string>& fragments) {
-    try {
-        f();
-        ADD_FAILURE() << "no exception; expected one mentioning '" << fragments[0] << "'";
-    } catch (const OpenMM::OpenMMException& e) {
-        const std::string message = e.what();
-        for (const std::string& s : fragments)
-            EXPECT_NE(message.find(s), std::string::npos) << "'" << s << "' not in: " << message;
-    }
-}
 
 struct Snapshot {
     std::vector<Vec3> positions, velocities;

@@ -82,29 +82,31 @@ std::array<void*, ChannelTransforms::NumKinds> makePlans(const ChannelGrid& grid
 // the pressure's and its spectrum's sizes at the offsets where they execute, so that the arrays they execute on have
 // the alignment FFTW planned for.
 std::vector<std::array<void*, 4>> makeSlabPlans(const ChannelGrid& grid, const Slabs& slabs, unsigned flags) {
-    const int len = grid.nz, nyHalf = grid.nyHalf();
+    const int len = grid.nz;
     GridArray real(grid.numColumns() * len);
     SpectralArray spec(grid.numModes() * len);
     std::vector<std::array<void*, 4>> plans(slabs.count(), std::array<void*, 4>{});
     bool failed = false;
     for (int s = 0; s < slabs.count(); s++) {
         const RowRange rows = slabs.rows(s), modes = slabs.modes(s);
+        // The spectrum is ky-major (ChannelTransforms::slabModeOffset): ky stride Nx len, kx stride len.
+        const int kyStride = grid.nx * len;
         if (rows.last > rows.first) {
             double* in = real.data() + (std::size_t) rows.first * grid.ny * len;
-            fftw_complex* out = asFftw(spec.data() + (std::size_t) rows.first * nyHalf * len);
-            const fftw_iodim y{grid.ny, len, len};
-            const fftw_iodim forward[2] = {{rows.last - rows.first, grid.ny * len, nyHalf * len}, {len, 1, 1}};
-            const fftw_iodim inverse[2] = {{rows.last - rows.first, nyHalf * len, grid.ny * len}, {len, 1, 1}};
-            plans[s][0] = fftw_plan_guru_dft_r2c(1, &y, 2, forward, in, out, flags);
-            plans[s][3] = fftw_plan_guru_dft_c2r(1, &y, 2, inverse, out, in, flags);
+            fftw_complex* out = asFftw(spec.data() + (std::size_t) rows.first * len);
+            const fftw_iodim forwardY{grid.ny, len, kyStride}, inverseY{grid.ny, kyStride, len};
+            const fftw_iodim forward[2] = {{rows.last - rows.first, grid.ny * len, len}, {len, 1, 1}};
+            const fftw_iodim inverse[2] = {{rows.last - rows.first, len, grid.ny * len}, {len, 1, 1}};
+            plans[s][0] = fftw_plan_guru_dft_r2c(1, &forwardY, 2, forward, in, out, flags);
+            plans[s][3] = fftw_plan_guru_dft_c2r(1, &inverseY, 2, inverse, out, in, flags);
             failed = failed || plans[s][0] == nullptr || plans[s][3] == nullptr;
         }
         if (modes.last > modes.first) {
-            fftw_complex* block = asFftw(spec.data() + (std::size_t) modes.first * len);
-            const fftw_iodim x{grid.nx, nyHalf * len, nyHalf * len};
-            const fftw_iodim levels{(modes.last - modes.first) * len, 1, 1};
-            plans[s][1] = fftw_plan_guru_dft(1, &x, 1, &levels, block, block, FFTW_FORWARD, flags);
-            plans[s][2] = fftw_plan_guru_dft(1, &x, 1, &levels, block, block, FFTW_BACKWARD, flags);
+            fftw_complex* block = asFftw(spec.data() + (std::size_t) modes.first * kyStride);
+            const fftw_iodim x{grid.nx, len, len};
+            const fftw_iodim loops[2] = {{modes.last - modes.first, kyStride, kyStride}, {len, 1, 1}};
+            plans[s][1] = fftw_plan_guru_dft(1, &x, 2, loops, block, block, FFTW_FORWARD, flags);
+            plans[s][2] = fftw_plan_guru_dft(1, &x, 2, loops, block, block, FFTW_BACKWARD, flags);
             failed = failed || plans[s][1] == nullptr || plans[s][2] == nullptr;
         }
     }
@@ -242,20 +244,20 @@ void ChannelTransforms::forwardRows(int slab, const double* in, Complex* out) co
         counts_[ForwardXY]++;
     if (void* plan = slabPlans_[slab][0]) {
         const std::size_t offset = (std::size_t) slabs_.rows(slab).first * grid_.nz;
-        fftw_execute_dft_r2c(asPlan(plan), const_cast<double*>(in) + offset * grid_.ny, asFftw(out + offset * grid_.nyHalf()));
+        fftw_execute_dft_r2c(asPlan(plan), const_cast<double*>(in) + offset * grid_.ny, asFftw(out + offset));
     }
 }
 
 void ChannelTransforms::forwardModes(int slab, Complex* spectrum) const {
     if (void* plan = slabPlans_[slab][1]) {
-        fftw_complex* block = asFftw(spectrum + (std::size_t) slabs_.modes(slab).first * grid_.nz);
+        fftw_complex* block = asFftw(spectrum + slabModeOffset(0, slabs_.modes(slab).first));
         fftw_execute_dft(asPlan(plan), block, block);
     }
 }
 
 void ChannelTransforms::inverseModes(int slab, Complex* spectrum) const {
     if (void* plan = slabPlans_[slab][2]) {
-        fftw_complex* block = asFftw(spectrum + (std::size_t) slabs_.modes(slab).first * grid_.nz);
+        fftw_complex* block = asFftw(spectrum + slabModeOffset(0, slabs_.modes(slab).first));
         fftw_execute_dft(asPlan(plan), block, block);
     }
 }
@@ -265,7 +267,7 @@ void ChannelTransforms::inverseRows(int slab, Complex* in, double* out) const {
         counts_[InverseXY]++;
     if (void* plan = slabPlans_[slab][3]) {
         const std::size_t offset = (std::size_t) slabs_.rows(slab).first * grid_.nz;
-        fftw_execute_dft_c2r(asPlan(plan), asFftw(in + offset * grid_.nyHalf()), out + offset * grid_.ny);
+        fftw_execute_dft_c2r(asPlan(plan), asFftw(in + offset), out + offset * grid_.ny);
     }
 }
 

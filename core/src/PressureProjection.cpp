@@ -52,6 +52,23 @@ void PressureProjection::solveModes(std::size_t first, std::size_t last) {
     }
 }
 
+void PressureProjection::solveSlabModes(int ky) {
+    const ChannelGrid& g = transforms_.grid();
+    const int nyHalf = g.nyHalf();
+    int kx = 0;
+    for (; kx + Lanes <= g.nx; kx += Lanes) {
+        const BandedLDLT* factors[Lanes];
+        Complex* columns[Lanes];
+        for (int j = 0; j < Lanes; j++) {
+            factors[j] = &modes_[(std::size_t) (kx + j) * nyHalf + ky];
+            columns[j] = &spectrum_[transforms_.slabModeOffset(kx + j, ky)];
+        }
+        BandedLDLT::solveTogether<Lanes>(factors, columns);
+    }
+    for (; kx < g.nx; kx++)
+        modes_[(std::size_t) kx * nyHalf + ky].solve(&spectrum_[transforms_.slabModeOffset(kx, ky)]);
+}
+
 void PressureProjection::removeMeanPressure() {
     // The mean pressure is arbitrary; zero it (the mean mode's levels average to it).
     const int nz = transforms_.grid().nz;
@@ -96,7 +113,6 @@ void PressureProjection::project(FaceField& u) {
 void PressureProjection::project(FaceField& u, const Parallel::Member& member) {
     const ChannelGrid& g = transforms_.grid();
     const Slabs& slabs = transforms_.slabs();
-    const int nyHalf = g.nyHalf();
     // Member m takes slabs m, m + count, ... (with as many members as slabs: its own).
     auto eachSlab = [&](const auto& body) {
         for (int s = member.index(); s < slabs.count(); s += member.count())
@@ -109,10 +125,11 @@ void PressureProjection::project(FaceField& u, const Parallel::Member& member) {
     });
     member.barrier();
     eachSlab([&](int s) {
+        // The x pass, the solves and the inverse x pass of block s's ky, contiguous in the slab passes' spectrum.
         const RowRange ky = slabs.modes(s);
         transforms_.forwardModes(s, spectrum_.data());
-        for (int kx = 0; kx < g.nx; kx++)
-            solveModes((std::size_t) kx * nyHalf + ky.first, (std::size_t) kx * nyHalf + ky.last);
+        for (int k = ky.first; k < ky.last; k++)
+            solveSlabModes(k);
         if (ky.contains(0))
             removeMeanPressure();
         transforms_.inverseModes(s, spectrum_.data());

@@ -58,8 +58,13 @@ public:
      * rows, which destroys those rows of its input. FFTW's xy plans are these two passes, so with deterministic
      * planning the results are forwardXY's and inverseXY's bit for bit. With a team of several threads only
      * (hasSlabTransforms()); one execution of each pass of slab 0 counts as one forwardXY or inverseXY.
+     * Their spectrum is ky-major (slabModeOffset), not in the SpectralArray order: a block of ky is one contiguous part
+     * of the array, so that members working on their blocks never write the same stretch of memory, and the data pass
+     * from one member's cache to another's only in the transposes between the two passes.
      */
     bool hasSlabTransforms() const { return slabPlans_.size() > 0; }
+    /** Where mode (kx, ky)'s Nz levels start in the slab passes' spectrum. */
+    std::size_t slabModeOffset(int kx, int ky) const { return ((std::size_t) ky * grid_.nx + kx) * grid_.nz; }
     const Slabs& slabs() const { return slabs_; }
     void forwardRows(int slab, const double* in, Complex* out) const;
     void forwardModes(int slab, Complex* spectrum) const;

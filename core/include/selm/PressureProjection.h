@@ -45,7 +45,9 @@ private:
     void solveNegatedPoisson(CellField& rhsInPressureOut);
     /** The solves of the modes [first, last) in place in spectrum_, Lanes side by side where they are consecutive. */
     void solveModes(std::size_t first, std::size_t last);
-    /** The mean mode's solution made mean-free (the pressure is defined up to a constant). */
+    /** The solves of the modes (kx, ky), every kx, in the slab passes' spectrum (ChannelTransforms::slabModeOffset). */
+    void solveSlabModes(int ky);
+    /** The mean mode's solution made mean-free (the pressure is defined up to a constant; it starts both spectra). */
     void removeMeanPressure();
 
     const ChannelTransforms& transforms_;

@@ -73,8 +73,12 @@ def finishedRuns(folder):
         if os.path.exists(path):
             with open(path) as f:
                 record = json.load(f)
-            rows.append(dict(record['key'], status=record['status'], seconds=record.get('seconds'),
-                             result=record.get('result', {})))
+            # The run's parameters: its settings' params (with its seed, as Run.key), or, in the result.json of a
+            # sweep before run keys were hashes, the key itself.
+            key = record['key'] if isinstance(record['key'], dict) else dict(record['settings']['params'])
+            if not isinstance(record['key'], dict) and record['settings'].get('seed') is not None:
+                key.setdefault('seed', record['settings']['seed'])
+            rows.append(dict(key, status=record['status'], seconds=record.get('seconds'), result=record.get('result', {})))
     return rows
 
 

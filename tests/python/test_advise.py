@@ -263,6 +263,30 @@ def test_committed_diffusion_comparison_agrees_within_the_5_percent_asked():
     assert 'step 0.5 ps' in advice and 'scheme crank-nicolson + midpoint' in advice and 'grid: peskin4 kernel, h = 1 nm' in advice
 
 
+def test_committed_dense_scene_diffusion_agrees_with_the_paper_settings_run_within_the_5_percent_asked():
+    """examples/results/advised_rods_diffusion (examples/advised_rods_diffusion.py, no options): the advice for the
+    rods' diffusion at 5% on the dense Sec. 5.5 scene itself (1050 trimers, 60 x 30 x 20 nm), run as long as the
+    paper-settings run committed in examples/results/rods_channel (100 ns, frames every 20 ps), both analysed alike.
+    D_x, D_z and D_r at the lag nearest 2 ns (10 blocks of 7.5 ns of time origins) agree within 5%, with ratio SEs
+    below 2% so that the comparison resolves the 5% (found 0.981 +- 0.014, 1.012 +- 0.009, 0.997 +- 0.005: the 5%
+    bound lies 2.1, 4.1 and 10 SE from the ratios). The long-time
+    fits (slopes over 6-25 ns, SE 6%, 2%, 0.5%: they understate the noise) agree within 4 SE. Its cost, in turns on
+    one thread: more than 4x cheaper per simulated ns than the paper's settings in every block (found 5.2-5.4x)."""
+    directory = os.path.join(ROOT, 'examples', 'results', 'advised_rods_diffusion')
+    rows = list(csv.DictReader(open(os.path.join(directory, 'comparison.csv'))))
+    assert [r['coefficient'] for r in rows] == ['D_x', 'D_z', 'D_r']
+    for r in rows:
+        assert 1500 <= float(r['lag_ps']) <= 2500, r
+        ratio, se = float(r['ratio']), float(r['ratio_se'])
+        assert abs(ratio - 1) <= 0.05 and se < 0.02, r
+        assert abs(float(r['fit_ratio']) - 1) < 4 * float(r['fit_ratio_se']), r
+    cost = {r['settings']: r for r in csv.DictReader(open(os.path.join(directory, 'cost.csv')))}
+    assert float(cost['advice']['ratio_min']) > 4 and float(cost['advice']['step_ps']) == 0.5
+    assert float(cost['paper']['step_ps']) == 0.1
+    advice = open(os.path.join(directory, 'advice.txt')).read()
+    assert 'step 0.5 ps' in advice and 'scheme crank-nicolson + midpoint' in advice and 'grid: peskin4 kernel, h = 1 nm' in advice
+
+
 # --- the advice's settings, the command, refusals -----------------------------------------------------------------
 
 def test_settings_rebuild_the_advised_integrator_and_flow_rests_on_the_mobility_rules():

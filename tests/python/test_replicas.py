@@ -160,3 +160,24 @@ def test_committed_dilute_replicas_fig16_only_the_self_plus_distinct_reading_has
         assert np.all(both[ok] > 4 * bothSem[ok]), integrator
         own, ownSem = f[integrator + '_selfMsd'], f[integrator + '_selfMsd_sem']
         assert np.all(np.abs(own - np.mean(own)) < 4 * ownSem), integrator
+
+
+def test_report_only_reads_the_runs_of_both_result_formats(tmp_path):
+    """examples/sec55_dilute_replicas.py --report-only takes each run's integrator and replica from its result.json:
+    the run's settings' params where the key is a hash (openmmselm.sweep), the key itself in a sweep's folder from
+    before run keys were hashes (the committed replicas 0-12 were run so)."""
+    import importlib.util
+    path = os.path.join(os.path.dirname(__file__), '..', '..', 'examples', 'sec55_dilute_replicas.py')
+    spec = importlib.util.spec_from_file_location('sec55_dilute_replicas', path)
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    runs = tmp_path / 'runs'
+    records = {'integrator=selm_replica=0': {'key': {'integrator': 'selm', 'replica': 0}, 'settings': {}},
+               'integrator=selm_replica=13': {'key': 'c0ffee', 'settings': {'params': {'integrator': 'selm', 'replica': 13},
+                                                                            'seed': None}}}
+    for name, record in records.items():
+        (runs / name).mkdir(parents=True)
+        (runs / name / 'result.json').write_text(json.dumps(dict(record, status='done', seconds=1.0, result={'frames': 3})))
+    rows = example.finishedRuns(str(tmp_path))
+    assert [(r['integrator'], r['replica'], r['status'], r['result']) for r in rows] == \
+        [('selm', 0, 'done', {'frames': 3}), ('selm', 13, 'done', {'frames': 3})]

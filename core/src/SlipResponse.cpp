@@ -39,8 +39,8 @@ void SlipResponse::product(const std::vector<double>& inverseMass, const std::ve
 }
 
 // One region for the whole product: each member spreads into its slabs' rows, projects (the projection's own slabs and
-// blocks of modes, with its barriers), then interpolates the particles whose columns are in its slabs, whose stencils
-// reach rows it has just written. Every value is computed as the serial product computes it, so the bits are the same.
+// blocks of modes, with its barriers), then interpolates its share of the particles in column order. Every value is
+// computed as the serial product computes it, so the bits are the same.
 void SlipResponse::productOnMembers(const std::vector<double>& inverseMass, const std::vector<Vec3>& q, std::vector<Vec3>& out, FaceField& fluidShare) {
     const auto overwrite = KernelCoupling::Accumulate::Overwrite;
     out.resize(q.size());
@@ -54,12 +54,12 @@ void SlipResponse::productOnMembers(const std::vector<double>& inverseMass, cons
         member.barrier();
         projection_.project(fluidShare, member);
         const auto projected = std::chrono::steady_clock::now();
-        for (std::size_t s = member.index(); s < slabs; s += member.count()) {
-            const auto ranks = coupling_.slabRanks(s);
-            coupling_.interpolateRanksInColumnOrder(fluidShare, ranks.first, ranks.second, interpolated_);
-            for (std::size_t r = ranks.first; r < ranks.second; r++)
-                out[r] = q[r] * inverseMass[r] + interpolated_[r] * inverseDensity_;
-        }
+        // Equal shares of the particles, not the slabs' (whose counts differ with the scene): the projection's last
+        // barrier has made every row readable, and the stencils of a share lie mostly in its member's own slab.
+        const auto ranks = member.share(q.size(), 8);
+        coupling_.interpolateRanksInColumnOrder(fluidShare, ranks.first, ranks.second, interpolated_);
+        for (std::size_t r = ranks.first; r < ranks.second; r++)
+            out[r] = q[r] * inverseMass[r] + interpolated_[r] * inverseDensity_;
         if (member.index() == 0)
             coupling_.addSeconds(std::chrono::duration<double>(spread - started + std::chrono::steady_clock::now() - projected).count());
     });

@@ -9,11 +9,14 @@
 #include "RandomTrimers.h"
 #include "selm/HostChannelDynamics.h"
 #include "selm/SpectralThermalForcing.h"
+#include <atomic>
 #include <benchmark/benchmark.h>
 #include <chrono>
 #include <fftw3.h>
 #include <openmm/internal/ThreadPool.h>
+#include <pthread.h>
 #include <random>
+#include <thread>
 
 using namespace SELM;
 using OpenMM::Vec3;
@@ -192,6 +195,43 @@ void ThreadPoolHandOff(benchmark::State& state) {
         pool.waitForThreads();
     }
 }
+// The host's cost of moving a cache line between its two CPUs and back (a flag passed between threads pinned to CPUs
+// 0 and 1): the price of each transpose in a team's product. On the shared test machine it changes with the host's
+// placement of the vCPUs, and the products' two-thread times change with it.
+void CoreRoundTrip(benchmark::State& state) {
+    alignas(64) static std::atomic<long> flag;
+    const auto pin = [](int cpu) {
+        cpu_set_t set;
+        CPU_ZERO(&set);
+        CPU_SET(cpu, &set);
+        pthread_setaffinity_np(pthread_self(), sizeof set, &set);
+    };
+    const long trips = 100000;
+    cpu_set_t callers;
+    pthread_getaffinity_np(pthread_self(), sizeof callers, &callers);
+    for (auto _ : state) {
+        flag = 0;
+        std::thread echo([&] {
+            pin(1);
+            for (long i = 0; i < trips; i++) {
+                while (flag.load(std::memory_order_acquire) != 2 * i + 1) {
+                }
+                flag.store(2 * i + 2, std::memory_order_release);
+            }
+        });
+        pin(0);
+        const auto start = std::chrono::steady_clock::now();
+        for (long i = 0; i < trips; i++) {
+            flag.store(2 * i + 1, std::memory_order_release);
+            while (flag.load(std::memory_order_acquire) != 2 * i + 2) {
+            }
+        }
+        state.SetIterationTime(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() / trips);
+        echo.join();
+    }
+    pthread_setaffinity_np(pthread_self(), sizeof callers, &callers);  // the benchmarks after this one run unpinned
+}
+
 void InterpolateAndSpreadTrimers(benchmark::State& state) { InterpolateAndSpread(state, randomTrimers(1050)); }
 
 void Step(benchmark::State& state, int beads, double temperature) {
@@ -237,6 +277,7 @@ BENCHMARK(XYTransforms)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond);
 BENCHMARK(TeamHandOff)->Arg(2)->Unit(benchmark::kMicrosecond);
 BENCHMARK(ThreadPoolHandOff)->Arg(2)->Unit(benchmark::kMicrosecond);
 BENCHMARK(SlipResponseProduct)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(CoreRoundTrip)->UseManualTime()->Iterations(10)->Unit(benchmark::kNanosecond);
 BENCHMARK(InterpolateAndSpreadTrimers)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 BENCHMARK(FluidOnlyStep)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 BENCHMARK(FluidOnlyStepOverlapped)->Arg(2)->Unit(benchmark::kMillisecond);

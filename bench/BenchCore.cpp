@@ -12,6 +12,7 @@
 #include <atomic>
 #include <benchmark/benchmark.h>
 #include <chrono>
+#include <cstdlib>
 #include <fftw3.h>
 #include <openmm/internal/ThreadPool.h>
 #include <pthread.h>
@@ -204,22 +205,28 @@ void CoreRoundTrip(benchmark::State& state) {
         cpu_set_t set;
         CPU_ZERO(&set);
         CPU_SET(cpu, &set);
-        pthread_setaffinity_np(pthread_self(), sizeof set, &set);
+        return pthread_setaffinity_np(pthread_self(), sizeof set, &set) == 0;
     };
     const long trips = 100000;
     cpu_set_t callers;
-    pthread_getaffinity_np(pthread_self(), sizeof callers, &callers);
+    // Two threads spinning on one CPU would wait a scheduler slice per trip: run only where CPUs 0 and 1 are both ours.
+    if (pthread_getaffinity_np(pthread_self(), sizeof callers, &callers) != 0 || !CPU_ISSET(0, &callers) || !CPU_ISSET(1, &callers)) {
+        state.SkipWithError("CPUs 0 and 1 are not both available to this process");
+        return;
+    }
     for (auto _ : state) {
         flag = 0;
         std::thread echo([&] {
-            pin(1);
+            if (!pin(1))
+                std::abort();  // checked above: CPU 1 is in the caller's set
             for (long i = 0; i < trips; i++) {
                 while (flag.load(std::memory_order_acquire) != 2 * i + 1) {
                 }
                 flag.store(2 * i + 2, std::memory_order_release);
             }
         });
-        pin(0);
+        if (!pin(0))
+            std::abort();
         const auto start = std::chrono::steady_clock::now();
         for (long i = 0; i < trips; i++) {
             flag.store(2 * i + 1, std::memory_order_release);

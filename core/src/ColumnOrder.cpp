@@ -11,7 +11,6 @@ ColumnOrder::ColumnOrder(const ChannelGrid& grid, const Parallel& parallel) : gr
     for (int t = 0; t < owners; t++)
         ownerFirstRow_[t] = slabs.rows(t).first;
     ownerFirstRow_[owners] = grid.nx;
-    ownerFirstRank_.assign(owners + 1, 0);
     ownerParticles_.resize(owners);
 }
 
@@ -23,9 +22,6 @@ void ColumnOrder::sort(const std::vector<ParticleStencil>& located, std::vector<
         columnCounts_[s.x[0].index[1] * g.ny + s.y[0].index[1] + 1]++;
     for (std::size_t c = 1; c < columnCounts_.size(); c++)
         columnCounts_[c] += columnCounts_[c - 1];
-    // columnCounts_[c] is now the number of particles in the columns before c: where each owner's particles start.
-    for (std::size_t t = 0; t < ownerFirstRank_.size(); t++)
-        ownerFirstRank_[t] = (std::size_t) columnCounts_[(std::size_t) ownerFirstRow_[t] * g.ny];
     order_.resize(located.size());
     for (std::size_t p = 0; p < located.size(); p++)
         order_[columnCounts_[located[p].x[0].index[1] * g.ny + located[p].y[0].index[1]]++] = (int) p;
@@ -64,7 +60,6 @@ void ColumnOrder::sort(const std::vector<ParticleStencil>& located, std::vector<
 void ColumnOrder::clear() {
     order_.clear();
     rank_.clear();
-    std::fill(ownerFirstRank_.begin(), ownerFirstRank_.end(), 0);
     for (std::vector<int>& list : ownerParticles_)
         list.clear();
 }

@@ -164,7 +164,8 @@ def test_committed_dilute_replicas_fig16_only_the_self_plus_distinct_reading_has
 
 def test_report_only_reads_the_runs_of_both_result_formats(tmp_path):
     """examples/sec55_dilute_replicas.py --report-only takes each run's integrator and replica from its result.json:
-    the run's settings' params where the key is a hash (openmmselm.sweep), the key itself in a sweep's folder from
+    the run's settings' params (with its seed, as the sweep's table keys it) where the key is a hash (openmmselm.sweep),
+    the key itself in a sweep's folder from
     before run keys were hashes (the committed replicas 0-12 were run so)."""
     import importlib.util
     path = os.path.join(os.path.dirname(__file__), '..', '..', 'examples', 'sec55_dilute_replicas.py')
@@ -174,10 +175,12 @@ def test_report_only_reads_the_runs_of_both_result_formats(tmp_path):
     runs = tmp_path / 'runs'
     records = {'integrator=selm_replica=0': {'key': {'integrator': 'selm', 'replica': 0}, 'settings': {}},
                'integrator=selm_replica=13': {'key': 'c0ffee', 'settings': {'params': {'integrator': 'selm', 'replica': 13},
-                                                                            'seed': None}}}
+                                                                            'seed': None}},
+               'integrator=selm_replica=14': {'key': 'f00d', 'settings': {'params': {'integrator': 'selm', 'replica': 14},
+                                                                          'seed': 7}}}
     for name, record in records.items():
         (runs / name).mkdir(parents=True)
         (runs / name / 'result.json').write_text(json.dumps(dict(record, status='done', seconds=1.0, result={'frames': 3})))
     rows = example.finishedRuns(str(tmp_path))
-    assert [(r['integrator'], r['replica'], r['status'], r['result']) for r in rows] == \
-        [('selm', 0, 'done', {'frames': 3}), ('selm', 13, 'done', {'frames': 3})]
+    assert [(r['integrator'], r['replica'], r.get('seed'), r['status'], r['result']) for r in rows] == \
+        [('selm', 0, None, 'done', {'frames': 3}), ('selm', 13, None, 'done', {'frames': 3}), ('selm', 14, 7, 'done', {'frames': 3})]

@@ -33,8 +33,6 @@ public:
     RowRange ownerRows(std::size_t t) const { return RowRange{ownerFirstRow_[t], ownerFirstRow_[t + 1]}; }
     /** With several owners: the column-order ranks of the particles whose x stencils reach owner t's rows. */
     const std::vector<int>& ownerParticles(std::size_t t) const { return ownerParticles_[t]; }
-    /** The column-order ranks [first, last) of the particles that sit in owner t's rows (whose columns are there). */
-    std::pair<std::size_t, std::size_t> ownerRanks(std::size_t t) const { return {ownerFirstRank_[t], ownerFirstRank_[t + 1]}; }
 
 private:
     ChannelGrid grid_;
@@ -43,7 +41,6 @@ private:
     std::vector<int> rank_;   // each particle's rank in that order
     std::vector<int> columnCounts_;
     std::vector<int> ownerFirstRow_;                // spreading thread t writes the x rows [first[t], first[t + 1])
-    std::vector<std::size_t> ownerFirstRank_;       // the ranks of the particles in those rows start here
     std::vector<std::vector<int>> ownerParticles_;  // with threads: column-order ranks of the particles reaching each one's rows
 };
 

@@ -61,11 +61,10 @@ public:
      * one forMembers region: spreadSlabInColumnOrder(s) writes the rows of slab s only, adding the shares of every
      * particle that reaches them in column order (with Overwrite, clearing them first), so the slabs together give
      * spreadInColumnOrder's field bit for bit; interpolateRanksInColumnOrder writes out[n] (out already sized) for the
-     * ranks [begin, end), and slabRanks(s) are the ranks of the particles whose columns lie in slab s. Neither is
-     * timed: the caller adds its own time with addSeconds, once for all members.
+     * ranks [begin, end), any share of them. Neither is timed: the caller adds its own time with addSeconds, once for
+     * all members.
      */
     std::size_t numSlabs() const { return columns_.numOwners(); }
-    std::pair<std::size_t, std::size_t> slabRanks(std::size_t s) const { return columns_.ownerRanks(s); }
     void spreadSlabInColumnOrder(std::size_t s, const std::vector<OpenMM::Vec3>& force, FaceField& f, Accumulate mode) const;
     void interpolateRanksInColumnOrder(const FaceField& u, std::size_t begin, std::size_t end, std::vector<OpenMM::Vec3>& out) const;
     void addSeconds(double seconds) const { seconds_ += seconds; }

@@ -23,8 +23,8 @@ public:
     void project(FaceField& u);
     /**
      * The same as one member's part of forMembers (every member calls it, with its Member): the divergence, the y pass
-     * of the transforms and, after the inverse, the gradient on the member's slabs of x rows, the x pass and the mode
-     * solves on its blocks of ky, with a barrier wherever a member reads what another wrote; the last barrier is after
+     * of the transforms and, after the inverse, the gradient on the member's slabs of x rows, the x pass, the mode
+     * solves and the inverse x pass on its blocks of ky, with a barrier wherever a member reads what another wrote; the last barrier is after
      * the gradient, so that u is the projected field everywhere when it returns. u's rows of the member's slabs, and
      * the row after each, must be written before it is called (a barrier after the writes).
      */

@@ -344,11 +344,10 @@ def test_fig10_lag_quick_generalised_relation_at_every_lag_and_the_full_runs_D(t
 
 
 def test_fig10_lag_full_run_generalised_relation_errors_and_the_near_wall_drop():
-    """The committed full runs (examples/results/fig10_lag_dependence: 10^6 steps each;
+    """The committed full runs (examples/results/fig10_lag_dependence: 2 x 10^6 steps each;
     default schemes and steady-stokes, z0 = 2 and 10 nm). (i) The generalised relation D = 2 kT chi(dt)/dt within 4 SE
-    at every lag for D11 and D12 along x and z (128 values; found 3.0 at most, rms 1.16). (ii) At 1000 ps the self
-    terms' SE is at most 13% of D in every run and component (found 4.3-12.3%; all below 10% would take 1.5 times
-    longer still). (iii) Near the wall, steady-stokes at z0 = 2 nm: D11_zz/(2 kT M) at 1000 ps is within
+    at every lag for D11 and D12 along x and z (128 values; found 2.8 at most, rms 1.01). (ii) At 1000 ps the self
+    terms' SE is below 10% of D in every run and component (found 4.6-8.9%). (iii) Near the wall, steady-stokes at z0 = 2 nm: D11_zz/(2 kT M) at 1000 ps is within
     4 SE of the one-dimensional confinement model (overdamped diffusion at the run's mean M_zz in the potential whose
     equilibrium is the run's own distribution of centroid heights, times the trimer's shape relaxation
     phi/tether): the drop below 2 kT M is accounted for by the confinement across the wall (tether and floor) and
@@ -360,7 +359,7 @@ def test_fig10_lag_full_run_generalised_relation_errors_and_the_near_wall_drop()
     for r in full:
         if r['lag_ps'] == 1000.0:
             for c in ('xx', 'yy', 'zz'):
-                assert r['SE_D11_' + c] < 0.13 * r['D11_' + c], (r['scheme'], r['z0'], c)
+                assert r['SE_D11_' + c] < 0.10 * r['D11_' + c], (r['scheme'], r['z0'], c)
     near = rowWhere(full, scheme='steady-stokes', z0=2.0, lag_ps=1000.0)
     assert abs(near['D11_zz_over_2kTM'] - near['prediction_confined11_zz']) < 4 * near['SE_D11_zz_over_2kTM']
     assert near['floor_contact_fraction'] < 0.02

@@ -25,8 +25,9 @@ at rate k (M11 +- M12)), well inside the standard errors. The price: the pair wa
 equilibrium spread is sqrt(kT/k) = 2.2 nm along the wall, 1.1-1.6 nm across), so the configuration is an
 ensemble around s = 4 nm and z0, and 2 kT M is the average along the trajectory of the steady probe
 (SteadyProbe on the running Context, every 50 ps), not its value at the start. The longest lag is then
-limited by the run length: block errors at lag dt over a run of T go as sqrt(dt/T), and the default
---steps 1000000 (100 ns) puts the self terms' SE at 1000 ps at 4-13% of D (the table gives them).
+limited by the run length: block errors at lag dt over a run of T go as sqrt(dt/T): the default
+--steps 2000000 (200 ns, the committed runs) puts the self terms' SE at 1000 ps at 4.6-8.9% of D (the table gives
+them).
 
 Errors. The run is cut into 12 consecutive blocks; at each lag a block's estimate uses only the windows that
 lie inside it, so the blocks are independent and SE = std(block estimates)/sqrt(12). D/(2 kT M) is given with
@@ -112,7 +113,7 @@ def options():
     args = parser.parse_args()
     args.heights = args.heights or ([10.0] if args.quick else [2.0, 10.0])
     args.scheme = args.scheme or (['crank-nicolson'] if args.quick else ['crank-nicolson', 'steady-stokes'])
-    args.steps = args.steps or (12000 if args.quick else 1000000)
+    args.steps = args.steps or (12000 if args.quick else 2000000)
     args.lags = args.lags or list(QUICK_LAGS_PS if args.quick else LAGS_PS)
     args.chi_configs = args.chi_configs or (2 if args.quick else 3)
     args.lagFrames = [int(round(lag / (FRAME * PARAMS.stepSize))) for lag in args.lags]

@@ -368,14 +368,15 @@ def test_fig10_lag_full_run_generalised_relation_errors_and_the_near_wall_drop()
 
 def test_fig10_lag_stiff_tether_the_drop_across_the_wall_follows_the_confinement():
     """The committed stiff-tether run (examples/results/fig10_lag_dependence/stiff_tether: steady-stokes, z0 = 2 nm,
-    the tether across the wall k_z = 20 kJ/mol/nm^2, ten times the full runs', 4e5 steps). The heights are now the
-    tether's: the centroid's spread within 5% of sqrt(kT/k_z) = 0.352 nm (found 0.348), where the soft tether's run
-    is cut by the floor to 0.69 nm against its 1.11; a bead inside the floor in under 1% of the frames (found 0.19%).
-    So the confinement model from the sampled heights is within 4% of the Gaussian tether's own at every lag (found
-    3.1% at most), where for the soft tether the floor's cut is worth more than 6% at 1000 ps (found 8.7%). D11_zz/(2
-    kT M) follows the confinement model at every lag within 4 SE (found 2.5 at most; 0.690 +- 0.099 against 0.697 at
-    1000 ps, the stiffer tether predicting the larger drop). The run's errors at 250-1000 ps (6-10% of 2 kT M) do
-    not separate the stiff tether's prediction from the soft tether's at 4 SE (about 2 SE at 1000 ps)."""
+    the tether across the wall k_z = 20 kJ/mol/nm^2, ten times the full runs', 1.8e6 steps, step responses at 12
+    configurations). The heights are now the tether's: the centroid's spread within 5% of sqrt(kT/k_z) = 0.352 nm
+    (found 0.3519), where the soft tether's run is cut by the floor to 0.63 nm against its 1.11; a bead inside the
+    floor in under 1% of the frames (found 0.24%). So the confinement model from the sampled heights is within 4% of
+    the Gaussian tether's own at every lag (found 1% at most), where for the soft tether the floor's cut is worth more
+    than 6% at 1000 ps (found 7.6%). D11_zz/(2 kT M) follows the confinement model at every lag within 4 SE of D
+    (found 2.6 at most; 0.732 +- 0.048 against 0.692 at 1000 ps) and within 3 combined SE (D's and the model's, from
+    the spread of phi over the configurations; found 1.6 at most), the stiffer tether predicting the larger drop
+    (0.69 against the soft tether's 0.80 at 1000 ps, more than 2 of the stiff run's SE apart)."""
     stiff = readCsv(os.path.join(RESULTS, 'fig10_lag_dependence', 'stiff_tether', 'fig10_lag_dependence.csv'))
     assert len(stiff) == 8
     kz = stiff[0]['tether_kz']
@@ -386,8 +387,12 @@ def test_fig10_lag_stiff_tether_the_drop_across_the_wall_follows_the_confinement
         gaussian = r['confinement_gaussian11_zz'] * r['phi11_zz'] / r['tether_factor11_zz']
         assert r['prediction_confined11_zz'] == pytest.approx(gaussian, rel=0.04), r['lag_ps']
         assert abs(r['D11_zz_over_2kTM'] - r['prediction_confined11_zz']) < 4 * r['SE_D11_zz_over_2kTM'], r['lag_ps']
+        modelSe = r['prediction_confined11_zz'] * r['SE_phi11_zz'] / r['phi11_zz']
+        assert abs(r['D11_zz_over_2kTM'] - r['prediction_confined11_zz']) < 3 * np.hypot(r['SE_D11_zz_over_2kTM'], modelSe)
     soft = rowWhere(committed('fig10_lag_dependence'), scheme='steady-stokes', z0=2.0, lag_ps=1000.0)
     assert soft['confinement_gaussian11_zz'] / soft['confinement11_zz'] > 1.06
+    last = rowWhere(stiff, lag_ps=1000.0)
+    assert soft['prediction_confined11_zz'] - last['prediction_confined11_zz'] > 2 * last['SE_D11_zz_over_2kTM']
 
 
 # --- grid convergence --------------------------------------------------------------------------------------

@@ -47,13 +47,13 @@ z-score (D - 2 kT chi/dt)/SE with D's.
 The probe's M is the instantaneous centroid mobility (mean bead velocity per uniform force, the bonds
 unrelaxed: centroidMobility). Under a steady load the trimer's shape relaxes (the straight trimer's bending
 has no linear stiffness), so its sustained centroid velocity is a few % below M: with steady-stokes (no
-fluid inertia) phi is 0.95-0.99 at 5 ps and 0.87-0.91 at 1000 ps (tether included), and the default schemes'
-phi reaches 0.92-0.96 at 1000 ps: that, not 1, is where D/(2 kT M) is headed.
+fluid inertia) phi is 0.97-0.99 at 5 ps and 0.86-0.92 at 1000 ps (tether included), and the default schemes'
+phi reaches 0.93-0.96 at 1000 ps: that, not 1, is where D/(2 kT M) is headed.
 
-What to expect: with the inertial schemes D11(5 ps) is 0.27-0.57 x 2 kT M (the steady flow has not formed)
-and approaches its limit as the channel's shear modes (40 ps and faster) relax, within 2 SE of 2 kT M from
-100-500 ps; with steady-stokes D is at its limit from the shortest lag. The generalised relation holds at
-every lag in both (rms 1.2 SE, 3 SE at most).
+What to expect: with the inertial schemes D11(5 ps) is 0.28-0.54 x 2 kT M (the steady flow has not formed)
+and approaches its limit phi x 2 kT M as the channel's shear modes (40 ps and faster) relax, over 100-250 ps;
+with steady-stokes D is at its limit from the shortest lag. The generalised relation holds at every lag in both
+(committed runs: rms 1.01 SE, 2.84 SE at most).
 
 Across the wall near it (z0 = 2 nm) D11_zz falls further below 2 kT M at long lags: the centroid diffuses in a
 potential, the tether and the soft bead floor (FLOOR_HEIGHT), whose heights are not the tether's Gaussian. The
@@ -63,7 +63,7 @@ confinement_gaussian11_zz column the same for the tether's Gaussian alone, floor
 bead is inside the floor. --tether-z K sets the tether across the wall to K at every height (a stiff one holds
 the heights to the tether's: --heights 2 --scheme steady-stokes --tether-z 20 is the committed stiff_tether/).
 
-    PYTHONPATH=build/python /usr/bin/python3 examples/fig10_lag_dependence.py --output out/fig10_lag          # ~1 h
+    PYTHONPATH=build/python /usr/bin/python3 examples/fig10_lag_dependence.py --output out/fig10_lag          # ~1.7 h
     PYTHONPATH=build/python /usr/bin/python3 examples/fig10_lag_dependence.py --quick --output out/fig10_lag  # seconds
 
 Writes fig10_lag_dependence.csv (one row per scheme, height and lag) and fig10_lag_dependence.png (D/(2 kT M)
@@ -102,7 +102,7 @@ def options():
     parser.add_argument('--scheme', nargs='+', help='fluid schemes; default crank-nicolson steady-stokes '
                                                     '(--quick: crank-nicolson)')
     parser.add_argument('--steps', type=int, help='steps per stochastic run after 1000 of equilibration '
-                                                  '(default 400000; --quick 12000)')
+                                                  '(default 2000000; --quick 12000)')
     parser.add_argument('--lags', type=float, nargs='+', help='lags (ps, multiples of 5)')
     parser.add_argument('--box', type=int, default=16, help='x and y cells (nm) of the periodic box')
     parser.add_argument('--chi-configs', type=int, help='configurations of each run with a step response '

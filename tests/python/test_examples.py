@@ -322,7 +322,7 @@ def test_fig10_lag_quick_generalised_relation_at_every_lag_and_the_full_runs_D(t
     12000 steps, seed fixed), lags 5, 10 and 25 ps. At every lag D11 and D12 (xx, zz) meet the generalised relation
     D = 2 kT chi(dt)/dt within 4 standard errors (12 blocks; SE of D11 6-15%, combined with the spread of chi over
     the 2 configurations); D11/(2 kT M11) (xx, yy, zz) agrees with the committed full run at the same lag within
-    4 combined SE (quick SE 0.015-0.12, full 0.004-0.02); the inertial factor chi(dt)/(dt M) of the step responses
+    4 combined SE (quick SE 0.015-0.12, full 0.003-0.009); the inertial factor chi(dt)/(dt M) of the step responses
     (deterministic) rises with the lag from below 0.5 at 5 ps, where D11_xx is below 0.5 x 2 kT M by more than
     4 SE (found 0.29 +- 0.02): the steady flow has not formed."""
     out = run('fig10_lag_dependence.py', '--quick', '--output', str(tmp_path))
@@ -352,7 +352,7 @@ def test_fig10_lag_full_run_generalised_relation_errors_and_the_near_wall_drop()
     equilibrium is the run's own distribution of centroid heights, times the trimer's shape relaxation
     phi/tether): the drop below 2 kT M is accounted for by the confinement across the wall (tether and floor) and
     the shape relaxation. The floor itself is touched rarely (a bead below z = 0.5 nm in under 2% of the
-    frames). A model with no wall would not pass (iii): the run's M_zz is the near-wall one, 0.58 of M_xx."""
+    frames). A model with no wall would not pass (iii): the run's M_zz is the near-wall one, 0.60 of M_xx."""
     full = committed('fig10_lag_dependence')
     z = [r['z_vs_chi_D' + c] for r in full for c in ('11_xx', '11_zz', '12_xx', '12_zz')]
     assert len(z) == 128 and np.max(np.abs(z)) < 4

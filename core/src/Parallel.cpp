@@ -284,6 +284,7 @@ struct Parallel::Team {
         if (background.active)
             throw std::logic_error("Parallel: a background task was started while another runs on the team");
         background.active = true;
+        background.loopsBeforeStart = background.loops.published.load();
         background.finished.store(false);
         background.pending.store(&t);
         foreground.published.fetch_add(1);  // wakes member 1, which takes the task
@@ -298,8 +299,9 @@ struct Parallel::Team {
         // Until member 1 takes the task, the caller waits for a member that lost its core or overslept: that counts
         // as a wait for a member (the task still runs there, where its loops expect it).
         Clock::time_point untakenSince = (background.pending.load() != nullptr ? Clock::now() : Clock::time_point());
-        // Help with each loop the background task opens until the task is done.
-        std::uint64_t helped = background.loops.published.load();
+        // Help with each loop the background task opens until the task is done, the one it opened before the caller
+        // came here too (help() takes nothing from a loop whose chunks are all taken, so a finished one is safe).
+        std::uint64_t helped = background.loopsBeforeStart;
         for (unsigned spins = 0; !background.finished.load(std::memory_order_acquire); spins++) {
             if (untakenSince != Clock::time_point() && background.pending.load() == nullptr) {
                 account(Clock::now() - untakenSince);
@@ -469,6 +471,7 @@ struct Parallel::Team {
         std::atomic<Task*> pending{nullptr};  // started and not yet taken: member 1 or the caller takes it
         std::atomic<bool> finished{false};    // member 1 has run it
         Channel loops;
+        std::uint64_t loopsBeforeStart = 0;  // loops.published when the task was started (the caller's)
         Sleeper callerSleeper;  // the caller in finishBackground
         Failure failure;
     } background;

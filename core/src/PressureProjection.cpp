@@ -34,39 +34,36 @@ PressureProjection::PressureProjection(const ChannelTransforms& transforms, cons
     spectrum_ = transforms.makeSpectrum(g.nz);
 }
 
-void PressureProjection::solveModes(std::size_t first, std::size_t last) {
-    const int nz = transforms_.grid().nz;
-    for (std::size_t mode = first; mode < last; mode += Lanes) {
-        if (mode + Lanes > last) {
-            for (std::size_t m = mode; m < last; m++)
-                modes_[m].solve(&spectrum_[m * nz]);
-            return;
-        }
+namespace {
+// The solves of n modes, Lanes side by side where they come in full groups: mode i's factor is factor(i), its column
+// column(i). Grouping does not change a solve's arithmetic, so the bits do not depend on where the groups fall.
+template <int Lanes, class Factor, class Column>
+void solveInGroups(std::size_t n, const Factor& factor, const Column& column) {
+    std::size_t i = 0;
+    for (; i + Lanes <= n; i += Lanes) {
         const BandedLDLT* factors[Lanes];
         Complex* columns[Lanes];
         for (int j = 0; j < Lanes; j++) {
-            factors[j] = &modes_[mode + j];
-            columns[j] = &spectrum_[(mode + j) * nz];
+            factors[j] = &factor(i + j);
+            columns[j] = column(i + j);
         }
         BandedLDLT::solveTogether<Lanes>(factors, columns);
     }
+    for (; i < n; i++)
+        factor(i).solve(column(i));
+}
+} // namespace
+
+void PressureProjection::solveModes(std::size_t first, std::size_t last) {
+    const std::size_t nz = transforms_.grid().nz;
+    solveInGroups<Lanes>(last - first, [&](std::size_t i) -> const BandedLDLT& { return modes_[first + i]; },
+                         [&](std::size_t i) { return &spectrum_[(first + i) * nz]; });
 }
 
 void PressureProjection::solveSlabModes(int ky) {
-    const ChannelGrid& g = transforms_.grid();
-    const int nyHalf = g.nyHalf();
-    int kx = 0;
-    for (; kx + Lanes <= g.nx; kx += Lanes) {
-        const BandedLDLT* factors[Lanes];
-        Complex* columns[Lanes];
-        for (int j = 0; j < Lanes; j++) {
-            factors[j] = &modes_[(std::size_t) (kx + j) * nyHalf + ky];
-            columns[j] = &spectrum_[transforms_.slabModeOffset(kx + j, ky)];
-        }
-        BandedLDLT::solveTogether<Lanes>(factors, columns);
-    }
-    for (; kx < g.nx; kx++)
-        modes_[(std::size_t) kx * nyHalf + ky].solve(&spectrum_[transforms_.slabModeOffset(kx, ky)]);
+    const std::size_t nyHalf = transforms_.grid().nyHalf();
+    solveInGroups<Lanes>(transforms_.grid().nx, [&](std::size_t kx) -> const BandedLDLT& { return modes_[kx * nyHalf + ky]; },
+                         [&](std::size_t kx) { return &spectrum_[transforms_.slabModeOffset((int) kx, ky)]; });
 }
 
 void PressureProjection::removeMeanPressure() {
